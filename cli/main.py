@@ -1,0 +1,266 @@
+"""The `topgrasp` command: thin wrappers over library calls.
+
+This is the only place that prints for users and chooses exit codes. Heavy modules (Open3D,
+shapely, the pipeline) are imported inside the commands so that `topgrasp --help` is fast.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+EXIT_OK = 0  # every input processed, every scene got at least one grasp
+EXIT_FAILED = 1  # an input could not be read or processed (the others still were)
+EXIT_USAGE = 2  # bad command line, config file, stage or option value
+EXIT_NO_GRASP = 3  # every input processed, but some scene got no grasp (its status says why)
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Two-finger grasps on the top surfaces of objects standing on a table.")
+stages_app = typer.Typer(no_args_is_help=True, help="The pipeline's stages.")
+config_app = typer.Typer(no_args_is_help=True, help="Pipeline configurations.")
+app.add_typer(stages_app, name="stages")
+app.add_typer(config_app, name="config")
+
+ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config (default: built-in defaults, "
+                                                        "as in configs/default.yaml).")
+SetOpt = typer.Option(None, "--set", help="Override one option: stage.key=value (repeatable).")
+DebugOpt = typer.Option(False, "--debug", help="Show the full traceback of an error.")
+
+
+class Report:
+    """Prints errors as one line on stderr; with --debug re-raises them instead."""
+
+    def __init__(self, debug: bool):
+        self.debug = debug
+
+    def fail(self, error: Exception) -> int:
+        from topgrasp.errors import TopgraspError
+
+        if self.debug:
+            raise error
+        if isinstance(error, TopgraspError):
+            message, code = str(error), error.exit_code
+        else:  # a bug, not the user's fault: still one line, and say how to see more
+            message, code = f"internal error: {type(error).__name__}: {error} (run with --debug)", 1
+        typer.echo("topgrasp: " + " ".join(message.split()), err=True)
+        return code
+
+
+def _config(config: Optional[Path], overrides: Optional[List[str]]):
+    from topgrasp.config import resolve
+
+    return resolve(config, overrides or [])
+
+
+@app.callback(invoke_without_command=True)
+def _main(version: bool = typer.Option(False, "--version", help="Print the version and exit.")):
+    if version:
+        from topgrasp import __version__
+
+        typer.echo(f"topgrasp {__version__}")
+        raise typer.Exit(EXIT_OK)
+
+
+@app.command()
+def detect(
+    scenes: List[Path] = typer.Argument(..., help="PLY or PCD files."),
+    output: Optional[Path] = typer.Option(
+        None, "--output", "-o", help="With one scene: the grasps JSON file (default "
+        "<scene>.grasps.json here). With several: a directory (default: here)."),
+    config: Optional[Path] = ConfigOpt,
+    set_: Optional[List[str]] = SetOpt,
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="Print no tables."),
+    debug: bool = DebugOpt,
+):
+    """Find and score grasps in each scene; write grasps JSON and a Markdown report each."""
+    report = Report(debug)
+    try:
+        cfg = _config(config, set_)
+        targets = output_paths(scenes, output)
+    except Exception as e:  # noqa: BLE001 - every error becomes one line and an exit code
+        raise typer.Exit(report.fail(e))
+    from topgrasp.io.results import scene_document
+    from topgrasp.pipeline import detect as run_detect
+
+    codes = []
+    for scene_path, target in zip(scenes, targets):
+        try:
+            scene = run_detect(scene_path, cfg, target)
+        except Exception as e:  # noqa: BLE001
+            codes.append(report.fail(e))
+            continue
+        doc = scene_document(scene, cfg.as_dict())
+        if not quiet:
+            print_scene(doc, target)
+        got_grasp = any(obj["grasps"] for obj in doc["objects"])
+        codes.append(EXIT_OK if got_grasp else EXIT_NO_GRASP)
+    raise typer.Exit(EXIT_FAILED if EXIT_FAILED in codes else max(codes, default=EXIT_OK))
+
+
+def output_paths(scenes: List[Path], output: Optional[Path]) -> List[Path]:
+    """Where each scene's grasps JSON goes; a usage error when two would collide."""
+    from topgrasp.errors import ConfigError
+
+    if len(scenes) == 1 and output is not None and not output.is_dir():
+        return [output]
+    folder = output or Path(".")
+    if output is not None and not output.is_dir():
+        raise ConfigError(f"--output {output}: with {len(scenes)} scenes, --output must be an "
+                          f"existing directory")
+    targets = [folder / f"{Path(s).stem}.grasps.json" for s in scenes]
+    seen = {}
+    for scene, target in zip(scenes, targets):
+        if target in seen:
+            raise ConfigError(f"{seen[target]} and {scene} would both write {target}; "
+                              f"rename one or run them separately")
+        seen[target] = scene
+    return targets
+
+
+def print_scene(doc, target: Optional[Path]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    from topgrasp.io.report import fmt, metric_names, summary_rows
+
+    metrics = metric_names(doc)
+    table = Table(title=f"{doc['input']['path']}: {len(doc['objects'])} objects, "
+                        f"{doc['total_seconds'] * 1000:.0f} ms, status {doc['status']}",
+                  title_justify="left")
+    for head in ["object", "points", "top height", "width", "center (input frame)"] + metrics + [
+            "status"]:
+        table.add_column(head, justify="left" if head in ("status", "center (input frame)")
+                         else "right")
+    for r in summary_rows(doc):
+        table.add_row(str(r["object"]), str(r["points"]), fmt(r["height"], 3),
+                      fmt(r.get("width"), 3), fmt(r.get("center")),
+                      *[fmt(r.get("metrics", {}).get(m), 4) for m in metrics], r["status"])
+    console = Console()
+    console.print(table)
+    if target is not None:
+        console.print(f"wrote {target}", style="dim")
+
+
+@app.command()
+def stage(
+    name: str = typer.Argument(..., help="The stage (see `topgrasp stages list`)."),
+    input: Path = typer.Argument(..., help="A PLY/PCD scan, or what an earlier stage wrote."),
+    output: Path = typer.Option(..., "--output", "-o", help="The stage file to write (for "
+                                "'write': the grasps JSON)."),
+    config: Optional[Path] = ConfigOpt,
+    set_: Optional[List[str]] = SetOpt,
+    debug: bool = DebugOpt,
+):
+    """Run one stage alone; run them all in turn to get what `detect` gives."""
+    report = Report(debug)
+    try:
+        from topgrasp.errors import ConfigError
+        from topgrasp.registry import STAGES
+
+        if name not in STAGES:
+            raise ConfigError(f"unknown stage {name!r}; valid: " + ", ".join(STAGES))
+        cfg = _config(config, set_)
+        from topgrasp.io.scene_file import is_scene_file, load_scene, raw_scene, save_scene
+        from topgrasp.pipeline import Context, run_stages
+
+        if is_scene_file(input):
+            scene, names = load_scene(input), [name]
+        else:  # a raw scan: it is loaded first
+            scene, names = raw_scene(input), (["load"] if name == "load" else ["load", name])
+        ctx = Context(cfg, output if name == "write" else None)
+        scene = run_stages(scene, names, ctx)
+        if name != "write":
+            save_scene(output, scene, cfg.as_dict())
+    except Exception as e:  # noqa: BLE001
+        raise typer.Exit(report.fail(e))
+    typer.echo(f"{name}: {scene.status}; wrote {output}")
+
+
+@stages_app.command("list")
+def stages_list():
+    """The stages in pipeline order, one per line."""
+    from topgrasp.registry import STAGES
+
+    for name in STAGES:
+        typer.echo(name)
+
+
+@stages_app.command("show")
+def stages_show(name: str = typer.Argument(..., help="A stage name."), debug: bool = DebugOpt):
+    """A stage's summary, inputs, outputs and options with defaults and meaning."""
+    from rich.console import Console
+    from rich.table import Table
+
+    report = Report(debug)
+    try:
+        from topgrasp.config import describe
+        from topgrasp.registry import STAGES
+
+        options = describe(name)
+    except Exception as e:  # noqa: BLE001
+        raise typer.Exit(report.fail(e))
+    info = STAGES[name]
+    console = Console()
+    console.print(f"[bold]{name}[/bold]: {info.summary}")
+    console.print(f"needs: {', '.join(sorted(info.requires)) or '-'};  "
+                  f"gives: {', '.join(sorted(info.provides)) or '-'}")
+    table = Table("option", "default", "allowed", "meaning")
+    for option, allowed, default, doc in options:
+        table.add_row(option, repr(default), allowed, doc)
+    console.print(table)
+
+
+@config_app.command("validate")
+def config_validate(file: Path = typer.Argument(..., help="A YAML config."),
+                    debug: bool = DebugOpt):
+    """Check a config file: exit 0 when valid, 2 with the first problem otherwise."""
+    report = Report(debug)
+    try:
+        _config(file, [])
+    except Exception as e:  # noqa: BLE001
+        raise typer.Exit(report.fail(e))
+    typer.echo(f"{file}: valid")
+
+
+@config_app.command("show")
+def config_show(config: Optional[Path] = ConfigOpt, set_: Optional[List[str]] = SetOpt,
+                debug: bool = DebugOpt):
+    """The resolved config (defaults, then the file, then --set), as YAML."""
+    report = Report(debug)
+    try:
+        from topgrasp.config import to_yaml
+
+        text = to_yaml(_config(config, set_))
+    except Exception as e:  # noqa: BLE001
+        raise typer.Exit(report.fail(e))
+    typer.echo(text, nl=False)
+
+
+@app.command()
+def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
+                                      help="Directory for the scenes and their ground truth."),
+          seed: int = typer.Option(0, "--seed", help="Noise seed."),
+          debug: bool = DebugOpt):
+    """Write the bundled sample scenes (PLY) with their ground-truth JSON sidecars."""
+    report = Report(debug)
+    try:
+        from topgrasp.synth import write_samples
+
+        output.mkdir(parents=True, exist_ok=True)
+        written = write_samples(output, seed=seed)
+    except Exception as e:  # noqa: BLE001
+        raise typer.Exit(report.fail(e))
+    for path in written:
+        typer.echo(f"wrote {path}")
+
+
+def run() -> None:
+    """Console-script entry point."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        typer.echo("topgrasp: interrupted", err=True)
+        sys.exit(130)

@@ -1,0 +1,46 @@
+# What we recommend: the built-in defaults, every option listed.
+# Regenerate with: topgrasp config show > configs/default.yaml
+# (topgrasp stages show NAME explains each option.)
+seed: 0
+load:
+  scale: 1.0
+crop:
+  z_min: 0.0
+  z_max: 1.5
+  max_distance: null
+denoise:
+  enabled: false
+  neighbors: 20
+  std_ratio: 2.0
+downsample:
+  enabled: true
+  voxel_size: 0.003
+table:
+  distance_threshold: 0.01
+  iterations: 1000
+  min_fraction: 0.05
+cluster:
+  tolerance: 0.01
+  min_points: 100
+  max_points: 25000
+  min_height: 0.01
+  max_height: 0.5
+top_surface:
+  ransac_threshold: 0.001
+  band: 0.003
+  search_depth: 0.02
+  max_tilt_deg: 30.0
+  iterations: 200
+  min_points: 20
+hull:
+  backend: pcl
+  alpha: 0.006
+  ratio: 0.2
+grasp:
+  center: auto
+  centroid: points
+  opposite: ray
+quality:
+  centre_of_mass: points
+write:
+  report: true

@@ -1,0 +1,12 @@
+# The report's PCL implementation, with its parameter values
+# (docs: ../shared/seeds/top-surface-grasping-pipeline.md, section III.B).
+seed: 0
+crop: {z_min: 0.0, z_max: 1.0}          # distance filter: keep 0 <= z <= 1 m
+denoise: {enabled: false}
+downsample: {enabled: false}
+table: {distance_threshold: 0.01}       # SAC-RANSAC plane, 1 cm
+cluster: {tolerance: 0.02, min_points: 100, max_points: 25000, max_height: null}
+top_surface: {ransac_threshold: 0.001, band: 0.003, search_depth: null}
+hull: {backend: pcl, alpha: 0.1}        # PCL ConcaveHull, alpha = max circumradius 0.1 m
+grasp: {center: centroid, centroid: points, opposite: nearest_vertex}
+quality: {centre_of_mass: points}

@@ -1,0 +1,103 @@
+"""Plane fitting, plane frames, clustering and top surfaces on known models + seeded noise."""
+
+import numpy as np
+import pytest
+
+from topgrasp.algorithms.clusters import euclidean_clusters
+from topgrasp.algorithms.planes import fit_plane, from_plane, plane_frame, to_plane
+from topgrasp.algorithms.top_surface import find_top_plane
+
+
+def rotation(rng):
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q * np.sign(np.linalg.det(q))
+
+
+def noisy_plane(rng, n=4000, noise=0.002):
+    xy = rng.uniform(-0.5, 0.5, size=(n, 2))
+    return np.c_[xy, rng.normal(0, noise, n)]
+
+
+def test_plane_with_outliers_is_found_and_faces_the_sensor():
+    rng = np.random.default_rng(0)
+    R, t = rotation(rng), np.array([0.1, -0.2, 1.2])
+    pts = np.r_[noisy_plane(rng), rng.uniform(-0.5, 0.5, (1500, 3))] @ R.T + t
+    fit = fit_plane(pts, 0.006, 500, seed=1, towards=np.zeros(3))
+    true_n = R[:, 2] if R[:, 2] @ (np.zeros(3) - t) > 0 else -R[:, 2]
+    assert np.degrees(np.arccos(fit.normal @ true_n)) < 0.5
+    assert fit.normal @ np.zeros(3) + fit.offset > 0  # the sensor is on the normal's side
+    assert 3900 <= len(fit.inliers) <= 4200
+
+
+def test_plane_is_deterministic_under_seed():
+    rng = np.random.default_rng(3)
+    pts = np.r_[noisy_plane(rng), rng.uniform(-0.5, 0.5, (3000, 3))]
+    a, b = fit_plane(pts, 0.005, 200, 5), fit_plane(pts, 0.005, 200, 5)
+    assert np.array_equal(a.normal, b.normal) and np.array_equal(a.inliers, b.inliers)
+
+
+def test_plane_fails_cleanly_on_too_few_points():
+    assert not fit_plane(np.zeros((2, 3)), 0.01, 10, 0)
+
+
+def test_frame_round_trip_and_axes():
+    rng = np.random.default_rng(1)
+    n = rng.normal(size=3)
+    n /= np.linalg.norm(n)
+    frame = plane_frame(n, np.array([1.0, 2.0, 3.0]), np.array([1.0, 0, 0]))
+    R = frame[:3, :3]
+    assert np.allclose(R.T @ R, np.eye(3)) and np.isclose(np.linalg.det(R), 1)
+    assert np.allclose(R[:, 2], n)
+    uv = rng.normal(size=(10, 2))
+    assert np.allclose(to_plane(from_plane(uv, frame), frame), uv)
+    # an x hint along the normal still gives a proper frame
+    f2 = plane_frame(np.array([1.0, 0, 0]), np.zeros(3), np.array([1.0, 0, 0]))
+    assert np.allclose(f2[:3, :3].T @ f2[:3, :3], np.eye(3))
+
+
+def test_clusters_match_known_blobs_largest_first():
+    rng = np.random.default_rng(2)
+    blobs = [rng.normal(c, 0.01, size=(n, 3)) for c, n in
+             [((0, 0, 0), 300), ((0.5, 0, 0), 500), ((0, 0.5, 0), 200)]]
+    pts = np.concatenate(blobs + [np.array([[2.0, 2, 2]])])
+    groups = euclidean_clusters(pts, 0.05, 10, 10000)
+    assert [len(g) for g in groups] == [500, 300, 200]
+    assert set(groups[0]) == set(range(300, 800))
+    assert euclidean_clusters(pts, 0.05, 250, 400)[0].tolist() == list(range(300))
+
+
+def test_top_plane_of_a_box_seen_obliquely_is_its_lid():
+    # A box whose side face holds more points than its top: the search depth keeps the lid.
+    rng = np.random.default_rng(4)
+    top = np.c_[rng.uniform(0, 0.1, (400, 2)), np.full(400, 0.1)]
+    side = np.c_[rng.uniform(0, 0.1, 1500), np.zeros(1500), rng.uniform(0, 0.1, 1500)]
+    pts = np.r_[top, side] + rng.normal(0, 0.0003, (1900, 3))
+    up = np.array([0, 0, 1.0])
+    fit = find_top_plane(pts, up, pts[:, 2], threshold=0.001, band=0.003, search_depth=0.02,
+                         max_tilt_deg=30, iterations=200, seed=0, min_points=20)
+    assert np.degrees(np.arccos(fit.normal @ up)) < 2
+    band = pts[fit.inliers]
+    assert band[:, 2].min() > 0.1 - 0.004 and len(band) >= 400
+
+
+@pytest.mark.parametrize("flip", [False, True])
+def test_band_does_not_depend_on_normal_sign(flip):
+    rng = np.random.default_rng(5)
+    levels = rng.choice([0.05, 0.048, 0.04], 600, p=[0.6, 0.2, 0.2])
+    pts = np.c_[rng.uniform(0, 0.1, (600, 2)), levels]
+    up = np.array([0, 0, 1.0])
+    mirror = np.diag([1.0, 1, -1]) if flip else np.eye(3)
+    fit = find_top_plane(pts @ mirror, mirror @ up, pts[:, 2], threshold=0.001, band=0.003,
+                         search_depth=None, max_tilt_deg=30, iterations=100, seed=0,
+                         min_points=20)
+    assert np.unique(pts[fit.inliers, 2]).tolist() == [0.048, 0.05]
+
+
+def test_tilted_top_is_refused():
+    rng = np.random.default_rng(6)
+    xy = rng.uniform(0, 0.1, (500, 2))
+    pts = np.c_[xy, 0.1 + xy[:, 0]]  # a 45 degree slope
+    fit = find_top_plane(pts, np.array([0, 0, 1.0]), pts[:, 2], threshold=0.001, band=0.003,
+                         search_depth=None, max_tilt_deg=30, iterations=100, seed=0,
+                         min_points=20)
+    assert not fit and "tilted 45 deg" in fit.reason

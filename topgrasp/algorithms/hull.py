@@ -1,0 +1,180 @@
+"""The 2-D outline of a top surface: one valid shapely Polygon, holes kept.
+
+Four backends, all taking the top surface's points projected into its own plane:
+
+- ``"alphashape"``: the `alphashape` library, called exactly as the report did
+  (``alphashape.alphashape(points, alpha)``). The library keeps a Delaunay triangle when its
+  circumradius is < 1/alpha, so the report's alpha = 0.01 (1/m) keeps everything up to a
+  100 m circumradius: in practice a convex hull. It also fills every hole (it unions all the
+  faces `polygonize` finds, and a hole is one of them), and it loops over the triangles in
+  Python, so it is slow (about 0.3 s for 3,000 points); it is kept as the faithful backend.
+- ``"pcl"``: PCL ConcaveHull semantics: alpha is the largest circumradius (metres) of a kept
+  Delaunay triangle; the outline is the union of the kept triangles. The report used 0.1 m,
+  which fills a bowl's hollow (its radius is below 0.1 m); a few times the point spacing
+  (e.g. 0.006 m) follows concavities and keeps holes.
+- ``"concave"``: ``shapely.concave_hull(..., ratio, allow_holes=True)``. Its ratio is relative
+  to the range of Delaunay edge lengths of each surface, not a length, so one value does not
+  suit every shape: below ~0.25 a small, dense, noisy convex lid gets spurious pinholes and
+  loses area; above ~0.3 a thin rim or a deep notch starts to fill.
+- ``"convex"``: the convex hull.
+
+When a backend yields several pieces (noise islands, or a shape pinched at a vertex), only
+the largest by area is kept. The exterior ring is counter-clockwise, holes clockwise.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import shapely
+from scipy.spatial import Delaunay, QhullError
+from shapely.geometry import Polygon
+from shapely.geometry.polygon import orient
+
+from topgrasp.model import Failed
+
+BACKENDS = ("alphashape", "pcl", "concave", "convex")
+
+# The values the report used, taken when the caller passes alpha=None.
+REPORT_ALPHA = {"alphashape": 0.01, "pcl": 0.1}
+
+DEFAULT_RATIO = 0.3
+
+# Relative to the squared extent of the points: below this the points span no area.
+_DEGENERATE_AREA = 1e-9
+
+
+def outline(points2d: np.ndarray, backend: str, alpha: float | None = None,
+            ratio: float = DEFAULT_RATIO) -> Polygon | Failed:
+    """The outline of a top surface.
+
+    points2d : (K, 2) float64, the surface's points in its plane (metres)
+    backend  : one of BACKENDS
+    alpha    : "alphashape": the library's alpha (1/m); "pcl": the largest kept circumradius
+               (m); None takes the report's value (REPORT_ALPHA); ignored by the others
+    ratio    : "concave": shapely's ratio, 0 (most concave) .. 1 (convex hull)
+    Returns one valid Polygon (exterior counter-clockwise, holes kept, the largest piece when
+    the backend gives several), or Failed for fewer than 3 points, non-finite coordinates,
+    collinear or coincident points, or an empty result.
+    Raises ValueError for an unknown backend, a non-positive alpha, or a ratio outside [0, 1]
+    (these are configuration mistakes, not estimation failures).
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown hull backend {backend!r}; valid: {', '.join(BACKENDS)}")
+    if alpha is None:
+        alpha = REPORT_ALPHA.get(backend)
+    if backend in REPORT_ALPHA and not alpha > 0:
+        raise ValueError(f"alpha must be > 0 for the {backend!r} backend, got {alpha!r}")
+    if backend == "concave" and not 0.0 <= ratio <= 1.0:
+        raise ValueError(f"ratio must be in [0, 1], got {ratio!r}")
+
+    pts = np.asarray(points2d, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"points2d must be (K, 2), got shape {pts.shape}")
+    if len(pts) < 3:
+        return Failed(f"only {len(pts)} points, an outline needs 3")
+    if not np.isfinite(pts).all():
+        return Failed("non-finite coordinates in the points")
+
+    # The convex hull is needed anyway to reject degenerate input before Qhull sees it
+    # (Qhull raises on flat input), and it is the "convex" result itself.
+    cloud = shapely.multipoints(pts)
+    hull = shapely.convex_hull(cloud)
+    extent = float(np.ptp(pts, axis=0).max())
+    if hull.geom_type != "Polygon" or hull.area <= _DEGENERATE_AREA * extent ** 2:
+        return Failed("degenerate points: collinear or coincident, they enclose no area")
+
+    if backend == "convex":
+        shape = hull
+    elif backend == "concave":
+        shape = shapely.concave_hull(cloud, ratio=ratio, allow_holes=True)
+    elif backend == "pcl":
+        shape = _pcl_concave_hull(pts, float(alpha))
+        if isinstance(shape, Failed):
+            return shape
+    else:
+        import alphashape  # it imports trimesh (~0.3 s), and only this backend needs it
+
+        try:
+            with warnings.catch_warnings():
+                # The library's own deprecations (numpy.bmat; logging.warn for a flat
+                # triangle) are not the caller's concern.
+                warnings.simplefilter("ignore", PendingDeprecationWarning)
+                warnings.simplefilter("ignore", DeprecationWarning)
+                shape = alphashape.alphashape(pts, float(alpha))
+        except QhullError as e:
+            return Failed(f"Delaunay triangulation failed ({str(e).splitlines()[0]})")
+    return _largest_polygon(shape)
+
+
+def _pcl_concave_hull(pts: np.ndarray, alpha: float):
+    """Union of the Delaunay triangles of circumradius <= alpha, as PCL's ConcaveHull keeps.
+
+    Built from the kept triangles' boundary edges (used by exactly one kept triangle) with
+    `polygonize`, several times faster than unioning thousands of triangles. Polygonize
+    returns every face those edges bound, material and holes alike; a face is material when
+    its counter-clockwise exterior runs along a boundary edge in the direction that has the
+    kept triangle on its left (each face is all kept triangles or none, since kept and
+    dropped triangles only meet across boundary edges).
+    """
+    try:
+        tri = Delaunay(pts)
+    except QhullError as e:
+        return Failed(f"Delaunay triangulation failed ({str(e).splitlines()[0]})")
+    simplices = tri.simplices
+    a, b, c = (pts[simplices[:, i]] for i in range(3))
+    ab, ac = b - a, c - a
+    cross = ab[:, 0] * ac[:, 1] - ab[:, 1] * ac[:, 0]
+    edge_product = (np.linalg.norm(b - c, axis=1) * np.linalg.norm(ac, axis=1)
+                    * np.linalg.norm(ab, axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        circumradius = edge_product / (2.0 * np.abs(cross))  # R = abc / (4 * area)
+    keep = (cross != 0) & (circumradius <= alpha)
+    if not keep.any():
+        return Failed(f"no Delaunay triangle has a circumradius <= alpha = {alpha:g} m")
+
+    kept = simplices[keep]
+    clockwise = cross[keep] < 0
+    kept[clockwise] = kept[clockwise][:, [0, 2, 1]]
+    # Directed edges of counter-clockwise triangles: the triangle lies on each edge's left.
+    directed = np.concatenate([kept[:, [0, 1]], kept[:, [1, 2]], kept[:, [2, 0]]])
+    n = len(pts)
+    undirected = np.sort(directed, axis=1)
+    _, first, counts = np.unique(undirected[:, 0] * n + undirected[:, 1],
+                                 return_index=True, return_counts=True)
+    boundary = directed[first[counts == 1]]
+    lines = shapely.linestrings(np.stack([pts[boundary[:, 0]], pts[boundary[:, 1]]], axis=1))
+    faces = shapely.get_parts(shapely.polygonize(lines))
+    if len(faces) == 0:
+        return Failed("the kept triangles bound no face")
+
+    index_of = {tuple(pts[k]): k for k in np.unique(boundary)}
+    left_of = set(zip(boundary[:, 0].tolist(), boundary[:, 1].tolist()))
+    material = []
+    for face in faces:
+        ring = np.asarray(orient(face, sign=1.0).exterior.coords)
+        first_edge = (index_of.get(tuple(ring[0])), index_of.get(tuple(ring[1])))
+        material.append(first_edge in left_of)
+    return shapely.multipolygons(faces[np.asarray(material, dtype=bool)])
+
+
+def _largest_polygon(shape) -> Polygon | Failed:
+    """The largest polygon of any geometry, made valid, oriented; Failed when there is none."""
+    if shape is None or shape.is_empty:
+        return Failed("the hull is empty")
+    if not shape.is_valid:
+        shape = shapely.make_valid(shape, method="structure", keep_collapsed=False)
+    polygons = []
+    pending = [shape]
+    while pending:  # collections may nest (make_valid can return them)
+        geom = pending.pop()
+        if geom.geom_type == "Polygon":
+            if not geom.is_empty and geom.area > 0:
+                polygons.append(geom)
+        elif geom.geom_type in ("MultiPolygon", "GeometryCollection"):
+            pending.extend(shapely.get_parts(geom))
+    if not polygons:
+        return Failed(f"the hull has no area (the backend gave a {shape.geom_type})")
+    best = max(polygons, key=lambda p: p.area)
+    return orient(best, sign=1.0)

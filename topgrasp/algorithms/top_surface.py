@@ -1,0 +1,44 @@
+"""The top face of one object: a plane near its highest points, and the band below it."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from topgrasp.algorithms.planes import PlaneFit, fit_plane
+from topgrasp.model import Failed
+
+
+def find_top_plane(points: np.ndarray, up: np.ndarray, heights: np.ndarray, *,
+                   threshold: float, band: float, search_depth: float | None,
+                   max_tilt_deg: float, iterations: int, seed: int,
+                   min_points: int) -> PlaneFit | Failed:
+    """The top plane of one object and the rows of its top band.
+
+    points  : (M, 3) the object's points
+    up      : (3,) unit table normal (towards the sensor)
+    heights : (M,) the points' heights above the table
+    search_depth : only points this far below the object's highest point may carry the top
+        plane (None: all of them, as the report did), so a large side face seen obliquely
+        cannot win over a small lid.
+    Returns the plane with its normal oriented like `up` and `inliers` = the band: points
+    no more than `band` below the plane (the report's 3 mm band, independent of the sign
+    RANSAC returns).
+    """
+    rows = np.arange(len(points))
+    if search_depth is not None:
+        # A high percentile, not the maximum, so one flying pixel does not set the top.
+        top = np.percentile(heights, 99.5)
+        rows = rows[heights >= top - search_depth]
+    if len(rows) < min_points:
+        return Failed(f"only {len(rows)} points near the top, need {min_points}")
+    fit = fit_plane(points[rows], threshold, iterations, seed)
+    if not fit:
+        return fit
+    normal, offset = (fit.normal, fit.offset) if fit.normal @ up >= 0 else (-fit.normal, -fit.offset)
+    tilt = np.degrees(np.arccos(np.clip(normal @ up, -1.0, 1.0)))
+    if tilt > max_tilt_deg:
+        return Failed(f"top plane tilted {tilt:.0f} deg from the table normal (max {max_tilt_deg:g})")
+    inband = np.flatnonzero(points @ normal + offset >= -band)
+    if len(inband) < min_points:
+        return Failed(f"only {len(inband)} points in the top band, need {min_points}")
+    return PlaneFit(normal, offset, inband)

@@ -1,0 +1,59 @@
+"""The quality report: a readable summary per object and grasp, as Markdown."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def summary_rows(doc: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per object (and per grasp), shared by the Markdown file and the terminal table."""
+    rows = []
+    for obj in doc["objects"]:
+        top = obj["top_surface"]
+        base = {"object": obj["id"], "points": obj["n_points"],
+                "height": None if top is None else top["height"], "status": obj["status"]}
+        if not obj["grasps"]:
+            rows.append({**base, "grasp": None})
+        for k, g in enumerate(obj["grasps"]):
+            rows.append({**base, "grasp": k, "width": g["width"], "center": g["center"],
+                         "metrics": g["metrics"]})
+    return rows
+
+
+def metric_names(doc: dict[str, Any]) -> list[str]:
+    names: list[str] = []
+    for obj in doc["objects"]:
+        for g in obj["grasps"]:
+            names += [m for m in g["metrics"] if m not in names]
+    return names
+
+
+def fmt(value: Any, digits: int = 4) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.{digits}f}"
+    if isinstance(value, list):
+        return "(" + ", ".join(f"{v:.3f}" for v in value) + ")"
+    return str(value)
+
+
+def markdown(doc: dict[str, Any]) -> str:
+    metrics = metric_names(doc)
+    lines = [f"# topgrasp quality report: {doc['input']['path']}", "",
+             f"- status: {doc['status']}",
+             f"- points: {doc['input']['n_points']} in the file, {doc['n_points']} after filtering",
+             f"- objects: {len(doc['objects'])}, grasps: "
+             f"{sum(len(o['grasps']) for o in doc['objects'])}",
+             f"- time: {doc['total_seconds'] * 1000:.0f} ms "
+             + "(" + ", ".join(f"{t['stage']} {t['seconds'] * 1000:.0f}" for t in doc["timings"])
+             + ")", "",
+             "Frame: input (the file's), metres. Widths and centres of the grasps:", ""]
+    head = ["object", "points", "top height", "grasp", "width", "center"] + metrics + ["status"]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in summary_rows(doc):
+        cells = [r["object"], r["points"], fmt(r["height"]), fmt(r["grasp"]),
+                 fmt(r.get("width")), fmt(r.get("center"))]
+        cells += [fmt(r.get("metrics", {}).get(m), 6) for m in metrics] + [r["status"]]
+        lines.append("| " + " | ".join(str(c) for c in cells) + " |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,100 @@
+"""Stage files: what `topgrasp stage NAME` writes and reads.
+
+A stage file is an ordinary binary PLY (it opens in CloudCompare or MeshLab) of the working
+cloud, with per-point columns `index` (row in the original file), `table` (1 = table inlier),
+`object` (object id, -1 = none) and `top` (1 = in its object's top band), and the grasps
+document of the scene so far in one header comment line. Everything else is rebuilt from
+those, with the same functions the stages use, so results are bit-identical.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from topgrasp.errors import InputError
+from topgrasp.io.clouds import read_cloud, write_cloud
+from topgrasp.io.results import (grasp_from, history_from, plane_from, polygon_from,
+                                 scene_document, source_from)
+from topgrasp.model import ObjectCluster, Scene, Source
+from topgrasp.stages.top_surface import top_surface
+
+MARKER = "topgrasp-scene "
+
+
+def is_scene_file(path: str | Path) -> bool:
+    """True when `path` is a PLY whose header carries a topgrasp scene."""
+    try:
+        with open(path, "rb") as f:
+            if f.read(4) != b"ply\n":
+                return False
+            for raw in f:
+                line = raw.decode("latin-1")
+                if line.startswith("comment " + MARKER):
+                    return True
+                if line.startswith("end_header"):
+                    return False
+    except OSError:
+        return False
+    return False
+
+
+def save_scene(path: str | Path, scene: Scene, config: dict) -> None:
+    n = len(scene.cloud)
+    table = np.zeros(n, np.uint8)
+    obj_id = np.full(n, -1, np.int32)
+    top = np.zeros(n, np.uint8)
+    if scene.table is not None:
+        table[scene.table.inliers] = 1
+    for obj in scene.objects or ():
+        obj_id[obj.index] = obj.id
+        if obj.top is not None:
+            top[obj.top.plane.inliers] = 1
+    doc = json.dumps(scene_document(scene, config), separators=(",", ":"))
+    write_cloud(path, scene.cloud, columns={"table": table, "object": obj_id, "top": top},
+                comments=[MARKER + doc])
+
+
+def load_scene(path: str | Path) -> Scene:
+    """The Scene a stage file holds."""
+    loaded = read_cloud(path)
+    docs = [c[len(MARKER):] for c in loaded.comments if c.startswith(MARKER)]
+    try:
+        doc = json.loads(docs[0])
+        return _scene(doc, loaded.cloud, loaded.columns)
+    except (IndexError, KeyError, TypeError, ValueError) as e:
+        raise InputError(f"{path}: not a readable topgrasp stage file ({type(e).__name__}: {e})")
+
+
+def _scene(doc, cloud, columns) -> Scene:
+    table = None
+    if doc["table"] is not None:
+        table = plane_from(doc["table"], np.flatnonzero(columns["table"]))
+    history = history_from(doc)
+    objects = None
+    if "cluster" in (run.name for run in history):
+        objects = tuple(_object(d, cloud, columns, table) for d in doc["objects"])
+    return Scene(source=source_from(doc), cloud=cloud, table=table, objects=objects,
+                 status=doc["status"], history=history)
+
+
+def _object(d, cloud, columns, table) -> ObjectCluster:
+    index = np.flatnonzero(columns["object"] == d["id"])
+    obj = ObjectCluster(id=d["id"], index=index, status=d["status"],
+                        grasps=tuple(grasp_from(g) for g in d["grasps"]))
+    t = d["top_surface"]
+    if t is None:
+        return obj
+    rows = index[columns["top"][index] == 1]
+    surface = top_surface(cloud.points[rows], rows, np.array(t["normal"]), t["offset"], table)
+    if t["outline"] is not None:
+        surface = replace(surface, outline=polygon_from(t["outline"]))
+    return replace(obj, top=surface)
+
+
+def raw_scene(path: str | Path) -> Scene:
+    """A scene that only knows its input file (the load stage reads it)."""
+    return Scene(source=Source(path=str(path)))

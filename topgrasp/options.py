@@ -1,0 +1,124 @@
+"""One declaration per stage option: its default, meaning and allowed values.
+
+Every stage's Config dataclass declares its fields with `option(...)`. That single
+declaration drives YAML validation, `--set stage.key=value`, `topgrasp stages show` and
+`topgrasp config show`, so the three can never disagree.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from typing import Any
+
+from topgrasp.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Constraint:
+    doc: str
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    choices: tuple[str, ...] | None = None
+
+    def describe(self, kind: str) -> str:
+        if self.choices:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        article = "an" if kind[0] in "aeiou" else "a"
+        if self.low is None and self.high is None:
+            return f"{article} {kind}"
+        lo = "-inf" if self.low is None else _num(self.low)
+        hi = "inf" if self.high is None else _num(self.high)
+        left = "(" if self.low is None or self.low_open else "["
+        right = ")" if self.high is None or self.high_open else "]"
+        return f"{article} {kind} in {left}{lo}, {hi}{right}"
+
+
+def _num(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() else repr(x)
+
+
+def option(default: Any, doc: str, *, low: float | None = None, high: float | None = None,
+           low_open: bool = False, high_open: bool = False,
+           choices: tuple[str, ...] | None = None) -> Any:
+    """A dataclass field carrying its documentation and constraint."""
+    c = Constraint(doc, low, high, low_open, high_open, choices)
+    return field(default=default, metadata={"constraint": c})
+
+
+def fields_of(config_cls: type) -> list[tuple[str, Any, type, bool, Constraint]]:
+    """(name, default, base type, optional, constraint) for each option of a Config class."""
+    hints = typing.get_type_hints(config_cls)
+    out = []
+    for f in dataclasses.fields(config_cls):
+        base, optional = _unwrap(hints[f.name])
+        out.append((f.name, f.default, base, optional, f.metadata["constraint"]))
+    return out
+
+
+def _unwrap(hint: Any) -> tuple[type, bool]:
+    args = typing.get_args(hint)
+    if args and type(None) in args:
+        (base,) = [a for a in args if a is not type(None)]
+        return base, True
+    return hint, False
+
+
+_KIND = {float: "float", int: "integer", bool: "boolean", str: "string"}
+
+
+def check_value(where: str, name: str, value: Any, base: type, optional: bool,
+                c: Constraint) -> Any:
+    """The validated value, converted to the option's type, or a ConfigError in the one format."""
+    kind = _KIND[base]
+    expected = c.describe(kind) + (" or null" if optional else "")
+    bad = ConfigError(f"{where}: {name!r} must be {expected}; got {value!r}")
+    if value is None:
+        if optional:
+            return None
+        raise bad
+    if base is bool:
+        if not isinstance(value, bool):
+            raise bad
+        return value
+    if base is str:
+        if not isinstance(value, str) or (c.choices and value not in c.choices):
+            raise bad
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise bad
+    if base is int:
+        if isinstance(value, float) and not value.is_integer():
+            raise bad
+        value = int(value)
+    else:
+        value = float(value)
+        if math.isnan(value):
+            raise bad
+    if c.low is not None and (value < c.low or (c.low_open and value == c.low)):
+        raise bad
+    if c.high is not None and (value > c.high or (c.high_open and value == c.high)):
+        raise bad
+    return value
+
+
+def build(config_cls: type, where: str, values: dict[str, Any]) -> Any:
+    """A Config instance from a mapping; unknown keys and bad values are ConfigErrors."""
+    known = {name: (base, opt, c) for name, _, base, opt, c in fields_of(config_cls)}
+    unknown = sorted(set(values) - set(known))
+    if unknown:
+        valid = ", ".join(known) or "(this stage has no options)"
+        raise ConfigError(f"{where}: unknown option {unknown[0]!r}; valid options: {valid}")
+    checked = {k: check_value(where, k, v, *known[k]) for k, v in values.items()}
+    try:
+        return config_cls(**checked)
+    except ConfigError as e:  # a check across options, raised by the Config's __post_init__
+        raise ConfigError(f"{where}: {e}") from None
+
+
+def as_dict(cfg: Any) -> dict[str, Any]:
+    return dataclasses.asdict(cfg)

@@ -1,0 +1,57 @@
+"""The stages, in pipeline order: one explicit table, no import-time side effects."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from topgrasp.stages import (cluster, crop, denoise, downsample, grasp, hull, load, quality,
+                             table, top_surface, write)
+
+
+@dataclass(frozen=True)
+class StageInfo:
+    """A stage: `run(scene, cfg, ctx) -> Scene`, its Config class and what it needs and gives.
+
+    requires / provides name results of the scene ("cloud", "table", "objects", ...); the
+    pipeline checks them before it reads a single point.
+    """
+
+    name: str
+    run: Callable
+    Config: type
+    requires: frozenset[str]
+    provides: frozenset[str]
+    summary: str
+
+
+def _info(name, module, requires, provides, summary) -> StageInfo:
+    return StageInfo(name, module.run, module.Config, frozenset(requires), frozenset(provides),
+                     summary)
+
+
+STAGES: dict[str, StageInfo] = {s.name: s for s in [
+    _info("load", load, (), ("cloud",), "read a PLY or PCD file (organized grid, NaN points, "
+                                        "colours and labels kept)"),
+    _info("crop", crop, ("cloud",), ("finite",), "keep points in the sensor's working range, "
+                                                  "drop non-finite points"),
+    _info("denoise", denoise, ("finite",), (), "statistical outlier removal (optional)"),
+    _info("downsample", downsample, ("finite",), (), "voxel grid keeping one real point per voxel"),
+    _info("table", table, ("finite",), ("table",), "RANSAC table plane, normal towards the sensor"),
+    _info("cluster", cluster, ("table",), ("objects",), "Euclidean clusters above the table"),
+    _info("top_surface", top_surface, ("objects",), ("top_surfaces",),
+          "per object: top plane, the band below it, projected into the plane"),
+    _info("hull", hull, ("top_surfaces",), ("outlines",), "2-D outline of each top surface"),
+    _info("grasp", grasp, ("outlines",), ("grasps",), "two contacts on each outline"),
+    _info("quality", quality, ("grasps",), ("metrics",), "the report's grasp-matrix metrics"),
+    _info("write", write, ("cloud",), (), "the grasps JSON and the Markdown quality report"),
+]}
+
+
+def provided(stages_run) -> frozenset[str]:
+    """What the stages that have run provide."""
+    return frozenset().union(*(STAGES[name].provides for name in stages_run))
+
+
+def providers(result: str) -> list[str]:
+    return [s.name for s in STAGES.values() if result in s.provides]

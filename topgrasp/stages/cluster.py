@@ -1,0 +1,44 @@
+"""cluster: Euclidean clusters of the points above the table, one per object."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from topgrasp.algorithms.clusters import euclidean_clusters
+from topgrasp.errors import ConfigError
+from topgrasp.model import ObjectCluster
+from topgrasp.options import option
+
+
+@dataclass(frozen=True)
+class Config:
+    tolerance: float = option(0.01, "largest gap inside one object, metres (the report: 0.02)",
+                              low=0.0, low_open=True)
+    min_points: int = option(100, "smallest cluster kept, points", low=1)
+    max_points: int = option(25000, "largest cluster kept, points", low=1)
+    min_height: float = option(0.01, "points at most this high above the table are the table's "
+                                     "(or below it) and never part of an object, metres", low=0.0)
+    max_height: float | None = option(
+        0.5, "clusters reaching higher above the table are not tabletop objects (people, walls), "
+             "metres; null: no limit", low=0.0, low_open=True)
+
+    def __post_init__(self):
+        if self.min_points > self.max_points:
+            raise ConfigError(f"'min_points' must not exceed 'max_points'; "
+                              f"got {self.min_points} > {self.max_points}")
+
+
+def run(scene, cfg: Config, ctx):
+    heights = scene.table.height(scene.cloud.points)
+    above = np.flatnonzero(heights > cfg.min_height)
+    groups = [above[g] for g in euclidean_clusters(scene.cloud.points[above], cfg.tolerance,
+                                                   cfg.min_points, cfg.max_points)]
+    if cfg.max_height is not None:
+        groups = [g for g in groups if heights[g].max() <= cfg.max_height]
+    objects = tuple(ObjectCluster(id=i, index=np.sort(g)) for i, g in enumerate(groups))
+    status = scene.status if objects else (
+        f"no_objects: no cluster of {cfg.min_points} to {cfg.max_points} points "
+        f"stands on the table")
+    return replace(scene, objects=objects, status=status)

@@ -1,0 +1,38 @@
+"""crop: keep the points in the working range of the sensor; drop non-finite points."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from topgrasp.errors import ConfigError
+from topgrasp.options import option
+
+
+@dataclass(frozen=True)
+class Config:
+    z_min: float = option(0.0, "smallest z kept, metres, input frame (the report: 0)")
+    z_max: float = option(1.5, "largest z kept, metres, input frame (the report: 1.0)")
+    max_distance: float | None = option(
+        None, "largest distance from the sensor kept, metres (null: no limit)",
+        low=0.0, low_open=True)
+
+    def __post_init__(self):
+        if self.z_min >= self.z_max:
+            raise ConfigError(f"'z_min' must be below 'z_max'; "
+                              f"got {self.z_min!r} >= {self.z_max!r}")
+
+
+def run(scene, cfg: Config, ctx):
+    p = scene.cloud.points
+    keep = np.isfinite(p).all(axis=1)
+    z = np.where(keep, p[:, 2], np.nan)
+    with np.errstate(invalid="ignore"):
+        keep &= (z >= cfg.z_min) & (z <= cfg.z_max)
+        if cfg.max_distance is not None:
+            keep &= np.einsum("ij,ij->i", p, p) <= cfg.max_distance ** 2
+    scene = replace(scene, cloud=scene.cloud.take(keep))
+    if not keep.any():
+        return replace(scene, status=f"no_points: no finite point with {cfg.z_min} <= z <= {cfg.z_max}")
+    return scene

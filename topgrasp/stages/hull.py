@@ -1,0 +1,35 @@
+"""hull: the 2-D outline of each top surface, holes kept (a bowl's rim is an annulus)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from topgrasp.algorithms.hull import BACKENDS, outline
+from topgrasp.options import option
+
+
+@dataclass(frozen=True)
+class Config:
+    backend: str = option("pcl", "'alphashape' (the library, as the report used it), 'pcl' "
+                                 "(PCL's ConcaveHull), 'concave' (shapely's concave_hull) or "
+                                 "'convex'", choices=BACKENDS)
+    alpha: float = option(0.006, "for 'pcl': the largest circumradius of a kept triangle, metres "
+                                 "(the report: 0.1); for 'alphashape': the library's alpha, 1/m, "
+                                 "where 0.01 is practically convex (the report: 0.01)",
+                          low=0.0, low_open=True)
+    ratio: float = option(0.2, "for 'concave': shapely's ratio (0 = most concave, 1 = convex)",
+                          low=0.0, high=1.0)
+
+
+def run(scene, cfg: Config, ctx):
+    objects = []
+    for obj in scene.objects:
+        if obj.top is None:
+            objects.append(obj)
+            continue
+        shape = outline(obj.top.points2d, cfg.backend, alpha=cfg.alpha, ratio=cfg.ratio)
+        if not shape:
+            objects.append(replace(obj, status=f"no_outline: {shape.reason}"))
+        else:
+            objects.append(replace(obj, top=replace(obj.top, outline=shape)))
+    return replace(scene, objects=tuple(objects))

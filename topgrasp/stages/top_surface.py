@@ -1,0 +1,57 @@
+"""top_surface: per object, the top plane, the band of points below it, flattened into it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from topgrasp.algorithms.planes import plane_frame, to_plane
+from topgrasp.algorithms.top_surface import find_top_plane
+from topgrasp.model import Plane, TopSurface
+from topgrasp.options import option
+
+
+@dataclass(frozen=True)
+class Config:
+    ransac_threshold: float = option(0.001, "inlier distance of the top plane, metres "
+                                            "(the report: 0.001)", low=0.0, low_open=True)
+    band: float = option(0.003, "points up to this far below the top plane belong to the top "
+                                "surface, metres (the report: 0.003)", low=0.0)
+    search_depth: float | None = option(
+        0.02, "only points this far below an object's highest point may carry its top plane, "
+              "metres; null: the whole object, as the report did", low=0.0, low_open=True)
+    max_tilt_deg: float = option(30.0, "largest angle between the top plane and the table, "
+                                       "degrees", low=0.0, high=90.0)
+    iterations: int = option(200, "RANSAC iterations", low=1)
+    min_points: int = option(20, "fewest points a top surface may have", low=3)
+
+
+def run(scene, cfg: Config, ctx):
+    table = scene.table
+    up = table.normal
+    objects = []
+    for obj in scene.objects:
+        points = scene.cloud.points[obj.index]
+        fit = find_top_plane(points, up, table.height(points), threshold=cfg.ransac_threshold,
+                             band=cfg.band, search_depth=cfg.search_depth,
+                             max_tilt_deg=cfg.max_tilt_deg, iterations=cfg.iterations,
+                             seed=ctx.seed + obj.id, min_points=cfg.min_points)
+        if not fit:
+            objects.append(replace(obj, status=f"no_top_surface: {fit.reason}"))
+            continue
+        rows = obj.index[fit.inliers]
+        objects.append(replace(obj, top=top_surface(scene.cloud.points[rows], rows, fit.normal,
+                                                    fit.offset, table)))
+    return replace(scene, objects=tuple(objects))
+
+
+def top_surface(band_points, rows, normal, offset, table) -> TopSurface:
+    """The TopSurface of (K, 3) band points on the plane (normal, offset)."""
+    centre = band_points.mean(axis=0)
+    origin = centre - (centre @ normal + offset) * normal
+    frame = plane_frame(normal, origin, x_hint=table.frame[:3, 0])
+    points2d = to_plane(band_points, frame)
+    return TopSurface(plane=Plane(normal, offset, frame, rows), points2d=points2d,
+                      centroid2d=points2d.mean(axis=0),
+                      height=float(table.height(origin[None])[0]))

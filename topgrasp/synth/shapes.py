@@ -1,0 +1,388 @@
+"""Triangle meshes of the objects, the table and the floor of synthetic table-top scenes.
+
+Frames:
+- OBJECT frame: z up, the object's base on the plane z = 0, origin at the object's reference
+  point (the axis of a round object, the centre of the bounding box otherwise), metres.
+- WORLD frame: z up, table top at z = 0, metres. A Shape stands on the table at world
+  (x, y) turned by `yaw` (radians, about z): p_world = Rz(yaw) p_object + (x, y, 0).
+
+Meshes are closed and outward-oriented where that makes sense (all objects and the table; the
+floor is a single quad). Pure numpy; shapely only for the footprint. The renderer lives in
+render.py.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+SEGMENTS = 128  # around a round object: the polygon's sagitta is r * 1.2e-3 (~40 um at 3 cm)
+
+# Plausible RGB colours per kind of thing (uint8 values).
+COLORS = {
+    "can": (200, 20, 30),
+    "cylinder": (70, 120, 190),
+    "box": (200, 150, 90),
+    "cube": (181, 137, 84),
+    "bowl": (235, 235, 225),
+    "mug": (60, 160, 110),
+    "banana": (230, 200, 50),
+    "lshape": (150, 90, 170),
+    "table": (150, 110, 75),
+    "floor": (90, 90, 95),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class Shape:
+    """A triangle mesh standing on the table, with what is known of its top surface.
+
+    vertices  : (V, 3) float64, object frame, metres
+    triangles : (T, 3) int64, counter-clockwise seen from outside
+    x, y, yaw : where it stands, world frame (metres, radians)
+    color     : (r, g, b) uint8 values
+    top_height: metres above the table of the top surface (the highest point for a shape
+                whose top is not flat, e.g. the banana)
+    top_outline: (exterior (P, 2), holes tuple of (Q, 2)), object frame x, y, or None when
+                 the top is not a flat face known analytically
+    top_circle : (outer radius, inner radius or 0.0) when the top outline is a disc or an
+                 annulus centred on the object frame's origin, else None
+    params    : the constructor's arguments (JSON-able)
+    footprint_local : (P, 2) object-frame outline of the vertical projection when the
+                constructor knows it (round shapes); else computed from the mesh
+    """
+
+    type: str
+    name: str
+    params: dict[str, Any]
+    vertices: np.ndarray
+    triangles: np.ndarray
+    color: tuple[int, int, int]
+    top_height: float
+    top_outline: tuple[np.ndarray, tuple[np.ndarray, ...]] | None = None
+    top_circle: tuple[float, float] | None = None
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+    footprint_local: np.ndarray | None = None
+
+    def at(self, x: float, y: float, yaw: float = 0.0) -> "Shape":
+        """The same shape standing at world (x, y) with `yaw` (radians)."""
+        return replace(self, x=float(x), y=float(y), yaw=float(yaw))
+
+    @property
+    def pose(self) -> np.ndarray:
+        """(4, 4) object -> world."""
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        return np.array([[c, -s, 0.0, self.x], [s, c, 0.0, self.y],
+                         [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+
+    def world_vertices(self) -> np.ndarray:
+        """(V, 3) float64 vertices in the world frame."""
+        m = self.pose
+        return self.vertices @ m[:3, :3].T + m[:3, 3]
+
+    def to_world_2d(self, xy: np.ndarray) -> np.ndarray:
+        """(P, 2) object-frame x, y -> (P, 2) world x, y."""
+        m = self.pose
+        return np.asarray(xy, float) @ m[:2, :2].T + m[:2, 3]
+
+    def footprint(self):
+        """shapely Polygon: the vertical projection of the shape onto the table, world frame."""
+        from shapely import Polygon
+
+        if self.footprint_local is not None:
+            return Polygon(self.to_world_2d(self.footprint_local))
+        return _projected_union(self.world_vertices(), self.triangles)
+
+
+def _projected_union(vertices: np.ndarray, triangles: np.ndarray):
+    """shapely Polygon: union of the x, y projections of the downward-facing triangles of a
+    closed mesh (every vertical line through the solid enters it through one of them)."""
+    from shapely import Polygon, unary_union
+
+    tri = vertices[triangles][:, :, :2]  # (T, 3, 2)
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    cross_z = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]  # < 0: faces down (CCW outside)
+    return unary_union([Polygon(t) for t in tri[cross_z < -1e-12]]).buffer(0)
+
+
+# ---------------------------------------------------------------- mesh building blocks
+
+
+def _signed_volume(vertices: np.ndarray, triangles: np.ndarray) -> float:
+    v = vertices[triangles]
+    return float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0)
+
+
+def _outward(vertices: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Flip a closed mesh's triangles if they face inwards (negative signed volume)."""
+    triangles = np.asarray(triangles, np.int64)
+    if _signed_volume(vertices, triangles) < 0:
+        triangles = triangles[:, ::-1].copy()
+    return np.asarray(vertices, float), triangles
+
+
+def lathe(profile: np.ndarray, segments: int = SEGMENTS) -> tuple[np.ndarray, np.ndarray]:
+    """A surface of revolution about the z axis.
+
+    profile : (P, 2) (r, z) points, metres; a point with r == 0 lies on the axis and closes
+              the surface there (start and end on the axis for a closed mesh)
+    returns vertices (V, 3) float64 and triangles (T, 3) int64, ring vertices exactly on
+    the circles r (the polygon is inscribed: no vertex lies outside the analytic radius).
+    """
+    profile = np.asarray(profile, float)
+    theta = 2.0 * np.pi * np.arange(segments) / segments
+    cos, sin = np.cos(theta), np.sin(theta)
+    ids = np.empty((len(profile), segments), np.int64)
+    verts: list[np.ndarray] = []
+    n = 0
+    for i, (r, z) in enumerate(profile):
+        if r == 0.0:  # one vertex on the axis instead of a ring of coincident ones
+            ids[i] = n
+            verts.append(np.array([[0.0, 0.0, z]]))
+            n += 1
+        else:
+            ids[i] = n + np.arange(segments)
+            verts.append(np.column_stack([r * cos, r * sin, np.full(segments, z)]))
+            n += segments
+    j = np.arange(segments)
+    j1 = (j + 1) % segments
+    tris = []
+    for i in range(len(profile) - 1):
+        a, b, c, d = ids[i, j], ids[i, j1], ids[i + 1, j1], ids[i + 1, j]
+        tris += [np.column_stack([a, b, c]), np.column_stack([a, c, d])]
+    t = np.concatenate(tris)
+    t = t[(t[:, 0] != t[:, 1]) & (t[:, 1] != t[:, 2]) & (t[:, 0] != t[:, 2])]
+    return _outward(np.concatenate(verts), t)
+
+
+def prism(outline: np.ndarray, height: float, z0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """A vertical extrusion of a simple polygon from z0 to z0 + height.
+
+    outline : (P, 2) counter-clockwise; the caps are fanned from vertex 0, so vertex 0 must
+              see every other vertex (any convex polygon; an L starting at its inner corner)
+    """
+    poly = np.asarray(outline, float)
+    p = len(poly)
+    verts = np.vstack([np.column_stack([poly, np.full(p, z0)]),
+                       np.column_stack([poly, np.full(p, z0 + height)])])
+    k = np.arange(1, p - 1)
+    top = np.column_stack([np.full(p - 2, p), p + k, p + k + 1])
+    bottom = np.column_stack([np.zeros(p - 2, np.int64), k + 1, k])
+    a = np.arange(p)
+    b = (a + 1) % p
+    sides = np.vstack([np.column_stack([a, b, b + p]), np.column_stack([a, b + p, a + p])])
+    return _outward(verts, np.vstack([top, bottom, sides]))
+
+
+def tube(path: np.ndarray, radii: np.ndarray, plane_normal, segments: int = 32
+         ) -> tuple[np.ndarray, np.ndarray]:
+    """A closed tube of circular cross-section swept along a PLANAR path, capped at both ends.
+
+    path  : (P, 3) centre line; radii : (P,) tube radius at each path point
+    plane_normal : (3,) unit normal of the path's plane (one axis of every cross-section)
+    """
+    path = np.asarray(path, float)
+    radii = np.asarray(radii, float)
+    tangent = np.gradient(path, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    u = np.broadcast_to(np.asarray(plane_normal, float), path.shape)
+    v = np.cross(tangent, u)
+    phi = 2.0 * np.pi * np.arange(segments) / segments
+    rings = (path[:, None, :] + radii[:, None, None]
+             * (np.cos(phi)[None, :, None] * u[:, None, :]
+                + np.sin(phi)[None, :, None] * v[:, None, :]))  # (P, S, 3)
+    p = len(path)
+    verts = np.vstack([rings.reshape(-1, 3), path[0], path[-1]])
+    ids = np.arange(p * segments).reshape(p, segments)
+    j = np.arange(segments)
+    j1 = (j + 1) % segments
+    tris = []
+    for i in range(p - 1):
+        a, b, c, d = ids[i, j], ids[i, j1], ids[i + 1, j1], ids[i + 1, j]
+        tris += [np.column_stack([a, b, c]), np.column_stack([a, c, d])]
+    first, last = p * segments, p * segments + 1
+    tris.append(np.column_stack([np.full(segments, first), ids[0, j1], ids[0, j]]))
+    tris.append(np.column_stack([np.full(segments, last), ids[-1, j], ids[-1, j1]]))
+    return _outward(verts, np.concatenate(tris))
+
+
+def _circle(radius: float, n: int = 64) -> np.ndarray:
+    """(n, 2) counter-clockwise polygon inscribed in the circle (vertices on it)."""
+    t = 2.0 * np.pi * np.arange(n) / n
+    return np.column_stack([radius * np.cos(t), radius * np.sin(t)])
+
+
+# ---------------------------------------------------------------- objects
+
+
+def cylinder(radius: float = 0.03, height: float = 0.1, *, name: str = "cylinder",
+             color=COLORS["cylinder"]) -> Shape:
+    """A closed upright cylinder; top = disc of `radius` at `height`."""
+    v, t = lathe([(0.0, 0.0), (radius, 0.0), (radius, height), (0.0, height)])
+    return Shape("cylinder", name, {"radius": radius, "height": height}, v, t, tuple(color),
+                 float(height), (_circle(radius), ()), (float(radius), 0.0),
+                 footprint_local=_circle(radius, SEGMENTS))
+
+
+def can(radius: float = 0.034, height: float = 0.123, lid_radius: float = 0.0265,
+        shoulder: float = 0.013, neck: float = 0.003, *, name: str = "can",
+        color=COLORS["can"]) -> Shape:
+    """A drinks can: body of `radius`, a conical shoulder `shoulder` tall narrowing to a
+    vertical neck `neck` tall, and a flat lid of `lid_radius` at `height` (the top surface).
+    Defaults: a 330 ml coke can (diameter 68 mm, height 123 mm, lid radius 26.5 mm)."""
+    body = height - neck - shoulder
+    v, t = lathe([(0.0, 0.0), (radius, 0.0), (radius, body), (lid_radius, body + shoulder),
+                  (lid_radius, height), (0.0, height)])
+    params = {"radius": radius, "height": height, "lid_radius": lid_radius,
+              "shoulder": shoulder, "neck": neck}
+    return Shape("can", name, params, v, t, tuple(color), float(height),
+                 (_circle(lid_radius), ()), (float(lid_radius), 0.0),
+                 footprint_local=_circle(radius, SEGMENTS))
+
+
+def box(sx: float = 0.1, sy: float = 0.1, sz: float = 0.1, *, name: str = "box",
+        color=COLORS["box"]) -> Shape:
+    """A closed box of sx x sy x sz, centred on the object origin; top = sx x sy rectangle."""
+    hx, hy = sx / 2.0, sy / 2.0
+    rect = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    v, t = prism(rect, sz)
+    return Shape("box", name, {"sx": sx, "sy": sy, "sz": sz}, v, t, tuple(color), float(sz),
+                 (rect, ()))
+
+
+def _bowl_outer(s: np.ndarray, radius: float, foot: float) -> np.ndarray:
+    """Outer radius of the bowl at relative height s in [0, 1]: a quarter ellipse from the
+    foot (horizontal tangent) to the rim (vertical tangent)."""
+    return foot + (radius - foot) * np.sqrt(np.clip(1.0 - (1.0 - s) ** 2, 0.0, None))
+
+
+def bowl(radius: float = 0.098, height: float = 0.035, wall: float = 0.004,
+         foot: float = 0.55, *, name: str = "bowl", color=COLORS["bowl"]) -> Shape:
+    """An open bowl: a shell `wall` thick whose outer wall curves from a flat foot
+    (`foot` x radius) up to a vertical rim. Its top is the flat rim annulus at `height`,
+    outer radius `radius`, inner radius radius - wall; the inside is lower (floor at z=wall)."""
+    rf = foot * radius
+    s_out = np.linspace(0.0, 1.0, 25)
+    s_in = np.linspace(1.0, wall / height, 25)
+    outer = np.column_stack([_bowl_outer(s_out, radius, rf), s_out * height])
+    inner = np.column_stack([_bowl_outer(s_in, radius, rf) - wall, s_in * height])
+    profile = np.vstack([[0.0, 0.0], outer, inner, [0.0, wall]])
+    v, t = lathe(profile)
+    params = {"radius": radius, "height": height, "wall": wall, "foot": foot}
+    return Shape("bowl", name, params, v, t, tuple(color), float(height),
+                 (_circle(radius), (_circle(radius - wall)[::-1],)),
+                 (float(radius), float(radius - wall)), footprint_local=_circle(radius, SEGMENTS))
+
+
+def mug(radius: float = 0.04, height: float = 0.095, wall: float = 0.004,
+        handle: float = 0.03, *, name: str = "mug", color=COLORS["mug"]) -> Shape:
+    """An open cylindrical cup (wall and bottom `wall` thick) with a C-shaped handle
+    reaching `handle` metres out from the wall along the object's +x (0: no handle).
+    The handle stays below the rim, so the top is the rim annulus at `height`."""
+    v, t = lathe([(0.0, 0.0), (radius, 0.0), (radius, height), (radius - wall, height),
+                  (radius - wall, wall), (0.0, wall)])
+    if handle > 0:
+        from shapely import Polygon
+
+        # Half an ellipse in the object's xz plane, both ends buried in the wall.
+        tube_r = 0.006
+        zc, hz = 0.5 * height, 0.3 * height
+        a = np.linspace(-np.pi / 2, np.pi / 2, 33)
+        x0 = radius - wall / 2.0
+        path = np.column_stack([x0 + (handle + wall / 2.0 - tube_r) * np.cos(a),
+                                np.zeros_like(a), zc + hz * np.sin(a)])
+        hv, ht = tube(path, np.full(len(a), tube_r), (0.0, 1.0, 0.0), segments=16)
+        footprint = _projected_union(hv, ht).union(Polygon(_circle(radius, SEGMENTS)))
+        footprint = np.asarray(footprint.exterior.coords)[:-1]
+        t = np.vstack([t, ht + len(v)])
+        v = np.vstack([v, hv])
+    else:
+        footprint = _circle(radius, SEGMENTS)
+    params = {"radius": radius, "height": height, "wall": wall, "handle": handle}
+    return Shape("mug", name, params, v, t, tuple(color), float(height),
+                 (_circle(radius), (_circle(radius - wall)[::-1],)),
+                 (float(radius), float(radius - wall)), footprint_local=footprint)
+
+
+def _banana_mesh(chord: float, bulge_y: float, bulge_z: float, radius: float,
+                 tip_radius: float, n: int = 49) -> tuple[np.ndarray, np.ndarray]:
+    """A tapered tube along a circular arc: chord along x, the tips bulging by
+    (bulge_y, bulge_z) relative to the middle (the arc's plane is tilted about the chord)."""
+    sag = float(np.hypot(bulge_y, bulge_z))
+    w = np.array([0.0, bulge_y, bulge_z]) / sag  # from the middle towards the tips' side
+    rc = (chord ** 2 / 4.0 + sag ** 2) / (2.0 * sag)  # arc radius
+    half = np.arcsin(chord / (2.0 * rc))
+    a = np.linspace(-half, half, n)
+    path = (np.outer(rc * np.sin(a), [1.0, 0.0, 0.0])
+            + np.outer(rc * (1.0 - np.cos(a)), w))
+    s = np.linspace(0.0, 1.0, n)
+    radii = tip_radius + (radius - tip_radius) * np.sin(np.pi * s) ** 0.6
+    plane_normal = np.cross([1.0, 0.0, 0.0], w)
+    v, t = tube(path, radii, plane_normal, segments=32)
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    # Stand it on the table, centred on its bounding box in x, y.
+    v = v - [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, lo[2]]
+    return v, t
+
+
+def banana(length: float = 0.175, width: float = 0.077, height: float = 0.058,
+           radius: float = 0.018, tip_radius: float = 0.005, *, name: str = "banana",
+           color=COLORS["banana"]) -> Shape:
+    """A curved tapered tube lying on the table whose bounding box is about
+    length (x) x width (y) x height (z), metres (defaults: the report's banana).
+
+    It rests on its middle; the tips curve towards +y and up (its arc's plane is tilted
+    about the chord). The top is not flat: top_height is the highest point, no outline.
+    """
+    chord, by, bz = length - 2 * tip_radius, width - radius - tip_radius, height - 2 * radius
+    for _ in range(8):  # fixed-point fit of the bounding box (it converges in a few steps)
+        v, t = _banana_mesh(chord, by, max(bz, 1e-4), radius, tip_radius)
+        ext = v.max(axis=0) - v.min(axis=0)
+        chord += length - ext[0]
+        by += width - ext[1]
+        bz += height - ext[2]
+    params = {"length": length, "width": width, "height": height, "radius": radius,
+              "tip_radius": tip_radius}
+    footprint = np.asarray(_projected_union(v, t).exterior.coords)[:-1]
+    return Shape("banana", name, params, v, t, tuple(color), float(v[:, 2].max()),
+                 footprint_local=footprint)
+
+
+def lshape(sx: float = 0.12, sy: float = 0.10, arm: float = 0.04, height: float = 0.05, *,
+           name: str = "lshape", color=COLORS["lshape"]) -> Shape:
+    """An L-shaped block: two arms `arm` wide along the -x and -y sides of an sx x sy
+    bounding box centred on the object origin (which lies outside the L when arm < half
+    the sides: its top outline is concave), `height` tall; top = the L at `height`."""
+    x0, y0, x1, y1 = -sx / 2, -sy / 2, sx / 2, sy / 2
+    # Counter-clockwise, starting at the inner (reflex) corner so the cap fan stays inside.
+    outline = np.array([[x0 + arm, y0 + arm], [x0 + arm, y1], [x0, y1], [x0, y0],
+                        [x1, y0], [x1, y0 + arm]])
+    v, t = prism(outline, height)
+    params = {"sx": sx, "sy": sy, "arm": arm, "height": height}
+    return Shape("lshape", name, params, v, t, tuple(color), float(height), (outline, ()))
+
+
+# ---------------------------------------------------------------- the room
+
+
+def table(sx: float = 1.0, sy: float = 0.8, thickness: float = 0.03, *,
+          color=COLORS["table"]) -> Shape:
+    """The table: a closed slab sx x sy centred on the world origin, top at z = 0."""
+    hx, hy = sx / 2.0, sy / 2.0
+    rect = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    v, t = prism(rect, thickness, z0=-thickness)
+    return Shape("table", "table", {"sx": sx, "sy": sy, "thickness": thickness}, v, t,
+                 tuple(color), 0.0, (rect, ()))
+
+
+def floor(depth: float = 0.515, size: float = 10.0, *, color=COLORS["floor"]) -> Shape:
+    """The floor: one square quad `size` wide, `depth` below the table top (z = -depth)."""
+    h = size / 2.0
+    v = np.array([[-h, -h, -depth], [h, -h, -depth], [h, h, -depth], [-h, h, -depth]])
+    t = np.array([[0, 1, 2], [0, 2, 3]], np.int64)
+    return Shape("floor", "floor", {"depth": depth, "size": size}, v, t, tuple(color),
+                 -float(depth))
