@@ -20,14 +20,14 @@ table:
   iterations: 1000
   min_fraction: 0.05
 cluster:
-  tolerance: 0.01
+  tolerance: 0.015
   min_points: 100
   max_points: 25000
   min_height: 0.01
   max_height: 0.5
 top_surface:
-  ransac_threshold: 0.001
-  band: 0.003
+  threshold: 0.002
+  band: 0.005
   search_depth: 0.02
   max_tilt_deg: 30.0
   iterations: 200
@@ -35,7 +35,7 @@ top_surface:
 hull:
   backend: pcl
   alpha: 0.006
-  ratio: 0.2
+  ratio: 0.3
 grasp:
   center: auto
   centroid: points

@@ -66,18 +66,23 @@ def test_clusters_match_known_blobs_largest_first():
     assert euclidean_clusters(pts, 0.05, 250, 400)[0].tolist() == list(range(300))
 
 
+def top(pts, up=np.array([0, 0, 1.0]), **kw):
+    args = dict(threshold=0.001, band=0.003, search_depth=None, max_tilt_deg=30,
+                iterations=200, seed=0, min_points=20)
+    return find_top_plane(pts, up, 0.0, **{**args, **kw})
+
+
 def test_top_plane_of_a_box_seen_obliquely_is_its_lid():
-    # A box whose side face holds more points than its top: the search depth keeps the lid.
+    # A box whose side face holds more points than its top: the tilt limit keeps the lid.
     rng = np.random.default_rng(4)
-    top = np.c_[rng.uniform(0, 0.1, (400, 2)), np.full(400, 0.1)]
+    lid = np.c_[rng.uniform(0, 0.1, (400, 2)), np.full(400, 0.1)]
     side = np.c_[rng.uniform(0, 0.1, 1500), np.zeros(1500), rng.uniform(0, 0.1, 1500)]
-    pts = np.r_[top, side] + rng.normal(0, 0.0003, (1900, 3))
-    up = np.array([0, 0, 1.0])
-    fit = find_top_plane(pts, up, pts[:, 2], threshold=0.001, band=0.003, search_depth=0.02,
-                         max_tilt_deg=30, iterations=200, seed=0, min_points=20)
-    assert np.degrees(np.arccos(fit.normal @ up)) < 2
-    band = pts[fit.inliers]
-    assert band[:, 2].min() > 0.1 - 0.004 and len(band) >= 400
+    pts = np.r_[lid, side] + rng.normal(0, 0.0003, (1900, 3))
+    for depth in (None, 0.02):
+        fit = top(pts, search_depth=depth)
+        assert np.degrees(np.arccos(fit.normal[2])) < 2
+        band = pts[fit.inliers]
+        assert band[:, 2].min() > 0.1 - 0.004 and len(band) >= 400
 
 
 @pytest.mark.parametrize("flip", [False, True])
@@ -85,19 +90,24 @@ def test_band_does_not_depend_on_normal_sign(flip):
     rng = np.random.default_rng(5)
     levels = rng.choice([0.05, 0.048, 0.04], 600, p=[0.6, 0.2, 0.2])
     pts = np.c_[rng.uniform(0, 0.1, (600, 2)), levels]
-    up = np.array([0, 0, 1.0])
     mirror = np.diag([1.0, 1, -1]) if flip else np.eye(3)
-    fit = find_top_plane(pts @ mirror, mirror @ up, pts[:, 2], threshold=0.001, band=0.003,
-                         search_depth=None, max_tilt_deg=30, iterations=100, seed=0,
-                         min_points=20)
+    fit = top(pts @ mirror, mirror @ np.array([0, 0, 1.0]), iterations=100)
     assert np.unique(pts[fit.inliers, 2]).tolist() == [0.048, 0.05]
 
 
 def test_tilted_top_is_refused():
     rng = np.random.default_rng(6)
     xy = rng.uniform(0, 0.1, (500, 2))
-    pts = np.c_[xy, 0.1 + xy[:, 0]]  # a 45 degree slope
-    fit = find_top_plane(pts, np.array([0, 0, 1.0]), pts[:, 2], threshold=0.001, band=0.003,
-                         search_depth=None, max_tilt_deg=30, iterations=100, seed=0,
-                         min_points=20)
-    assert not fit and "tilted 45 deg" in fit.reason
+    fit = top(np.c_[xy, 0.1 + xy[:, 0]])  # a 45 degree slope
+    assert not fit and "within 30 deg of the axis" in fit.reason
+
+
+def test_slightly_tilted_rim_is_one_plane():
+    # A mug rim seen by a RealSense: a ring whose far side reads 6 mm higher than its near side.
+    rng = np.random.default_rng(7)
+    angle = rng.uniform(0, 2 * np.pi, 400)
+    x, y = 0.04 * np.cos(angle), 0.04 * np.sin(angle)
+    rim = np.c_[x, y, 0.1 + 0.075 * y + rng.normal(0, 0.0004, 400)]
+    wall = np.c_[np.full(900, 0.04), rng.uniform(-0.03, 0.03, 900), rng.uniform(0, 0.1, 900)]
+    fit = top(np.r_[rim, wall], search_depth=0.02, threshold=0.002)
+    assert set(range(400)) <= set(fit.inliers.tolist())

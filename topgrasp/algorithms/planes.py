@@ -1,9 +1,12 @@
 """Plane fitting and plane frames.
 
-RANSAC is Open3D's (`segment_plane`, deterministic under its global seed, which we set
-from the caller's seed on every call); the winning model is then refined by least squares
-on its inliers, as PCL's `setOptimizeCoefficients(true)` does, so the plane does not
-depend on which three points RANSAC happened to draw.
+RANSAC is our own, in numpy: Open3D's `segment_plane` runs its iterations on several
+threads and, despite its global seed, returns different planes from run to run, while
+topgrasp promises the same output for the same input and seed. All hypotheses are drawn
+and scored at once (scored first on a fixed random subset, the best few then on every
+point), which is as fast as Open3D's here. The winning model is refined by least squares
+on its inliers, as PCL's `setOptimizeCoefficients(true)` does, so the plane does not depend
+on which three points happened to be drawn.
 """
 
 from __future__ import annotations
@@ -25,31 +28,55 @@ class PlaneFit:
 
 
 def fit_plane(points: np.ndarray, threshold: float, iterations: int, seed: int,
-              towards: np.ndarray | None = None) -> PlaneFit | Failed:
+              towards: np.ndarray | None = None, axis: np.ndarray | None = None,
+              max_angle_deg: float = 90.0) -> PlaneFit | Failed:
     """The plane holding most of `points` (N, 3), within `threshold` metres.
 
     towards : (3,) a point the normal must face (the sensor), so the sign never depends on RANSAC.
+    axis, max_angle_deg : only planes whose normal lies within this angle of the (3,) unit
+        axis are considered (PCL's SACMODEL_PERPENDICULAR_PLANE), e.g. tops level with a table.
     """
     if len(points) < 3:
         return Failed(f"only {len(points)} points, a plane needs 3")
-    import open3d as o3d
-
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    o3d.utility.random.seed(int(seed))
-    try:
-        model, _ = cloud.segment_plane(threshold, 3, int(iterations))
-    except RuntimeError as e:  # Open3D raises when every sample was degenerate
-        return Failed(f"RANSAC found no plane ({e})")
-    normal, offset = _unit(np.asarray(model[:3]), model[3])
-    if normal is None:
-        return Failed("RANSAC found no plane")
+    min_cos = None if axis is None else np.cos(np.radians(max_angle_deg))
+    model = _ransac(points, threshold, iterations, np.random.default_rng(seed), axis, min_cos)
+    if model is None:
+        return Failed("no three points span a plane" + ("" if axis is None else
+                      f" within {max_angle_deg:g} deg of the axis"))
+    normal, offset = model
     inliers = np.flatnonzero(np.abs(points @ normal + offset) <= threshold)
     if len(inliers) >= 3:
-        normal, offset = _least_squares(points[inliers], normal)
+        refined = _least_squares(points[inliers], normal)
+        if axis is None or abs(refined[0] @ axis) >= min_cos:
+            normal, offset = refined
         inliers = np.flatnonzero(np.abs(points @ normal + offset) <= threshold)
     if towards is not None and normal @ towards + offset < 0:
         normal, offset = -normal, -offset
     return PlaneFit(normal, float(offset), inliers)
+
+
+SCORE_SAMPLE = 4096  # points every hypothesis is scored on first
+FINALISTS = 8  # hypotheses then scored on every point
+
+
+def _ransac(points, threshold, iterations, rng, axis, min_cos) -> tuple[np.ndarray, float] | None:
+    a, b, c = (points[rng.integers(0, len(points), iterations)] for _ in range(3))
+    normals = np.cross(b - a, c - a)
+    length = np.linalg.norm(normals, axis=1)
+    good = length > 1e-12
+    if axis is not None:
+        good &= np.abs(normals @ axis) >= min_cos * np.where(good, length, 1.0)
+    if not good.any():
+        return None
+    normals = normals[good] / length[good, None]
+    offsets = -np.einsum("ij,ij->i", normals, a[good])
+    sample = points if len(points) <= SCORE_SAMPLE else points[
+        rng.choice(len(points), SCORE_SAMPLE, replace=False)]
+    scores = (np.abs(sample @ normals.T + offsets) <= threshold).sum(axis=0)
+    finalists = np.argsort(-scores, kind="stable")[:FINALISTS]
+    full = [(np.abs(points @ normals[k] + offsets[k]) <= threshold).sum() for k in finalists]
+    best = finalists[int(np.argmax(full))]
+    return normals[best], float(offsets[best])
 
 
 def _unit(n: np.ndarray, d: float) -> tuple[np.ndarray | None, float]:

@@ -8,22 +8,24 @@ from topgrasp.algorithms.planes import PlaneFit, fit_plane
 from topgrasp.model import Failed
 
 
-def find_top_plane(points: np.ndarray, up: np.ndarray, heights: np.ndarray, *,
+def find_top_plane(points: np.ndarray, up: np.ndarray, table_offset: float, *,
                    threshold: float, band: float, search_depth: float | None,
                    max_tilt_deg: float, iterations: int, seed: int,
                    min_points: int) -> PlaneFit | Failed:
     """The top plane of one object and the rows of its top band.
 
-    points  : (M, 3) the object's points
-    up      : (3,) unit table normal (towards the sensor)
-    heights : (M,) the points' heights above the table
+    points : (M, 3) the object's points
+    up, table_offset : the table plane (up . p + table_offset = height above the table)
+    The plane is the report's RANSAC fit (`threshold`), among planes tilted at most
+    `max_tilt_deg` from the table (PCL's perpendicular-plane model), so a side face never wins.
     search_depth : only points this far below the object's highest point may carry the top
         plane (None: all of them, as the report did), so a large side face seen obliquely
-        cannot win over a small lid.
+        cannot crowd out a small lid.
     Returns the plane with its normal oriented like `up` and `inliers` = the band: points
     no more than `band` below the plane (the report's 3 mm band, independent of the sign
     RANSAC returns).
     """
+    heights = points @ up + table_offset
     rows = np.arange(len(points))
     if search_depth is not None:
         # A high percentile, not the maximum, so one flying pixel does not set the top.
@@ -31,14 +33,13 @@ def find_top_plane(points: np.ndarray, up: np.ndarray, heights: np.ndarray, *,
         rows = rows[heights >= top - search_depth]
     if len(rows) < min_points:
         return Failed(f"only {len(rows)} points near the top, need {min_points}")
-    fit = fit_plane(points[rows], threshold, iterations, seed)
+    fit = fit_plane(points[rows], threshold, iterations, seed, axis=up,
+                    max_angle_deg=max_tilt_deg)
     if not fit:
         return fit
-    normal, offset = (fit.normal, fit.offset) if fit.normal @ up >= 0 else (-fit.normal, -fit.offset)
-    tilt = np.degrees(np.arccos(np.clip(normal @ up, -1.0, 1.0)))
-    if tilt > max_tilt_deg:
-        return Failed(f"top plane tilted {tilt:.0f} deg from the table normal (max {max_tilt_deg:g})")
+    normal, offset = (fit.normal, fit.offset) if fit.normal @ up >= 0 else (-fit.normal,
+                                                                           -fit.offset)
     inband = np.flatnonzero(points @ normal + offset >= -band)
     if len(inband) < min_points:
         return Failed(f"only {len(inband)} points in the top band, need {min_points}")
-    return PlaneFit(normal, offset, inband)
+    return PlaneFit(normal, float(offset), inband)

@@ -14,7 +14,7 @@ from topgrasp.options import option
 
 @dataclass(frozen=True)
 class Config:
-    tolerance: float = option(0.01, "largest gap inside one object, metres (the report: 0.02)",
+    tolerance: float = option(0.015, "largest gap inside one object, metres (the report: 0.02)",
                               low=0.0, low_open=True)
     min_points: int = option(100, "smallest cluster kept, points", low=1)
     max_points: int = option(25000, "largest cluster kept, points", low=1)

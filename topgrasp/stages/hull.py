@@ -17,7 +17,7 @@ class Config:
                                  "(the report: 0.1); for 'alphashape': the library's alpha, 1/m, "
                                  "where 0.01 is practically convex (the report: 0.01)",
                           low=0.0, low_open=True)
-    ratio: float = option(0.2, "for 'concave': shapely's ratio (0 = most concave, 1 = convex)",
+    ratio: float = option(0.3, "for 'concave': shapely's ratio (0 = most concave, 1 = convex)",
                           low=0.0, high=1.0)
 
 

@@ -14,9 +14,9 @@ from topgrasp.options import option
 
 @dataclass(frozen=True)
 class Config:
-    ransac_threshold: float = option(0.001, "inlier distance of the top plane, metres "
-                                            "(the report: 0.001)", low=0.0, low_open=True)
-    band: float = option(0.003, "points up to this far below the top plane belong to the top "
+    threshold: float = option(0.002, "RANSAC inlier distance of the top plane, metres "
+                                     "(the report: 0.001)", low=0.0, low_open=True)
+    band: float = option(0.005, "points up to this far below the top plane belong to the top "
                                 "surface, metres (the report: 0.003)", low=0.0)
     search_depth: float | None = option(
         0.02, "only points this far below an object's highest point may carry its top plane, "
@@ -33,7 +33,7 @@ def run(scene, cfg: Config, ctx):
     objects = []
     for obj in scene.objects:
         points = scene.cloud.points[obj.index]
-        fit = find_top_plane(points, up, table.height(points), threshold=cfg.ransac_threshold,
+        fit = find_top_plane(points, up, table.offset, threshold=cfg.threshold,
                              band=cfg.band, search_depth=cfg.search_depth,
                              max_tilt_deg=cfg.max_tilt_deg, iterations=cfg.iterations,
                              seed=ctx.seed + obj.id, min_points=cfg.min_points)
