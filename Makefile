@@ -13,6 +13,7 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 demo: $(STAMP)
+	@mkdir -p out/demo
 	$(VENV)/bin/topgrasp detect data/samples/seed_world_banana.ply -o out/demo/seed_world_banana.grasps.json
 
 test: $(STAMP)
