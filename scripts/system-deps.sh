@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Open3D's wheel links libusb-1.0 (for RealSense support) but does not ship it.
 set -euo pipefail
-if ldconfig -p 2>/dev/null | grep -q 'libusb-1\.0\.so\.0'; then
+export PATH="$PATH:/sbin:/usr/sbin"
+# (read the whole cache first: `grep -q` closing the pipe early would fail under pipefail)
+libs=$(ldconfig -p 2>/dev/null || true)
+if grep -q 'libusb-1\.0\.so\.0' <<<"$libs"; then
   exit 0
 fi
 if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null; then
