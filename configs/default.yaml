@@ -19,6 +19,7 @@ table:
   distance_threshold: 0.01
   iterations: 1000
   min_fraction: 0.05
+  planes: 2
 cluster:
   tolerance: 0.015
   min_points: 100

@@ -83,7 +83,7 @@ def test_bad_set_syntax(item):
 def test_describe_lists_every_option_with_meaning():
     rows = describe("table")
     names = [r[0] for r in rows]
-    assert names == ["distance_threshold", "iterations", "min_fraction"]
+    assert names == ["distance_threshold", "iterations", "min_fraction", "planes"]
     assert all(r[3] for r in rows)
     with pytest.raises(ConfigError, match="unknown stage 'nope'"):
         describe("nope")

@@ -116,3 +116,17 @@ def to_plane(points: np.ndarray, frame: np.ndarray) -> np.ndarray:
 def from_plane(points2d: np.ndarray, frame: np.ndarray) -> np.ndarray:
     """(N, 2) plane coordinates -> (N, 3) input-frame points on the plane."""
     return frame[:3, 3] + points2d @ frame[:3, :2].T
+
+
+def local_offsets(points2d: np.ndarray, offsets: np.ndarray, queries2d: np.ndarray,
+                  k: int = 8) -> np.ndarray:
+    """How far above the plane the surface lies at each query: (Q,) metres.
+
+    points2d : (K, 2) surface points in the plane's coordinates; offsets : (K,) their signed
+    distances to the plane; queries2d : (Q, 2). The median over the k nearest points, so a
+    contact on a curved top (a banana) sits on the surface, not on the plane above it.
+    """
+    from scipy.spatial import cKDTree
+
+    _, nearest = cKDTree(points2d).query(queries2d, k=min(k, len(points2d)))
+    return np.median(offsets[np.atleast_2d(nearest.T).T], axis=1)

@@ -1,10 +1,10 @@
 """grasp: grasp points on each outline, the report's method in both its variants.
 
-The nearest outline vertex to the centre is contact 0; contact 1 is its mirror through the
+Contact 0 is the outline point nearest to the centre; contact 1 is its mirror through the
 centre, found by nearest-vertex look-up ('nearest_vertex', the report's PCL variant) or by
-intersecting the reflected line with the outline ('ray', its shapely variant). Where the
-report's code crashed (no opposite crossing, a centre outside the outline), the object gets
-a status instead.
+intersecting the reflected line with the outline ('ray', its shapely variant); see
+algorithms/seed_grasp.py. Where the report's code crashed (no opposite crossing, a centre
+outside the outline), the object gets a status instead.
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from topgrasp.algorithms.planes import from_plane
-from topgrasp.algorithms.seed_grasp import grasp_center, seed_grasp
+from topgrasp.algorithms.planes import from_plane, local_offsets
+from topgrasp.algorithms.seed_grasp import CENTER_MODES, OPPOSITE_MODES, grasp_center, seed_grasp
 from topgrasp.model import Failed, Grasp
 from topgrasp.options import option
 
@@ -24,12 +24,12 @@ class Config:
     center: str = option("auto", "'centroid': the report's centre, an object whose centroid lies "
                                  "outside its outline gets no grasp; 'auto': the centroid, or the "
                                  "outline's most interior point when the centroid is outside",
-                         choices=("centroid", "auto"))
+                         choices=CENTER_MODES)
     centroid: str = option("points", "the centroid of the top surface's 'points' (the report's "
                                      "PCL variant) or of its outline 'polygon' (alphashape variant)",
                            choices=("points", "polygon"))
     opposite: str = option("ray", "how contact 1 is found: 'nearest_vertex' (PCL variant) or "
-                                  "'ray' (shapely variant)", choices=("nearest_vertex", "ray"))
+                                  "'ray' (shapely variant)", choices=OPPOSITE_MODES)
 
 
 def run(scene, cfg: Config, ctx):
@@ -50,14 +50,22 @@ def run(scene, cfg: Config, ctx):
         if not contacts:
             objects.append(replace(obj, status=f"no_grasp: {contacts.reason}"))
             continue
-        grasp = lift_grasp("seed", contacts.contacts, contacts.normals, top.plane.frame, up)
+        grasp = lift_grasp("seed", contacts.contacts, contacts.normals, top,
+                           scene.cloud.points[top.plane.inliers], up)
         objects.append(replace(obj, grasps=(grasp,)))
     return replace(scene, objects=tuple(objects))
 
 
-def lift_grasp(method: str, contacts2d, normals2d, frame, up) -> Grasp:
-    """A Grasp in the input frame from 2-D contacts and normals in a top-surface frame."""
-    contacts = from_plane(contacts2d, frame)
+def lift_grasp(method: str, contacts2d, normals2d, top, band_points, up) -> Grasp:
+    """A Grasp in the input frame from 2-D contacts and normals in a top surface's frame.
+
+    band_points : (K, 3) the top surface's points, whose local height puts each contact on
+    the object rather than on the fitted plane above a curved top.
+    """
+    frame = top.plane.frame
+    normal = frame[:3, 2]
+    lift = local_offsets(top.points2d, (band_points - frame[:3, 3]) @ normal, contacts2d)
+    contacts = from_plane(contacts2d, frame) + lift[:, None] * normal
     normals = normals2d @ frame[:3, :2].T
     approach = -up
     closing = contacts[1] - contacts[0]
