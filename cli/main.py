@@ -80,6 +80,7 @@ def detect(
     try:
         cfg = _config(config, set_)
         targets = output_paths(scenes, output)
+        check_outputs(targets, scenes, cfg["write"].report)
     except Exception as e:  # noqa: BLE001 - every error becomes one line and an exit code
         raise typer.Exit(report.fail(e))
     from topgrasp.io.results import scene_document
@@ -120,6 +121,32 @@ def output_paths(scenes: List[Path], output: Optional[Path]) -> List[Path]:
     return targets
 
 
+def check_outputs(targets: List[Path], inputs: List[Path], report: bool) -> None:
+    """A usage error, before anything runs, for an output that could not be written (its
+    directory is missing, it is a directory) or would replace an input or its own JSON."""
+    from topgrasp.errors import ConfigError
+    from topgrasp.stages.write import report_path
+
+    sources = {Path(p).resolve() for p in inputs}
+    for target in targets:
+        paths = [target]
+        if report:
+            if report_path(target) == target:
+                raise ConfigError(f"--output {target}: the Markdown report goes to <output>.md "
+                                  f"and would replace it; give the grasps file another name "
+                                  f"(e.g. .json)")
+            paths.append(report_path(target))
+        for path in paths:
+            if not path.parent.is_dir():
+                what = "is not a directory" if path.parent.exists() else "does not exist"
+                raise ConfigError(f"--output {path}: directory '{path.parent}' {what}")
+            if path.is_dir():
+                raise ConfigError(f"--output {path}: is a directory")
+            if path.resolve() in sources:
+                raise ConfigError(f"--output {path}: is an input file; writing there would "
+                                  f"destroy it")
+
+
 def print_scene(doc, target: Optional[Path]) -> None:
     from rich.console import Console
     from rich.table import Table
@@ -154,7 +181,11 @@ def stage(
     set_: Optional[List[str]] = SetOpt,
     debug: bool = DebugOpt,
 ):
-    """Run one stage alone; run them all in turn to get what `detect` gives."""
+    """Run one stage alone; run them all in turn to get what `detect` gives.
+
+    A scene that has already failed (its status says why) passes through unchanged, as in
+    `detect`. Exit codes as for `detect`: `write` exits 3 when no object got a grasp.
+    """
     report = Report(debug)
     try:
         from topgrasp.errors import ConfigError
@@ -163,6 +194,7 @@ def stage(
         if name not in STAGES:
             raise ConfigError(f"unknown stage {name!r}; valid: " + ", ".join(STAGES))
         cfg = _config(config, set_)
+        check_outputs([output], [input], name == "write" and cfg["write"].report)
         from topgrasp.io.scene_file import is_scene_file, load_scene, raw_scene, save_scene
         from topgrasp.pipeline import Context, run_stages
 
@@ -170,13 +202,15 @@ def stage(
             scene, names = load_scene(input), [name]
         else:  # a raw scan: it is loaded first
             scene, names = raw_scene(input), (["load"] if name == "load" else ["load", name])
-        ctx = Context(cfg, output if name == "write" else None)
-        scene = run_stages(scene, names, ctx)
+        skipped = scene.status != "ok" and name != "write"
+        scene = run_stages(scene, names, Context(cfg, output if name == "write" else None))
         if name != "write":
             save_scene(output, scene, cfg.as_dict())
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
-    typer.echo(f"{name}: {scene.status}; wrote {output}")
+    typer.echo(f"{name}: {'skipped, ' if skipped else ''}{scene.status}; wrote {output}")
+    got_grasp = any(obj.grasps for obj in scene.objects or ())
+    raise typer.Exit(EXIT_NO_GRASP if name == "write" and not got_grasp else EXIT_OK)
 
 
 @stages_app.command("list")

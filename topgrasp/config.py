@@ -93,7 +93,7 @@ def parse_override(item: str) -> tuple[str, str, Any]:
 
     key, sep, text = item.partition("=")
     stage, dot, option = key.strip().partition(".")
-    if not sep or (stage != "seed" and not (dot and option)):
+    if not sep or (stage == "seed" and dot) or (stage != "seed" and not (dot and option)):
         raise ConfigError(f"--set {item!r}: expected stage.option=value (or seed=N)")
     try:
         value = yaml.safe_load(text) if text.strip() else None

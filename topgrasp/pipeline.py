@@ -29,9 +29,21 @@ class Context:
 
 
 def check_order(names, already=()) -> None:
-    """StageError unless each stage's requirements come from `already` or an earlier stage."""
+    """StageError unless the stages run in pipeline order after `already`, each one's needs met.
+
+    Re-running a stage, or running one out of order, would leave later results stale (point
+    rows, outlines or metrics that no longer match), so it is refused.
+    """
+    order = list(STAGES)
     have = set(provided(already))
+    done = list(already)
     for name in names:
+        later = [s for s in done if order.index(s) >= order.index(name)]
+        if later:
+            last = max(later, key=order.index)
+            after = "" if last == name else f", which comes after '{name}'"
+            raise StageError(name, f"the scene has been through '{last}' already{after}; "
+                                   f"stages run in pipeline order")
         missing = sorted(STAGES[name].requires - have)
         if missing:
             need = missing[0]
@@ -39,6 +51,7 @@ def check_order(names, already=()) -> None:
                                    f"{' or '.join(repr(p) for p in providers(need))} provides; "
                                    f"run that first")
         have |= STAGES[name].provides
+        done.append(name)
 
 
 def run_stage(scene: Scene, name: str, ctx: Context) -> Scene:
@@ -52,7 +65,9 @@ def run_stage(scene: Scene, name: str, ctx: Context) -> Scene:
 
 
 def run_stages(scene: Scene, names, ctx: Context) -> Scene:
-    check_order(names, scene.stages_run)
+    """`scene` after each stage of `names` in turn (checked first, unless it already failed)."""
+    if scene.status == "ok":
+        check_order(names, scene.stages_run)
     for name in names:
         scene = run_stage(scene, name, ctx)
     return scene

@@ -57,6 +57,7 @@ def fit_plane(points: np.ndarray, threshold: float, iterations: int, seed: int,
 
 SCORE_SAMPLE = 4096  # points every hypothesis is scored on first
 FINALISTS = 8  # hypotheses then scored on every point
+SCORE_CHUNK = 128  # hypotheses scored at once: keeps the distance matrix in cache
 
 
 def _ransac(points, threshold, iterations, rng, axis, min_cos) -> tuple[np.ndarray, float] | None:
@@ -72,11 +73,21 @@ def _ransac(points, threshold, iterations, rng, axis, min_cos) -> tuple[np.ndarr
     offsets = -np.einsum("ij,ij->i", normals, a[good])
     sample = points if len(points) <= SCORE_SAMPLE else points[
         rng.choice(len(points), SCORE_SAMPLE, replace=False)]
-    scores = (np.abs(sample @ normals.T + offsets) <= threshold).sum(axis=0)
+    scores = np.concatenate([_count_within(sample, normals[k:k + SCORE_CHUNK],
+                                           offsets[k:k + SCORE_CHUNK], threshold)
+                             for k in range(0, len(normals), SCORE_CHUNK)])
     finalists = np.argsort(-scores, kind="stable")[:FINALISTS]
     full = [(np.abs(points @ normals[k] + offsets[k]) <= threshold).sum() for k in finalists]
     best = finalists[int(np.argmax(full))]
     return normals[best], float(offsets[best])
+
+
+def _count_within(points, normals, offsets, threshold) -> np.ndarray:
+    """Points within `threshold` of each plane; in place, as the (P, H) distances are large."""
+    d = points @ normals.T
+    d += offsets
+    np.abs(d, out=d)
+    return np.count_nonzero(d <= threshold, axis=0)
 
 
 def _unit(n: np.ndarray, d: float) -> tuple[np.ndarray | None, float]:
@@ -89,9 +100,10 @@ def _unit(n: np.ndarray, d: float) -> tuple[np.ndarray | None, float]:
 def _least_squares(points: np.ndarray, like: np.ndarray) -> tuple[np.ndarray, float]:
     """Total least squares plane through (K, 3) points, normal signed like `like`."""
     centre = points.mean(axis=0)
-    # The smallest right-singular vector of the centred points is the normal.
-    _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
-    normal = vt[2] if vt[2] @ like >= 0 else -vt[2]
+    # The normal is the eigenvector of the smallest eigenvalue of the scatter matrix.
+    offsets = points - centre
+    _, vectors = np.linalg.eigh(offsets.T @ offsets)
+    normal = vectors[:, 0] if vectors[:, 0] @ like >= 0 else -vectors[:, 0]
     return normal, float(-normal @ centre)
 
 
@@ -123,10 +135,11 @@ def local_offsets(points2d: np.ndarray, offsets: np.ndarray, queries2d: np.ndarr
     """How far above the plane the surface lies at each query: (Q,) metres.
 
     points2d : (K, 2) surface points in the plane's coordinates; offsets : (K,) their signed
-    distances to the plane; queries2d : (Q, 2). The median over the k nearest points, so a
-    contact on a curved top (a banana) sits on the surface, not on the plane above it.
+    distances to the plane; queries2d : (Q, 2), a few contacts. The median over the k nearest
+    points, so a contact on a curved top (a banana) sits on the surface, not on the plane.
     """
-    from scipy.spatial import cKDTree
-
-    _, nearest = cKDTree(points2d).query(queries2d, k=min(k, len(points2d)))
-    return np.median(offsets[np.atleast_2d(nearest.T).T], axis=1)
+    k = min(k, len(points2d))
+    # brute force: two queries against a few thousand points beat building a k-d tree
+    d2 = ((points2d[None, :, :] - np.asarray(queries2d)[:, None, :]) ** 2).sum(axis=2)
+    nearest = np.argpartition(d2, k - 1, axis=1)[:, :k]
+    return np.median(offsets[nearest], axis=1)

@@ -33,7 +33,6 @@ from typing import BinaryIO
 
 import numpy as np
 import plyfile
-from pypcd4 import Encoding, MetaData, PointCloud
 
 from topgrasp.errors import InputError
 from topgrasp.io.atomic import atomic_output
@@ -98,12 +97,13 @@ class _Bad(Exception):
 # ----------------------------------------------------------------------------- reading
 
 
-def read_cloud(path: str | Path) -> CloudFile:
+def read_cloud(path: str | Path, allow_empty: bool = False) -> CloudFile:
     """Read a .ply or .pcd file (extension case-insensitive).
 
     Returns a CloudFile whose cloud has points (N, 3) float64 in file order, NaN rows
     kept, index (N,) int64, colors (N, 3) uint8 or None, labels (N,) int64 or None.
-    Raises InputError (one line, starting with the path) for any unusable file.
+    Raises InputError (one line, starting with the path) for any unusable file, including
+    one without points unless `allow_empty` (a stage file of a scene whose crop kept none).
     """
     name = str(path)
     p = Path(path)
@@ -127,7 +127,7 @@ def read_cloud(path: str | Path) -> CloudFile:
                 sha = hashlib.file_digest(f, "sha256").hexdigest()
             with _quiet():
                 fields = _read_pcd(p) if ext == ".pcd" else _read_ply(p)
-                return _assemble(name, sha, fields)
+                return _assemble(name, sha, fields, allow_empty)
         except OSError as e:
             raise _Bad(f"cannot read: {e.strerror}") from None
     except _Bad as e:
@@ -143,13 +143,13 @@ def _quiet() -> Iterator[None]:
         yield
 
 
-def _assemble(name: str, sha: str, f: _Fields) -> CloudFile:
+def _assemble(name: str, sha: str, f: _Fields, allow_empty: bool) -> CloudFile:
     """Build the CloudFile from the fields a format reader found, checking them."""
     missing = [c for c in _XYZ if c not in f.arrays]
     if missing:
         raise _Bad(f"missing field(s) {' '.join(missing)} (fields: {' '.join(f.names) or 'none'})")
     n = len(f.arrays["x"])
-    if n == 0:
+    if n == 0 and not allow_empty:
         raise _Bad("no points (the header declares 0)")
 
     points = np.empty((n, 3), dtype=np.float64)
@@ -178,14 +178,14 @@ def _assemble(name: str, sha: str, f: _Fields) -> CloudFile:
         used.add("label")
 
     width, height = f.grid if f.grid is not None else (n, 1)
-    if width * height != n:
+    if width * height != n and n > 0:
         if f.exact:
             raise _Bad(f"WIDTH*HEIGHT = {width}*{height} = {width * height} but POINTS = {n}")
         if "index" not in f.arrays or n > width * height or index.max() >= width * height:
             raise _Bad(f"obj_info grid {width}x{height} = {width * height} points does not fit "
                        f"the {n} vertices (needs as many vertices, or an index column within it)")
 
-    if not _any_finite_row(points):
+    if n > 0 and not _any_finite_row(points):
         raise _Bad(f"no finite points (all {n} have NaN or infinite coordinates)")
 
     columns = {k: np.array(v, dtype=v.dtype.newbyteorder("="))
@@ -334,6 +334,9 @@ def _ply_grid(obj_info: Sequence[str]) -> tuple[int, int] | None:
 
 def _read_pcd(path: Path) -> _Fields:
     """Parse a PCD file: header checked here, binary data decoded by pypcd4."""
+    # imported here: pypcd4 brings pydantic (~60 ms), which PLY-only commands never need
+    from pypcd4 import Encoding, MetaData, PointCloud
+
     with open(path, "rb") as f:
         lines = _pcd_header_lines(f)
         try:
@@ -595,6 +598,8 @@ def write_pcd(path: str | Path, cloud: Cloud, encoding: str = "binary") -> None:
         arrays.append(_fitting(labels, n, kind, "labels").astype(kind))
         fields.append("label")
         types.append(kind)
+    from pypcd4 import Encoding, PointCloud
+
     pc = PointCloud.from_points(arrays, fields, types)
     if cloud.organized and cloud.width * cloud.height == n:
         pc.metadata = pc.metadata.derive(width=cloud.width, height=cloud.height)

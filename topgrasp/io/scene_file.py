@@ -60,7 +60,7 @@ def save_scene(path: str | Path, scene: Scene, config: dict) -> None:
 
 def load_scene(path: str | Path) -> Scene:
     """The Scene a stage file holds."""
-    loaded = read_cloud(path)
+    loaded = read_cloud(path, allow_empty=True)
     docs = [c[len(MARKER):] for c in loaded.comments if c.startswith(MARKER)]
     try:
         doc = json.loads(docs[0])

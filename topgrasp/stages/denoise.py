@@ -22,6 +22,7 @@ def run(scene, cfg: Config, ctx):
         return scene
     import open3d as o3d
 
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(scene.cloud.points))
+    # a copy: Open3D refuses read-only arrays, and the scene's points must not change
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.array(scene.cloud.points)))
     _, kept = cloud.remove_statistical_outlier(cfg.neighbors, cfg.std_ratio)
     return replace(scene, cloud=scene.cloud.take(np.sort(np.asarray(kept, dtype=np.int64))))

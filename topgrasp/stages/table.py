@@ -54,7 +54,11 @@ def run(scene, cfg: Config, ctx):
 
 def _table_above_floor(points, first, cfg: Config, seed: int):
     """`first`, or a later plane level with it, nearer the sensor and big enough to be a table."""
-    rest = np.setdiff1d(np.arange(len(points)), first.inliers)
+    if cfg.planes == 1:
+        return first
+    outside = np.ones(len(points), bool)
+    outside[first.inliers] = False
+    rest = np.flatnonzero(outside)
     best = first
     for k in range(1, cfg.planes):
         if len(rest) < 3:

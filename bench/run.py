@@ -1,0 +1,440 @@
+"""topgrasp benchmark: `make bench`, or `python bench/run.py [--runs N]` (see bench/README.md).
+
+Measures, on the shared benchmark scenes:
+  1. the pipeline in-process (per stage and total), default config and configs/seed-pcl.yaml;
+  2. the whole `topgrasp detect` command (wall time, peak RSS) and `topgrasp --help`;
+  3. the PCL C++ anchor (bench/pcl_anchor.sh), interleaved run by run with (1);
+then writes bench/results/bench.json, prints tables and whether each target is met.
+Exit code 0 unless something crashed (a missing anchor or a missed target is not a crash).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import gc
+import json
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from importlib import metadata
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = ROOT.parent / "shared" / "data" / "bench"
+RESULTS = ROOT / "bench" / "results" / "bench.json"
+ANCHOR_SCRIPT = ROOT / "bench" / "pcl_anchor.sh"
+# The console script of the interpreter running us (.venv for `make bench`); not resolved,
+# since resolving a venv's python symlink would leave the venv.
+TOPGRASP = Path(sys.executable).parent / "topgrasp"
+
+SCENES = ("clutter_s1", "simple_s1")
+HELP_TARGET_S = 0.3
+
+# Our stages next to the anchor's, for the side-by-side table: each row sums the stages on
+# either side (e.g. PCL times the table's removal and the k-d tree build as stages of their
+# own; our `table` and `cluster` stages include that work).
+PAIRS = (
+    ("load / read", ("load",), ("read",)),
+    ("crop / zfilter", ("crop",), ("zfilter",)),
+    ("denoise", ("denoise",), ()),
+    ("downsample / voxel", ("downsample",), ("voxel",)),
+    ("table (+ remove_table)", ("table",), ("table", "remove_table")),
+    ("cluster (+ kdtree_build)", ("cluster",), ("kdtree_build", "cluster")),
+    ("top_surface / top_planes", ("top_surface",), ("top_planes",)),
+    ("hull", ("hull",), ("hull",)),
+    ("grasp + quality / grasp_metrics", ("grasp", "quality"), ("grasp_metrics",)),
+)
+
+
+def summary(values: list[float]) -> dict:
+    """Median, min, max and the samples themselves (ms or s, as given), rounded for JSON."""
+    return {"median": round(statistics.median(values), 3), "min": round(min(values), 3),
+            "max": round(max(values), 3), "samples": [round(v, 3) for v in values]}
+
+
+def summarize_runs(runs: list[dict]) -> dict:
+    """Per-run {total, stages} dicts -> statistics of the total and of each stage (ms)."""
+    names = list(runs[0]["stages"])
+    return {"runs": len(runs),
+            "total_ms": summary([r["total"] for r in runs]),
+            "stages_ms": {n: summary([r["stages"].get(n, 0.0) for r in runs]) for n in names},
+            **{k: v for k, v in runs[-1].items() if k not in ("total", "stages")}}
+
+
+# ----------------------------------------------------------------------------- our pipeline
+
+def run_ours(path: Path, config) -> dict:
+    """One in-process detect(): wall total and per-stage times (ms), plus what it found."""
+    from topgrasp.pipeline import detect
+
+    # The previous run's garbage is not this run's cost: collect it before starting the clock.
+    gc.collect()
+    start = time.perf_counter()
+    scene = detect(path, config)
+    total = time.perf_counter() - start
+    objects = scene.objects or ()
+    return {"total": total * 1e3,
+            "stages": {r.name: r.seconds * 1e3 for r in scene.history},
+            "status": scene.status, "n_objects": len(objects),
+            "n_grasps": sum(len(o.grasps) for o in objects)}
+
+
+# ------------------------------------------------------------------------------ PCL anchor
+
+class AnchorError(Exception):
+    pass
+
+
+def build_anchor() -> Path:
+    """The anchor's binary, built (and PCL installed) by bench/pcl_anchor.sh if needed."""
+    # stderr is not captured: a first build (maybe an apt-get install) says what it is doing.
+    proc = subprocess.run(["bash", str(ANCHOR_SCRIPT)], stdout=subprocess.PIPE, text=True,
+                          stdin=subprocess.DEVNULL)
+    binary = Path(proc.stdout.strip().splitlines()[-1]) if proc.stdout.strip() else None
+    if proc.returncode or binary is None or not binary.is_file():
+        raise AnchorError(f"bench/pcl_anchor.sh exited {proc.returncode} (its messages above)")
+    return binary
+
+
+def run_pcl(binary: Path, pcd: Path) -> dict:
+    """One anchor process, `--voxel --repeat 1`: its own discarded warm-up, then one timed run."""
+    argv = [str(binary), str(pcd), "--voxel", "--repeat", "1"]
+    try:
+        proc = subprocess.run(argv, capture_output=True, text=True, timeout=300,
+                              stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        raise AnchorError(f"{' '.join(argv)}: timed out")
+    line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")), None)
+    if proc.returncode or line is None:
+        tail = (proc.stderr.strip().splitlines() or [""])[-1]
+        raise AnchorError(f"{' '.join(argv)} exited {proc.returncode} without a RESULT line "
+                          f"{tail!r}")
+    doc = json.loads(line[len("RESULT "):])
+    ms = doc["median_ms"]
+    return {"total": ms["total"], "stages": {k: v for k, v in ms.items() if k != "total"},
+            "n_points": doc["n_points"], "n_after_filter": doc["n_after_filter"],
+            "n_clusters": doc["n_clusters"], "n_grasps": doc["n_grasps"]}
+
+
+# ------------------------------------------------------------------------- whole commands
+
+# Spawns argv, waits for it, prints {"wall", "rss_kib", "status"} as JSON. It runs in its own
+# small interpreter because a child's ru_maxrss starts at the peak RSS of the process that
+# spawned it (Linux carries the pre-exec address space's high-water mark over exec): spawned
+# from this process, with Open3D loaded, even `topgrasp --help` would show ~215 MiB.
+# The kernel's rusage comes from os.wait4, for this very child: a getrusage(RUSAGE_CHILDREN)
+# delta cannot give it, since ru_maxrss there is the largest child so far, not a sum.
+LAUNCHER = """
+import json, os, sys, time
+start = time.perf_counter()
+pid = os.posix_spawn(sys.argv[1], sys.argv[1:], os.environ)
+_, status, usage = os.wait4(pid, 0)
+wall = time.perf_counter() - start
+print(json.dumps({"wall": wall, "rss_kib": usage.ru_maxrss, "status": status}))
+"""
+
+
+def run_command(argv: list[str]) -> dict:
+    """Wall time (s), peak RSS (MiB) and exit code of one run of argv (argv[0]: a path)."""
+    with tempfile.TemporaryFile() as err:
+        # The child's stdout is the launcher's: discard it by sending its own output to err
+        # and reading the launcher's JSON line back from the end of the file.
+        proc = subprocess.run([sys.executable, "-c", LAUNCHER, *argv], cwd=ROOT,
+                              stdin=subprocess.DEVNULL, stdout=err, stderr=err)
+        err.seek(0)
+        lines = err.read().decode(errors="replace").strip().splitlines()
+    try:
+        res = json.loads(lines[-1])
+    except (IndexError, ValueError):
+        raise RuntimeError(f"launcher for {argv} failed (exit {proc.returncode}): {lines[-3:]}")
+    return {"wall": res["wall"], "rss_mib": res["rss_kib"] / 1024,
+            "exit": os.waitstatus_to_exitcode(res["status"]),
+            "last_output": lines[-2] if len(lines) > 1 else ""}
+
+
+def bench_command(argv: list[str], runs: int, ok_codes=(0,)) -> dict:
+    """One discarded warm-up (page cache, .pyc files), then `runs` timed runs."""
+    run_command(argv)
+    results = [run_command(argv) for _ in range(runs)]
+    bad = [r for r in results if r["exit"] not in ok_codes]
+    return {"argv": [Path(argv[0]).name] + argv[1:], "runs": runs,
+            "wall_s": summary([r["wall"] for r in results]),
+            "max_rss_mib": summary([r["rss_mib"] for r in results]),
+            "exit_codes": sorted({r["exit"] for r in results}),
+            "failed": (bad[0]["last_output"] or f"exit {bad[0]['exit']}") if bad else None}
+
+
+# --------------------------------------------------------------------------------- machine
+
+def git(*args: str) -> str:
+    try:
+        # --no-optional-locks: `git status` must not even refresh the index (read-only).
+        return subprocess.run(["git", "--no-optional-locks", *args], cwd=ROOT, text=True,
+                              capture_output=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return ""
+
+
+def machine() -> dict:
+    cpu = ""
+    try:
+        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo")
+                   if line.startswith("model name"))
+    except (OSError, StopIteration):
+        cpu = platform.processor()
+
+    def version(dist):
+        try:
+            return metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            return None
+
+    return {"nproc": os.cpu_count(), "cpu_model": cpu, "platform": platform.platform(),
+            "python": platform.python_version(), "numpy": version("numpy"),
+            "open3d": version("open3d"), "topgrasp": version("topgrasp")}
+
+
+# ------------------------------------------------------------------------------------ main
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=int(os.environ.get("BENCH_RUNS", 7)),
+                        help="timed in-process runs per scene and config (default 7, or "
+                             "$BENCH_RUNS)")
+    parser.add_argument("--cmd-runs", type=int, default=5,
+                        help="timed runs of `topgrasp detect` per scene (default 5)")
+    parser.add_argument("--help-runs", type=int, default=10,
+                        help="timed runs of `topgrasp --help` (default 10)")
+    parser.add_argument("--no-pcl", action="store_true", help="skip the PCL anchor")
+    parser.add_argument("-o", "--output", type=Path, default=RESULTS, help="JSON results file")
+    args = parser.parse_args(argv)
+    if min(args.runs, args.cmd_runs, args.help_runs) < 1:
+        parser.error("run counts must be >= 1")
+
+    if not TOPGRASP.is_file():
+        sys.exit(f"bench: {TOPGRASP} not found: install the package into this interpreter's "
+                 f"environment (pip install -e .)")
+    from topgrasp.config import resolve
+
+    started = time.perf_counter()
+    doc = {"date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+           "commit": git("rev-parse", "HEAD"),
+           "dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
+           "machine": machine(), "loadavg_start": [round(x, 2) for x in os.getloadavg()],
+           "runs": args.runs, "cmd_runs": args.cmd_runs, "help_runs": args.help_runs}
+
+    scenes = {}
+    for name in SCENES:
+        ply, pcd = DATA / f"{name}.ply", DATA / f"{name}.pcd"
+        if ply.is_file():
+            scenes[name] = (ply, pcd)
+        else:
+            print(f"bench: skipping {name}: {ply} not found")
+    doc["skipped_scenes"] = [n for n in SCENES if n not in scenes]
+
+    # The anchor, built first so that a 25 s compile does not sit between timed runs.
+    anchor, doc["pcl"] = None, {"available": False, "reason": "skipped (--no-pcl)"}
+    if not scenes:
+        doc["pcl"]["reason"] = "skipped: no benchmark scenes"
+    elif not args.no_pcl:
+        try:
+            anchor = build_anchor()
+            doc["pcl"] = {"available": True, "binary": str(anchor),
+                          "args": "--voxel --repeat 1 (one process per timed run)"}
+        except AnchorError as e:
+            print(f"bench: PCL anchor unavailable, reporting our numbers only: {e}")
+            doc["pcl"] = {"available": False, "reason": str(e)}
+
+    # 1 + 3: in-process, default config, interleaved with the anchor so both see the same
+    # machine load (other people's tests, builds): ours, PCL, ours, PCL, ...
+    default = resolve()
+    doc["configs"] = {"default": default.as_dict()}  # the options each run used, in full
+    doc["in_process"], doc["pcl"]["scenes"] = {}, {}
+    for name, (ply, pcd) in scenes.items():
+        print(f"bench: {name}, default config{' vs PCL' if anchor else ''} ...", flush=True)
+        run_ours(ply, default)  # warm-up: first-use imports (scipy, shapely), page cache
+        ours, pcl = [], []
+        for _ in range(args.runs):
+            ours.append(run_ours(ply, default))
+            if anchor is not None:
+                try:
+                    pcl.append(run_pcl(anchor, pcd))
+                except AnchorError as e:
+                    print(f"bench: PCL anchor failed, dropping it: {e}")
+                    anchor, pcl = None, []
+                    doc["pcl"].update(available=False, reason=str(e))
+        doc["in_process"][f"default/{name}"] = {"config": "default", "scene": name,
+                                               **summarize_runs(ours)}
+        if pcl:
+            doc["pcl"]["scenes"][name] = summarize_runs(pcl)
+            doc["pcl"]["scenes"][name]["side_by_side_ms"] = side_by_side(ours, pcl)
+
+    # The report's PCL parameters, for reference (no downsampling, so much slower).
+    seed_pcl_path = ROOT / "configs" / "seed-pcl.yaml"
+    if "simple_s1" in scenes and not seed_pcl_path.is_file():
+        print(f"bench: skipping seed-pcl/simple_s1: {seed_pcl_path} not found")
+    elif "simple_s1" in scenes:
+        print("bench: simple_s1, configs/seed-pcl.yaml ...", flush=True)
+        seed_pcl = resolve(seed_pcl_path)
+        doc["configs"]["configs/seed-pcl.yaml"] = seed_pcl.as_dict()
+        ply = scenes["simple_s1"][0]
+        run_ours(ply, seed_pcl)
+        runs = [run_ours(ply, seed_pcl) for _ in range(args.runs)]
+        doc["in_process"]["seed-pcl/simple_s1"] = {"config": "configs/seed-pcl.yaml",
+                                                   "scene": "simple_s1", **summarize_runs(runs)}
+
+    # 2: the whole command, as a user runs it (interpreter start, imports, writing outputs).
+    # What the launcher alone weighs: peak RSS figures near this floor mean nothing.
+    doc["command_rss_floor_mib"] = round(run_command([shutil.which("true")])["rss_mib"], 1)
+    doc["command"] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, (ply, _) in scenes.items():
+            print(f"bench: topgrasp detect {name} ...", flush=True)
+            # Exit 3 (a scene without grasps) is a result, not a failure of the command.
+            doc["command"][f"detect/{name}"] = bench_command(
+                [str(TOPGRASP), "detect", str(ply), "-o", f"{tmp}/out.json", "-q"],
+                args.cmd_runs, ok_codes=(0, 3))
+    print("bench: topgrasp --help ...", flush=True)
+    doc["command"]["help"] = bench_command([str(TOPGRASP), "--help"], args.help_runs)
+
+    doc["targets"] = targets(doc)
+    doc["loadavg_end"] = [round(x, 2) for x in os.getloadavg()]
+    doc["bench_seconds"] = round(time.perf_counter() - started, 1)
+
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    tmp_out = args.output.with_suffix(".json.tmp")
+    tmp_out.write_text(json.dumps(doc, indent=1) + "\n")
+    tmp_out.replace(args.output)  # never a half-written results file
+
+    print_tables(doc)
+    print(f"wrote {args.output} ({doc['bench_seconds']} s)")
+    failed = [k for k, v in doc["command"].items() if v["failed"]]
+    for key in failed:
+        print(f"bench: `{' '.join(doc['command'][key]['argv'])}` failed: "
+              f"{doc['command'][key]['failed']}")
+    return 1 if failed else 0
+
+
+def side_by_side(ours: list[dict], pcl: list[dict]) -> list[dict]:
+    """PAIRS rows: the median over runs of each side's summed stages (ms), then the total."""
+    def med(runs, names):
+        if not names:
+            return None
+        return round(statistics.median(sum(r["stages"].get(n, 0.0) for n in names)
+                                       for r in runs), 3)
+
+    known = {n for _, mine, _ in PAIRS for n in mine}
+    extra = tuple((n, (n,), ()) for n in ours[0]["stages"] if n not in known)  # new stages
+    rows = [{"stage": label, "ours": med(ours, mine), "pcl": med(pcl, theirs)}
+            for label, mine, theirs in PAIRS + extra]
+    rows.append({"stage": "total", "ours": summary([r["total"] for r in ours])["median"],
+                 "pcl": summary([r["total"] for r in pcl])["median"]})
+    return rows
+
+
+def targets(doc: dict) -> list[dict]:
+    """The targets: met is True/False, or None when this run could not check it."""
+    out = []
+    ours = doc["in_process"].get("default/clutter_s1")
+    pcl = doc["pcl"].get("scenes", {}).get("clutter_s1")
+    check = {"name": "default config in-process total on clutter_s1 <= PCL --voxel total "
+                     "(same run)", "unit": "ms"}
+    if ours and pcl:
+        value, limit = ours["total_ms"]["median"], pcl["total_ms"]["median"]
+        check.update(value=value, limit=limit, met=value <= limit,
+                     ratio=round(value / limit, 3))
+    else:
+        check.update(value=ours and ours["total_ms"]["median"], limit=None, met=None,
+                     note="not checked: " + ("clutter_s1 missing" if not ours
+                                             else "PCL anchor unavailable"))
+    out.append(check)
+    help_s = doc["command"]["help"]["wall_s"]["median"]
+    out.append({"name": "topgrasp --help wall time", "unit": "s", "value": help_s,
+                "limit": HELP_TARGET_S, "met": help_s < HELP_TARGET_S})
+    return out
+
+
+def print_tables(doc: dict) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    # A pipe (make, CI logs) would get rich's 80 columns and wrapped tables.
+    console = Console(width=None if sys.stdout.isatty() else 110)
+    m = doc["machine"]
+    console.print(f"[bold]topgrasp bench[/] {doc['date']}  commit {doc['commit'][:10]}"
+                  f"{' (dirty tree)' if doc['dirty'] else ''}  N={doc['runs']}  "
+                  f"load average {doc['loadavg_start'][0]} -> {doc['loadavg_end'][0]}")
+    console.print(f"{m['nproc']} x {m['cpu_model']}, python {m['python']}, "
+                  f"numpy {m['numpy']}, open3d {m['open3d']}")
+
+    runs = doc["in_process"]
+    if runs:
+        t = Table(title=f"In-process detect(), median of {doc['runs']} runs (ms)",
+                  title_justify="left")
+        t.add_column("stage")
+        for key in runs:
+            t.add_column(key, justify="right")
+        names = list(dict.fromkeys(n for r in runs.values() for n in r["stages_ms"]))
+        for n in names:
+            t.add_row(n, *[f"{r['stages_ms'][n]['median']:.1f}" if n in r["stages_ms"]
+                           else "-" for r in runs.values()])
+        t.add_row("[bold]total[/]", *[f"[bold]{r['total_ms']['median']:.1f}[/]"
+                                      for r in runs.values()], end_section=True)
+        t.add_row("total min-max", *[f"{r['total_ms']['min']:.0f}-{r['total_ms']['max']:.0f}"
+                                     for r in runs.values()])
+        t.add_row("objects / grasps", *[f"{r['n_objects']} / {r['n_grasps']}"
+                                        for r in runs.values()])
+        console.print(t)
+
+    pcl = doc["pcl"]
+    for name, p in pcl.get("scenes", {}).items():
+        t = Table(title=f"{name}: ours vs PCL, median ms", title_justify="left",
+                  caption="ours: default config on .ply; PCL 1.13 C++ on .pcd --voxel; "
+                          "run alternately", caption_justify="left")
+        for head, just in (("stage", "left"), ("ours", "right"), ("PCL", "right"),
+                           ("ours/PCL", "right")):
+            t.add_column(head, justify=just)
+        for row in p["side_by_side_ms"]:
+            o, c = row["ours"], row["pcl"]
+            ratio = f"{o / c:.2f}" if o is not None and c else "-"
+            fmt = (lambda v: "-" if v is None else f"{v:.1f}")
+            bold = row["stage"] == "total"
+            cells = [row["stage"], fmt(o), fmt(c), ratio]
+            t.add_row(*[f"[bold]{x}[/]" if bold else x for x in cells])
+        ours = runs[f"default/{name}"]
+        t.add_row("objects / grasps", f"{ours['n_objects']} / {ours['n_grasps']}",
+                  f"{p['n_clusters']} / {p['n_grasps']}", "")
+        console.print(t)
+    if not pcl["available"]:
+        console.print(f"PCL anchor: {pcl['reason']}")
+
+    t = Table(title="Whole command (subprocess, after one warm-up run)", title_justify="left",
+              caption=f"peak RSS floor (the launcher alone): {doc['command_rss_floor_mib']} MiB",
+              caption_justify="left")
+    for head in ("command", "runs", "wall s (median)", "min-max", "peak RSS MiB"):
+        t.add_column(head, justify="left" if head == "command" else "right")
+    for key, c in doc["command"].items():
+        t.add_row(" ".join(["topgrasp"] + [Path(a).name if "/" in a else a
+                                           for a in c["argv"][1:]]),
+                  str(c["runs"]), f"{c['wall_s']['median']:.3f}",
+                  f"{c['wall_s']['min']:.3f}-{c['wall_s']['max']:.3f}",
+                  f"{c['max_rss_mib']['median']:.0f}")
+    console.print(t)
+
+    for tg in doc["targets"]:
+        mark = {True: "[green]MET[/]", False: "[red]NOT MET[/]", None: "[yellow]NOT CHECKED[/]"}
+        limit = "" if tg["limit"] is None else f" (limit {tg['limit']} {tg['unit']})"
+        value = "-" if tg["value"] is None else f"{tg['value']} {tg['unit']}"
+        extra = f", ratio {tg['ratio']}" if "ratio" in tg else ""
+        console.print(f"target: {tg['name']}: {mark[tg['met']]} {value}{limit}{extra}"
+                      f"{'  ' + tg['note'] if 'note' in tg else ''}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Tests run over every registered stage (topgrasp.registry.STAGES)."""
