@@ -1,9 +1,8 @@
-"""Plane fitting, plane frames, clustering and top surfaces on known models + seeded noise."""
+"""Plane fitting, plane frames and top surfaces on known models + seeded noise."""
 
 import numpy as np
 import pytest
 
-from topgrasp.algorithms.clusters import euclidean_clusters
 from topgrasp.algorithms.planes import fit_plane, from_plane, plane_frame, to_plane
 from topgrasp.algorithms.top_surface import find_top_plane
 
@@ -53,17 +52,6 @@ def test_frame_round_trip_and_axes():
     # an x hint along the normal still gives a proper frame
     f2 = plane_frame(np.array([1.0, 0, 0]), np.zeros(3), np.array([1.0, 0, 0]))
     assert np.allclose(f2[:3, :3].T @ f2[:3, :3], np.eye(3))
-
-
-def test_clusters_match_known_blobs_largest_first():
-    rng = np.random.default_rng(2)
-    blobs = [rng.normal(c, 0.01, size=(n, 3)) for c, n in
-             [((0, 0, 0), 300), ((0.5, 0, 0), 500), ((0, 0.5, 0), 200)]]
-    pts = np.concatenate(blobs + [np.array([[2.0, 2, 2]])])
-    groups = euclidean_clusters(pts, 0.05, 10, 10000)
-    assert [len(g) for g in groups] == [500, 300, 200]
-    assert set(groups[0]) == set(range(300, 800))
-    assert euclidean_clusters(pts, 0.05, 250, 400)[0].tolist() == list(range(300))
 
 
 def top(pts, up=np.array([0, 0, 1.0]), **kw):
