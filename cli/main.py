@@ -148,6 +148,8 @@ def check_outputs(targets: List[Path], inputs: List[Path], report: bool) -> None
 
 
 def print_scene(doc, target: Optional[Path]) -> None:
+    """The scene's objects and grasps as a compact table (centres and poses are in the JSON)."""
+    from rich import box
     from rich.console import Console
     from rich.table import Table
 
@@ -156,14 +158,15 @@ def print_scene(doc, target: Optional[Path]) -> None:
     metrics = metric_names(doc)
     table = Table(title=f"{doc['input']['path']}: {len(doc['objects'])} objects, "
                         f"{doc['total_seconds'] * 1000:.0f} ms, status {doc['status']}",
-                  title_justify="left")
-    for head in ["object", "points", "top height", "width", "center (input frame)"] + metrics + [
-            "status"]:
-        table.add_column(head, justify="left" if head in ("status", "center (input frame)")
-                         else "right")
+                  title_justify="left", box=box.SIMPLE_HEAD)
+    for head in ["object", "points", "top\nheight m", "width\nm"]:
+        table.add_column(head, justify="right")
+    for name in metrics:  # seed_msv -> seed / msv: two short lines fit more columns
+        table.add_column(name.replace("_", "\n", 1), justify="right")
+    table.add_column("status", overflow="fold")
     for r in summary_rows(doc):
         table.add_row(str(r["object"]), str(r["points"]), fmt(r["height"], 3),
-                      fmt(r.get("width"), 3), fmt(r.get("center")),
+                      fmt(r.get("width"), 3),
                       *[fmt(r.get("metrics", {}).get(m), 4) for m in metrics], r["status"])
     console = Console()
     console.print(table)

@@ -426,8 +426,8 @@ def test_detect_lists_objects_on_terminal(seed_world_run):
     doc = json.loads(out.read_text())
     assert f"{len(doc['objects'])} objects" in result.stdout
     for obj in doc["objects"]:
-        row = rf"│\s*{obj['id']}\s*│\s*{obj['n_points']}\s*│"
-        assert re.search(row, result.stdout), obj["id"]
+        row = rf"^\s*{obj['id']}\s+{obj['n_points']}\s"
+        assert re.search(row, result.stdout, re.MULTILINE), obj["id"]
     assert f"wrote {out}" in result.stdout
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import time
 from collections import Counter
 
@@ -298,3 +299,21 @@ def test_write_samples_writes_readable_files(tmp_path):
     assert np.array_equal(back.labels, cloud.labels)
     assert np.array_equal(back.colors, cloud.colors)
     assert json.loads(paths[1].read_text()) == gt
+
+
+def test_ground_truth_and_bundled_sidecars_follow_the_shipped_schema(bundled):
+    import jsonschema
+
+    from topgrasp.io.results import schema
+
+    validator = jsonschema.Draft202012Validator(schema("ground_truth"))
+    for _, gt in bundled.values():
+        validator.validate(gt)
+    samples = Path(__file__).resolve().parents[2] / "data" / "samples"
+    sidecars = sorted(samples.glob("*.gt.json"))
+    assert len(sidecars) >= 4
+    for path in sidecars:
+        validator.validate(json.loads(path.read_text()))
+    broken = json.loads(sidecars[0].read_text())
+    del broken["objects"][0]["label"]
+    assert not validator.is_valid(broken)

@@ -19,9 +19,10 @@ SCHEMA = "topgrasp.grasps"
 VERSION = 1
 
 
-def schema() -> dict[str, Any]:
-    """The JSON Schema of the grasps document, shipped in the package."""
-    return json.loads(resources.files("topgrasp.schemas").joinpath("grasps.schema.json").read_text())
+def schema(name: str = "grasps") -> dict[str, Any]:
+    """A JSON Schema shipped in the package: "grasps" (this document) or "ground_truth"."""
+    path = resources.files("topgrasp.schemas").joinpath(f"{name}.schema.json")
+    return json.loads(path.read_text())
 
 
 def scene_document(scene: Scene, config: dict[str, Any]) -> dict[str, Any]:
