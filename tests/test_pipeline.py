@@ -158,28 +158,19 @@ def _status_cloud(path: Path, z_shift: float) -> Path:
     return path
 
 
-def test_failed_scene_stage_by_stage_equals_detect(tmp_path):
-    # A bare table: cluster finds nothing; the later stages pass the scene through, as in
-    # detect (they used to fail with "needs 'objects'" because nothing recorded them).
-    scene = _status_cloud(tmp_path / "plane.ply", 0.0)
+@pytest.mark.parametrize("z_shift, status", [(0.0, "no_objects"), (5.0, "no_points")])
+def test_failed_scene_stage_by_stage_equals_detect(tmp_path, z_shift, status):
+    # A bare table (cluster finds nothing) and a plane beyond the crop range: the later
+    # stages pass the scene through, as in detect, and both end with the same document.
+    scene = _status_cloud(tmp_path / "plane.ply", z_shift)
     det = cli("detect", scene, "-o", tmp_path / "det.json", "-q")
     assert det.exit_code == 3
     _, out, write = run_stage_by_stage(scene, tmp_path, None)
     assert write.exit_code == 3
     staged = json.loads(out.read_text())
-    assert staged["status"].startswith("no_objects")
+    assert staged["status"].startswith(status)
     assert without_timings(staged) == without_timings(json.loads((tmp_path / "det.json")
                                                                  .read_text()))
-
-
-def test_no_points_scene_stage_by_stage_equals_detect(tmp_path):
-    scene = _status_cloud(tmp_path / "far.ply", 5.0)
-    det = cli("detect", scene, "-o", tmp_path / "det.json", "-q")
-    assert det.exit_code == 3
-    _, out, write = run_stage_by_stage(scene, tmp_path, None)
-    assert write.exit_code == 3
-    assert without_timings(json.loads(out.read_text())) == \
-        without_timings(json.loads((tmp_path / "det.json").read_text()))
 
 
 # ----------------------------------------------------------------------------- determinism
