@@ -12,9 +12,9 @@ from typing import List, Optional
 
 import typer
 
+# Exit codes (README, "Exit codes"); 2, a usage or config error, is ConfigError.exit_code.
 EXIT_OK = 0  # every input processed, every scene got at least one grasp
 EXIT_FAILED = 1  # an input could not be read or processed (the others still were)
-EXIT_USAGE = 2  # bad command line, config file, stage or option value
 EXIT_NO_GRASP = 3  # every input processed, but some scene got no grasp (its status says why)
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,

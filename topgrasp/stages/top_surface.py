@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import numpy as np
 
 from topgrasp.algorithms.planes import plane_frame, to_plane
 from topgrasp.algorithms.top_surface import find_top_plane
