@@ -72,15 +72,22 @@ def detect(
         "<scene>.grasps.json here). With several: a directory (default: here)."),
     config: Optional[Path] = ConfigOpt,
     set_: Optional[List[str]] = SetOpt,
+    format: str = typer.Option("json", "--format", help="'json', or 'graspnet': also write "
+                               "graspnetAPI's grasp array (<output>.graspnet.npy)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Print no tables."),
     debug: bool = DebugOpt,
 ):
     """Find and score grasps in each scene; write grasps JSON and a Markdown report each."""
     report = Report(debug)
     try:
-        cfg = _config(config, set_)
+        from topgrasp.errors import ConfigError
+
+        if format not in ("json", "graspnet"):
+            raise ConfigError(f"--format {format!r}: expected 'json' or 'graspnet'")
+        cfg = _config(config, (set_ or []) + (["write.graspnet=true"] if format == "graspnet"
+                                              else []))
         targets = output_paths(scenes, output)
-        check_outputs(targets, scenes, cfg["write"].report)
+        check_outputs(targets, scenes, cfg["write"])
     except Exception as e:  # noqa: BLE001 - every error becomes one line and an exit code
         raise typer.Exit(report.fail(e))
     from topgrasp.io.results import scene_document
@@ -121,21 +128,20 @@ def output_paths(scenes: List[Path], output: Optional[Path]) -> List[Path]:
     return targets
 
 
-def check_outputs(targets: List[Path], inputs: List[Path], report: bool) -> None:
+def check_outputs(targets: List[Path], inputs: List[Path], write_cfg=None) -> None:
     """A usage error, before anything runs, for an output that could not be written (its
-    directory is missing, it is a directory) or would replace an input or its own JSON."""
+    directory is missing, it is a directory) or would replace an input or another output.
+    With `write_cfg`, each target is a grasps JSON and the files written beside it count too."""
     from topgrasp.errors import ConfigError
-    from topgrasp.stages.write import report_path
+    from topgrasp.stages.write import output_paths as written_by
 
     sources = {Path(p).resolve() for p in inputs}
     for target in targets:
-        paths = [target]
-        if report:
-            if report_path(target) == target:
-                raise ConfigError(f"--output {target}: the Markdown report goes to <output>.md "
-                                  f"and would replace it; give the grasps file another name "
-                                  f"(e.g. .json)")
-            paths.append(report_path(target))
+        paths = [target] if write_cfg is None else written_by(target, write_cfg)
+        if len(set(paths)) < len(paths):
+            raise ConfigError(f"--output {target}: the report (.md) or the graspnet array "
+                              f"(.graspnet.npy) would replace it; give the grasps file another "
+                              f"name (e.g. .json)")
         for path in paths:
             if not path.parent.is_dir():
                 what = "is not a directory" if path.parent.exists() else "does not exist"
@@ -147,27 +153,37 @@ def check_outputs(targets: List[Path], inputs: List[Path], report: bool) -> None
                                   f"destroy it")
 
 
+# Column heads that fit a terminal; the JSON and the Markdown report use the full names.
+SHORT = {"force_closure": "fc", "friction_score": "min mu", "epsilon": "eps",
+         "seed_msv": "msv", "seed_vew": "vew", "seed_gii": "gii", "principal_axis": "axis"}
+
+
 def print_scene(doc, target: Optional[Path]) -> None:
     """The scene's objects and grasps as a compact table (centres and poses are in the JSON)."""
     from rich import box
     from rich.console import Console
     from rich.table import Table
 
-    from topgrasp.io.report import fmt, metric_names, summary_rows
+    from topgrasp.io.report import fmt, headline_metrics, summary_rows
 
-    metrics = metric_names(doc)
+    metrics = headline_metrics(doc)
     table = Table(title=f"{doc['input']['path']}: {len(doc['objects'])} objects, "
                         f"{doc['total_seconds'] * 1000:.0f} ms, status {doc['status']}",
-                  title_justify="left", box=box.SIMPLE_HEAD)
-    for head in ["object", "points", "top\nheight m", "width\nm"]:
-        table.add_column(head, justify="right")
-    for name in metrics:  # seed_msv -> seed / msv: two short lines fit more columns
-        table.add_column(name.replace("_", "\n", 1), justify="right")
+                  title_justify="left", box=box.SIMPLE_HEAD, pad_edge=False)
+    for head in ["obj", "points", "top m", "grasp", "width m", "score"] + [
+            SHORT.get(m, m) for m in metrics]:
+        table.add_column(head, justify="right", no_wrap=True)
     table.add_column("status", overflow="fold")
+    previous = None
     for r in summary_rows(doc):
-        table.add_row(str(r["object"]), str(r["points"]), fmt(r["height"], 3),
-                      fmt(r.get("width"), 3),
-                      *[fmt(r.get("metrics", {}).get(m), 4) for m in metrics], r["status"])
+        same = r["object"] == previous  # later grasps of an object: only the grasp columns
+        previous = r["object"]
+        table.add_row(*(["", "", ""] if same else [str(r["object"]), str(r["points"]),
+                                                   fmt(r["height"], 3)]),
+                      SHORT.get(r.get("method"), fmt(r.get("method"))), fmt(r.get("width"), 3),
+                      fmt(r.get("score"), 2),
+                      *[fmt(r.get("metrics", {}).get(m), 3) for m in metrics],
+                      "" if same else r["status"])
     console = Console()
     console.print(table)
     if target is not None:
@@ -197,7 +213,7 @@ def stage(
         if name not in STAGES:
             raise ConfigError(f"unknown stage {name!r}; valid: " + ", ".join(STAGES))
         cfg = _config(config, set_)
-        check_outputs([output], [input], name == "write" and cfg["write"].report)
+        check_outputs([output], [input], cfg["write"] if name == "write" else None)
         from topgrasp.io.scene_file import is_scene_file, load_scene, raw_scene, save_scene
         from topgrasp.pipeline import Context, run_stages
 

@@ -2,6 +2,14 @@
 # Regenerate with: topgrasp config show > configs/default.yaml
 # (topgrasp stages show NAME explains each option.)
 seed: 0
+gripper:
+  max_opening: 0.085
+  min_opening: 0.0
+  finger_width: 0.01
+  finger_thickness: 0.02
+  finger_length: 0.05
+  hand_depth: 0.06
+  friction: 0.5
 load:
   scale: 1.0
 crop:
@@ -38,10 +46,22 @@ hull:
   alpha: 0.006
   ratio: 0.3
 grasp:
+  method: antipodal
+  top_k: 3
+  directions: 36
+  spacing: 0.004
+  smoothing: 0.003
+  depth: 0.02
+  clearance: 0.002
+  nms_distance: 0.01
+  nms_angle_deg: 15.0
   center: auto
   centroid: points
   opposite: ray
 quality:
   centre_of_mass: points
+  cone_edges: 4
 write:
   report: true
+  graspnet: false
+  sensor_to_robot: null

@@ -8,5 +8,5 @@ table: {distance_threshold: 0.01, planes: 1}  # SAC-RANSAC plane, 1 cm: the larg
 cluster: {tolerance: 0.02, min_points: 100, max_points: 25000, max_height: null}
 top_surface: {threshold: 0.001, band: 0.003, search_depth: null, max_tilt_deg: 90}
 hull: {backend: pcl, alpha: 0.1}        # PCL ConcaveHull, alpha = max circumradius 0.1 m
-grasp: {center: centroid, centroid: points, opposite: nearest_vertex}
+grasp: {method: seed, center: centroid, centroid: points, opposite: nearest_vertex}
 quality: {centre_of_mass: points}

@@ -155,7 +155,7 @@ BAD_USAGE = {
     "unknown_key": (lambda d: ["-c", _yaml(d, "table: {dist: 1}\n")],
                     ["bad.yaml", "stage 'table'", "unknown option 'dist'", "distance_threshold"]),
     "unknown_stage_in_config": (lambda d: ["-c", _yaml(d, "tabel: {distance_threshold: 1}\n")],
-                                ["bad.yaml", "unknown stage 'tabel'", "valid: seed, load"]),
+                                ["bad.yaml", "unknown stage 'tabel'", "valid: seed, gripper, load"]),
     "out_of_range_set": (lambda d: ["--set", "table.distance_threshold=-0.01"],
                          ["stage 'table': 'distance_threshold' must be a float in (0, inf); "
                           "got -0.01"]),
@@ -365,7 +365,7 @@ def test_config_show_with_set():
     assert result.exit_code == 0
     shown = yaml.safe_load(result.stdout)
     assert shown["table"]["distance_threshold"] == 0.02
-    assert list(shown) == ["seed", *STAGES]
+    assert list(shown) == ["seed", "gripper", *STAGES]
 
 
 def test_config_show_bad_set():
@@ -408,7 +408,10 @@ def test_detect_exit_0_and_valid_json(seed_world_run):
     assert doc["status"] == "ok"
     assert doc["input"]["path"] == str(SEED_WORLD)
     assert len(doc["objects"]) >= 1
-    assert all(obj["grasps"] for obj in doc["objects"])
+    # every object has grasps, or a status that says why not (the 0.1 m cube is wider than
+    # the default gripper opens)
+    assert all(obj["grasps"] or obj["status"].startswith("no_grasp: ") for obj in doc["objects"])
+    assert sum(bool(obj["grasps"]) for obj in doc["objects"]) >= 2
     assert [t["stage"] for t in doc["timings"]] == [s for s in STAGES if s != "write"]
 
 

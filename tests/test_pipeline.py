@@ -75,7 +75,7 @@ def both_ways(request, tmp_path_factory):
 def test_stage_by_stage_equals_detect(both_ways):
     staged, detected = both_ways["stages"], both_ways["detect"]
     assert both_ways["write"].exit_code == both_ways["detect_result"].exit_code == 0
-    assert staged["objects"] and all(o["grasps"] for o in staged["objects"])
+    assert staged["objects"] and any(o["grasps"] for o in staged["objects"])
     # The parts that matter, compared exactly (floats bit for bit, through JSON).
     assert staged["table"] == detected["table"]
     assert staged["objects"] == detected["objects"]

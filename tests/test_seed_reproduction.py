@@ -85,8 +85,8 @@ def test_seed_metrics_match_the_report(preset_scene, name):
     assert all(abs(err) <= TOLERANCE for _, _, err in errors.values()), f"{preset} {name}: {summary}"
 
 
-def test_default_config_grasps_all_three_objects():
-    scene = run(SEED_WORLD)
+def test_seed_method_grasps_all_three_objects():
+    scene = run(SEED_WORLD, None, ("grasp.method=seed",))
     names = ground_truth(SEED_WORLD)
     found = objects_by_name(scene, names)
     assert scene.status == "ok"
@@ -96,6 +96,17 @@ def test_default_config_grasps_all_three_objects():
         assert len(objs) == 1, f"{name} found {len(objs)} times\n{describe_objects(scene)}"
         assert len(objs[0].grasps) >= 1, f"{name}: no grasp, status {objs[0].status!r}"
         assert all(np.isfinite(list(g.metrics.values())).all() for g in objs[0].grasps)
+
+
+def test_default_gripper_grasps_can_and_bowl_and_says_the_cube_is_too_wide():
+    scene = run(SEED_WORLD)
+    found = objects_by_name(scene, ground_truth(SEED_WORLD))
+    for name in ("can", "bowl"):
+        (obj,) = found[name]
+        assert obj.grasps and all(g.metrics["force_closure"] == 1.0 for g in obj.grasps), name
+    (cube,) = found["wood_cube"]
+    assert not cube.grasps
+    assert cube.status.startswith("no_grasp: ") and "0.085" in cube.status, cube.status
 
 
 # ----------------------------------------------------------------------- banana
@@ -114,8 +125,9 @@ def banana_contact_distances(scene) -> np.ndarray:
     return nn_distance(obj.grasps[0].contacts, banana)
 
 
-@pytest.mark.parametrize("setting", [("hull.backend=concave", "hull.ratio=0.1"), ()],
-                         ids=["concave", "default-pcl"])
+@pytest.mark.parametrize("setting", [
+    ("grasp.method=seed", "hull.backend=concave", "hull.ratio=0.1"), ("grasp.method=seed",), ()],
+    ids=["seed-concave", "seed-pcl", "default"])
 def test_banana_grasp_contacts_touch_the_banana(setting):
     scene = run(BANANA_WORLD, None, setting)
     d = banana_contact_distances(scene)

@@ -1,8 +1,10 @@
 """The pipeline configuration: YAML -> validated, typed, per-stage Config objects.
 
-A config file maps stage names to their options, plus the pipeline's `seed`:
+A config file maps stage names to their options, plus the pipeline's `seed` and the
+`gripper` the grasp and quality stages share:
 
     seed: 0
+    gripper: {max_opening: 0.085, friction: 0.5}
     table: {distance_threshold: 0.01}
     hull: {backend: pcl, alpha: 0.1}
 
@@ -16,8 +18,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from topgrasp.algorithms.collision import Gripper
 from topgrasp.errors import ConfigError
-from topgrasp.options import Constraint, as_dict, build, check_value, fields_of
+from topgrasp.options import Constraint, allowed, as_dict, build, check_value, fields_of
 from topgrasp.registry import STAGES
 
 SEED = Constraint("the seed of every random choice: same input + config = same output", low=0)
@@ -26,13 +29,15 @@ SEED = Constraint("the seed of every random choice: same input + config = same o
 @dataclass(frozen=True)
 class PipelineConfig:
     seed: int = 0
+    gripper: Gripper = Gripper()
     stages: dict[str, Any] = field(default_factory=dict)
 
     def __getitem__(self, stage: str) -> Any:
         return self.stages[stage]
 
     def as_dict(self) -> dict[str, Any]:
-        return {"seed": self.seed, **{name: as_dict(cfg) for name, cfg in self.stages.items()}}
+        return {"seed": self.seed, "gripper": as_dict(self.gripper),
+                **{name: as_dict(cfg) for name, cfg in self.stages.items()}}
 
 
 def resolve(path: str | Path | None = None, overrides: list[str] = ()) -> PipelineConfig:
@@ -72,19 +77,23 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
 def from_mapping(raw: dict[str, Any], where: str | None = None) -> PipelineConfig:
     """A validated config from a mapping; `where` (the file) prefixes every error."""
     lead = "" if where is None else f"{where}: "
-    unknown = sorted(set(raw) - set(STAGES) - {"seed"}, key=str)
+    unknown = sorted(set(raw) - set(STAGES) - {"seed", "gripper"}, key=str)
     if unknown:
-        raise ConfigError(f"{lead}unknown stage {unknown[0]!r}; valid: seed, "
+        raise ConfigError(f"{lead}unknown stage {unknown[0]!r}; valid: seed, gripper, "
                           + ", ".join(STAGES))
     seed = check_value(f"{lead}config", "seed", raw.get("seed", 0), int, False, SEED)
-    stages = {}
-    for name, info in STAGES.items():
-        values = raw.get(name) or {}
-        if not isinstance(values, dict):
-            raise ConfigError(f"{lead}stage {name!r} must map option names to values; "
-                              f"got {values!r}")
-        stages[name] = build(info.Config, f"{lead}stage {name!r}", values)
-    return PipelineConfig(seed=seed, stages=stages)
+    gripper = build(Gripper, f"{lead}gripper", _section(raw, "gripper", f"{lead}gripper"))
+    stages = {name: build(info.Config, f"{lead}stage {name!r}",
+                          _section(raw, name, f"{lead}stage {name!r}"))
+              for name, info in STAGES.items()}
+    return PipelineConfig(seed=seed, gripper=gripper, stages=stages)
+
+
+def _section(raw: dict[str, Any], name: str, where: str) -> dict[str, Any]:
+    values = raw.get(name) or {}
+    if not isinstance(values, dict):
+        raise ConfigError(f"{where} must map option names to values; got {values!r}")
+    return values
 
 
 def parse_override(item: str) -> tuple[str, str, Any]:
@@ -102,13 +111,13 @@ def parse_override(item: str) -> tuple[str, str, Any]:
     return stage, option, value
 
 
-def describe(stage: str) -> list[tuple[str, str, Any, str]]:
-    """(option, allowed values, default, meaning) for each option of a stage."""
-    if stage not in STAGES:
-        raise ConfigError(f"unknown stage {stage!r}; valid: " + ", ".join(STAGES))
-    kinds = {float: "float", int: "integer", bool: "boolean", str: "string"}
-    return [(name, c.describe(kinds[base]) + (" or null" if opt else ""), default, c.doc)
-            for name, default, base, opt, c in fields_of(STAGES[stage].Config)]
+def describe(section: str) -> list[tuple[str, str, Any, str]]:
+    """(option, allowed values, default, meaning) for each option of a stage or 'gripper'."""
+    if section != "gripper" and section not in STAGES:
+        raise ConfigError(f"unknown stage {section!r}; valid: gripper, " + ", ".join(STAGES))
+    cls = Gripper if section == "gripper" else STAGES[section].Config
+    return [(name, allowed(base, opt, c), default, c.doc)
+            for name, default, base, opt, c in fields_of(cls)]
 
 
 def to_yaml(cfg: PipelineConfig) -> str:

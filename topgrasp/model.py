@@ -114,6 +114,7 @@ class TopSurface:
 class Grasp:
     """A two-finger grasp on a top surface.
 
+    method  : how it was found: "seed" (the report's), "antipodal", "principal_axis", "rim"
     contacts2d, normals2d : (2, 2) in the top frame; normals are the outline's outward normals
     contacts, normals     : (2, 3) in the input frame
     center  : (3,) midpoint of the contacts, input frame
@@ -121,6 +122,8 @@ class Grasp:
     approach: (3,) unit, the direction the hand moves in (down the table normal)
     closing : (3,) unit, from contact 0 to contact 1
     pose    : (4, 4) gripper -> input; columns approach, closing, approach x closing, center
+    depth   : metres the fingertips reach below the contacts, along the approach
+    score   : the selection score in [0, 1] (algorithms/selection.py)
     metrics : name -> value, filled by the quality stage
     """
 
@@ -134,7 +137,9 @@ class Grasp:
     approach: np.ndarray
     closing: np.ndarray
     pose: np.ndarray
-    metrics: dict[str, float] = field(default_factory=dict)
+    depth: float = 0.0
+    score: float = 0.0
+    metrics: dict[str, float | None] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)

@@ -68,15 +68,19 @@ def _unwrap(hint: Any) -> tuple[type, bool]:
     return hint, False
 
 
-_KIND = {float: "float", int: "integer", bool: "boolean", str: "string"}
+_KIND = {float: "float", int: "integer", bool: "boolean", str: "string",
+         list: "4x4 rigid transform (four rows of four numbers)"}
+
+
+def allowed(base: type, optional: bool, c: Constraint) -> str:
+    """What an option accepts, in words: "a float in (0, inf)", "one of 'a', 'b' or null"."""
+    return c.describe(_KIND[base]) + (" or null" if optional else "")
 
 
 def check_value(where: str, name: str, value: Any, base: type, optional: bool,
                 c: Constraint) -> Any:
     """The validated value, converted to the option's type, or a ConfigError in the one format."""
-    kind = _KIND[base]
-    expected = c.describe(kind) + (" or null" if optional else "")
-    bad = ConfigError(f"{where}: {name!r} must be {expected}; got {value!r}")
+    bad = ConfigError(f"{where}: {name!r} must be {allowed(base, optional, c)}; got {value!r}")
     if value is None:
         if optional:
             return None
@@ -89,6 +93,10 @@ def check_value(where: str, name: str, value: Any, base: type, optional: bool,
         if not isinstance(value, str) or (c.choices and value not in c.choices):
             raise bad
         return value
+    if base is list:
+        if not _is_rigid_transform(value):
+            raise bad
+        return [[float(x) for x in row] for row in value]
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise bad
     if base is int:
@@ -116,9 +124,24 @@ def build(config_cls: type, where: str, values: dict[str, Any]) -> Any:
     checked = {k: check_value(where, k, v, *known[k]) for k, v in values.items()}
     try:
         return config_cls(**checked)
-    except ConfigError as e:  # a check across options, raised by the Config's __post_init__
+    except (ConfigError, ValueError) as e:  # a check across options, from __post_init__
         raise ConfigError(f"{where}: {e}") from None
 
 
 def as_dict(cfg: Any) -> dict[str, Any]:
     return dataclasses.asdict(cfg)
+
+
+def _is_rigid_transform(value: Any) -> bool:
+    """A 4x4 list of numbers whose rotation is orthonormal (det +1) and last row 0 0 0 1."""
+    import numpy as np
+
+    try:
+        m = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    if m.shape != (4, 4) or not np.isfinite(m).all():
+        return False
+    r = m[:3, :3]
+    return bool(np.allclose(r.T @ r, np.eye(3), atol=1e-6) and np.linalg.det(r) > 0
+                and np.allclose(m[3], [0, 0, 0, 1]))

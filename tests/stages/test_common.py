@@ -35,7 +35,8 @@ from topgrasp.registry import STAGES
 
 ROOT = Path(__file__).resolve().parents[2]
 SEED_WORLD = ROOT / "data" / "samples" / "seed_world.ply"
-KINDS = {float: "float", int: "integer", bool: "boolean", str: "string"}
+KINDS = {float: "float", int: "integer", bool: "boolean", str: "string",
+         list: "4x4 rigid transform (four rows of four numbers)"}
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -86,7 +87,8 @@ def chain():
     into its input is caught. (Read-only arrays would catch it sooner, but Open3D's
     Vector3dVector refuses read-only buffers even though it only copies them.)
     """
-    ctx = Context(resolve())
+    # a gripper that opens wide enough for the 0.1 m cube, so every object gets grasps
+    ctx = Context(resolve(None, ["gripper.max_opening=0.12"]))
     scene, before = raw_scene(SEED_WORLD), {}
     for name in PIPELINE:
         before[name] = scene
@@ -167,6 +169,9 @@ def bad_values():
                 bad.append(1.5 if base is int else float("nan"))
             elif base is bool:
                 bad += ["yes", 1]
+            elif base is list:  # a 4x4 rigid transform
+                scaled = [[2.0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+                bad += [3, [[1, 0], [0, 1]], scaled]
             else:
                 bad += [3, "not-a-choice"] if c.choices else [3]
             if not optional:
@@ -396,12 +401,15 @@ def _grasp_cases():
     for label, polygon in outlines.items():
         for center in ("centroid", "auto"):
             for opposite in ("ray", "nearest_vertex"):
-                cases[f"{label}-{center}-{opposite}"] = (
+                cases[f"{label}-seed-{center}-{opposite}"] = (
                     lambda c, d, name, p=polygon, ce=center, op=opposite: (
                         _outlines(c[name], p),
-                        {"grasp": {"center": ce, "opposite": op}}, None),
+                        {"grasp": {"method": "seed", "center": ce, "opposite": op}}, None),
                     objects_status("no_grasp") if label in ("empty", "far_away") and
                     center == "centroid" or label == "empty" else finite_grasps_or_no_grasp)
+        cases[f"{label}-antipodal"] = (
+            lambda c, d, name, p=polygon: (_outlines(c[name], p), {}, None),
+            objects_status("no_grasp") if label == "empty" else finite_grasps_or_no_grasp)
     return cases
 
 

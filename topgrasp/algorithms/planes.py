@@ -130,16 +130,13 @@ def from_plane(points2d: np.ndarray, frame: np.ndarray) -> np.ndarray:
     return frame[:3, 3] + points2d @ frame[:3, :2].T
 
 
-def local_offsets(points2d: np.ndarray, offsets: np.ndarray, queries2d: np.ndarray,
-                  k: int = 8) -> np.ndarray:
+def local_offsets(points2d: np.ndarray, offsets: np.ndarray, queries2d: np.ndarray) -> np.ndarray:
     """How far above the plane the surface lies at each query: (Q,) metres.
 
     points2d : (K, 2) surface points in the plane's coordinates; offsets : (K,) their signed
-    distances to the plane; queries2d : (Q, 2), a few contacts. The median over the k nearest
-    points, so a contact on a curved top (a banana) sits on the surface, not on the plane.
+    distances to the plane; queries2d : (Q, 2). The offset of the nearest point, so a contact
+    on a curved top (a banana) or on a side below it sits on the object, not on the plane.
     """
-    k = min(k, len(points2d))
-    # brute force: two queries against a few thousand points beat building a k-d tree
-    d2 = ((points2d[None, :, :] - np.asarray(queries2d)[:, None, :]) ** 2).sum(axis=2)
-    nearest = np.argpartition(d2, k - 1, axis=1)[:, :k]
-    return np.median(offsets[nearest], axis=1)
+    from scipy.spatial import cKDTree
+
+    return offsets[cKDTree(points2d).query(queries2d)[1]]

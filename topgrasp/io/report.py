@@ -15,9 +15,19 @@ def summary_rows(doc: dict[str, Any]) -> list[dict[str, Any]]:
         if not obj["grasps"]:
             rows.append({**base, "grasp": None})
         for k, g in enumerate(obj["grasps"]):
-            rows.append({**base, "grasp": k, "width": g["width"], "center": g["center"],
-                         "metrics": g["metrics"]})
+            rows.append({**base, "grasp": k, "method": g["method"], "width": g["width"],
+                         "score": g["score"], "center": g["center"], "metrics": g["metrics"]})
     return rows
+
+
+SEED_METRICS = ("seed_msv", "seed_vew", "seed_gii")
+HEADLINE_METRICS = ("force_closure", "friction_score", "epsilon")
+
+
+def headline_metrics(doc: dict[str, Any]) -> list[str]:
+    """The few metrics a terminal table has room for: the report's own for its seed grasps."""
+    seed = any(g["method"] == "seed" for obj in doc["objects"] for g in obj["grasps"])
+    return [m for m in (SEED_METRICS if seed else HEADLINE_METRICS) if m in metric_names(doc)]
 
 
 def metric_names(doc: dict[str, Any]) -> list[str]:
@@ -49,11 +59,13 @@ def markdown(doc: dict[str, Any]) -> str:
              + "(" + ", ".join(f"{t['stage']} {t['seconds'] * 1000:.0f}" for t in doc["timings"])
              + ")", "",
              "Frame: input (the file's), metres. Widths and centres of the grasps:", ""]
-    head = ["object", "points", "top height", "grasp", "width", "center"] + metrics + ["status"]
+    head = (["object", "points", "top height", "grasp", "method", "width", "score", "center"]
+            + metrics + ["status"])
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in summary_rows(doc):
         cells = [r["object"], r["points"], fmt(r["height"]), fmt(r["grasp"]),
-                 fmt(r.get("width")), fmt(r.get("center"))]
+                 fmt(r.get("method")), fmt(r.get("width")), fmt(r.get("score"), 3),
+                 fmt(r.get("center"))]
         cells += [fmt(r.get("metrics", {}).get(m), 6) for m in metrics] + [r["status"]]
         lines.append("| " + " | ".join(str(c) for c in cells) + " |")
     return "\n".join(lines) + "\n"

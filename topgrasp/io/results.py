@@ -45,8 +45,14 @@ def scene_document(scene: Scene, config: dict[str, Any]) -> dict[str, Any]:
         "table": None if scene.table is None else _plane(scene.table),
         "timings": [{"stage": run.name, "seconds": run.seconds} for run in scene.history],
         "total_seconds": sum(run.seconds for run in scene.history),
-        "objects": [_object(obj, scene) for obj in scene.objects or ()],
+        "objects": [_object(obj, _robot(config)) for obj in scene.objects or ()],
     }
+
+
+def _robot(config: dict[str, Any]) -> np.ndarray | None:
+    """The sensor -> robot transform the write stage was given, if any."""
+    matrix = config.get("write", {}).get("sensor_to_robot")
+    return None if matrix is None else np.array(matrix, dtype=float)
 
 
 def _plane(plane: Plane) -> dict[str, Any]:
@@ -54,14 +60,14 @@ def _plane(plane: Plane) -> dict[str, Any]:
             "frame": plane.frame.tolist(), "n_inliers": int(len(plane.inliers))}
 
 
-def _object(obj: ObjectCluster, scene: Scene) -> dict[str, Any]:
+def _object(obj: ObjectCluster, robot: np.ndarray | None) -> dict[str, Any]:
     top = None
     if obj.top is not None:
         top = {**_plane(obj.top.plane), "height": obj.top.height,
                "centroid": obj.top.plane.frame[:3, 3].tolist(),
                "outline": None if obj.top.outline is None else _polygon(obj.top.outline)}
     return {"id": obj.id, "n_points": int(len(obj.index)), "status": obj.status,
-            "top_surface": top, "grasps": [_grasp(g) for g in obj.grasps]}
+            "top_surface": top, "grasps": [_grasp(g, robot) for g in obj.grasps]}
 
 
 def _polygon(poly) -> dict[str, Any]:
@@ -70,10 +76,12 @@ def _polygon(poly) -> dict[str, Any]:
             "holes": [[list(c) for c in ring.coords] for ring in poly.interiors]}
 
 
-def _grasp(g: Grasp) -> dict[str, Any]:
-    return {"method": g.method, "contacts": g.contacts.tolist(), "normals": g.normals.tolist(),
+def _grasp(g: Grasp, robot: np.ndarray | None) -> dict[str, Any]:
+    extra = {} if robot is None else {"pose_robot": (robot @ g.pose).tolist()}
+    return {**extra,"method": g.method, "contacts": g.contacts.tolist(), "normals": g.normals.tolist(),
             "center": g.center.tolist(), "width": g.width, "approach": g.approach.tolist(),
-            "closing": g.closing.tolist(), "pose": g.pose.tolist(),
+            "closing": g.closing.tolist(), "pose": g.pose.tolist(), "depth": g.depth,
+            "score": g.score,
             "contacts_2d": g.contacts2d.tolist(), "normals_2d": g.normals2d.tolist(),
             "metrics": dict(g.metrics)}
 
@@ -106,4 +114,4 @@ def grasp_from(d: dict[str, Any]) -> Grasp:
     return Grasp(method=d["method"], contacts2d=a("contacts_2d"), normals2d=a("normals_2d"),
                  contacts=a("contacts"), normals=a("normals"), center=a("center"),
                  width=d["width"], approach=a("approach"), closing=a("closing"),
-                 pose=a("pose"), metrics=dict(d["metrics"]))
+                 pose=a("pose"), depth=d["depth"], score=d["score"], metrics=dict(d["metrics"]))

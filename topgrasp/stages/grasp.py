@@ -1,10 +1,17 @@
-"""grasp: grasp points on each outline, the report's method in both its variants.
+"""grasp: grasps a parallel-jaw gripper can execute, on each top surface's outline.
 
-Contact 0 is the outline point nearest to the centre; contact 1 is its mirror through the
-centre, found by nearest-vertex look-up ('nearest_vertex', the report's PCL variant) or by
-intersecting the reflected line with the outline ('ray', its shapely variant); see
-algorithms/seed_grasp.py. Where the report's code crashed (no opposite crossing, a centre
-outside the outline), the object gets a status instead.
+method 'antipodal' (the default): candidate contact pairs over many closing directions,
+the principal-axis method and rim pinches across the walls of outlines with holes
+(algorithms/candidates.py); then only those that fit the gripper's opening, are in force
+closure at its friction, and whose fingers and hand, reaching `depth` below the top, hold no
+point of the table or of another object; then the documented score, non-maximum
+suppression and the best `top_k` (algorithms/selection.py).
+
+method 'seed': the report's grasp points. Contact 0 is the outline point nearest to the
+centre; contact 1 its mirror through the centre, found by nearest-vertex look-up
+('nearest_vertex', the report's PCL variant) or by intersecting the reflected line with the
+outline ('ray', its shapely variant); see algorithms/seed_grasp.py. Where the report's code
+crashed (no opposite crossing, a centre outside the outline) the object gets a status.
 """
 
 from __future__ import annotations
@@ -13,69 +20,191 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from topgrasp.algorithms.candidates import KINDS, candidates
+from topgrasp.algorithms.collision import collisions, reach_depth
+from topgrasp.algorithms.grasp_metrics import closure_margin
 from topgrasp.algorithms.planes import from_plane, local_offsets
 from topgrasp.algorithms.seed_grasp import CENTER_MODES, OPPOSITE_MODES, grasp_center, seed_grasp
+from topgrasp.algorithms.selection import grasp_scores, non_maximum_suppression
 from topgrasp.model import Failed, Grasp
 from topgrasp.options import option
 
 
 @dataclass(frozen=True)
 class Config:
-    center: str = option("auto", "'centroid': the report's centre, an object whose centroid lies "
-                                 "outside its outline gets no grasp; 'auto': the centroid, or the "
-                                 "outline's most interior point when the centroid is outside",
-                         choices=CENTER_MODES)
-    centroid: str = option("points", "the centroid of the top surface's 'points' (the report's "
-                                     "PCL variant) or of its outline 'polygon' (alphashape variant)",
-                           choices=("points", "polygon"))
-    opposite: str = option("ray", "how contact 1 is found: 'nearest_vertex' (PCL variant) or "
-                                  "'ray' (shapely variant)", choices=OPPOSITE_MODES)
+    method: str = option("antipodal", "'antipodal': grasps the gripper can execute, chosen by "
+                                      "score; 'seed': the report's method", choices=("antipodal",
+                                                                                      "seed"))
+    top_k: int = option(3, "'antipodal': most grasps kept per object", low=1)
+    directions: int = option(36, "'antipodal': closing directions tried over 180 degrees", low=1)
+    spacing: float = option(0.004, "'antipodal': distance between parallel grasp lines, metres",
+                            low=0.0, low_open=True)
+    smoothing: float = option(0.003, "'antipodal': outline normals averaged over this much "
+                                     "boundary, metres", low=0.0)
+    depth: float = option(0.02, "'antipodal': how far the fingertips reach below the top, "
+                                "metres (less where the object is lower)", low=0.0)
+    clearance: float = option(0.002, "'antipodal': fingers and hand must keep this far from "
+                                     "points of the table and of other objects, metres", low=0.0)
+    nms_distance: float = option(0.01, "'antipodal': grasps whose centres are closer and ...",
+                                 low=0.0)
+    nms_angle_deg: float = option(15.0, "... whose closing axes differ by less are duplicates, "
+                                        "degrees", low=0.0, high=90.0)
+    center: str = option("auto", "'seed': 'centroid', the report's centre: an object whose "
+                                 "centroid lies outside its outline gets no grasp; 'auto': the "
+                                 "centroid, or the outline's most interior point when the "
+                                 "centroid is outside", choices=CENTER_MODES)
+    centroid: str = option("points", "'seed': the centroid of the top surface's 'points' (the "
+                                     "report's PCL variant) or of its outline 'polygon' "
+                                     "(alphashape variant)", choices=("points", "polygon"))
+    opposite: str = option("ray", "'seed': how contact 1 is found: 'nearest_vertex' (PCL "
+                                  "variant) or 'ray' (shapely variant)", choices=OPPOSITE_MODES)
+
+
+TABLE_CLEARANCE = 0.005  # fingertips stay this far above the table, metres
 
 
 def run(scene, cfg: Config, ctx):
-    up = scene.table.normal
+    find = _antipodal if cfg.method == "antipodal" else _seed
+    # Fingertips never reach below TABLE_CLEARANCE - clearance, so lower points (most of the
+    # table) can never be hit; leaving them out makes the collision checks cheap.
+    points = scene.cloud.points
+    reachable = scene.table.height(points) >= TABLE_CLEARANCE - cfg.clearance
+    owner = np.full(len(points), -1)
+    for obj in scene.objects:
+        owner[obj.index] = obj.id
+    reachable = (points[reachable], owner[reachable])
     objects = []
     for obj in scene.objects:
-        top = obj.top
-        if top is None or top.outline is None:
+        if obj.top is None or obj.top.outline is None:
             objects.append(obj)
             continue
-        centroid = (top.centroid2d if cfg.centroid == "points"
-                    else np.array(top.outline.centroid.coords[0]))
-        found = grasp_center(top.outline, centroid, cfg.center)
+        found = find(scene, obj, cfg, ctx.config.gripper, reachable)
         if isinstance(found, Failed):
             objects.append(replace(obj, status=f"no_grasp: {found.reason}"))
-            continue
-        contacts = seed_grasp(top.outline, found, cfg.opposite)
-        if not contacts:
-            objects.append(replace(obj, status=f"no_grasp: {contacts.reason}"))
-            continue
-        grasp = lift_grasp("seed", contacts.contacts, contacts.normals, top,
-                           scene.cloud.points[top.plane.inliers], up)
-        objects.append(replace(obj, grasps=(grasp,)))
+        else:
+            objects.append(replace(obj, grasps=found))
     return replace(scene, objects=tuple(objects))
 
 
-def lift_grasp(method: str, contacts2d, normals2d, top, band_points, up) -> Grasp:
-    """A Grasp in the input frame from 2-D contacts and normals in a top surface's frame.
+def _seed(scene, obj, cfg: Config, gripper, reachable) -> tuple[Grasp, ...] | Failed:
+    top = obj.top
+    centroid = (top.centroid2d if cfg.centroid == "points"
+                else np.array(top.outline.centroid.coords[0]))
+    centre = grasp_center(top.outline, centroid, cfg.center)
+    if isinstance(centre, Failed):
+        return centre
+    pair = seed_grasp(top.outline, centre, cfg.opposite)
+    if not pair:
+        return pair
+    contacts2d, normals2d = pair.contacts[None], pair.normals[None]
+    contacts = _lift(scene, top, contacts2d)
+    score = _scores(contacts2d, contacts, normals2d, top, gripper)
+    return (_grasp("seed", contacts2d[0], normals2d[0], contacts[0], scene, top, 0.0,
+                   float(score[0])),)
 
-    band_points : (K, 3) the top surface's points, whose local height puts each contact on
-    the object rather than on the fitted plane above a curved top.
+
+def _antipodal(scene, obj, cfg: Config, gripper, reachable) -> tuple[Grasp, ...] | Failed:
+    top = obj.top
+    found = candidates(top.outline, directions=cfg.directions, spacing=cfg.spacing,
+                       smoothing=cfg.smoothing, min_width=gripper.min_opening,
+                       max_width=gripper.max_opening, points2d=top.points2d)
+    if len(found) == 0:
+        return _why_none(top, gripper, f"no contact pair within the gripper's opening "
+                                       f"({gripper.min_opening:g} to {gripper.max_opening:g} m)")
+    contacts = _lift(scene, top, found.contacts)
+    inward = -(found.normals @ top.plane.frame[:3, :2].T)
+    margins = closure_margin(contacts, inward, gripper.friction)
+    closing = margins >= 0
+    if not closing.any():
+        return _why_none(top, gripper, f"no contact pair in force closure at friction "
+                                       f"{gripper.friction:g}")
+    keep = np.flatnonzero(closing)
+    depth = reach_depth(top.height, gripper, cfg.depth, table_clearance=TABLE_CLEARANCE)
+    approach = -scene.table.normal
+    centres, axes = contacts[keep].mean(axis=1), _closing_axes(contacts[keep], approach)
+    hits = collisions(_obstacles(obj, reachable, centres, gripper), centres,
+                      np.broadcast_to(approach, axes.shape), axes, found.widths[keep],
+                      np.full(len(keep), depth), gripper, clearance=cfg.clearance)
+    free = keep[hits == 0]
+    if len(free) == 0:
+        return Failed(f"all {len(keep)} force-closure candidates collide with the table or "
+                      f"other objects")
+    scores = _scores(found.contacts[free], contacts[free], found.normals[free], top, gripper,
+                     margins[free])
+    best = free[non_maximum_suppression(scores, contacts[free].mean(axis=1),
+                                        _closing_axes(contacts[free], approach),
+                                        cfg.nms_distance, cfg.nms_angle_deg, cfg.top_k)]
+    rank = dict(zip(free, scores))
+    return tuple(_grasp(KINDS[found.kind[k]], found.contacts[k], found.normals[k], contacts[k],
+                        scene, top, depth, float(rank[k])) for k in best)
+
+
+def _why_none(top, gripper, reason: str) -> Failed:
+    """`reason`, or, when that is the cause, that the object is wider than the gripper opens:
+    its narrowest width (the short side of its minimum rotated rectangle) exceeds it."""
+    if top.outline.is_empty:
+        return Failed(reason)
+    corners = np.asarray(top.outline.minimum_rotated_rectangle.exterior.coords)[:3]
+    narrowest = float(min(np.linalg.norm(corners[1] - corners[0]),
+                          np.linalg.norm(corners[2] - corners[1])))
+    if narrowest <= gripper.max_opening:
+        return Failed(reason)
+    return Failed(f"the top is {narrowest:.3f} m across at its narrowest, wider than the "
+                  f"gripper opens ({gripper.max_opening:g} m)")
+
+
+def _lift(scene, top, contacts2d) -> np.ndarray:
+    """(K, 2, 3) input-frame contacts of (K, 2, 2) plane contacts, on the object's surface.
+
+    Each sits at the height of the nearest top-surface point, so a contact on a curved top (a
+    banana) or on a side below it lies on the object, not on the plane above it.
     """
     frame = top.plane.frame
     normal = frame[:3, 2]
-    lift = local_offsets(top.points2d, (band_points - frame[:3, 3]) @ normal, contacts2d)
-    contacts = from_plane(contacts2d, frame) + lift[:, None] * normal
-    normals = normals2d @ frame[:3, :2].T
-    approach = -up
-    closing = contacts[1] - contacts[0]
-    closing = closing - (closing @ approach) * approach
-    closing = closing / np.linalg.norm(closing)
+    band = scene.cloud.points[top.plane.inliers]
+    flat = contacts2d.reshape(-1, 2)
+    lift = local_offsets(top.points2d, (band - frame[:3, 3]) @ normal, flat)
+    return (from_plane(flat, frame) + lift[:, None] * normal).reshape(len(contacts2d), 2, 3)
+
+
+def _closing_axes(contacts: np.ndarray, approach: np.ndarray) -> np.ndarray:
+    """(K, 3) unit closing axes, contact 0 -> 1, perpendicular to the approach."""
+    d = contacts[:, 1] - contacts[:, 0]
+    d = d - (d @ approach)[:, None] * approach
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def _scores(contacts2d, contacts, normals2d, top, gripper, margins=None) -> np.ndarray:
+    if margins is None:
+        inward = -(normals2d @ top.plane.frame[:3, :2].T)
+        margins = closure_margin(contacts, inward, gripper.friction)
+    lo, hi = top.points2d.min(axis=0), top.points2d.max(axis=0)
+    return grasp_scores(np.atleast_1d(margins), gripper.friction, contacts2d, top.centroid2d,
+                        radius=float(np.linalg.norm(hi - lo)) / 2,
+                        max_opening=gripper.max_opening)
+
+
+def _obstacles(obj, reachable, centres, gripper) -> np.ndarray:
+    """Points of the table and of other objects (of the `reachable` ones) near the grasps."""
+    points, owner = reachable
+    reach = gripper.max_opening / 2 + gripper.finger_width + gripper.finger_length \
+        + gripper.hand_depth
+    lo, hi = centres.min(axis=0) - reach, centres.max(axis=0) + reach
+    near = np.all((points >= lo) & (points <= hi), axis=1) & (owner != obj.id)
+    return points[near]
+
+
+def _grasp(method: str, contacts2d, normals2d, contacts, scene, top, depth: float,
+           score: float) -> Grasp:
+    """A Grasp from its contacts: (2, 2) in the top surface's frame and (2, 3) lifted."""
+    approach = -scene.table.normal
+    closing = _closing_axes(contacts[None], approach)[0]
     center = contacts.mean(axis=0)
     pose = np.eye(4)
     pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = (approach, closing,
                                                           np.cross(approach, closing), center)
     return Grasp(method=method, contacts2d=np.asarray(contacts2d, float),
-                 normals2d=np.asarray(normals2d, float), contacts=contacts, normals=normals,
-                 center=center, width=float(np.linalg.norm(contacts[1] - contacts[0])),
-                 approach=approach, closing=closing, pose=pose)
+                 normals2d=np.asarray(normals2d, float), contacts=contacts,
+                 normals=normals2d @ top.plane.frame[:3, :2].T, center=center,
+                 width=float(np.linalg.norm(contacts[1] - contacts[0])), approach=approach,
+                 closing=closing, pose=pose, depth=depth, score=score)

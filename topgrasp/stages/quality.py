@@ -1,4 +1,11 @@
-"""quality: the report's three grasp-matrix metrics (docs/grasp-quality.md section 1)."""
+"""quality: how good each grasp is, in terms a roboticist trusts (docs/grasp-quality.md).
+
+Section 2's metrics, at the gripper's friction coefficient: two-contact force closure and its
+angular margin, the GraspNet friction score (the smallest mu in 0.2 ... 1.2 that closes),
+the soft-finger grasp matrix's msv / vew / gii, and the Ferrari-Canny epsilon, with torques
+scaled by 1 / (the object's median bounding-box extent) so that none of them has units.
+The report's three 2-D metrics stay available as seed_msv, seed_vew and seed_gii.
+"""
 
 from __future__ import annotations
 
@@ -6,28 +13,36 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from topgrasp.algorithms.grasp_metrics import grasp_metrics
 from topgrasp.algorithms.seed_metrics import seed_metrics
 from topgrasp.options import option
 
 
 @dataclass(frozen=True)
 class Config:
-    centre_of_mass: str = option("points", "the centre the torques are taken about: the mean of "
-                                           "the top surface's 'points' (the report's PCL variant) "
-                                           "or its outline 'polygon' centroid (alphashape variant)",
-                                 choices=("points", "polygon"))
+    centre_of_mass: str = option("points", "the centre the seed metrics' torques are taken about: "
+                                           "the mean of the top surface's 'points' (the report's "
+                                           "PCL variant) or its outline 'polygon' centroid "
+                                           "(alphashape variant)", choices=("points", "polygon"))
+    cone_edges: int = option(4, "edges of the linearised friction cones for epsilon (8 is "
+                                "customary; 4 is 5x faster and within a few % here)", low=3)
 
 
 def run(scene, cfg: Config, ctx):
+    mu = ctx.config.gripper.friction
     objects = []
     for obj in scene.objects:
         if not obj.grasps:
             objects.append(obj)
             continue
-        com = (obj.top.centroid2d if cfg.centre_of_mass == "points"
-               else np.array(obj.top.outline.centroid.coords[0]))
-        grasps = tuple(replace(g, metrics={**g.metrics,
-                                           **seed_metrics(g.contacts2d, g.normals2d, com)})
-                       for g in obj.grasps)
+        points = scene.cloud.points[obj.index]
+        centre = points.mean(axis=0)
+        size = float(np.median(points.max(axis=0) - points.min(axis=0)))
+        com2d = (obj.top.centroid2d if cfg.centre_of_mass == "points"
+                 else np.array(obj.top.outline.centroid.coords[0]))
+        grasps = tuple(replace(g, metrics={
+            **seed_metrics(g.contacts2d, g.normals2d, com2d),
+            **grasp_metrics(g.contacts, -g.normals, centre, mu, 1.0 / size,
+                            edges=cfg.cone_edges)}) for g in obj.grasps)
         objects.append(replace(obj, grasps=grasps))
     return replace(scene, objects=tuple(objects))

@@ -1,4 +1,4 @@
-"""write: the grasps JSON and, beside it, the Markdown quality report."""
+"""write: the grasps JSON and, beside it, the Markdown quality report (and graspnetAPI's array)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,11 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from topgrasp.errors import StageError
 from topgrasp.io.atomic import atomic_output
+from topgrasp.io.graspnet import graspnet_array
 from topgrasp.io.report import markdown
 from topgrasp.io.results import scene_document
 from topgrasp.options import option
@@ -16,22 +19,39 @@ from topgrasp.options import option
 @dataclass(frozen=True)
 class Config:
     report: bool = option(True, "also write the Markdown quality report (<output>.md)")
+    graspnet: bool = option(False, "also write graspnetAPI's grasp array (<output>.graspnet.npy; "
+                                   "detect --format graspnet)")
+    sensor_to_robot: list | None = option(
+        None, "the sensor -> robot transform; when given, every grasp also gets its pose in "
+              "the robot frame (pose_robot)")
 
 
 def run(scene, cfg: Config, ctx):
     if ctx.output is None:
         raise StageError("write", "no output path given")
-    write_outputs(Path(ctx.output), scene_document(scene, ctx.config.as_dict()), cfg.report)
+    output = Path(ctx.output)
+    doc = scene_document(scene, ctx.config.as_dict())
+    with atomic_output(output) as tmp:
+        tmp.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+    if cfg.report:
+        with atomic_output(report_path(output)) as tmp:
+            tmp.write_text(markdown(doc))
+    if cfg.graspnet:
+        with atomic_output(graspnet_path(output)) as tmp:
+            with open(tmp, "wb") as f:  # a file object: np.save would add ".npy" to a path
+                np.save(f, graspnet_array(doc))
     return scene
+
+
+def output_paths(output: Path, cfg: Config) -> list[Path]:
+    """Every file the stage writes for `output`, the grasps JSON first."""
+    return ([output] + ([report_path(output)] if cfg.report else [])
+            + ([graspnet_path(output)] if cfg.graspnet else []))
 
 
 def report_path(output: Path) -> Path:
     return output.with_suffix(".md")
 
 
-def write_outputs(output: Path, doc, report: bool) -> None:
-    with atomic_output(output) as tmp:
-        tmp.write_text(json.dumps(doc, indent=1) + "\n")
-    if report:
-        with atomic_output(report_path(output)) as tmp:
-            tmp.write_text(markdown(doc))
+def graspnet_path(output: Path) -> Path:
+    return output.with_suffix(".graspnet.npy")

@@ -1,0 +1,514 @@
+"""Two-finger grasp candidates on a top surface's outline, from many closing directions.
+
+Three kinds (`KINDS`), all pairs of points on the outline's boundary:
+
+- ``"antipodal"``: the outline is cut by parallel lines, `spacing` apart, for `directions`
+  closing directions evenly spread over [0, pi). On each line the outermost pair, where the
+  line first enters and finally leaves the outline, is what fingers closing from outside the
+  whole top touch. A line through a concave outline (a banana across both arms, an L) also
+  crosses several pieces of material; a finger reaches a boundary point only from outside
+  the material, and the gap beyond each end of such a piece is outside, so each piece's two
+  ends are a candidate too (whether a finger fits into the gap is for later stages to judge).
+- ``"rim"``: such a piece with an end on a hole's ring: a pinch across a bowl's or mug's
+  wall, one finger inside the hole.
+- ``"principal_axis"``: the report's unbuilt principal axis method (its section V.B): lines
+  through the surface's centroid along its minor and major axes (from the covariance of the
+  surface's points when given, else the outline's area moments), their outermost pair and
+  each piece of material they cross.
+
+The crossings are computed in numpy, not by shapely's overlay (a few hundred lines times a
+polygon would cost tens of milliseconds): each edge crosses the lines whose offset lies in
+its half-open span of offsets, a rule that counts a line through a vertex once and a line
+along an edge never, so every line has an even number of crossings and, sorted along the
+line, pairs (0, 1), (2, 3), ... are the pieces of material. Contacts lie on their edges to
+rounding.
+
+Normals are the outline's outward normals (out of the material: into a hole on a hole's
+ring), smoothed over `smoothing` metres of boundary either side of the contact: the
+length-weighted sum of the edge normals over that stretch, which is exactly the normal of the
+chord joining the stretch's two ends, so it costs two interpolations along the ring. A jagged
+outline (millimetre noise, 2-3 mm between hull vertices, single edges tens of degrees off)
+then still gives stable normals; on a circle the smoothed normal stays exactly radial.
+
+Contacts of a candidate are ordered along its closing direction: contact 0 is where the
+finger moving along the line meets the boundary first. Candidates whose normals are more than
+`max_angle_deg` off the closing line are dropped: near-tangent chords (the short cuts across a
+disk's or a box's edge) hold under no friction and would otherwise outnumber the useful ones.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from topgrasp.algorithms.seed_grasp import _check_outline
+
+KINDS = ("antipodal", "principal_axis", "rim")
+ANTIPODAL, PRINCIPAL_AXIS, RIM = range(len(KINDS))
+
+# Candidates whose contacts (midpoint and span, see `_first_of_duplicates`) fall in the same
+# cell of this size (metres) are the same candidate.
+DUPLICATE = 1e-3
+
+# The default smoothing, metres either side of a contact: half a finger pad (a pad rests on
+# the outermost bumps of ~2 cm of boundary, not on one hull edge). On the box tops of real
+# Kinect and RealSense scans (outline vertices 0.3-2 mm off their side's line), the smoothed
+# normals' median error against the side is 7 deg at 3 mm, 5 deg at 5 mm, 3 deg at 10 mm
+# (90th percentile 18, 16, 10 deg); corners and notches narrower than this get rounded.
+SMOOTHING = 0.01
+
+# Relative to the outline's size: a pair of contacts this close is no candidate (a line
+# grazing a vertex), a chord this short gives no smoothed normal.
+_TINY = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class Candidates:
+    """Grasp candidates on one outline.
+
+    contacts : (K, 2, 2) float64, contact 0 and contact 1 of each candidate, in the outline's
+               plane; contact 1 - contact 0 is the closing direction
+    normals  : (K, 2, 2) float64, unit outward normals of the outline at the contacts, smoothed
+    kind     : (K,) int64, index into KINDS
+    """
+
+    contacts: np.ndarray
+    normals: np.ndarray
+    kind: np.ndarray
+
+    @property
+    def widths(self) -> np.ndarray:
+        """(K,) distance between the contacts."""
+        return np.linalg.norm(self.contacts[:, 1] - self.contacts[:, 0], axis=1)
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+
+def empty_candidates() -> Candidates:
+    """Candidates with K = 0."""
+    return Candidates(contacts=np.empty((0, 2, 2)), normals=np.empty((0, 2, 2)),
+                      kind=np.empty(0, dtype=np.int64))
+
+
+def candidates(outline, *, directions: int = 36, spacing: float = 0.004,
+               smoothing: float = SMOOTHING, min_width: float = 0.0, max_width: float = 0.085,
+               max_angle_deg: float = 75.0, points2d: np.ndarray | None = None) -> Candidates:
+    """All candidates of every kind on an outline, deduplicated.
+
+    outline       : shapely Polygon (holes allowed), metres; anything else (empty, invalid,
+                    no area, not a Polygon, a Failed) gives empty Candidates
+    directions    : number of closing directions, evenly spread over [0, pi)
+    spacing       : metres between parallel lines; for every direction one line passes
+                    through the outline's centroid
+    smoothing     : metres of boundary either side of a contact its normal is averaged over
+                    (0: the raw normal of the contact's edge); see SMOOTHING for the default
+    min_width, max_width : kept widths, metres (inclusive)
+    max_angle_deg : kept when both contact normals lie within this angle of the closing line
+                    (contact 0's against it, contact 1's along it)
+    points2d      : (N, 2) the top surface's points; their mean and covariance give the
+                    principal axes (else the outline's area centroid and moments)
+    Returns Candidates ordered principal_axis first, then per direction and line; of near
+    duplicates (contacts within ~DUPLICATE, either order) the first is kept.
+    Raises ValueError for parameters out of range (configuration mistakes), never for the
+    outline.
+    """
+    if int(directions) != directions or directions < 1:
+        raise ValueError(f"directions must be a positive integer, got {directions!r}")
+    if not spacing > 0:
+        raise ValueError(f"spacing must be > 0, got {spacing!r}")
+    if not smoothing >= 0:
+        raise ValueError(f"smoothing must be >= 0, got {smoothing!r}")
+    if not 0 < max_angle_deg <= 90:
+        raise ValueError(f"max_angle_deg must be in (0, 90], got {max_angle_deg!r}")
+    pts = None
+    if points2d is not None:
+        pts = np.asarray(points2d, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise ValueError(f"points2d must be (N, 2), got shape {pts.shape}")
+        pts = pts[np.isfinite(pts).all(axis=1)]
+
+    if _check_outline(outline) is not None:
+        return empty_candidates()
+    table = _RingTable.of(outline)
+    if table is None:
+        return empty_candidates()
+
+    centre, axes = _principal_axes(table, pts)
+    # The principal lines: one per axis through the centre (a spacing far beyond the
+    # outline leaves only line 0); the axis is the closing direction, as in the report.
+    axis_angles = np.arctan2(axes[:, 1], axes[:, 0]) % np.pi
+    far = 100.0 * (table.size + float(np.hypot(*(centre - table.origin))))
+    sweep = np.pi * np.arange(int(directions)) / int(directions)
+    groups = [_line_pairs(table, axis_angles, centre, far, PRINCIPAL_AXIS),
+              _line_pairs(table, sweep, centre, float(spacing), ANTIPODAL)]
+    # Crossing rows of the second group follow those of the first.
+    shift = np.cumsum([0] + [len(g.edge) for g in groups[:-1]])
+    first = np.concatenate([g.first + o for g, o in zip(groups, shift)])
+    second = np.concatenate([g.second + o for g, o in zip(groups, shift)])
+    kind = np.concatenate([g.kind for g in groups])
+    edge = np.concatenate([g.edge for g in groups])
+    arc = np.concatenate([g.arc for g in groups])
+    x = np.concatenate([g.x for g in groups])
+    y = np.concatenate([g.y for g in groups])
+
+    dx, dy = x[second] - x[first], y[second] - y[first]
+    width = np.hypot(dx, dy)
+    keep = (width > _TINY * table.size) & (width >= min_width) & (width <= max_width)
+    first, second, kind = first[keep], second[keep], kind[keep]
+    dx, dy, width = dx[keep], dy[keep], width[keep]
+    if len(kind) == 0:
+        return empty_candidates()
+
+    # Normals only for the crossings still in use: the width limits drop most of them.
+    used = np.zeros(len(edge), dtype=bool)
+    used[first] = used[second] = True
+    rows = np.flatnonzero(used)
+    row_of = np.cumsum(used) - 1
+    nx, ny = _smoothed_normals(table, edge[rows], arc[rows], float(smoothing))
+    i0, i1 = row_of[first], row_of[second]
+    n0x, n0y, n1x, n1y = nx[i0], ny[i0], nx[i1], ny[i1]
+
+    # Contact 0's normal must face the finger coming along +u, contact 1's the one coming
+    # back: both within max_angle_deg of the closing line.
+    facing = np.minimum(-(n0x * dx + n0y * dy), n1x * dx + n1y * dy) / width
+    keep = facing >= np.cos(np.radians(max_angle_deg)) - 1e-12
+    if not keep.any():
+        return empty_candidates()
+    f, s_ = first[keep], second[keep]
+    contacts = np.stack([np.column_stack([x[f], y[f]]), np.column_stack([x[s_], y[s_]])],
+                        axis=1) + table.origin
+    normals = np.stack([np.column_stack([n0x[keep], n0y[keep]]),
+                        np.column_stack([n1x[keep], n1y[keep]])], axis=1)
+    kind = kind[keep]
+
+    keep = _first_of_duplicates(contacts, DUPLICATE)
+    return Candidates(contacts=contacts[keep], normals=normals[keep], kind=kind[keep])
+
+
+def outline_normals(outline, points, smoothing: float = SMOOTHING) -> np.ndarray:
+    """Smoothed outward normals of an outline at points on its boundary.
+
+    outline   : shapely Polygon (holes allowed), either winding
+    points    : (Q, 2) points on the boundary (off it, the nearest point of the nearest ring)
+    smoothing : metres of boundary either side of each point (0: the raw edge normal)
+    Returns (Q, 2) float64 unit normals, pointing out of the material (into a hole on a
+    hole's ring), the same that `candidates` gives its contacts.
+    Raises ValueError for an outline that is not a non-empty Polygon with area, or points
+    that are not (Q, 2).
+    """
+    if not smoothing >= 0:
+        raise ValueError(f"smoothing must be >= 0, got {smoothing!r}")
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ValueError(f"points must be (Q, 2), got shape {p.shape}")
+    table = None
+    if isinstance(outline, Polygon) and not outline.is_empty and outline.area > 0:
+        table = _RingTable.of(outline)
+    if table is None:
+        raise ValueError("the outline must be a non-empty Polygon with area")
+    if len(p) == 0:
+        return np.empty((0, 2))
+    rings = np.array([outline.exterior, *outline.interiors], dtype=object)
+    geoms = shapely.points(p)
+    ring = np.argmin(shapely.distance(rings[:, None], geoms[None, :]), axis=0)
+    arc = shapely.line_locate_point(rings[ring], geoms)
+    edge = table.edge_at(ring, arc)
+    return np.column_stack(_smoothed_normals(table, edge, arc, float(smoothing)))
+
+
+@dataclass(frozen=True, eq=False)
+class _RingTable:
+    """Every edge of every ring (exterior first, then the holes, as shapely lists them), as
+    flat columns: numpy's 1-D gathers are several times faster than its row gathers.
+
+    x, y     : (E,) the edge's start vertex, relative to `origin` (for precision); every
+               vertex starts one edge, closing duplicates dropped
+    dx, dy   : (E,) the edge's vector; nx, ny (E,) its outward unit normal (0 if degenerate)
+    end      : (E,) the row of the edge starting where this one ends
+    ring     : (E,) ring of the edge; arc0 (E,) arc length along its ring at the edge's
+               start; length (E,); global_arc0 (E,) arc0 plus the perimeters of the rings
+               before (increasing over all rows)
+    ring_edges : (R + 1,) first row of each ring; perimeter (R,); side (R,) +1 when the
+               outward normal is on the right of the ring's direction, else -1
+    origin   : (2,) the outline's bounds centre; size : its bounds diagonal
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    dx: np.ndarray
+    dy: np.ndarray
+    nx: np.ndarray
+    ny: np.ndarray
+    end: np.ndarray
+    ring: np.ndarray
+    arc0: np.ndarray
+    length: np.ndarray
+    global_arc0: np.ndarray
+    ring_edges: np.ndarray
+    perimeter: np.ndarray
+    side: np.ndarray
+    origin: np.ndarray
+    size: float
+
+    @classmethod
+    def of(cls, outline: Polygon) -> "_RingTable | None":
+        coords = [shapely.get_coordinates(r)[:-1] for r in (outline.exterior, *outline.interiors)]
+        if any(len(c) < 3 for c in coords):
+            return None
+        xmin, ymin, xmax, ymax = outline.bounds
+        origin = np.array([0.5 * (xmin + xmax), 0.5 * (ymin + ymax)])
+        size = float(np.hypot(xmax - xmin, ymax - ymin))
+        counts = np.array([len(c) for c in coords])
+        ring_edges = np.concatenate([[0], np.cumsum(counts)])
+        vertices = np.concatenate(coords) - origin
+        if not np.isfinite(vertices).all():
+            return None
+        x, y = vertices[:, 0].copy(), vertices[:, 1].copy()
+        ring = np.repeat(np.arange(len(coords)), counts)
+        end = np.arange(1, len(x) + 1)
+        end[ring_edges[1:] - 1] = ring_edges[:-1]  # each ring's last edge closes it
+        dx, dy = x[end] - x, y[end] - y
+        length = np.hypot(dx, dy)
+        perimeter = np.bincount(ring, weights=length, minlength=len(coords))
+        if not np.all(perimeter > 0):
+            return None
+        global_arc0 = np.cumsum(length) - length
+        arc0 = global_arc0 - global_arc0[ring_edges[:-1]][ring]
+        # Shoelace sign per ring: a counter-clockwise ring has its inside on the left; a
+        # hole's material is outside it, so its outward normal is the other way.
+        ccw = np.bincount(ring, weights=x * dy - y * dx, minlength=len(coords)) > 0
+        side = np.where(ccw, 1.0, -1.0) * np.where(np.arange(len(coords)) > 0, -1.0, 1.0)
+        scale = side[ring] / np.where(length > 0, length, np.inf)
+        return cls(x=x, y=y, dx=dx, dy=dy, nx=dy * scale, ny=-dx * scale, end=end, ring=ring,
+                   arc0=arc0, length=length, global_arc0=global_arc0, ring_edges=ring_edges,
+                   perimeter=perimeter, side=side, origin=origin, size=size)
+
+    def edge_at(self, ring: np.ndarray, arc: np.ndarray) -> np.ndarray:
+        """(Q,) row of the edge holding arc length `arc` (Q,) along ring `ring` (Q,), wrapped."""
+        a = np.mod(arc, self.perimeter[ring])
+        first = self.ring_edges[ring]
+        # "right": an arc at a vertex belongs to the edge starting there, past zero-length
+        # edges.
+        e = np.searchsorted(self.global_arc0, self.global_arc0[first] + a, side="right") - 1
+        return np.clip(e, first, self.ring_edges[ring + 1] - 1)
+
+    def walk(self, edge: np.ndarray, arc: np.ndarray) -> np.ndarray:
+        """(Q,) row of the edge holding arc length `arc` (Q,), found by walking forward along
+        the ring from `edge` (Q,), an edge at or before it (less than a lap before).
+
+        Binary search over thousands of unsorted queries is branch-bound; the starting edges
+        callers have are a step or two short, so a few vectorised steps are cheaper.
+        """
+        e = edge.copy()
+        perimeter = self.perimeter[self.ring[e]]
+        active = np.arange(len(e))
+        for _ in range(len(self.x)):
+            j = e[active]
+            # How far the edge's end lies ahead of the target, wrapped into [0, perimeter):
+            # in (0, length] the target is on the edge; otherwise it is beyond its end.
+            ahead = np.mod(self.arc0[j] + self.length[j] - arc[active], perimeter[active])
+            beyond = (ahead <= 0) | (ahead > self.length[j])
+            if not beyond.any():
+                break
+            active = active[beyond]
+            e[active] = self.end[e[active]]
+        return e
+
+    def point_at(self, edge: np.ndarray, arc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """x (Q,), y (Q,) of the point at arc length `arc` (Q,) on edges `edge` (Q,)."""
+        length = self.length[edge]
+        a = np.mod(arc - self.arc0[edge], self.perimeter[self.ring[edge]])
+        t = np.clip(a / np.where(length > 0, length, np.inf), 0.0, 1.0)
+        return self.x[edge] + t * self.dx[edge], self.y[edge] + t * self.dy[edge]
+
+
+@dataclass(frozen=True, eq=False)
+class _Pairs:
+    """Pairs of crossings on families of lines.
+
+    first, second : (P,) rows of the pairs' crossings, ordered along the line; kind (P,)
+    edge, arc, x, y : (C,) per crossing: its edge row, its arc length along the edge's ring,
+                  its point relative to the table's origin
+    """
+
+    first: np.ndarray
+    second: np.ndarray
+    kind: np.ndarray
+    edge: np.ndarray
+    arc: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+
+
+def _line_pairs(table: _RingTable, angles: np.ndarray, through: np.ndarray, spacing: float,
+                kind: int) -> _Pairs:
+    """Candidate pairs on families of parallel lines.
+
+    angles  : (D,) closing directions, radians; family d holds the lines along
+              u = (cos, sin) at offsets through . v + k spacing (v = u turned +90 deg), k any
+              integer, wherever they cross the outline
+    through : (2,) a point every family has a line through (input coordinates)
+    kind    : the kind of the outermost pairs, and of pieces unless they touch a hole
+              (ANTIPODAL becomes RIM there; PRINCIPAL_AXIS stays)
+    Pairs are listed line by line, each line's outermost pair before its pieces.
+    """
+    cos, sin = np.cos(angles), np.sin(angles)
+    n_dir = len(angles)
+    rel = np.asarray(through, dtype=np.float64) - table.origin
+    # Line index as a continuous coordinate per vertex, computed once per vertex so that the
+    # two edges meeting at it classify it identically (the parity argument needs that).
+    f = (np.multiply.outer(table.y, cos) - np.multiply.outer(table.x, sin)
+         - (rel[1] * cos - rel[0] * sin)) / spacing  # (E, D)
+    fb = np.take(f, table.end, axis=0)
+    # Edge e crosses line k iff min(fa, fb) <= k < max(fa, fb): lines ceil(lo) .. ceil(hi)-1.
+    k_lo = np.ceil(np.minimum(f, fb))
+    count = np.ceil(np.maximum(f, fb))
+    count -= k_lo
+    flat = np.flatnonzero(count)
+    c = np.take(count, flat).astype(np.int64)
+    total = int(c.sum())
+    if total == 0:
+        no = np.empty(0, dtype=np.int64)
+        return _Pairs(no, no, no, no, np.empty(0), np.empty(0), np.empty(0))
+    # One row per crossing; k runs k_lo, k_lo + 1, ... within each (edge, family).
+    cell = np.repeat(flat, c)
+    k = np.take(k_lo, cell) + (np.arange(total) - np.repeat(np.cumsum(c) - c, c))
+    e, d = cell // n_dir, cell % n_dir
+    fa_, fb_ = np.take(f, cell), np.take(fb, cell)
+    t = np.clip((k - fa_) / (fb_ - fa_), 0.0, 1.0)
+    x = table.x[e] + t * table.dx[e]
+    y = table.y[e] + t * table.dy[e]
+    s = x * cos[d] + y * sin[d]
+
+    # Sort by line, then along it: one float key (a stable sort of one key is several times
+    # faster than lexsort here). Lines are numbered from 0, and s spans less than `span`.
+    k_int = k.astype(np.int64)
+    line = d * (int(k_int.max() - k_int.min()) + 1) + (k_int - k_int.min())
+    span = 2.0 * (table.size + float(np.hypot(*rel))) + 1e-12
+    order = np.argsort(line * span + (s - s.min()), kind="stable")
+    line, e, x, y, t = line[order], e[order], x[order], y[order], t[order]
+    new_line = np.r_[True, line[1:] != line[:-1]]
+    starts = np.flatnonzero(new_line)
+    sizes = np.diff(np.r_[starts, total])
+    # Every line crosses each ring an even number of times; an odd count could only come
+    # from an invalid ring, and its pairing would then be meaningless.
+    good = sizes % 2 == 0
+    outer_first, outer_second = starts[good], starts[good] + sizes[good] - 1
+    many = np.repeat(good & (sizes > 2), sizes)
+    even = (np.arange(total) - np.repeat(starts, sizes)) % 2 == 0
+    piece_first = np.flatnonzero(many & even)
+    piece_second = piece_first + 1
+    ring = table.ring[e]
+    on_hole = (ring[piece_first] > 0) | (ring[piece_second] > 0)
+    piece_kind = np.where(on_hole, RIM, ANTIPODAL) if kind == ANTIPODAL else \
+        np.full(len(piece_first), kind)
+
+    first = np.concatenate([outer_first, piece_first])
+    second = np.concatenate([outer_second, piece_second])
+    kinds = np.concatenate([np.full(len(outer_first), kind), piece_kind]).astype(np.int64)
+    # Line by line (the outermost pair sorts first: its first row is the line's start).
+    by_line = np.argsort(first, kind="stable")
+    arc = table.arc0[e] + t * table.length[e]
+    return _Pairs(first[by_line], second[by_line], kinds[by_line], e, arc, x, y)
+
+
+def _smoothed_normals(table: _RingTable, edge: np.ndarray, arc: np.ndarray,
+                      smoothing: float) -> tuple[np.ndarray, np.ndarray]:
+    """x (Q,), y (Q,) of the outward unit normals at arc lengths `arc` (Q,) on edges `edge`.
+
+    The length-weighted sum of the edge normals over the ring's stretch [arc - h, arc + h] is
+    the outward perpendicular of the chord between the stretch's ends (the integral of the
+    unit tangent is the displacement), so no edge in between is visited. h is capped at a
+    quarter of the ring's perimeter, so that a small hole's chord is still long.
+    """
+    raw_x, raw_y = table.nx[edge], table.ny[edge]
+    if smoothing <= 0 or len(edge) == 0:
+        return raw_x, raw_y
+    ring = table.ring[edge]
+    h_ring = np.minimum(smoothing, 0.25 * table.perimeter)
+    # Where each edge's start +- h lies: a contact's stretch ends lie at or a few edges after
+    # its own edge's, so walking from there is short.
+    h_edge = h_ring[table.ring]
+    ahead = table.edge_at(table.ring, table.arc0 + h_edge)
+    behind = table.edge_at(table.ring, table.arc0 - h_edge)
+    h = h_ring[ring]
+    q = len(edge)
+    targets = np.concatenate([arc + h, arc - h])
+    ends = table.walk(np.concatenate([ahead[edge], behind[edge]]), targets)
+    px, py = table.point_at(ends, targets)
+    side = table.side[ring]
+    nx, ny = side * (py[:q] - py[q:]), side * (px[q:] - px[:q])
+    norm = np.hypot(nx, ny)
+    # A stretch that folds back onto itself (a hairline spike) has no chord to speak of.
+    flat = norm <= _TINY * table.size
+    norm[flat] = 1.0
+    return np.where(flat, raw_x, nx / norm), np.where(flat, raw_y, ny / norm)
+
+
+def _principal_axes(table: _RingTable, points: np.ndarray | None):
+    """The centre (2,) and the axes (2, 2) rows minor then major, unit.
+
+    From the points' mean and covariance when there are at least 3 finite points, else from
+    the outline's area centroid and second moments (holes subtracted).
+    """
+    if points is not None and len(points) >= 3:
+        centre = points.mean(axis=0)
+        cov = np.cov(points - centre, rowvar=False)
+    else:
+        x0, y0 = table.x, table.y
+        x1, y1 = x0 + table.dx, y0 + table.dy
+        # Material-signed: +area for the exterior, -area for holes, whatever the winding.
+        w = table.side[table.ring] * (x0 * y1 - x1 * y0)
+        area = 0.5 * w.sum()
+        if not area > 0:
+            return table.origin.copy(), np.eye(2)
+        cx = np.sum(w * (x0 + x1)) / (6.0 * area)
+        cy = np.sum(w * (y0 + y1)) / (6.0 * area)
+        sxx = np.sum(w * (x0 * x0 + x0 * x1 + x1 * x1)) / (12.0 * area)
+        syy = np.sum(w * (y0 * y0 + y0 * y1 + y1 * y1)) / (12.0 * area)
+        sxy = np.sum(w * (x0 * y1 + 2 * x0 * y0 + 2 * x1 * y1 + x1 * y0)) / (24.0 * area)
+        cov = np.array([[sxx - cx * cx, sxy - cx * cy], [sxy - cx * cy, syy - cy * cy]])
+        centre = np.array([cx, cy]) + table.origin
+    _, vectors = np.linalg.eigh(cov)  # ascending eigenvalues: minor axis first
+    return centre, vectors.T.copy()
+
+
+def _first_of_duplicates(contacts: np.ndarray, cell: float) -> np.ndarray:
+    """(K,) bool: False for a candidate with an earlier one in the same `cell`-sized cell.
+
+    A candidate is keyed by its midpoint and by its contact difference d with the angle
+    doubled, (dx^2 - dy^2, 2 dx dy) / (2 |d|): the same for d and -d, so a candidate and
+    its mirror (contacts swapped) share a key, and it moves as far as a contact does when the
+    pair turns. Cells rather than a radius search: a k-d tree over a few thousand 4-vectors
+    costs milliseconds, the grid tens of microseconds. Two passes, on grids half a cell
+    apart: symmetric outlines put many keys exactly on a cell border (0 for every axis-aligned
+    or diagonal pair), where copies that differ by rounding would fall on both sides of it.
+    """
+    a, b = contacts[:, 0], contacts[:, 1]
+    d = b - a
+    length = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)
+    z = np.column_stack([0.5 * (a + b), (d[:, 0] ** 2 - d[:, 1] ** 2) / (2.0 * length),
+                         d[:, 0] * d[:, 1] / length]) / cell
+    z -= z.min(axis=0)
+    rows = np.arange(len(contacts))
+    for shift in (0.5, 0.0):
+        rows = rows[_first_in_cells(np.floor(z[rows] + shift).astype(np.int64))]
+    keep = np.zeros(len(contacts), dtype=bool)
+    keep[rows] = True
+    return keep
+
+
+def _first_in_cells(key: np.ndarray) -> np.ndarray:
+    """Sorted rows of the first of each distinct row of `key` (K, 4), non-negative ints."""
+    extent = key.max(axis=0) + 1
+    if np.prod(extent.astype(np.float64)) < 2.0 ** 62:  # one integer per cell
+        packed = ((key[:, 0] * extent[1] + key[:, 1]) * extent[2] + key[:, 2]) * extent[3] \
+            + key[:, 3]
+        _, first = np.unique(packed, return_index=True)  # the first of each
+    else:
+        _, first = np.unique(key, axis=0, return_index=True)
+    return np.sort(first)
