@@ -50,7 +50,7 @@ grasp:
   top_k: 3
   directions: 36
   spacing: 0.004
-  smoothing: 0.003
+  smoothing: 0.01
   depth: 0.02
   clearance: 0.002
   nms_distance: 0.01

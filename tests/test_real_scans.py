@@ -252,3 +252,51 @@ def test_lms400_table_is_the_table_top_not_the_floor(lms400):
     for k in below:
         centre = clusters[k].mean(axis=0)
         assert all(np.linalg.norm(centre - o) > 0.05 for o in ours), k
+
+
+# ----------------------------------------------------------------------- executable grasps
+
+
+def assert_executable_or_explained(scene, obj) -> None:
+    """The object has grasps in force closure whose fingers and hand hold no point of the
+    scan other than the object's own (all of the scan's finite points, not the downsampled
+    ones the pipeline used), or a status that says why it has none."""
+    if not obj.grasps:
+        assert re.fullmatch(r"no_grasp: \S.*", obj.status), obj.status
+        return
+    from topgrasp.algorithms.collision import collisions
+    from topgrasp.config import resolve
+    from topgrasp.io.clouds import read_cloud
+
+    cloud = read_cloud(scene.source.path).cloud
+    points = cloud.points[np.isfinite(cloud.points).all(axis=1)]
+    own = object_points(scene, obj)
+    others = points[nn_distance(points, own) > 0.004]  # the object's own points, full density
+    for g in obj.grasps:
+        assert g.metrics["force_closure"] == 1.0
+        hits = collisions(others, g.center[None], g.approach[None], g.closing[None],
+                          np.array([g.width]), np.array([g.depth]), resolve().gripper,
+                          clearance=0.0)
+        assert hits[0] == 0, (obj.id, g.method, g.width, int(hits[0]))
+
+
+def test_mug_gets_an_executable_grasp():
+    scene = run(str(real_path("pcl", "table_scene_mug_stereo_textured.pcd")))
+    (mug,) = [o for o in scene.objects if o.top is not None and 0.08 <= o.top.height <= 0.12]
+    assert mug.grasps, mug.status
+    assert_executable_or_explained(scene, mug)
+
+
+@pytest.mark.parametrize("name", real_glob("graspnet6dof", "*_scene.pcd"))
+def test_graspnet_object_gets_an_executable_grasp(name):
+    scene = run(str(real_path("graspnet6dof", name)))
+    (obj,) = scene.objects
+    assert obj.grasps, obj.status
+    assert_executable_or_explained(scene, obj)
+
+
+def test_milk_carton_gets_an_executable_grasp_or_says_why():
+    scene = run(str(real_path("pcl", "milk_cartoon_all_small_clorox.pcd")))
+    carton = finite_points(str(real_path("pcl", "milk.pcd")))
+    (obj,) = [o for o in scene.objects if share_within(object_points(scene, o), carton, NEAR) > 0.9]
+    assert_executable_or_explained(scene, obj)

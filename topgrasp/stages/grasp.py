@@ -39,7 +39,7 @@ class Config:
     directions: int = option(36, "'antipodal': closing directions tried over 180 degrees", low=1)
     spacing: float = option(0.004, "'antipodal': distance between parallel grasp lines, metres",
                             low=0.0, low_open=True)
-    smoothing: float = option(0.003, "'antipodal': outline normals averaged over this much "
+    smoothing: float = option(0.01, "'antipodal': outline normals averaged over this much "
                                      "boundary, metres", low=0.0)
     depth: float = option(0.02, "'antipodal': how far the fingertips reach below the top, "
                                 "metres (less where the object is lower)", low=0.0)

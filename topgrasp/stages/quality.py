@@ -3,7 +3,8 @@
 Section 2's metrics, at the gripper's friction coefficient: two-contact force closure and its
 angular margin, the GraspNet friction score (the smallest mu in 0.2 ... 1.2 that closes),
 the soft-finger grasp matrix's msv / vew / gii, and the Ferrari-Canny epsilon, with torques
-scaled by 1 / (the object's median bounding-box extent) so that none of them has units.
+scaled by 1 / (the median extent of the object's bounding box along its principal axes: a
+box that turns with the object, so the metrics do too) so that none of them has units.
 The report's three 2-D metrics stay available as seed_msv, seed_vew and seed_gii.
 """
 
@@ -37,7 +38,7 @@ def run(scene, cfg: Config, ctx):
             continue
         points = scene.cloud.points[obj.index]
         centre = points.mean(axis=0)
-        size = float(np.median(points.max(axis=0) - points.min(axis=0)))
+        size = characteristic_length(points - centre)
         com2d = (obj.top.centroid2d if cfg.centre_of_mass == "points"
                  else np.array(obj.top.outline.centroid.coords[0]))
         grasps = tuple(replace(g, metrics={
@@ -46,3 +47,10 @@ def run(scene, cfg: Config, ctx):
                             edges=cfg.cone_edges)}) for g in obj.grasps)
         objects.append(replace(obj, grasps=grasps))
     return replace(scene, objects=tuple(objects))
+
+
+def characteristic_length(offsets: np.ndarray) -> float:
+    """The median extent of (M, 3) centred points along their principal axes, metres."""
+    _, axes = np.linalg.eigh(offsets.T @ offsets)
+    along = offsets @ axes
+    return float(np.median(along.max(axis=0) - along.min(axis=0)))
