@@ -4,6 +4,8 @@ Measures, on the shared benchmark scenes:
   1. the pipeline in-process (per stage and total), default config and configs/seed-pcl.yaml;
   2. the whole `topgrasp detect` command (wall time, peak RSS) and `topgrasp --help`;
   3. the PCL C++ anchor (bench/pcl_anchor.sh), interleaved run by run with (1);
+  4. candidate scoring: the `grasp` stage's work for one object (method 'antipodal'), per
+     object, and the `quality` stage per grasp;
 then writes bench/results/bench.json, prints tables and whether each target is met.
 Exit code 0 unless something crashed (a missing anchor or a missed target is not a crash).
 """
@@ -35,6 +37,7 @@ TOPGRASP = Path(sys.executable).parent / "topgrasp"
 
 SCENES = ("clutter_s1", "simple_s1")
 HELP_TARGET_S = 0.3
+GRASP_TARGET_MS = 5.0  # candidate scoring, per object: the slowest object's median
 
 # Our stages next to the anchor's, for the side-by-side table: each row sums the stages on
 # either side (e.g. PCL times the table's removal and the k-d tree build as stages of their
@@ -83,6 +86,106 @@ def run_ours(path: Path, config) -> dict:
             "stages": {r.name: r.seconds * 1e3 for r in scene.history},
             "status": scene.status, "n_objects": len(objects),
             "n_grasps": sum(len(o.grasps) for o in objects)}
+
+
+# ------------------------------------------------------------------- grasp, per object
+
+def bench_grasp(path: Path, config, runs: int) -> dict:
+    """Candidate scoring for one object, timed object by object, and `quality` per grasp.
+
+    The scene is run up to 'hull' (PIPELINE[:8]) once. Then, `runs` times after one discarded
+    warm-up round: the per-scene `reachable` points built as `grasp.run()` builds them (timed
+    as `setup_ms`, apart), `grasp._antipodal()` for each object with an outline (what
+    `grasp.run()` does per object with method 'antipodal'), the whole `grasp` stage, and
+    `quality.run()` on the scene after it. Objects take turns within a round, so a burst of
+    load from elsewhere spreads over all of them. gc.collect() runs before each round.
+    """
+    import numpy as np
+    import shapely
+
+    from topgrasp.io.scene_file import raw_scene
+    from topgrasp.pipeline import PIPELINE, Context, run_stages
+    from topgrasp.stages import grasp, quality
+
+    ctx = Context(config)
+    grasp_cfg, quality_cfg, gripper = config["grasp"], config["quality"], config.gripper
+    scene = run_stages(raw_scene(path), PIPELINE[:8], ctx)
+    if scene.status != "ok":
+        return {"status": scene.status, "objects": []}
+
+    def reachable_points():
+        # As grasp.run() builds it, once per scene (keep the two in step; the results are
+        # compared with the stage's below, so a drift shows up as a mismatch).
+        points = scene.cloud.points
+        near = scene.table.height(points) >= grasp.TABLE_CLEARANCE - grasp_cfg.clearance
+        owner = np.full(len(points), -1)
+        for obj in scene.objects:
+            owner[obj.index] = obj.id
+        return points[near], owner[near]
+
+    objects = [o for o in scene.objects if o.top is not None and o.top.outline is not None]
+    times = {o.id: [] for o in objects}
+    setup, stage, qual, per_grasp = [], [], [], []
+    found = {}
+    for round_ in range(runs + 1):  # round 0: warm-up, discarded
+        gc.collect()
+        start = time.perf_counter()
+        reachable = reachable_points()
+        setup_ms = (time.perf_counter() - start) * 1e3
+        for obj in objects:
+            start = time.perf_counter()
+            found[obj.id] = grasp._antipodal(scene, obj, grasp_cfg, gripper, reachable)
+            elapsed = (time.perf_counter() - start) * 1e3
+            if round_:
+                times[obj.id].append(elapsed)
+        start = time.perf_counter()
+        after = grasp.run(scene, grasp_cfg, ctx)
+        stage_ms = (time.perf_counter() - start) * 1e3
+        start = time.perf_counter()
+        quality.run(after, quality_cfg, ctx)
+        quality_ms = (time.perf_counter() - start) * 1e3
+        n_grasps = sum(len(o.grasps) for o in after.objects)
+        if round_:
+            setup.append(setup_ms)
+            stage.append(stage_ms)
+            qual.append(quality_ms)
+            if n_grasps:
+                per_grasp.append(quality_ms / n_grasps)
+
+    # What we timed must be what the stage does: same grasps (or the same failure) per object.
+    by_id = {o.id: o for o in after.objects}
+    mismatched = []
+    for obj in objects:
+        ours, theirs = found[obj.id], by_id[obj.id]
+        if isinstance(ours, tuple):
+            same = (len(ours) == len(theirs.grasps) and all(
+                np.allclose(a.contacts, b.contacts) and np.isclose(a.score, b.score)
+                for a, b in zip(ours, theirs.grasps)))
+        else:
+            same = theirs.status == f"no_grasp: {ours.reason}"
+        if not same:
+            mismatched.append(obj.id)
+
+    rows = []
+    for obj in objects:
+        ours = found[obj.id]
+        rows.append({"id": obj.id, "n_points": int(len(obj.index)),
+                     "outline_vertices": int(shapely.get_num_coordinates(obj.top.outline)),
+                     "n_grasps": len(ours) if isinstance(ours, tuple) else 0,
+                     "status": "ok" if isinstance(ours, tuple) else f"no_grasp: {ours.reason}",
+                     "ms": summary(times[obj.id])})
+    medians = [r["ms"]["median"] for r in rows]
+    worst = max(rows, key=lambda r: r["ms"]["median"]) if rows else None
+    return {"status": "ok", "runs": runs, "method_timed": "antipodal",
+            "config_method": grasp_cfg.method, "n_objects": len(rows),
+            "objects": rows,
+            "median_of_object_medians_ms": round(statistics.median(medians), 3) if rows else None,
+            "max_of_object_medians_ms": worst and worst["ms"]["median"],
+            "worst_object": worst and worst["id"],
+            "setup_ms": summary(setup), "grasp_stage_ms": summary(stage),
+            "quality_stage_ms": summary(qual),
+            "quality_per_grasp_ms": summary(per_grasp) if per_grasp else None,
+            "n_grasps": n_grasps, "mismatched_objects": mismatched}
 
 
 # ------------------------------------------------------------------------------ PCL anchor
@@ -211,10 +314,12 @@ def main(argv=None) -> int:
                         help="timed runs of `topgrasp detect` per scene (default 5)")
     parser.add_argument("--help-runs", type=int, default=10,
                         help="timed runs of `topgrasp --help` (default 10)")
+    parser.add_argument("--grasp-runs", type=int, default=21,
+                        help="timed rounds of candidate scoring, per object (default 21)")
     parser.add_argument("--no-pcl", action="store_true", help="skip the PCL anchor")
     parser.add_argument("-o", "--output", type=Path, default=RESULTS, help="JSON results file")
     args = parser.parse_args(argv)
-    if min(args.runs, args.cmd_runs, args.help_runs) < 1:
+    if min(args.runs, args.cmd_runs, args.help_runs, args.grasp_runs) < 1:
         parser.error("run counts must be >= 1")
 
     if not TOPGRASP.is_file():
@@ -223,11 +328,14 @@ def main(argv=None) -> int:
     from topgrasp.config import resolve
 
     started = time.perf_counter()
+    # Tracked files with uncommitted changes (others' work in progress is measured too).
+    dirty = [ln.split(None, 1)[-1] for ln in git("status", "--porcelain",
+                                                 "--untracked-files=no").splitlines()]
     doc = {"date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-           "commit": git("rev-parse", "HEAD"),
-           "dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
+           "commit": git("rev-parse", "HEAD"), "dirty": bool(dirty), "dirty_files": dirty,
            "machine": machine(), "loadavg_start": [round(x, 2) for x in os.getloadavg()],
-           "runs": args.runs, "cmd_runs": args.cmd_runs, "help_runs": args.help_runs}
+           "runs": args.runs, "cmd_runs": args.cmd_runs, "help_runs": args.help_runs,
+           "grasp_runs": args.grasp_runs}
 
     scenes = {}
     for name in SCENES:
@@ -288,6 +396,17 @@ def main(argv=None) -> int:
         runs = [run_ours(ply, seed_pcl) for _ in range(args.runs)]
         doc["in_process"]["seed-pcl/simple_s1"] = {"config": "configs/seed-pcl.yaml",
                                                    "scene": "simple_s1", **summarize_runs(runs)}
+
+    # 4: candidate scoring, object by object (the grasp stage's per-object work), default config.
+    doc["grasp_per_object"] = {}
+    for name, (ply, _) in scenes.items():
+        print(f"bench: {name}, candidate scoring per object ...", flush=True)
+        res = bench_grasp(ply, default, args.grasp_runs)
+        doc["grasp_per_object"][name] = res
+        if res.get("mismatched_objects"):
+            print(f"bench: {name}: objects {res['mismatched_objects']}: the timed per-object "
+                  f"calls gave other grasps than the grasp stage (bench_grasp is out of step "
+                  f"with topgrasp/stages/grasp.py)")
 
     # 2: the whole command, as a user runs it (interpreter start, imports, writing outputs).
     # What the launcher alone weighs: peak RSS figures near this floor mean nothing.
@@ -357,6 +476,22 @@ def targets(doc: dict) -> list[dict]:
     help_s = doc["command"]["help"]["wall_s"]["median"]
     out.append({"name": "topgrasp --help wall time", "unit": "s", "value": help_s,
                 "limit": HELP_TARGET_S, "met": help_s < HELP_TARGET_S})
+    rows = [(name, r) for name, g in doc.get("grasp_per_object", {}).items()
+            for r in g.get("objects", ())]
+    check = {"name": f"grasp: candidate scoring per object median <= {GRASP_TARGET_MS:g} ms",
+             "unit": "ms", "limit": GRASP_TARGET_MS}
+    if rows:
+        name, worst = max(rows, key=lambda nr: nr[1]["ms"]["median"])
+        value = worst["ms"]["median"]
+        over = sum(r["ms"]["median"] > GRASP_TARGET_MS for _, r in rows)
+        check.update(value=value, met=value <= GRASP_TARGET_MS,
+                     worst=f"{name}#{worst['id']}", over=over, n_objects=len(rows),
+                     note=f"value: the slowest object's median ({name} #{worst['id']}); "
+                          f"{over} of {len(rows)} objects over; median over objects "
+                          f"{statistics.median(r['ms']['median'] for _, r in rows):.3f} ms")
+    else:
+        check.update(value=None, met=None, note="not checked: no scene with objects")
+    out.append(check)
     return out
 
 
@@ -413,6 +548,40 @@ def print_tables(doc: dict) -> None:
         console.print(t)
     if not pcl["available"]:
         console.print(f"PCL anchor: {pcl['reason']}")
+
+    grasps = {n: g for n, g in doc.get("grasp_per_object", {}).items() if g.get("objects")}
+    if grasps:
+        t = Table(title=f"Candidate scoring per object (grasp, 'antipodal'), median of "
+                        f"{doc['grasp_runs']} rounds (ms)", title_justify="left",
+                  caption="time of grasp._antipodal() for one object; `reachable` built once "
+                          "per scene, outside the clock (setup)", caption_justify="left")
+        for head in ("scene", "object", "points", "outline pts", "median", "min-max",
+                     "grasps"):
+            t.add_column(head, justify="left" if head == "scene" else "right")
+        for name, g in grasps.items():
+            for i, r in enumerate(g["objects"]):
+                slow = r["ms"]["median"] > GRASP_TARGET_MS
+                med = f"{r['ms']['median']:.2f}"
+                t.add_row(name if i == 0 else "", f"#{r['id']}", str(r["n_points"]),
+                          str(r["outline_vertices"]), f"[red]{med}[/]" if slow else med,
+                          f"{r['ms']['min']:.2f}-{r['ms']['max']:.2f}",
+                          str(r["n_grasps"]) if r["status"] == "ok" else r["status"],
+                          end_section=i == len(g["objects"]) - 1)
+        console.print(t)
+        t = Table(title="grasp and quality stages, per scene (median ms)", title_justify="left",
+                  caption="per object: median over objects; setup: `reachable`",
+                  caption_justify="left")
+        for head in ("scene", "objects", "per object", "slowest", "setup", "grasp",
+                     "quality", "grasps", "quality/grasp"):
+            t.add_column(head, justify="left" if head == "scene" else "right")
+        for name, g in grasps.items():
+            qpg = g["quality_per_grasp_ms"]
+            t.add_row(name, str(g["n_objects"]), f"{g['median_of_object_medians_ms']:.2f}",
+                      f"#{g['worst_object']}: {g['max_of_object_medians_ms']:.2f}",
+                      f"{g['setup_ms']['median']:.2f}", f"{g['grasp_stage_ms']['median']:.1f}",
+                      f"{g['quality_stage_ms']['median']:.1f}", str(g["n_grasps"]),
+                      "-" if qpg is None else f"{qpg['median']:.2f}")
+        console.print(t)
 
     t = Table(title="Whole command (subprocess, after one warm-up run)", title_justify="left",
               caption=f"peak RSS floor (the launcher alone): {doc['command_rss_floor_mib']} MiB",

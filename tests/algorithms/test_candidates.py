@@ -7,8 +7,13 @@ from scipy.spatial import cKDTree
 from shapely.geometry import LineString, MultiPolygon, Point, Polygon, box
 from shapely.geometry.polygon import orient
 
-from topgrasp.algorithms.candidates import (KINDS, SMOOTHING, Candidates, candidates,
-                                            outline_normals)
+from topgrasp.algorithms.candidates import (
+    KINDS,
+    SMOOTHING,
+    Candidates,
+    candidates,
+    outline_normals,
+)
 from topgrasp.algorithms.hull import outline
 from topgrasp.model import Failed
 
@@ -37,7 +42,8 @@ def assert_well_formed(poly, c: Candidates, **kw):
     assert set(c.kind.tolist()) <= set(range(len(KINDS)))
     assert np.allclose(np.linalg.norm(c.normals, axis=2), 1.0)
     widths = c.widths
-    assert np.all(widths >= kw.get("min_width", 0.0)) and np.all(widths <= kw.get("max_width", 0.085))
+    assert np.all(widths >= kw.get("min_width", 0.0))
+    assert np.all(widths <= kw.get("max_width", 0.085))
     dist = shapely.distance(poly.boundary, shapely.points(c.contacts.reshape(-1, 2)))
     assert dist.max() < ON  # every contact on the outline
     # Each normal faces the finger that reaches it: contact 0's against the closing
@@ -49,8 +55,7 @@ def assert_well_formed(poly, c: Candidates, **kw):
     # Deduplicated: no two candidates share their contacts, in either order.
     flat = c.contacts.reshape(k, 4)
     both = np.concatenate([flat, c.contacts[:, ::-1].reshape(k, 4)])
-    pairs = cKDTree(both).query_pairs(1e-6, output_type="ndarray")
-    assert np.all(pairs[:, 0] % k == pairs[:, 1] % k) if len(pairs) else True
+    assert len(cKDTree(both).query_pairs(1e-6)) == 0
 
 
 def assert_outward(poly, c: Candidates, step=1e-4):
@@ -318,7 +323,8 @@ def test_l_shape_arms():
         across = (np.abs(u[:, 0]) < 1e-9) & (mid[:, 0] > 0.04) & (mid[:, 0] < 0.09)
         assert across.sum() >= 10
         assert np.allclose(c.widths[across], 0.02)
-        assert np.allclose(c.normals[across, 0], [0, -1]) and np.allclose(c.normals[across, 1], [0, 1])
+        assert np.allclose(c.normals[across, 0], [0, -1])
+        assert np.allclose(c.normals[across, 1], [0, 1])
         # Across the vertical arm, horizontally.
         across = (np.abs(u[:, 1]) < 1e-9) & (mid[:, 1] > 0.04) & (mid[:, 1] < 0.09)
         assert across.sum() >= 10

@@ -103,7 +103,8 @@ def candidates(outline, *, directions: int = 36, spacing: float = 0.004,
                     no area, not a Polygon, a Failed) gives empty Candidates
     directions    : number of closing directions, evenly spread over [0, pi)
     spacing       : metres between parallel lines; for every direction one line passes
-                    through the outline's centroid
+                    through the centre (the points' mean when given, else the outline's
+                    area centroid)
     smoothing     : metres of boundary either side of a contact its normal is averaged over
                     (0: the raw normal of the contact's edge); see SMOOTHING for the default
     min_width, max_width : kept widths, metres (inclusive)
@@ -151,7 +152,7 @@ def candidates(outline, *, directions: int = 36, spacing: float = 0.004,
     second = np.concatenate([g.second + o for g, o in zip(groups, shift)])
     kind = np.concatenate([g.kind for g in groups])
     edge = np.concatenate([g.edge for g in groups])
-    arc = np.concatenate([g.arc for g in groups])
+    into = np.concatenate([g.into for g in groups])
     x = np.concatenate([g.x for g in groups])
     y = np.concatenate([g.y for g in groups])
 
@@ -168,7 +169,7 @@ def candidates(outline, *, directions: int = 36, spacing: float = 0.004,
     used[first] = used[second] = True
     rows = np.flatnonzero(used)
     row_of = np.cumsum(used) - 1
-    nx, ny = _smoothed_normals(table, edge[rows], arc[rows], float(smoothing))
+    nx, ny = _smoothed_normals(table, edge[rows], into[rows], float(smoothing))
     i0, i1 = row_of[first], row_of[second]
     n0x, n0y, n1x, n1y = nx[i0], ny[i0], nx[i1], ny[i1]
 
@@ -217,7 +218,8 @@ def outline_normals(outline, points, smoothing: float = SMOOTHING) -> np.ndarray
     ring = np.argmin(shapely.distance(rings[:, None], geoms[None, :]), axis=0)
     arc = shapely.line_locate_point(rings[ring], geoms)
     edge = table.edge_at(ring, arc)
-    return np.column_stack(_smoothed_normals(table, edge, arc, float(smoothing)))
+    into = table.offset_into(edge, arc)
+    return np.column_stack(_smoothed_normals(table, edge, into, float(smoothing)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -255,7 +257,7 @@ class _RingTable:
     size: float
 
     @classmethod
-    def of(cls, outline: Polygon) -> "_RingTable | None":
+    def of(cls, outline: Polygon) -> _RingTable | None:
         coords = [shapely.get_coordinates(r)[:-1] for r in (outline.exterior, *outline.interiors)]
         if any(len(c) < 3 for c in coords):
             return None
@@ -296,33 +298,49 @@ class _RingTable:
         e = np.searchsorted(self.global_arc0, self.global_arc0[first] + a, side="right") - 1
         return np.clip(e, first, self.ring_edges[ring + 1] - 1)
 
-    def walk(self, edge: np.ndarray, arc: np.ndarray) -> np.ndarray:
-        """(Q,) row of the edge holding arc length `arc` (Q,), found by walking forward along
-        the ring from `edge` (Q,), an edge at or before it (less than a lap before).
+    def stretch_ends(self, h_ring: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For every edge's start s: the edge holding s + h, and how far into it s + h lies.
 
-        Binary search over thousands of unsorted queries is branch-bound; the starting edges
-        callers have are a step or two short, so a few vectorised steps are cheaper.
+        h_ring : (R,) h per ring. Returns edge (E,) and offset (E,) in [0, that edge's length].
         """
-        e = edge.copy()
-        perimeter = self.perimeter[self.ring[e]]
+        target = self.arc0 + h_ring[self.ring]
+        e = self.edge_at(self.ring, target)
+        return e, self.offset_into(e, target)
+
+    def offset_into(self, edge: np.ndarray, arc: np.ndarray) -> np.ndarray:
+        """(Q,) how far arc length `arc` (Q,), wrapped, lies past the start of `edge` (Q,),
+        the edge holding it (as `edge_at` finds it)."""
+        perimeter, length = self.perimeter[self.ring[edge]], self.length[edge]
+        a = np.mod(arc - self.arc0[edge], perimeter)
+        # Rounding may leave an arc a hair outside its edge (an edge's end at arc0 + length
+        # = perimeter, an arc a hair before the edge's start that `edge_at` put on it, now
+        # wrapped to almost a lap): snap to the nearer end.
+        a[a > 0.5 * (length + perimeter)] = 0.0
+        return np.minimum(a, length)
+
+    def walk(self, edge: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The point `offset` (Q,) metres along the ring past the start of `edge` (Q,).
+
+        Returns its edge (Q,) and its offset into that edge (Q,). Binary search over thousands
+        of unsorted queries is branch-bound; callers' starting edges are a step or two short,
+        so a few vectorised steps, with no wrapping arithmetic, are cheaper.
+        """
+        e, offset = edge.copy(), offset.copy()
         active = np.arange(len(e))
-        for _ in range(len(self.x)):
-            j = e[active]
-            # How far the edge's end lies ahead of the target, wrapped into [0, perimeter):
-            # in (0, length] the target is on the edge; otherwise it is beyond its end.
-            ahead = np.mod(self.arc0[j] + self.length[j] - arc[active], perimeter[active])
-            beyond = (ahead <= 0) | (ahead > self.length[j])
+        for _ in range(len(self.x)):  # a lap at most; usually one or two steps
+            length = self.length[e[active]]
+            beyond = offset[active] >= length
             if not beyond.any():
                 break
             active = active[beyond]
+            offset[active] -= length[beyond]
             e[active] = self.end[e[active]]
-        return e
+        return e, offset
 
-    def point_at(self, edge: np.ndarray, arc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """x (Q,), y (Q,) of the point at arc length `arc` (Q,) on edges `edge` (Q,)."""
+    def point_on(self, edge: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """x (Q,), y (Q,) of the point `offset` (Q,) metres into edges `edge` (Q,)."""
         length = self.length[edge]
-        a = np.mod(arc - self.arc0[edge], self.perimeter[self.ring[edge]])
-        t = np.clip(a / np.where(length > 0, length, np.inf), 0.0, 1.0)
+        t = np.clip(offset / np.where(length > 0, length, np.inf), 0.0, 1.0)
         return self.x[edge] + t * self.dx[edge], self.y[edge] + t * self.dy[edge]
 
 
@@ -331,15 +349,15 @@ class _Pairs:
     """Pairs of crossings on families of lines.
 
     first, second : (P,) rows of the pairs' crossings, ordered along the line; kind (P,)
-    edge, arc, x, y : (C,) per crossing: its edge row, its arc length along the edge's ring,
-                  its point relative to the table's origin
+    edge, into, x, y : (C,) per crossing: its edge row, how far it lies past the edge's
+                  start (metres), its point relative to the table's origin
     """
 
     first: np.ndarray
     second: np.ndarray
     kind: np.ndarray
     edge: np.ndarray
-    arc: np.ndarray
+    into: np.ndarray
     x: np.ndarray
     y: np.ndarray
 
@@ -384,12 +402,17 @@ def _line_pairs(table: _RingTable, angles: np.ndarray, through: np.ndarray, spac
     y = table.y[e] + t * table.dy[e]
     s = x * cos[d] + y * sin[d]
 
-    # Sort by line, then along it: one float key (a stable sort of one key is several times
-    # faster than lexsort here). Lines are numbered from 0, and s spans less than `span`.
+    # Sort by line, then along it, as one float key (lines numbered from 0, s spanning less
+    # than `span`). lexsort is several times slower; so is sorting the key directly: first
+    # by line alone (a radix sort for 16-bit ids), which leaves the key in short unsorted
+    # runs that the stable sort (timsort) then merges in about linear time.
     k_int = k.astype(np.int64)
     line = d * (int(k_int.max() - k_int.min()) + 1) + (k_int - k_int.min())
     span = 2.0 * (table.size + float(np.hypot(*rel))) + 1e-12
-    order = np.argsort(line * span + (s - s.min()), kind="stable")
+    key = line * span + (s - s.min())
+    narrow = np.int16 if line.max() < 2 ** 15 else np.int64
+    order = np.argsort(line.astype(narrow), kind="stable")
+    order = order[np.argsort(key[order], kind="stable")]
     line, e, x, y, t = line[order], e[order], x[order], y[order], t[order]
     new_line = np.r_[True, line[1:] != line[:-1]]
     starts = np.flatnonzero(new_line)
@@ -412,15 +435,15 @@ def _line_pairs(table: _RingTable, angles: np.ndarray, through: np.ndarray, spac
     kinds = np.concatenate([np.full(len(outer_first), kind), piece_kind]).astype(np.int64)
     # Line by line (the outermost pair sorts first: its first row is the line's start).
     by_line = np.argsort(first, kind="stable")
-    arc = table.arc0[e] + t * table.length[e]
-    return _Pairs(first[by_line], second[by_line], kinds[by_line], e, arc, x, y)
+    return _Pairs(first[by_line], second[by_line], kinds[by_line], e, t * table.length[e], x, y)
 
 
-def _smoothed_normals(table: _RingTable, edge: np.ndarray, arc: np.ndarray,
+def _smoothed_normals(table: _RingTable, edge: np.ndarray, into: np.ndarray,
                       smoothing: float) -> tuple[np.ndarray, np.ndarray]:
-    """x (Q,), y (Q,) of the outward unit normals at arc lengths `arc` (Q,) on edges `edge`.
+    """x (Q,), y (Q,) of the outward unit normals at the points `into` (Q,) metres past the
+    start of edges `edge` (Q,).
 
-    The length-weighted sum of the edge normals over the ring's stretch [arc - h, arc + h] is
+    The length-weighted sum of the edge normals over the ring's stretch [s - h, s + h] is
     the outward perpendicular of the chord between the stretch's ends (the integral of the
     unit tangent is the displacement), so no edge in between is visited. h is capped at a
     quarter of the ring's perimeter, so that a small hole's chord is still long.
@@ -430,19 +453,18 @@ def _smoothed_normals(table: _RingTable, edge: np.ndarray, arc: np.ndarray,
         return raw_x, raw_y
     ring = table.ring[edge]
     h_ring = np.minimum(smoothing, 0.25 * table.perimeter)
-    # Where each edge's start +- h lies: a contact's stretch ends lie at or a few edges after
-    # its own edge's, so walking from there is short.
-    h_edge = h_ring[table.ring]
-    ahead = table.edge_at(table.ring, table.arc0 + h_edge)
-    behind = table.edge_at(table.ring, table.arc0 - h_edge)
-    h = h_ring[ring]
+    # Where each edge's start +- h lies; a contact's stretch ends lie as far past those as
+    # the contact lies past its edge's start.
+    ahead, ahead_offset = table.stretch_ends(h_ring)
+    behind, behind_offset = table.stretch_ends(-h_ring)
     q = len(edge)
-    targets = np.concatenate([arc + h, arc - h])
-    ends = table.walk(np.concatenate([ahead[edge], behind[edge]]), targets)
-    px, py = table.point_at(ends, targets)
+    ends, offsets = table.walk(np.concatenate([ahead[edge], behind[edge]]),
+                               np.concatenate([ahead_offset[edge], behind_offset[edge]])
+                               + np.concatenate([into, into]))
+    px, py = table.point_on(ends, offsets)
     side = table.side[ring]
     nx, ny = side * (py[:q] - py[q:]), side * (px[q:] - px[:q])
-    norm = np.hypot(nx, ny)
+    norm = np.sqrt(nx * nx + ny * ny)
     # A stretch that folds back onto itself (a hairline spike) has no chord to speak of.
     flat = norm <= _TINY * table.size
     norm[flat] = 1.0
@@ -488,27 +510,35 @@ def _first_of_duplicates(contacts: np.ndarray, cell: float) -> np.ndarray:
     apart: symmetric outlines put many keys exactly on a cell border (0 for every axis-aligned
     or diagonal pair), where copies that differ by rounding would fall on both sides of it.
     """
-    a, b = contacts[:, 0], contacts[:, 1]
-    d = b - a
-    length = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)
-    z = np.column_stack([0.5 * (a + b), (d[:, 0] ** 2 - d[:, 1] ** 2) / (2.0 * length),
-                         d[:, 0] * d[:, 1] / length]) / cell
-    z -= z.min(axis=0)
-    rows = np.arange(len(contacts))
-    for shift in (0.5, 0.0):
-        rows = rows[_first_in_cells(np.floor(z[rows] + shift).astype(np.int64))]
-    keep = np.zeros(len(contacts), dtype=bool)
-    keep[rows] = True
+    ax, ay = contacts[:, 0, 0], contacts[:, 0, 1]
+    bx, by = contacts[:, 1, 0], contacts[:, 1, 1]
+    dx, dy = bx - ax, by - ay
+    length = np.maximum(np.sqrt(dx * dx + dy * dy), 1e-300)
+    # Columns, not a (K, 4) array: numpy reduces and combines 1-D arrays several times faster.
+    z = [0.5 * (ax + bx), 0.5 * (ay + by), (dx * dx - dy * dy) / (2.0 * length),
+         dx * dy / length]
+    z = [(col - col.min()) / cell for col in z]
+    keep = _first_in_cells([np.floor(col + 0.5).astype(np.int64) for col in z])
+    rows = np.flatnonzero(keep)
+    again = _first_in_cells([np.floor(col[rows]).astype(np.int64) for col in z])
+    keep[rows[~again]] = False
     return keep
 
 
-def _first_in_cells(key: np.ndarray) -> np.ndarray:
-    """Sorted rows of the first of each distinct row of `key` (K, 4), non-negative ints."""
-    extent = key.max(axis=0) + 1
-    if np.prod(extent.astype(np.float64)) < 2.0 ** 62:  # one integer per cell
-        packed = ((key[:, 0] * extent[1] + key[:, 1]) * extent[2] + key[:, 2]) * extent[3] \
-            + key[:, 3]
-        _, first = np.unique(packed, return_index=True)  # the first of each
+def _first_in_cells(key: list[np.ndarray]) -> np.ndarray:
+    """(K,) bool: True for the first row of each distinct cell; key: 4 columns (K,) of ints
+    >= 0."""
+    extent = [int(col.max()) + 1 for col in key]
+    if float(np.prod(np.array(extent, dtype=np.float64))) < 2.0 ** 62:  # one int per cell
+        packed = ((key[0] * extent[1] + key[1]) * extent[2] + key[2]) * extent[3] + key[3]
+        order = np.argsort(packed, kind="stable")  # stable: the earliest row first
+        packed = packed[order]
+        first = np.r_[True, packed[1:] != packed[:-1]]
     else:
-        _, first = np.unique(key, axis=0, return_index=True)
-    return np.sort(first)
+        stacked = np.column_stack(key)
+        order = np.lexsort(stacked.T[::-1])
+        stacked = stacked[order]
+        first = np.r_[True, np.any(stacked[1:] != stacked[:-1], axis=1)]
+    keep = np.zeros(len(key[0]), dtype=bool)
+    keep[order[first]] = True
+    return keep

@@ -24,6 +24,8 @@ from scipy.sparse import coo_array
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from topgrasp.algorithms.columns import column_min
+
 
 def euclidean_clusters(points: np.ndarray, tolerance: float, min_points: int,
                        max_points: int) -> list[np.ndarray]:
@@ -34,7 +36,7 @@ def euclidean_clusters(points: np.ndarray, tolerance: float, min_points: int,
     """
     if len(points) == 0:
         return []
-    cells = np.floor((points - points.min(axis=0)) * (np.sqrt(3.0) / tolerance)).astype(np.int64)
+    cells = np.floor((points - column_min(points)) * (np.sqrt(3.0) / tolerance)).astype(np.int64)
     _, first, cell_of = np.unique(cells, axis=0, return_index=True, return_inverse=True)
     part = _components(len(first), cKDTree(points[first]).query_pairs(tolerance,
                                                                          output_type="ndarray"))

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from topgrasp.algorithms.columns import column_mean
+
 from topgrasp.model import Failed
 
 
@@ -99,7 +101,7 @@ def _unit(n: np.ndarray, d: float) -> tuple[np.ndarray | None, float]:
 
 def _least_squares(points: np.ndarray, like: np.ndarray) -> tuple[np.ndarray, float]:
     """Total least squares plane through (K, 3) points, normal signed like `like`."""
-    centre = points.mean(axis=0)
+    centre = column_mean(points)
     # The normal is the eigenvector of the smallest eigenvalue of the scatter matrix.
     offsets = points - centre
     _, vectors = np.linalg.eigh(offsets.T @ offsets)

@@ -22,6 +22,7 @@ import numpy as np
 
 from topgrasp.algorithms.candidates import KINDS, candidates
 from topgrasp.algorithms.collision import collisions, reach_depth
+from topgrasp.algorithms.columns import in_box
 from topgrasp.algorithms.grasp_metrics import closure_margin
 from topgrasp.algorithms.planes import from_plane, local_offsets
 from topgrasp.algorithms.seed_grasp import CENTER_MODES, OPPOSITE_MODES, grasp_center, seed_grasp
@@ -61,6 +62,7 @@ class Config:
 
 
 TABLE_CLEARANCE = 0.005  # fingertips stay this far above the table, metres
+COLLISION_BATCH = 32  # candidates checked for collisions at a time, best first
 
 
 def run(scene, cfg: Config, ctx):
@@ -72,7 +74,8 @@ def run(scene, cfg: Config, ctx):
     owner = np.full(len(points), -1)
     for obj in scene.objects:
         owner[obj.index] = obj.id
-    reachable = (points[reachable], owner[reachable])
+    order = np.argsort(points[reachable, 0], kind="stable")  # sorted by x: cheap crops
+    reachable = (points[reachable][order], owner[reachable][order])
     objects = []
     for obj in scene.objects:
         if obj.top is None or obj.top.outline is None:
@@ -111,32 +114,55 @@ def _antipodal(scene, obj, cfg: Config, gripper, reachable) -> tuple[Grasp, ...]
     if len(found) == 0:
         return _why_none(top, gripper, f"no contact pair within the gripper's opening "
                                        f"({gripper.min_opening:g} to {gripper.max_opening:g} m)")
-    contacts = _lift(scene, top, found.contacts)
-    inward = -(found.normals @ top.plane.frame[:3, :2].T)
-    margins = closure_margin(contacts, inward, gripper.friction)
-    closing = margins >= 0
-    if not closing.any():
+    # Lifting a contact to the surface can only widen its angle to the closing line, so
+    # pairs that fail force closure in the plane fail in 3-D too: drop them before lifting.
+    flat = closure_margin(_in_3d(found.contacts), _in_3d(-found.normals), gripper.friction)
+    keep = np.flatnonzero(flat >= 0)
+    contacts = np.zeros((len(found), 2, 3))
+    contacts[keep] = _lift(scene, top, found.contacts[keep])
+    margins = np.full(len(found), -np.inf)
+    margins[keep] = closure_margin(contacts[keep],
+                                   -(found.normals[keep] @ top.plane.frame[:3, :2].T),
+                                   gripper.friction)
+    keep = keep[margins[keep] >= 0]
+    if len(keep) == 0:
         return _why_none(top, gripper, f"no contact pair in force closure at friction "
                                        f"{gripper.friction:g}")
-    keep = np.flatnonzero(closing)
     depth = reach_depth(top.height, gripper, cfg.depth, table_clearance=TABLE_CLEARANCE)
     approach = -scene.table.normal
-    centres, axes = contacts[keep].mean(axis=1), _closing_axes(contacts[keep], approach)
-    hits = collisions(_obstacles(obj, reachable, centres, gripper), centres,
-                      np.broadcast_to(approach, axes.shape), axes, found.widths[keep],
-                      np.full(len(keep), depth), gripper, clearance=cfg.clearance)
-    free = keep[hits == 0]
-    if len(free) == 0:
+    scores = np.zeros(len(found))
+    scores[keep] = _scores(found.contacts[keep], contacts[keep], found.normals[keep], top,
+                           gripper, margins[keep])
+    centres = contacts.mean(axis=1)
+    axes = np.zeros_like(centres)
+    axes[keep] = _closing_axes(contacts[keep], approach)
+    obstacles = _obstacles(obj, reachable, centres[keep], gripper)
+    # Collisions are the costly test, so candidates go through it best first, a batch at a
+    # time, until non-maximum suppression has top_k of the free ones: suppression is greedy
+    # in score order, so later (worse) candidates could not change that choice.
+    ranked = keep[np.argsort(-scores[keep], kind="stable")]
+    free = np.zeros(0, dtype=np.int64)
+    best = free
+    for start in range(0, len(ranked), COLLISION_BATCH):
+        batch = ranked[start:start + COLLISION_BATCH]
+        hits = collisions(obstacles, centres[batch], np.broadcast_to(approach, (len(batch), 3)),
+                          axes[batch], found.widths[batch], np.full(len(batch), depth), gripper,
+                          clearance=cfg.clearance)
+        free = np.concatenate([free, batch[hits == 0]])
+        best = free[non_maximum_suppression(scores[free], centres[free], axes[free],
+                                            cfg.nms_distance, cfg.nms_angle_deg, cfg.top_k)]
+        if len(best) == cfg.top_k:
+            break
+    if len(best) == 0:
         return Failed(f"all {len(keep)} force-closure candidates collide with the table or "
                       f"other objects")
-    scores = _scores(found.contacts[free], contacts[free], found.normals[free], top, gripper,
-                     margins[free])
-    best = free[non_maximum_suppression(scores, contacts[free].mean(axis=1),
-                                        _closing_axes(contacts[free], approach),
-                                        cfg.nms_distance, cfg.nms_angle_deg, cfg.top_k)]
-    rank = dict(zip(free, scores))
     return tuple(_grasp(KINDS[found.kind[k]], found.contacts[k], found.normals[k], contacts[k],
-                        scene, top, depth, float(rank[k])) for k in best)
+                        scene, top, depth, float(scores[k])) for k in best)
+
+
+def _in_3d(vectors2d: np.ndarray) -> np.ndarray:
+    """(..., 2) -> (..., 3) with z = 0."""
+    return np.concatenate([vectors2d, np.zeros(vectors2d.shape[:-1] + (1,))], axis=-1)
 
 
 def _why_none(top, gripper, reason: str) -> Failed:
@@ -185,12 +211,15 @@ def _scores(contacts2d, contacts, normals2d, top, gripper, margins=None) -> np.n
 
 
 def _obstacles(obj, reachable, centres, gripper) -> np.ndarray:
-    """Points of the table and of other objects (of the `reachable` ones) near the grasps."""
+    """Points of the table and of other objects (of the `reachable` ones, sorted by x) near
+    the grasps."""
     points, owner = reachable
     reach = gripper.max_opening / 2 + gripper.finger_width + gripper.finger_length \
         + gripper.hand_depth
     lo, hi = centres.min(axis=0) - reach, centres.max(axis=0) + reach
-    near = np.all((points >= lo) & (points <= hi), axis=1) & (owner != obj.id)
+    first, last = np.searchsorted(points[:, 0], [lo[0], hi[0]], side="left")
+    points, owner = points[first:last], owner[first:last]
+    near = in_box(points, lo, hi) & (owner != obj.id)
     return points[near]
 
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from topgrasp.algorithms.planes import fit_plane, plane_frame
+from topgrasp.algorithms.columns import column_mean
 from topgrasp.model import Plane
 from topgrasp.options import option
 
@@ -46,7 +47,7 @@ def run(scene, cfg: Config, ctx):
         return replace(scene, status=f"no_table: the largest plane holds {share:.1%} of the "
                                      f"points, less than min_fraction {cfg.min_fraction:g}")
     fit = _table_above_floor(points, fit, cfg, ctx.seed)
-    centre = points[fit.inliers].mean(axis=0)
+    centre = column_mean(points[fit.inliers])
     origin = centre - (centre @ fit.normal + fit.offset) * fit.normal
     frame = plane_frame(fit.normal, origin, x_hint=np.array([1.0, 0.0, 0.0]))
     return replace(scene, table=Plane(fit.normal, fit.offset, frame, fit.inliers))
