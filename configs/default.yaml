@@ -47,7 +47,7 @@ hull:
   ratio: 0.3
 grasp:
   method: antipodal
-  top_k: 3
+  top_k: 2
   directions: 36
   spacing: 0.004
   smoothing: 0.01

@@ -48,7 +48,7 @@ def fit_plane(points: np.ndarray, threshold: float, iterations: int, seed: int,
     normal, offset = model
     inliers = np.flatnonzero(np.abs(points @ normal + offset) <= threshold)
     if len(inliers) >= 3:
-        refined = _least_squares(points[inliers], normal)
+        refined = _least_squares(np.take(points, inliers, axis=0), normal)
         if axis is None or abs(refined[0] @ axis) >= min_cos:
             normal, offset = refined
         inliers = np.flatnonzero(np.abs(points @ normal + offset) <= threshold)

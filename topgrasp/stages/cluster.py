@@ -33,8 +33,9 @@ class Config:
 def run(scene, cfg: Config, ctx):
     heights = scene.table.height(scene.cloud.points)
     above = np.flatnonzero(heights > cfg.min_height)
-    groups = [above[g] for g in euclidean_clusters(scene.cloud.points[above], cfg.tolerance,
-                                                   cfg.min_points, cfg.max_points)]
+    candidates = np.take(scene.cloud.points, above, axis=0)
+    groups = [above[g] for g in euclidean_clusters(candidates, cfg.tolerance, cfg.min_points,
+                                                   cfg.max_points)]
     if cfg.max_height is not None:
         groups = [g for g in groups if heights[g].max() <= cfg.max_height]
     objects = tuple(ObjectCluster(id=i, index=np.sort(g)) for i, g in enumerate(groups))

@@ -36,7 +36,7 @@ class Config:
     method: str = option("antipodal", "'antipodal': grasps the gripper can execute, chosen by "
                                       "score; 'seed': the report's method", choices=("antipodal",
                                                                                       "seed"))
-    top_k: int = option(3, "'antipodal': most grasps kept per object", low=1)
+    top_k: int = option(2, "'antipodal': most grasps kept per object", low=1)
     directions: int = option(36, "'antipodal': closing directions tried over 180 degrees", low=1)
     spacing: float = option(0.004, "'antipodal': distance between parallel grasp lines, metres",
                             low=0.0, low_open=True)

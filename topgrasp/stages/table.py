@@ -47,7 +47,7 @@ def run(scene, cfg: Config, ctx):
         return replace(scene, status=f"no_table: the largest plane holds {share:.1%} of the "
                                      f"points, less than min_fraction {cfg.min_fraction:g}")
     fit = _table_above_floor(points, fit, cfg, ctx.seed)
-    centre = column_mean(points[fit.inliers])
+    centre = column_mean(np.take(points, fit.inliers, axis=0))
     origin = centre - (centre @ fit.normal + fit.offset) * fit.normal
     frame = plane_frame(fit.normal, origin, x_hint=np.array([1.0, 0.0, 0.0]))
     return replace(scene, table=Plane(fit.normal, fit.offset, frame, fit.inliers))
@@ -64,8 +64,8 @@ def _table_above_floor(points, first, cfg: Config, seed: int):
     for k in range(1, cfg.planes):
         if len(rest) < 3:
             break
-        fit = fit_plane(points[rest], cfg.distance_threshold, cfg.iterations, seed + k,
-                        towards=SENSOR)
+        fit = fit_plane(np.take(points, rest, axis=0), cfg.distance_threshold, cfg.iterations,
+                        seed + k, towards=SENSOR)
         if not fit:
             break
         level = fit.normal @ first.normal >= np.cos(np.radians(LEVEL_DEG))
