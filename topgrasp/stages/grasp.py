@@ -101,7 +101,7 @@ def _seed(scene, obj, cfg: Config, gripper, reachable) -> tuple[Grasp, ...] | Fa
         return pair
     contacts2d, normals2d = pair.contacts[None], pair.normals[None]
     contacts = _lift(scene, top, contacts2d)
-    score = _scores(contacts2d, contacts, normals2d, top, gripper)
+    score = _scores(contacts2d, normals2d, top, gripper)
     return (_grasp("seed", contacts2d[0], normals2d[0], contacts[0], scene, top, 0.0,
                    float(score[0])),)
 
@@ -115,49 +115,55 @@ def _antipodal(scene, obj, cfg: Config, gripper, reachable) -> tuple[Grasp, ...]
         return _why_none(top, gripper, f"no contact pair within the gripper's opening "
                                        f"({gripper.min_opening:g} to {gripper.max_opening:g} m)")
     # Lifting a contact to the surface can only widen its angle to the closing line, so
-    # pairs that fail force closure in the plane fail in 3-D too: drop them before lifting.
-    flat = closure_margin(_in_3d(found.contacts), _in_3d(-found.normals), gripper.friction)
-    keep = np.flatnonzero(flat >= 0)
-    contacts = np.zeros((len(found), 2, 3))
-    contacts[keep] = _lift(scene, top, found.contacts[keep])
-    margins = np.full(len(found), -np.inf)
-    margins[keep] = closure_margin(contacts[keep],
-                                   -(found.normals[keep] @ top.plane.frame[:3, :2].T),
-                                   gripper.friction)
-    keep = keep[margins[keep] >= 0]
-    if len(keep) == 0:
+    # pairs that fail force closure in the plane fail in 3-D too: they go first, and the
+    # others are ranked by their score in the plane.
+    scores = _scores(found.contacts, found.normals, top, gripper)
+    ranked = np.argsort(-scores, kind="stable")
+    ranked = ranked[scores[ranked] >= 0]
+    if len(ranked) == 0:
         return _why_none(top, gripper, f"no contact pair in force closure at friction "
                                        f"{gripper.friction:g}")
     depth = reach_depth(top.height, gripper, cfg.depth, table_clearance=TABLE_CLEARANCE)
     approach = -scene.table.normal
-    scores = np.zeros(len(found))
-    scores[keep] = _scores(found.contacts[keep], contacts[keep], found.normals[keep], top,
-                           gripper, margins[keep])
-    centres = contacts.mean(axis=1)
-    axes = np.zeros_like(centres)
-    axes[keep] = _closing_axes(contacts[keep], approach)
-    obstacles = _obstacles(obj, reachable, centres[keep], gripper)
-    # Collisions are the costly test, so candidates go through it best first, a batch at a
-    # time, until non-maximum suppression has top_k of the free ones: suppression is greedy
-    # in score order, so later (worse) candidates could not change that choice.
-    ranked = keep[np.argsort(-scores[keep], kind="stable")]
-    free = np.zeros(0, dtype=np.int64)
-    best = free
+    obstacles = _obstacles(obj, reachable, top, gripper)
+    # Lifting to 3-D and collisions are the costly steps, so candidates go through them
+    # best first, a batch at a time, until non-maximum suppression has top_k of those that
+    # pass: suppression is greedy in score order, so later (worse) candidates could not
+    # change that choice.
+    free, contacts, closings = [], [], []
+    closing_3d = 0
     for start in range(0, len(ranked), COLLISION_BATCH):
         batch = ranked[start:start + COLLISION_BATCH]
-        hits = collisions(obstacles, centres[batch], np.broadcast_to(approach, (len(batch), 3)),
-                          axes[batch], found.widths[batch], np.full(len(batch), depth), gripper,
+        lifted = _lift(scene, top, found.contacts[batch])
+        inward = -(found.normals[batch] @ top.plane.frame[:3, :2].T)
+        ok = closure_margin(lifted, inward, gripper.friction) >= 0
+        batch, lifted = batch[ok], lifted[ok]
+        closing_3d += len(batch)
+        if len(batch) == 0:
+            continue
+        axes = _closing_axes(lifted, approach)
+        hits = collisions(obstacles, lifted.mean(axis=1), np.broadcast_to(approach, axes.shape),
+                          axes, found.widths[batch], np.full(len(batch), depth), gripper,
                           clearance=cfg.clearance)
-        free = np.concatenate([free, batch[hits == 0]])
-        best = free[non_maximum_suppression(scores[free], centres[free], axes[free],
-                                            cfg.nms_distance, cfg.nms_angle_deg, cfg.top_k)]
+        free.append(batch[hits == 0])
+        contacts.append(lifted[hits == 0])
+        closings.append(axes[hits == 0])
+        rows = np.concatenate(free)
+        centres = np.concatenate(contacts).mean(axis=1)
+        best = non_maximum_suppression(scores[rows], centres, np.concatenate(closings),
+                                       cfg.nms_distance, cfg.nms_angle_deg, cfg.top_k)
         if len(best) == cfg.top_k:
             break
-    if len(best) == 0:
-        return Failed(f"all {len(keep)} force-closure candidates collide with the table or "
+    if closing_3d == 0:
+        return _why_none(top, gripper, f"no contact pair in force closure at friction "
+                                       f"{gripper.friction:g}")
+    if not free or len(best) == 0:
+        return Failed(f"all {closing_3d} force-closure candidates collide with the table or "
                       f"other objects")
-    return tuple(_grasp(KINDS[found.kind[k]], found.contacts[k], found.normals[k], contacts[k],
-                        scene, top, depth, float(scores[k])) for k in best)
+    lifted = np.concatenate(contacts)
+    return tuple(_grasp(KINDS[found.kind[rows[k]]], found.contacts[rows[k]],
+                        found.normals[rows[k]], lifted[k], scene, top, depth,
+                        float(scores[rows[k]])) for k in best)
 
 
 def _in_3d(vectors2d: np.ndarray) -> np.ndarray:
@@ -200,23 +206,24 @@ def _closing_axes(contacts: np.ndarray, approach: np.ndarray) -> np.ndarray:
     return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
-def _scores(contacts2d, contacts, normals2d, top, gripper, margins=None) -> np.ndarray:
-    if margins is None:
-        inward = -(normals2d @ top.plane.frame[:3, :2].T)
-        margins = closure_margin(contacts, inward, gripper.friction)
+def _scores(contacts2d, normals2d, top, gripper) -> np.ndarray:
+    """(K,) selection scores (algorithms/selection.py) from the closure margin in the top
+    surface's plane; -1 where the pair is not in force closure there."""
+    margins = closure_margin(_in_3d(contacts2d), _in_3d(-normals2d), gripper.friction)
     lo, hi = top.points2d.min(axis=0), top.points2d.max(axis=0)
-    return grasp_scores(np.atleast_1d(margins), gripper.friction, contacts2d, top.centroid2d,
-                        radius=float(np.linalg.norm(hi - lo)) / 2,
-                        max_opening=gripper.max_opening)
+    scores = grasp_scores(np.maximum(margins, 0.0), gripper.friction, contacts2d,
+                          top.centroid2d, radius=float(np.linalg.norm(hi - lo)) / 2,
+                          max_opening=gripper.max_opening)
+    return np.where(margins >= 0, scores, -1.0)
 
 
-def _obstacles(obj, reachable, centres, gripper) -> np.ndarray:
-    """Points of the table and of other objects (of the `reachable` ones, sorted by x) near
-    the grasps."""
+def _obstacles(obj, reachable, top, gripper) -> np.ndarray:
+    """Points of the table and of other objects (of the `reachable` ones, sorted by x) that
+    the hand could touch in any grasp on this top."""
     points, owner = reachable
-    reach = gripper.max_opening / 2 + gripper.finger_width + gripper.finger_length \
-        + gripper.hand_depth
-    lo, hi = centres.min(axis=0) - reach, centres.max(axis=0) + reach
+    reach = np.linalg.norm(top.points2d, axis=1).max() + gripper.max_opening / 2 \
+        + gripper.finger_width + gripper.finger_length + gripper.hand_depth
+    lo, hi = top.plane.frame[:3, 3] - reach, top.plane.frame[:3, 3] + reach
     first, last = np.searchsorted(points[:, 0], [lo[0], hi[0]], side="left")
     points, owner = points[first:last], owner[first:last]
     near = in_box(points, lo, hi) & (owner != obj.id)
