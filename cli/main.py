@@ -242,8 +242,10 @@ def stages_list():
 
 
 @stages_app.command("show")
-def stages_show(name: str = typer.Argument(..., help="A stage name."), debug: bool = DebugOpt):
-    """A stage's summary, inputs, outputs and options with defaults and meaning."""
+def stages_show(name: str = typer.Argument(..., help="A stage name, or 'gripper'."),
+                debug: bool = DebugOpt):
+    """A stage's summary, inputs, outputs and options with defaults and meaning (or the
+    gripper's, which the grasp and quality stages share)."""
     from rich.console import Console
     from rich.table import Table
 
@@ -255,11 +257,15 @@ def stages_show(name: str = typer.Argument(..., help="A stage name."), debug: bo
         options = describe(name)
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
-    info = STAGES[name]
     console = Console()
-    console.print(f"[bold]{name}[/bold]: {info.summary}")
-    console.print(f"needs: {', '.join(sorted(info.requires)) or '-'};  "
-                  f"gives: {', '.join(sorted(info.provides)) or '-'}")
+    if name == "gripper":
+        console.print("[bold]gripper[/bold]: the parallel-jaw gripper (metres) and its friction, "
+                      "shared by the grasp and quality stages")
+    else:
+        info = STAGES[name]
+        console.print(f"[bold]{name}[/bold]: {info.summary}")
+        console.print(f"needs: {', '.join(sorted(info.requires)) or '-'};  "
+                      f"gives: {', '.join(sorted(info.provides)) or '-'}")
     table = Table("option", "default", "allowed", "meaning")
     for option, allowed, default, doc in options:
         table.add_row(option, repr(default), allowed, doc)

@@ -48,6 +48,7 @@ hull:
 grasp:
   method: antipodal
   top_k: 2
+  min_width: 0.004
   directions: 36
   spacing: 0.004
   smoothing: 0.01

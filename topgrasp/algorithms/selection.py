@@ -1,6 +1,6 @@
 """Choosing among feasible grasp candidates: one documented score, then non-maximum suppression.
 
-score = 0.5 closure + 0.3 centring + 0.2 narrowness, each term in [0, 1]:
+score = 0.5 closure + 0.4 centring + 0.1 narrowness, each term in [0, 1]:
 
 - closure    = closure margin / atan(mu): 1 when both normals lie along the closing line,
                0 at the edge of the friction cone (candidates outside it are not scored);
@@ -11,14 +11,15 @@ score = 0.5 closure + 0.3 centring + 0.2 narrowness, each term in [0, 1]:
                spare in the opening.
 
 The weights favour what makes a grasp hold (closure), then what keeps the load small
-(centring); narrowness mostly breaks ties between equally good closing directions.
+(centring); narrowness breaks ties between equally good closing directions (a pinch of a
+mug's rim wall must not beat a grasp across the whole mug for being narrow).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-WEIGHTS = {"closure": 0.5, "centring": 0.3, "narrowness": 0.2}
+WEIGHTS = {"closure": 0.5, "centring": 0.4, "narrowness": 0.1}
 
 
 def grasp_scores(margins: np.ndarray, mu: float, contacts2d: np.ndarray, centre2d: np.ndarray,

@@ -37,6 +37,9 @@ class Config:
                                       "score; 'seed': the report's method", choices=("antipodal",
                                                                                       "seed"))
     top_k: int = option(2, "'antipodal': most grasps kept per object", low=1)
+    min_width: float = option(0.004, "'antipodal': narrower pairs are left out: on a scan's "
+                                     "outline they pinch noise, not material (a bowl's rim "
+                                     "wall is 4 to 6 mm), metres", low=0.0)
     directions: int = option(36, "'antipodal': closing directions tried over 180 degrees", low=1)
     spacing: float = option(0.004, "'antipodal': distance between parallel grasp lines, metres",
                             low=0.0, low_open=True)
@@ -108,12 +111,13 @@ def _seed(scene, obj, cfg: Config, gripper, reachable) -> tuple[Grasp, ...] | Fa
 
 def _antipodal(scene, obj, cfg: Config, gripper, reachable) -> tuple[Grasp, ...] | Failed:
     top = obj.top
+    narrowest = max(gripper.min_opening, cfg.min_width)
     found = candidates(top.outline, directions=cfg.directions, spacing=cfg.spacing,
-                       smoothing=cfg.smoothing, min_width=gripper.min_opening,
+                       smoothing=cfg.smoothing, min_width=narrowest,
                        max_width=gripper.max_opening, points2d=top.points2d)
     if len(found) == 0:
         return _why_none(top, gripper, f"no contact pair within the gripper's opening "
-                                       f"({gripper.min_opening:g} to {gripper.max_opening:g} m)")
+                                       f"({narrowest:g} to {gripper.max_opening:g} m)")
     # Lifting a contact to the surface can only widen its angle to the closing line, so
     # pairs that fail force closure in the plane fail in 3-D too: they go first, and the
     # others are ranked by their score in the plane.
