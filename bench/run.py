@@ -113,15 +113,6 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
     if scene.status != "ok":
         return {"status": scene.status, "objects": []}
 
-    def reachable_points():
-        # As grasp.run() builds it, once per scene (keep the two in step; the results are
-        # compared with the stage's below, so a drift shows up as a mismatch).
-        points = scene.cloud.points
-        near = scene.table.height(points) >= grasp.TABLE_CLEARANCE - grasp_cfg.clearance
-        owner = np.full(len(points), -1)
-        for obj in scene.objects:
-            owner[obj.index] = obj.id
-        return points[near], owner[near]
 
     objects = [o for o in scene.objects if o.top is not None and o.top.outline is not None]
     times = {o.id: [] for o in objects}
@@ -130,7 +121,7 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
     for round_ in range(runs + 1):  # round 0: warm-up, discarded
         gc.collect()
         start = time.perf_counter()
-        reachable = reachable_points()
+        reachable = grasp.reachable_points(scene, grasp_cfg.clearance)
         setup_ms = (time.perf_counter() - start) * 1e3
         for obj in objects:
             start = time.perf_counter()

@@ -34,7 +34,8 @@ def grasp_scores(margins: np.ndarray, mu: float, contacts2d: np.ndarray, centre2
     a, b = contacts2d[:, 0], contacts2d[:, 1]
     d = b - a
     length = np.maximum(np.linalg.norm(d, axis=1), 1e-12)
-    off_line = np.abs(d[:, 0] * (centre2d[1] - a[:, 1]) - d[:, 1] * (centre2d[0] - a[:, 0])) / length
+    to_centre = centre2d - a
+    off_line = np.abs(d[:, 0] * to_centre[:, 1] - d[:, 1] * to_centre[:, 0]) / length
     centring = np.clip(1.0 - off_line / max(radius, 1e-9), 0.0, 1.0)
     narrowness = np.clip(1.0 - length / max_opening, 0.0, 1.0)
     return (WEIGHTS["closure"] * closure + WEIGHTS["centring"] * centring

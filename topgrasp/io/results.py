@@ -78,7 +78,8 @@ def _polygon(poly) -> dict[str, Any]:
 
 def _grasp(g: Grasp, robot: np.ndarray | None) -> dict[str, Any]:
     extra = {} if robot is None else {"pose_robot": (robot @ g.pose).tolist()}
-    return {**extra,"method": g.method, "contacts": g.contacts.tolist(), "normals": g.normals.tolist(),
+    return {**extra, "method": g.method, "contacts": g.contacts.tolist(),
+            "normals": g.normals.tolist(),
             "center": g.center.tolist(), "width": g.width, "approach": g.approach.tolist(),
             "closing": g.closing.tolist(), "pose": g.pose.tolist(), "depth": g.depth,
             "score": g.score,

@@ -35,5 +35,6 @@ def run(scene, cfg: Config, ctx):
             keep &= np.einsum("ij,ij->i", p, p) <= cfg.max_distance ** 2
     scene = replace(scene, cloud=scene.cloud.take(keep))
     if not keep.any():
-        return replace(scene, status=f"no_points: no finite point with {cfg.z_min} <= z <= {cfg.z_max}")
+        return replace(scene, status=f"no_points: no finite point with "
+                                     f"{cfg.z_min} <= z <= {cfg.z_max}")
     return scene

@@ -70,15 +70,7 @@ COLLISION_BATCH = 32  # candidates checked for collisions at a time, best first
 
 def run(scene, cfg: Config, ctx):
     find = _antipodal if cfg.method == "antipodal" else _seed
-    # Fingertips never reach below TABLE_CLEARANCE - clearance, so lower points (most of the
-    # table) can never be hit; leaving them out makes the collision checks cheap.
-    points = scene.cloud.points
-    reachable = scene.table.height(points) >= TABLE_CLEARANCE - cfg.clearance
-    owner = np.full(len(points), -1)
-    for obj in scene.objects:
-        owner[obj.index] = obj.id
-    order = np.argsort(points[reachable, 0], kind="stable")  # sorted by x: cheap crops
-    reachable = (points[reachable][order], owner[reachable][order])
+    reachable = reachable_points(scene, cfg.clearance) if cfg.method == "antipodal" else None
     objects = []
     for obj in scene.objects:
         if obj.top is None or obj.top.outline is None:
@@ -90,6 +82,22 @@ def run(scene, cfg: Config, ctx):
         else:
             objects.append(replace(obj, grasps=found))
     return replace(scene, objects=tuple(objects))
+
+
+def reachable_points(scene, clearance: float) -> tuple[np.ndarray, np.ndarray]:
+    """The points a hand could touch, sorted by x (for cheap crops), and their object ids
+    (-1: the table or no object): (P, 3) and (P,).
+
+    Fingertips never reach below TABLE_CLEARANCE - clearance, so lower points (most of the
+    table) can never be hit; leaving them out makes the collision checks cheap.
+    """
+    points = scene.cloud.points
+    high = scene.table.height(points) >= TABLE_CLEARANCE - clearance
+    owner = np.full(len(points), -1)
+    for obj in scene.objects:
+        owner[obj.index] = obj.id
+    order = np.argsort(points[high, 0], kind="stable")
+    return points[high][order], owner[high][order]
 
 
 def _seed(scene, obj, cfg: Config, gripper, reachable) -> tuple[Grasp, ...] | Failed:
