@@ -144,3 +144,15 @@ def test_report_convex_banana_outline_puts_a_contact_in_the_air():
     assert bool((d > CONTACT_RADIUS).any()), (
         f"expected the report's failure (a contact off the banana), got contacts "
         f"{np.round(d * 1e3, 2).tolist()} mm from it")
+
+
+def test_default_banana_grasps_are_in_force_closure_on_the_banana():
+    scene = run(BANANA_WORLD)
+    label = ground_truth(BANANA_WORLD)["banana"]
+    (banana,) = objects_by_name(scene, {"banana": label})["banana"]
+    cloud = read_cloud(BANANA_WORLD).cloud
+    points = cloud.points[(cloud.labels == label) & np.isfinite(cloud.points).all(axis=1)]
+    assert banana.grasps, banana.status
+    for g in banana.grasps:
+        assert g.metrics["force_closure"] == 1.0 and g.metrics["epsilon"] > 0
+        assert (nn_distance(g.contacts, points) <= CONTACT_RADIUS).all()
