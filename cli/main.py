@@ -173,19 +173,21 @@ def print_scene(doc, target: Optional[Path]) -> None:
     for head in ["obj", "points", "top m", "grasp", "width m", "score"] + [
             SHORT.get(m, m) for m in metrics]:
         table.add_column(head, justify="right", no_wrap=True)
-    table.add_column("status", overflow="fold")
-    previous = None
+    previous, notes = None, []
     for r in summary_rows(doc):
         same = r["object"] == previous  # later grasps of an object: only the grasp columns
         previous = r["object"]
+        if r["status"] != "ok" and not same:  # said in full below: too long for a column
+            notes.append(f"object {r['object']}: {r['status']}")
         table.add_row(*(["", "", ""] if same else [str(r["object"]), str(r["points"]),
                                                    fmt(r["height"], 3)]),
                       SHORT.get(r.get("method"), fmt(r.get("method"))), fmt(r.get("width"), 3),
                       fmt(r.get("score"), 2),
-                      *[fmt(r.get("metrics", {}).get(m), 3) for m in metrics],
-                      "" if same else r["status"])
+                      *[fmt(r.get("metrics", {}).get(m), 3) for m in metrics])
     console = Console()
     console.print(table)
+    for note in notes:
+        console.print(note, highlight=False)
     if target is not None:
         console.print(f"wrote {target}", style="dim")
 
