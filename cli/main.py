@@ -21,8 +21,11 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
                   help="Two-finger grasps on the top surfaces of objects standing on a table.")
 stages_app = typer.Typer(no_args_is_help=True, help="The pipeline's stages.")
 config_app = typer.Typer(no_args_is_help=True, help="Pipeline configurations.")
+learn_app = typer.Typer(no_args_is_help=True, help="Learn the closing direction from local "
+                                                   "geometry (the second seed document).")
 app.add_typer(stages_app, name="stages")
 app.add_typer(config_app, name="config")
+app.add_typer(learn_app, name="learn")
 
 ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config (default: built-in defaults, "
                                                         "as in configs/default.yaml).")
@@ -316,6 +319,86 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
         raise typer.Exit(report.fail(e))
     for path in written:
         typer.echo(f"wrote {path}")
+
+
+@learn_app.command("cv")
+def learn_cv(
+    dataset: Path = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds)."),
+    features: str = typer.Option("planar", "--features", help="'planar' or 'ellipsoid'."),
+    model: str = typer.Option("lr", "--model", help="'lr' or 'lwr'."),
+    weights: str = typer.Option("gaussian", "--weights", help="LWR weights: 'gaussian' or "
+                                "'boundary' (the paper's special weights)."),
+    orient: str = typer.Option("none", "--orient", help="'none', 'oracle' (the paper's "
+                               "modified PCA: reads the test labels) or 'label-free'."),
+    folds: int = typer.Option(20, "--folds", help="Cross-validation folds."),
+    neighbours: int = typer.Option(30, "--k", help="Neighbours of a grasp point."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the fold split."),
+    debug: bool = DebugOpt,
+):
+    """Cross-validated error, in degrees, of one setting."""
+    report = Report(debug)
+    try:
+        from topgrasp.learn.dataset import load_dataset
+        from topgrasp.learn.experiment import cross_validation
+
+        _check_learn_choices(features, model, weights, orient, folds, neighbours)
+        result = cross_validation(load_dataset(dataset), features, model, weights, orient,
+                                  folds, seed, neighbours)
+    except Exception as e:  # noqa: BLE001
+        raise typer.Exit(report.fail(e))
+    typer.echo(f"{result['n']} examples, {result['setting']['folds']}-fold: mean error "
+               f"{result['mean_error_deg']:.1f} deg, median {result['median_error_deg']:.1f} deg"
+               + (" (oracle orientation: reads the test labels)" if orient == "oracle" else ""))
+
+
+@learn_app.command("table")
+def learn_table(
+    dataset: Path = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds)."),
+    output: Optional[Path] = typer.Option(None, "--output", "-o", help="Directory for "
+                                          "table.json and table.md (default: only print)."),
+    folds: int = typer.Option(20, "--folds", help="Cross-validation folds."),
+    neighbours: int = typer.Option(30, "--k", help="Neighbours of a grasp point."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the fold split."),
+    debug: bool = DebugOpt,
+):
+    """The paper's Table I (mean error in degrees), plus label-free rows."""
+    report = Report(debug)
+    try:
+        import json
+
+        from topgrasp.errors import ConfigError
+        from topgrasp.io.atomic import atomic_output
+        from topgrasp.learn.dataset import load_dataset
+        from topgrasp.learn.experiment import table, table_markdown
+
+        if output is not None and not output.is_dir():
+            raise ConfigError(f"--output {output}: not an existing directory")
+        _check_learn_choices("planar", "lr", "gaussian", "none", folds, neighbours)
+        doc = table(load_dataset(dataset), folds, seed, neighbours)
+        text = table_markdown(doc)
+        if output is not None:
+            with atomic_output(output / "table.json") as tmp:
+                tmp.write_text(json.dumps(doc, indent=1) + "\n")
+            with atomic_output(output / "table.md") as tmp:
+                tmp.write_text(text)
+    except Exception as e:  # noqa: BLE001
+        raise typer.Exit(report.fail(e))
+    typer.echo(text, nl=False)
+
+
+def _check_learn_choices(features, model, weights, orient, folds, neighbours) -> None:
+    from topgrasp.errors import ConfigError
+    from topgrasp.learn.experiment import FEATURES, ORIENTATIONS
+
+    for name, value, valid in (("--features", features, FEATURES), ("--model", model,
+                               ("lr", "lwr")), ("--weights", weights, ("gaussian", "boundary")),
+                               ("--orient", orient, ORIENTATIONS)):
+        if value not in valid:
+            raise ConfigError(f"{name} {value!r}: expected one of {', '.join(valid)}")
+    if folds < 2:
+        raise ConfigError(f"--folds {folds}: at least 2")
+    if neighbours < 3:
+        raise ConfigError(f"--k {neighbours}: at least 3 neighbours span a plane")
 
 
 def run() -> None:
