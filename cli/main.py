@@ -6,6 +6,7 @@ shapely, the pipeline) are imported inside the commands so that `topgrasp --help
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 from typing import List, Optional
@@ -77,6 +78,9 @@ def detect(
     set_: Optional[List[str]] = SetOpt,
     format: str = typer.Option("json", "--format", help="'json', or 'graspnet': also write "
                                "graspnetAPI's grasp array (<output>.graspnet.npy)."),
+    orientation_model: Optional[Path] = typer.Option(
+        None, "--orientation-model", help="A model from 'topgrasp learn train': each grasp "
+        "also gets the closing direction it predicts."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Print no tables."),
     debug: bool = DebugOpt,
 ):
@@ -87,8 +91,10 @@ def detect(
 
         if format not in ("json", "graspnet"):
             raise ConfigError(f"--format {format!r}: expected 'json' or 'graspnet'")
-        cfg = _config(config, (set_ or []) + (["write.graspnet=true"] if format == "graspnet"
-                                              else []))
+        extra = ["write.graspnet=true"] if format == "graspnet" else []
+        if orientation_model is not None:
+            extra.append(f"orientation.model={json.dumps(str(orientation_model))}")
+        cfg = _config(config, (set_ or []) + extra)
         targets = output_paths(scenes, output)
         check_outputs(targets, scenes, cfg["write"])
     except Exception as e:  # noqa: BLE001 - every error becomes one line and an exit code
@@ -364,8 +370,6 @@ def learn_table(
     """The paper's Table I (mean error in degrees), plus label-free rows."""
     report = Report(debug)
     try:
-        import json
-
         from topgrasp.errors import ConfigError
         from topgrasp.io.atomic import atomic_output
         from topgrasp.learn.dataset import load_dataset
@@ -384,6 +388,41 @@ def learn_table(
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     typer.echo(text, nl=False)
+
+
+@learn_app.command("train")
+def learn_train(
+    dataset: Path = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds)."),
+    output: Path = typer.Option(..., "--output", "-o", help="The model file (JSON) to write."),
+    features: str = typer.Option("planar", "--features", help="'planar' or 'ellipsoid'."),
+    model: str = typer.Option("lwr", "--model", help="'lr' or 'lwr'."),
+    weights: str = typer.Option("gaussian", "--weights", help="LWR weights: 'gaussian' or "
+                                "'boundary'."),
+    orient: str = typer.Option("label-free", "--orient", help="'label-free' or 'none' (the "
+                               "oracle needs each new grasp's label)."),
+    neighbours: int = typer.Option(30, "--k", help="Neighbours of a grasp point."),
+    debug: bool = DebugOpt,
+):
+    """Train a model for `topgrasp detect --orientation-model`."""
+    report = Report(debug)
+    try:
+        from topgrasp.errors import ConfigError
+        from topgrasp.io.atomic import atomic_output
+        from topgrasp.learn.dataset import load_dataset
+        from topgrasp.learn.experiment import train
+
+        _check_learn_choices(features, model, weights, orient, 20, neighbours)
+        if orient == "oracle":
+            raise ConfigError("--orient oracle: it reads the label of every grasp it orients, "
+                              "which a new grasp does not have; use label-free or none")
+        data = load_dataset(dataset)
+        doc = train(data, features, model, weights, orient, neighbours)
+        with atomic_output(output) as tmp:
+            tmp.write_text(json.dumps(doc) + "\n")
+    except Exception as e:  # noqa: BLE001
+        raise typer.Exit(report.fail(e))
+    typer.echo(f"wrote {output}: {model} on {features} features, {orient} orientation, "
+               f"{len(data)} examples")
 
 
 def _check_learn_choices(features, model, weights, orient, folds, neighbours) -> None:

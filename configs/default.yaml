@@ -62,6 +62,8 @@ grasp:
 quality:
   centre_of_mass: points
   cone_edges: 4
+orientation:
+  model: null
 write:
   report: true
   graspnet: false

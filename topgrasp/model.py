@@ -129,6 +129,7 @@ class Grasp:
     depth   : metres the fingertips reach below the contacts, along the approach
     score   : the selection score in [0, 1] (algorithms/selection.py)
     metrics : name -> value, filled by the quality stage
+    learned : what a trained model predicts here (the orientation stage), or None
     """
 
     method: str
@@ -144,6 +145,7 @@ class Grasp:
     depth: float = 0.0
     score: float = 0.0
     metrics: dict[str, float | None] = field(default_factory=dict)
+    learned: dict[str, Any] | None = None
 
 
 @dataclass(frozen=True, eq=False)

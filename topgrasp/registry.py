@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from topgrasp.stages import (cluster, crop, denoise, downsample, grasp, hull, load, quality,
-                             table, top_surface, write)
+from topgrasp.stages import (cluster, crop, denoise, downsample, grasp, hull, load,
+                             orientation, quality, table, top_surface, write)
 
 
 @dataclass(frozen=True)
@@ -43,7 +43,10 @@ STAGES: dict[str, StageInfo] = {s.name: s for s in [
           "per object: top plane, the band below it, projected into the plane"),
     _info("hull", hull, ("top_surfaces",), ("outlines",), "2-D outline of each top surface"),
     _info("grasp", grasp, ("outlines",), ("grasps",), "two contacts on each outline"),
-    _info("quality", quality, ("grasps",), ("metrics",), "the report's grasp-matrix metrics"),
+    _info("quality", quality, ("grasps",), ("metrics",), "force closure, friction score, "
+                                                       "grasp-matrix metrics, epsilon"),
+    _info("orientation", orientation, ("grasps",), ("learned",),
+          "the closing direction a trained model predicts (optional)"),
     _info("write", write, ("cloud",), (), "the grasps JSON and the Markdown quality report"),
 ]}
 

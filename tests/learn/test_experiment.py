@@ -72,3 +72,60 @@ def test_learn_commands(tmp_path):
     missing = runner.invoke(app, ["learn", "table", str(tmp_path / "nope")])
     assert missing.exit_code == 1 and "nope" in missing.stderr
     assert len(missing.stderr.strip().splitlines()) == 1
+
+
+def test_train_then_detect_reports_the_learned_orientation(tmp_path):
+    import jsonschema
+
+    from topgrasp.io.results import schema
+
+    runner = CliRunner()
+    model = tmp_path / "model.json"
+    trained = runner.invoke(app, ["learn", "train", str(LABELS), "-o", str(model)])
+    assert trained.exit_code == 0, trained.stderr
+    doc = json.loads(model.read_text())
+    assert doc["schema"] == "topgrasp.orientation_model" and doc["orientation"] == "label-free"
+    out = tmp_path / "g.json"
+    scene = LABELS.parents[0] / "clutter.ply"
+    detected = runner.invoke(app, ["detect", str(scene), "-o", str(out), "-q",
+                                   "--orientation-model", str(model)])
+    assert detected.exit_code == 0, detected.stderr
+    grasps = json.loads(out.read_text())
+    jsonschema.validate(grasps, schema())
+    learned = [g["learned"] for o in grasps["objects"] for g in o["grasps"]]
+    assert learned
+    for entry in learned:
+        closing = np.array(entry["closing"])
+        assert abs(np.linalg.norm(closing) - 1) < 1e-9
+        if entry["approach"] is not None:  # perpendicular to the closing direction's projection
+            assert abs(np.linalg.norm(entry["approach"]) - 1) < 1e-9
+        assert 0 <= entry["angle_to_geometric_deg"] <= 90
+
+
+def test_oracle_cannot_be_trained_and_bad_models_are_refused(tmp_path):
+    runner = CliRunner()
+    oracle = runner.invoke(app, ["learn", "train", str(LABELS), "-o", str(tmp_path / "m.json"),
+                                 "--orient", "oracle"])
+    assert oracle.exit_code == 2 and "oracle" in oracle.stderr
+    assert not (tmp_path / "m.json").exists()
+    (tmp_path / "bad.json").write_text("[]")
+    scene = LABELS.parents[0] / "seed_world.ply"
+    bad = runner.invoke(app, ["detect", str(scene), "-o", str(tmp_path / "g.json"),
+                              "--orientation-model", str(tmp_path / "bad.json")])
+    assert bad.exit_code == 1 and "not a topgrasp orientation model" in bad.stderr
+    assert not (tmp_path / "g.json").exists()
+
+
+def test_approach_lies_in_the_vertical_plane_through_the_base():
+    from topgrasp.learn.experiment import approach_for
+
+    up, base = np.array([0, 0, 1.0]), np.zeros(3)
+    point = np.array([0.3, 0.1, 0.05])
+    # a horizontal closing direction across the plane: approach straight down
+    across = np.cross(up, point / np.linalg.norm(point))
+    assert approach_for(across, point, base, up) is None  # no projection onto the plane
+    along = np.array([0.3, 0.1, 0.0]) / np.linalg.norm([0.3, 0.1])
+    a = approach_for(along, point, base, up)
+    assert np.allclose(a, [0, 0, -1])
+    vertical = approach_for(up, point, base, up)  # a vertical pinch: approach from the side
+    assert np.allclose(vertical, along)

@@ -273,6 +273,12 @@ def _write_file(folder: Path, name: str, points) -> Path:
     return path
 
 
+def _write_text(folder: Path, name: str, text: str) -> Path:
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
 # -- what must come out
 
 
@@ -342,6 +348,18 @@ def input_error_naming(fragment: str):
     def check(out, name, scene):
         assert isinstance(out, InputError), out
         assert str(out).startswith(str(scene.source.path)) and fragment in str(out)
+        assert "\n" not in str(out)
+    return check
+
+
+def unchanged_grasps(out, name, scene):
+    assert isinstance(out, Scene), out
+    assert all(g.learned is None for obj in out.objects for g in obj.grasps)
+
+
+def model_error(fragment: str):
+    def check(out, name, scene):
+        assert isinstance(out, InputError) and fragment in str(out), out
         assert "\n" not in str(out)
     return check
 
@@ -471,6 +489,14 @@ DEGENERATE = {
             g, normals2d=np.zeros((2, 2)))), {}, None), finite_metrics),
         "polygon_com": (lambda c, d, name: (c[name], {"quality": {"centre_of_mass": "polygon"}},
                                             None), finite_metrics),
+    },
+    "orientation": {
+        "no_model": (lambda c, d, name: (c[name], {}, None), unchanged_grasps),
+        "missing_model": (lambda c, d, name: (c[name], {"orientation": {
+            "model": str(d / "none.json")}}, None), model_error("no such model file")),
+        "not_a_model": (lambda c, d, name: (c[name], {"orientation": {
+            "model": str(_write_text(d, "other.json", "{}"))}}, None),
+            model_error("not a topgrasp orientation model")),
     },
     "write": {
         "no_output": (lambda c, d, name: (c[name], {}, None), stage_error),

@@ -78,6 +78,8 @@ def _polygon(poly) -> dict[str, Any]:
 
 def _grasp(g: Grasp, robot: np.ndarray | None) -> dict[str, Any]:
     extra = {} if robot is None else {"pose_robot": (robot @ g.pose).tolist()}
+    if g.learned is not None:
+        extra["learned"] = g.learned
     return {**extra, "method": g.method, "contacts": g.contacts.tolist(),
             "normals": g.normals.tolist(),
             "center": g.center.tolist(), "width": g.width, "approach": g.approach.tolist(),
@@ -115,4 +117,5 @@ def grasp_from(d: dict[str, Any]) -> Grasp:
     return Grasp(method=d["method"], contacts2d=a("contacts_2d"), normals2d=a("normals_2d"),
                  contacts=a("contacts"), normals=a("normals"), center=a("center"),
                  width=d["width"], approach=a("approach"), closing=a("closing"),
-                 pose=a("pose"), depth=d["depth"], score=d["score"], metrics=dict(d["metrics"]))
+                 pose=a("pose"), depth=d["depth"], score=d["score"], metrics=dict(d["metrics"]),
+                 learned=d.get("learned"))

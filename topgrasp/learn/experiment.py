@@ -41,28 +41,39 @@ class Examples:
     positions: np.ndarray
 
 
-def examples(data: Dataset, features: str = "planar", orientation: str = "none",
-             k: int = NEIGHBOURS) -> Examples:
-    """The data set's examples, with the features and orientation asked for."""
+def feature_matrices(cloud: np.ndarray, points: np.ndarray, base: np.ndarray, features: str,
+                     orientation: str, k: int = NEIGHBOURS,
+                     labels: np.ndarray | None = None) -> np.ndarray:
+    """(G, 3, n) feature matrices at (G, 3) grasp points of one (N, 3) cloud.
+
+    base : (3,) the robot base (the label-free orientation's reference); labels : (G, 3),
+    for the oracle orientation only.
+    """
     if features not in FEATURES:
         raise ValueError(f"features must be one of {FEATURES}; got {features!r}")
     if orientation not in ORIENTATIONS:
         raise ValueError(f"orientation must be one of {ORIENTATIONS}; got {orientation!r}")
-    m = len(data)
-    values, vectors = np.zeros((m, 3)), np.zeros((m, 3, 3))
+    values, vectors = local_geometry(neighbourhood(cloud, points, min(k, len(cloud))))
+    if orientation == "oracle":
+        vectors = orient(vectors, "oracle", labels=labels)
+    elif orientation == "label-free":
+        vectors = orient(vectors, "sensor", reference=base, points=points)
+    return planar_features(vectors) if features == "planar" else ellipsoid_features(values,
+                                                                                   vectors)
+
+
+def examples(data: Dataset, features: str = "planar", orientation: str = "none",
+             k: int = NEIGHBOURS) -> Examples:
+    """The data set's examples, with the features and orientation asked for."""
+    bases = np.nan_to_num(data.robot_base, nan=0.0)  # no base given: the sensor, the origin
+    n = 3 if features == "planar" else 26
+    X = np.zeros((len(data), 3, n))
     for s, cloud in enumerate(data.clouds):
         rows = np.flatnonzero(data.scene == s)
         if len(rows):
-            values[rows], vectors[rows] = local_geometry(neighbourhood(cloud, data.points[rows],
-                                                                       min(k, len(cloud))))
-    base = np.nan_to_num(data.robot_base[data.scene], nan=0.0)  # no base: the sensor
-    if orientation == "oracle":
-        vectors = orient(vectors, "oracle", labels=data.labels)
-    elif orientation == "label-free":
-        vectors = np.stack([orient(vectors[i:i + 1], "sensor", reference=base[i],
-                                   points=data.points[i:i + 1])[0] for i in range(m)])
-    X = planar_features(vectors) if features == "planar" else ellipsoid_features(values, vectors)
-    return Examples(X=X, y=data.labels, positions=data.points - base)
+            X[rows] = feature_matrices(cloud, data.points[rows], bases[s], features,
+                                       orientation, k, data.labels[rows])
+    return Examples(X=X, y=data.labels, positions=data.points - bases[data.scene])
 
 
 def cross_validation(data: Dataset, features: str = "planar", model: str = "lr",
@@ -123,3 +134,91 @@ def table_markdown(doc: dict) -> str:
         mark = " *" if r["reads_test_labels"] else ""
         lines.append(f"| {r['row']}{mark} | {cell('planar')} | {cell('ellipsoid')} |")
     return "\n".join(lines) + "\n"
+
+
+# -- a trained model, for predictions on new grasps (detect's orientation stage) --------
+
+MODEL_SCHEMA = "topgrasp.orientation_model"
+
+
+def train(data: Dataset, features: str = "planar", model: str = "lwr",
+          weights: str = "gaussian", orientation: str = "label-free", k: int = NEIGHBOURS,
+          tau: float = models.TAU, boundary_k: float = models.BOUNDARY_K) -> dict:
+    """A JSON-able model: LR's parameters, or LWR's training examples (it fits per query).
+
+    The oracle orientation cannot be trained for use: it needs each new grasp's label.
+    """
+    if orientation == "oracle":
+        raise ValueError("the oracle orientation reads the label of every grasp it orients, "
+                         "which a new grasp does not have; train with 'label-free' or 'none'")
+    ex = examples(data, features, orientation, k)
+    doc = {"schema": MODEL_SCHEMA, "version": 1, "features": features, "model": model,
+           "weights": weights if model == "lwr" else None, "orientation": orientation,
+           "neighbours": k, "tau": tau, "boundary_k": boundary_k, "examples": len(data),
+           "dataset": str(data.folder)}
+    if model == "lr":
+        doc["theta"] = models.fit(ex.X, ex.y).tolist()
+    else:
+        doc["train"] = {"X": ex.X.tolist(), "y": ex.y.tolist(),
+                        "positions": ex.positions.tolist()}
+    return doc
+
+
+def predict_closing(model: dict, cloud: np.ndarray, points: np.ndarray,
+                    base: np.ndarray) -> np.ndarray:
+    """(G, 3) unit closing directions a trained `model` predicts at (G, 3) grasp points."""
+    X = feature_matrices(cloud, points, base, model["features"], model["orientation"],
+                         model["neighbours"])
+    if model["model"] == "lr":
+        return models.predict(X, np.array(model["theta"]))
+    train = model["train"]
+    return models.lwr_predict(np.array(train["X"]), np.array(train["y"]),
+                              np.array(train["positions"]), X, points - base,
+                              weights=model["weights"], tau=model["tau"], k=model["boundary_k"])
+
+
+def approach_for(closing: np.ndarray, point: np.ndarray, base: np.ndarray,
+                 up: np.ndarray) -> np.ndarray | None:
+    """The approach the paper's section III.A derives from a closing direction: in the
+    vertical plane through the base and the grasp point, perpendicular to the closing
+    direction's projection onto it, pointing down or away from the base; None when that
+    projection vanishes."""
+    outward = point - base
+    outward = outward - (outward @ up) * up
+    if np.linalg.norm(outward) < 1e-9:
+        return None
+    outward /= np.linalg.norm(outward)
+    in_plane = (closing @ outward) * outward + (closing @ up) * up
+    if np.linalg.norm(in_plane) < 1e-6:
+        return None
+    in_plane /= np.linalg.norm(in_plane)
+    normal = np.cross(outward, up)  # the plane's normal; rotate in_plane by 90 deg within it
+    approach = np.cross(normal, in_plane)
+    if approach @ up > 1e-9 or (abs(approach @ up) <= 1e-9 and approach @ outward < 0):
+        approach = -approach
+    return approach
+
+
+def load_model(path) -> dict:
+    """A model file written by `topgrasp learn train`; InputError naming it otherwise."""
+    import json
+    from pathlib import Path
+
+    from topgrasp.errors import InputError
+
+    p = Path(path)
+    try:
+        doc = json.loads(p.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such model file") from None
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise InputError(f"{path}: not a topgrasp orientation model ({e})") from None
+    if not isinstance(doc, dict) or doc.get("schema") != MODEL_SCHEMA or doc.get("version") != 1:
+        raise InputError(f"{path}: not a topgrasp orientation model (schema {MODEL_SCHEMA} "
+                         f"version 1; 'topgrasp learn train' writes one)")
+    missing = [key for key in ("features", "model", "orientation", "neighbours")
+               if key not in doc] + [key for key in (["theta"] if doc.get("model") == "lr"
+                                                     else ["train", "weights"]) if key not in doc]
+    if missing:
+        raise InputError(f"{path}: model file lacks {', '.join(missing)}")
+    return doc
