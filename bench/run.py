@@ -413,6 +413,9 @@ def main(argv=None) -> int:
     print("bench: topgrasp --help ...", flush=True)
     doc["command"]["help"] = bench_command([str(TOPGRASP), "--help"], args.help_runs)
 
+    print("bench: learn, 20-fold cross-validation of LWR ...", flush=True)
+    doc["learn"] = bench_learn(runs=3)
+
     doc["targets"] = targets(doc)
     doc["loadavg_end"] = [round(x, 2) for x in os.getloadavg()]
     doc["bench_seconds"] = round(time.perf_counter() - started, 1)
@@ -429,6 +432,44 @@ def main(argv=None) -> int:
         print(f"bench: `{' '.join(doc['command'][key]['argv'])}` failed: "
               f"{doc['command'][key]['failed']}")
     return 1 if failed else 0
+
+
+LEARN_TARGETS_S = {80: 1.0, 10_000: 30.0}  # issue 4: 20-fold CV of LWR
+
+
+def bench_learn(runs: int) -> dict:
+    """20-fold cross-validation of LWR (standard weights, oracle orientation), median seconds,
+    for planar and ellipsoid features: on the shipped 80-grasp set (features included), and
+    on 10,000 examples made from it by tiling it with small random rotations (fitting only:
+    the features are computed once, as for any fixed data set)."""
+    import numpy as np
+
+    from topgrasp.learn.crossval import cross_validate
+    from topgrasp.learn.dataset import load_dataset
+    from topgrasp.learn.experiment import cross_validation, examples
+
+    data = load_dataset(ROOT / "data" / "samples" / "grasp_labels")
+    out = {}
+    for features in ("planar", "ellipsoid"):
+        times = []
+        for _ in range(runs):
+            start = time.perf_counter()
+            cross_validation(data, features, "lwr", "gaussian", "oracle")
+            times.append(time.perf_counter() - start)
+        out[f"{features}/80"] = {"n": len(data), "seconds": summary(times)}
+        ex = examples(data, features, "oracle")
+        rng = np.random.default_rng(0)
+        reps = -(-10_000 // len(data))
+        X = np.concatenate([ex.X] * reps)[:10_000]
+        y = np.concatenate([ex.y] * reps)[:10_000]
+        p = np.concatenate([ex.positions] * reps)[:10_000] + rng.normal(0, 0.01, (10_000, 3))
+        times = []
+        for _ in range(runs):
+            start = time.perf_counter()
+            cross_validate(X, y, p, model="lwr", weights="gaussian", folds=20, seed=0)
+            times.append(time.perf_counter() - start)
+        out[f"{features}/10000"] = {"n": 10_000, "seconds": summary(times)}
+    return out
 
 
 def side_by_side(ours: list[dict], pcl: list[dict]) -> list[dict]:
@@ -483,6 +524,12 @@ def targets(doc: dict) -> list[dict]:
     else:
         check.update(value=None, met=None, note="not checked: no scene with objects")
     out.append(check)
+    for key, row in sorted(doc.get("learn", {}).items()):
+        limit = LEARN_TARGETS_S[row["n"]]
+        value = row["seconds"]["median"]
+        out.append({"name": f"learn: 20-fold CV of LWR, {key.split('/')[0]} features, "
+                            f"{row['n']} examples", "unit": "s", "value": round(value, 3),
+                    "limit": limit, "met": value < limit})
     return out
 
 

@@ -71,17 +71,16 @@ COLLISION_BATCH = 32  # candidates checked for collisions at a time, best first
 def run(scene, cfg: Config, ctx):
     find = _antipodal if cfg.method == "antipodal" else _seed
     reachable = reachable_points(scene, cfg.clearance) if cfg.method == "antipodal" else None
-    objects = []
-    for obj in scene.objects:
+
+    def one(obj):
         if obj.top is None or obj.top.outline is None:
-            objects.append(obj)
-            continue
+            return obj
         found = find(scene, obj, cfg, ctx.config.gripper, reachable)
         if isinstance(found, Failed):
-            objects.append(replace(obj, status=f"no_grasp: {found.reason}"))
-        else:
-            objects.append(replace(obj, grasps=found))
-    return replace(scene, objects=tuple(objects))
+            return replace(obj, status=f"no_grasp: {found.reason}")
+        return replace(obj, grasps=found)
+
+    return replace(scene, objects=tuple(map(one, scene.objects)))
 
 
 def reachable_points(scene, clearance: float) -> tuple[np.ndarray, np.ndarray]:

@@ -22,14 +22,12 @@ class Config:
 
 
 def run(scene, cfg: Config, ctx):
-    objects = []
-    for obj in scene.objects:
+    def one(obj):
         if obj.top is None:
-            objects.append(obj)
-            continue
+            return obj
         shape = outline(obj.top.points2d, cfg.backend, alpha=cfg.alpha, ratio=cfg.ratio)
         if not shape:
-            objects.append(replace(obj, status=f"no_outline: {shape.reason}"))
-        else:
-            objects.append(replace(obj, top=replace(obj.top, outline=shape)))
-    return replace(scene, objects=tuple(objects))
+            return replace(obj, status=f"no_outline: {shape.reason}")
+        return replace(obj, top=replace(obj.top, outline=shape))
+
+    return replace(scene, objects=tuple(map(one, scene.objects)))

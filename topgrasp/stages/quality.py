@@ -17,6 +17,7 @@ import numpy as np
 from topgrasp.algorithms.grasp_metrics import grasp_metrics
 from topgrasp.algorithms.seed_metrics import seed_metrics
 from topgrasp.options import option
+from topgrasp.parallel import map_objects
 
 
 @dataclass(frozen=True)
@@ -31,22 +32,21 @@ class Config:
 
 def run(scene, cfg: Config, ctx):
     mu = ctx.config.gripper.friction
-    objects = []
-    for obj in scene.objects:
+
+    def one(obj):
         if not obj.grasps:
-            objects.append(obj)
-            continue
+            return obj
         points = scene.cloud.points[obj.index]
         centre = points.mean(axis=0)
         size = characteristic_length(points - centre)
         com2d = (obj.top.centroid2d if cfg.centre_of_mass == "points"
                  else np.array(obj.top.outline.centroid.coords[0]))
-        grasps = tuple(replace(g, metrics={
+        return replace(obj, grasps=tuple(replace(g, metrics={
             **seed_metrics(g.contacts2d, g.normals2d, com2d),
             **grasp_metrics(g.contacts, -g.normals, centre, mu, 1.0 / size,
-                            edges=cfg.cone_edges)}) for g in obj.grasps)
-        objects.append(replace(obj, grasps=grasps))
-    return replace(scene, objects=tuple(objects))
+                            edges=cfg.cone_edges)}) for g in obj.grasps))
+
+    return replace(scene, objects=tuple(map_objects(one, scene.objects)))
 
 
 def characteristic_length(offsets: np.ndarray) -> float:

@@ -30,20 +30,20 @@ class Config:
 def run(scene, cfg: Config, ctx):
     table = scene.table
     up = table.normal
-    objects = []
-    for obj in scene.objects:
+
+    def one(obj):
         points = scene.cloud.points[obj.index]
         fit = find_top_plane(points, up, table.offset, threshold=cfg.threshold,
                              band=cfg.band, search_depth=cfg.search_depth,
                              max_tilt_deg=cfg.max_tilt_deg, iterations=cfg.iterations,
                              seed=ctx.seed + obj.id, min_points=cfg.min_points)
         if not fit:
-            objects.append(replace(obj, status=f"no_top_surface: {fit.reason}"))
-            continue
+            return replace(obj, status=f"no_top_surface: {fit.reason}")
         rows = obj.index[fit.inliers]
-        objects.append(replace(obj, top=top_surface(scene.cloud.points[rows], rows, fit.normal,
-                                                    fit.offset, table)))
-    return replace(scene, objects=tuple(objects))
+        return replace(obj, top=top_surface(scene.cloud.points[rows], rows, fit.normal,
+                                            fit.offset, table))
+
+    return replace(scene, objects=tuple(map(one, scene.objects)))
 
 
 def top_surface(band_points, rows, normal, offset, table) -> TopSurface:
