@@ -338,18 +338,24 @@ def learn_cv(
                                "modified PCA: reads the test labels) or 'label-free'."),
     folds: int = typer.Option(20, "--folds", help="Cross-validation folds."),
     neighbours: int = typer.Option(30, "--k", help="Neighbours of a grasp point."),
+    tau: float = typer.Option(0.8, "--tau", help="Gaussian weights' bandwidth, metres."),
+    boundary_k: float = typer.Option(30.0, "--boundary-k", help="Special weights' steepness "
+                                     "about the 0.35 m reach boundary, 1/m."),
     seed: int = typer.Option(0, "--seed", help="Seed of the fold split."),
     debug: bool = DebugOpt,
 ):
     """Cross-validated error, in degrees, of one setting."""
     report = Report(debug)
     try:
+        from topgrasp.errors import ConfigError
         from topgrasp.learn.dataset import load_dataset
         from topgrasp.learn.experiment import cross_validation
 
         _check_learn_choices(features, model, weights, orient, folds, neighbours)
+        if not (tau > 0 and boundary_k > 0):
+            raise ConfigError(f"--tau {tau} / --boundary-k {boundary_k}: both must be > 0")
         result = cross_validation(load_dataset(dataset), features, model, weights, orient,
-                                  folds, seed, neighbours)
+                                  folds, seed, neighbours, tau, boundary_k)
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     typer.echo(f"{result['n']} examples, {result['setting']['folds']}-fold: mean error "
@@ -423,6 +429,29 @@ def learn_train(
         raise typer.Exit(report.fail(e))
     typer.echo(f"wrote {output}: {model} on {features} features, {orient} orientation, "
                f"{len(data)} examples")
+
+
+@learn_app.command("generate")
+def learn_generate(
+    output: Path = typer.Argument(..., help="Folder to write (labels.json + scene clouds)."),
+    grasps: int = typer.Option(80, "--grasps", help="How many labelled grasps."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the scenes and the label noise."),
+    debug: bool = DebugOpt,
+):
+    """Generate a labelled-grasp set in the second document's setting (as shipped in
+    data/samples/grasp_labels)."""
+    report = Report(debug)
+    try:
+        from topgrasp.errors import ConfigError
+        from topgrasp.learn.dataset import generate
+
+        if grasps < 1:
+            raise ConfigError(f"--grasps {grasps}: at least 1")
+        made = generate(output, n_grasps=grasps, seed=seed)
+    except Exception as e:  # noqa: BLE001
+        raise typer.Exit(report.fail(e))
+    typer.echo(f"wrote {made.labels_json}: {len(made.labels)} grasps in {len(made.clouds)} "
+               f"scenes")
 
 
 def _check_learn_choices(features, model, weights, orient, folds, neighbours) -> None:

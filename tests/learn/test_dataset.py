@@ -190,7 +190,7 @@ def test_shipped_set_is_what_generate_writes(tmp_path):
     for p in sorted(SHIPPED.iterdir()):
         assert p.read_bytes() == (tmp_path / p.name).read_bytes(), (
             f"{p} differs from generate(seed=0): regenerate it with "
-            "`python -m topgrasp.learn.dataset data/samples/grasp_labels`")
+            "`topgrasp learn generate data/samples/grasp_labels`")
 
 
 # ---------------------------------------------------------------- the format by hand

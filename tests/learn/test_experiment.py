@@ -129,3 +129,17 @@ def test_approach_lies_in_the_vertical_plane_through_the_base():
     assert np.allclose(a, [0, 0, -1])
     vertical = approach_for(up, point, base, up)  # a vertical pinch: approach from the side
     assert np.allclose(vertical, along)
+
+
+def test_generate_writes_a_set_every_learn_command_reads(tmp_path):
+    runner = CliRunner()
+    made = runner.invoke(app, ["learn", "generate", str(tmp_path / "set"), "--grasps", "16",
+                               "--seed", "3"])
+    assert made.exit_code == 0, made.stderr
+    data = load_dataset(tmp_path / "set")
+    assert len(data) == 16
+    cv = runner.invoke(app, ["learn", "cv", str(tmp_path / "set"), "--folds", "4", "--model",
+                             "lwr", "--weights", "boundary", "--boundary-k", "10"])
+    assert cv.exit_code == 0 and "16 examples, 4-fold" in cv.stdout
+    bad = runner.invoke(app, ["learn", "cv", str(tmp_path / "set"), "--tau", "0"])
+    assert bad.exit_code == 2 and "--tau" in bad.stderr

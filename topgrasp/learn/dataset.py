@@ -701,11 +701,3 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
                      labels=np.array(rec["label"]), exact_labels=np.array(rec["exact"]),
                      noise_deg=np.array(rec["angle"]), vertical=np.array(rec["vertical"]),
                      distances=np.array(rec["dist"]), kinds=tuple(rec["kind"]))
-
-
-if __name__ == "__main__":  # python -m topgrasp.learn.dataset [FOLDER [SEED]]
-    import sys
-
-    target = sys.argv[1] if len(sys.argv) > 1 else "data/samples/grasp_labels"
-    made = generate(target, seed=int(sys.argv[2]) if len(sys.argv) > 2 else 0)
-    print(f"{made.labels_json}: {len(made.labels)} grasps in {len(made.clouds)} scenes")
