@@ -327,17 +327,22 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
         typer.echo(f"wrote {path}")
 
 
+DatasetArg = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds).")
+FeaturesOpt = typer.Option("planar", "--features", help="'planar' or 'ellipsoid'.")
+NeighboursOpt = typer.Option(30, "--k", help="Neighbours of a grasp point.")
+
+
 @learn_app.command("cv")
 def learn_cv(
-    dataset: Path = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds)."),
-    features: str = typer.Option("planar", "--features", help="'planar' or 'ellipsoid'."),
+    dataset: Path = DatasetArg,
+    features: str = FeaturesOpt,
     model: str = typer.Option("lr", "--model", help="'lr' or 'lwr'."),
     weights: str = typer.Option("gaussian", "--weights", help="LWR weights: 'gaussian' or "
                                 "'boundary' (the paper's special weights)."),
     orient: str = typer.Option("none", "--orient", help="'none', 'oracle' (the paper's "
                                "modified PCA: reads the test labels) or 'label-free'."),
     folds: int = typer.Option(20, "--folds", help="Cross-validation folds."),
-    neighbours: int = typer.Option(30, "--k", help="Neighbours of a grasp point."),
+    neighbours: int = NeighboursOpt,
     tau: float = typer.Option(0.8, "--tau", help="Gaussian weights' bandwidth, metres."),
     boundary_k: float = typer.Option(30.0, "--boundary-k", help="Special weights' steepness "
                                      "about the 0.35 m reach boundary, 1/m."),
@@ -365,11 +370,11 @@ def learn_cv(
 
 @learn_app.command("table")
 def learn_table(
-    dataset: Path = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds)."),
+    dataset: Path = DatasetArg,
     output: Optional[Path] = typer.Option(None, "--output", "-o", help="Directory for "
                                           "table.json and table.md (default: only print)."),
     folds: int = typer.Option(20, "--folds", help="Cross-validation folds."),
-    neighbours: int = typer.Option(30, "--k", help="Neighbours of a grasp point."),
+    neighbours: int = NeighboursOpt,
     seed: int = typer.Option(0, "--seed", help="Seed of the fold split."),
     debug: bool = DebugOpt,
 ):
@@ -398,15 +403,15 @@ def learn_table(
 
 @learn_app.command("train")
 def learn_train(
-    dataset: Path = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds)."),
+    dataset: Path = DatasetArg,
     output: Path = typer.Option(..., "--output", "-o", help="The model file (JSON) to write."),
-    features: str = typer.Option("planar", "--features", help="'planar' or 'ellipsoid'."),
+    features: str = FeaturesOpt,
     model: str = typer.Option("lwr", "--model", help="'lr' or 'lwr'."),
     weights: str = typer.Option("gaussian", "--weights", help="LWR weights: 'gaussian' or "
                                 "'boundary'."),
     orient: str = typer.Option("label-free", "--orient", help="'label-free' or 'none' (the "
                                "oracle needs each new grasp's label)."),
-    neighbours: int = typer.Option(30, "--k", help="Neighbours of a grasp point."),
+    neighbours: int = NeighboursOpt,
     debug: bool = DebugOpt,
 ):
     """Train a model for `topgrasp detect --orientation-model`."""
