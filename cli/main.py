@@ -17,6 +17,7 @@ import typer
 EXIT_OK = 0  # every input processed, every scene got at least one grasp
 EXIT_FAILED = 1  # an input could not be read or processed (the others still were)
 EXIT_NO_GRASP = 3  # every input processed, but some scene got no grasp (its status says why)
+EXIT_BELOW_BAR = 4  # eval: a --fail-under bar was not met
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Two-finger grasps on the top surfaces of objects standing on a table.")
@@ -199,6 +200,62 @@ def print_scene(doc, target: Optional[Path]) -> None:
         console.print(note, highlight=False)
     if target is not None:
         console.print(f"wrote {target}", style="dim")
+
+
+@app.command("eval")
+def eval_(
+    dataset: Path = typer.Argument(..., help="A folder of PLY/PCD scans (searched recursively)."),
+    output: Path = typer.Option(Path("eval"), "--output", "-o", help="Directory for "
+                                "report.json and report.md (created if missing)."),
+    config: Optional[Path] = ConfigOpt,
+    set_: Optional[List[str]] = SetOpt,
+    workers: int = typer.Option(1, "--workers", help="Scans processed in parallel processes."),
+    fail_under: Optional[List[str]] = typer.Option(
+        None, "--fail-under", help="METRIC=VALUE: exit 4 when the overall score is below "
+        "(repeatable; e.g. f_measure=0.8)."),
+    debug: bool = DebugOpt,
+):
+    """Run and score the pipeline over a data set; scans with a per-point `label` field are
+    scored against it (segmentation and grasps), the others timed."""
+    import json as json_
+
+    from rich.progress import BarColumn, Progress, TimeRemainingColumn
+
+    report = Report(debug)
+    try:
+        from topgrasp.errors import ConfigError
+        from topgrasp.eval.runner import check_bars, markdown, parse_bars, run_eval
+        from topgrasp.io.atomic import atomic_output
+
+        cfg = _config(config, set_)
+        if workers < 1:
+            raise ConfigError(f"--workers {workers}: at least 1")
+        bars = parse_bars(fail_under or [])
+        output.mkdir(parents=True, exist_ok=True)
+        with Progress("[progress.description]{task.description}", BarColumn(),
+                      "{task.completed}/{task.total}", TimeRemainingColumn(),
+                      transient=True) as bar:
+            task = bar.add_task("scans", total=None)
+            doc = run_eval(dataset, cfg, workers,
+                           progress=lambda done, total: bar.update(task, completed=done,
+                                                                   total=total))
+        missed = check_bars(doc, bars)
+        with atomic_output(output / "report.json") as tmp:
+            tmp.write_text(json_.dumps(doc, indent=1) + "\n")
+        with atomic_output(output / "report.md") as tmp:
+            tmp.write_text(markdown(doc))
+    except Exception as e:  # noqa: BLE001
+        raise typer.Exit(report.fail(e))
+    overall = doc["summary"].get("overall", doc["summary"])
+    typer.echo(f"{doc['n_scans']} scans, {doc['n_scored']} scored, {len(doc['failures'])} "
+               f"failed: " + ", ".join(f"{k} {v:.3f}" for k, v in overall.items()
+                                       if isinstance(v, float)))
+    for failure in doc["failures"]:
+        typer.echo(f"failed: {failure['path']}: {failure['error']}", err=True)
+    typer.echo(f"wrote {output / 'report.json'} and report.md")
+    for line in missed:
+        typer.echo(f"topgrasp: below the bar: {line}", err=True)
+    raise typer.Exit(EXIT_BELOW_BAR if missed else EXIT_FAILED if doc["failures"] else EXIT_OK)
 
 
 @app.command()
