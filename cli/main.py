@@ -210,6 +210,10 @@ def eval_(
     config: Optional[Path] = ConfigOpt,
     set_: Optional[List[str]] = SetOpt,
     workers: int = typer.Option(1, "--workers", help="Scans processed in parallel processes."),
+    executor: str = typer.Option("process", "--executor", help="'process' (local, --workers) "
+                                 "or 'dask': run the scans on the cluster at --scheduler."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="The dask.distributed "
+                                            "scheduler's address (tcp://host:8786)."),
     fail_under: Optional[List[str]] = typer.Option(
         None, "--fail-under", help="METRIC=VALUE: exit 4 when the overall score is below "
         "(repeatable; e.g. f_measure=0.8)."),
@@ -224,12 +228,17 @@ def eval_(
     report = Report(debug)
     try:
         from topgrasp.errors import ConfigError
-        from topgrasp.eval.runner import check_bars, markdown, parse_bars, run_eval
+        from topgrasp.eval.runner import EXECUTORS, check_bars, markdown, parse_bars, run_eval
         from topgrasp.io.atomic import atomic_output
 
         cfg = _config(config, set_)
         if workers < 1:
             raise ConfigError(f"--workers {workers}: at least 1")
+        if executor not in EXECUTORS:
+            raise ConfigError(f"--executor {executor!r}: expected one of {', '.join(EXECUTORS)}")
+        if (executor == "dask") != (scheduler is not None):
+            raise ConfigError("--scheduler goes with --executor dask, and --executor dask "
+                              "needs --scheduler ADDRESS")
         bars = parse_bars(fail_under or [])
         output.mkdir(parents=True, exist_ok=True)
         with Progress("[progress.description]{task.description}", BarColumn(),
@@ -238,7 +247,8 @@ def eval_(
             task = bar.add_task("scans", total=None)
             doc = run_eval(dataset, cfg, workers,
                            progress=lambda done, total: bar.update(task, completed=done,
-                                                                   total=total))
+                                                                   total=total),
+                           executor=executor, scheduler=scheduler)
         missed = check_bars(doc, bars)
         with atomic_output(output / "report.json") as tmp:
             tmp.write_text(json_.dumps(doc, indent=1) + "\n")

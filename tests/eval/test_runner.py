@@ -56,7 +56,41 @@ def test_fail_under_turns_a_low_score_into_exit_4(mixed, tmp_path):
 def test_two_workers_give_the_same_scores_as_one(mixed):
     cfg = resolve()
     serial, parallel = run_eval(mixed, cfg, workers=1), run_eval(mixed, cfg, workers=2)
-    strip = lambda rows: [{k: v for k, v in r.items() if k not in ("seconds", "stages")}  # noqa
-                          for r in rows]
-    assert strip(serial["scans"]) == strip(parallel["scans"])
+    assert _untimed(serial["scans"]) == _untimed(parallel["scans"])
     assert serial["summary"] == parallel["summary"]
+
+
+def test_a_local_dask_cluster_gives_the_same_scores_as_one_process(mixed, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    cfg = resolve()
+    serial = run_eval(mixed, cfg, workers=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        on_dask = run_eval(mixed, cfg, executor="dask", scheduler=cluster.scheduler_address)
+        result = CliRunner().invoke(app, ["eval", str(mixed), "-o", str(tmp_path),
+                                          "--executor", "dask", "--scheduler",
+                                          cluster.scheduler_address])
+    assert _untimed(serial["scans"]) == _untimed(on_dask["scans"])
+    assert serial["summary"] == on_dask["summary"]
+    assert result.exit_code == 1, result.stderr  # the two bad files, as in the serial run
+    assert _untimed(json.loads((tmp_path / "report.json").read_text())["scans"]) == \
+        _untimed(serial["scans"])
+
+
+def test_executor_options_are_checked_before_anything_runs(mixed, tmp_path, monkeypatch):
+    monkeypatch.setattr("topgrasp.eval.runner.DASK_CONNECT_SECONDS", 1)
+    runner = CliRunner()
+    out = tmp_path / "out"
+    lone = runner.invoke(app, ["eval", str(mixed), "-o", str(out), "--executor", "dask"])
+    assert lone.exit_code == 2 and "--scheduler" in lone.stderr
+    odd = runner.invoke(app, ["eval", str(mixed), "-o", str(out), "--executor", "ray"])
+    assert odd.exit_code == 2 and "--executor 'ray'" in odd.stderr
+    nobody = runner.invoke(app, ["eval", str(mixed), "-o", str(out), "--executor", "dask",
+                                 "--scheduler", "tcp://127.0.0.1:9"])
+    assert nobody.exit_code == 1 and "--scheduler tcp://127.0.0.1:9" in nobody.stderr
+    assert len(nobody.stderr.strip().splitlines()) == 1
+    assert not (out / "report.json").exists()
+
+
+def _untimed(rows):
+    return [{k: v for k, v in r.items() if k not in ("seconds", "stages")} for r in rows]

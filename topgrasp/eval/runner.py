@@ -16,12 +16,13 @@ from typing import Any, Callable
 import numpy as np
 
 from topgrasp import __version__
-from topgrasp.errors import InputError, TopgraspError
+from topgrasp.errors import ConfigError, InputError, TopgraspError
 
 SCHEMA = "topgrasp.eval_report"
 VERSION = 1
 SCAN_EXTENSIONS = (".ply", ".pcd")
 CONTACT_RADIUS = 0.005  # a contact is on an object when one of its points is this close
+DASK_CONNECT_SECONDS = 10  # then a scheduler address that answers nothing is an error
 SCORE_KEYS = ("precision", "recall", "f_measure", "share_f75", "table_iou",
               "grasp_coverage", "grasp_validity")
 
@@ -114,30 +115,40 @@ def _grasp_scores(scene, original, gt, matched, config) -> dict[str, Any]:
             "grasp_validity": valid / grasped if grasped else (1.0 if not n_gt else 0.0)}
 
 
+EXECUTORS = ("process", "dask")
+
+
 def run_eval(folder: str | Path, config, workers: int = 1,
-             progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
-    """The report of `config` over every scan under `folder` (rows in path order)."""
+             progress: Callable[[int, int], None] | None = None,
+             executor: str = "process", scheduler: str | None = None) -> dict[str, Any]:
+    """The report of `config` over every scan under `folder` (rows in path order).
+
+    executor "process" runs `workers` local processes (1: in this one); "dask" sends each scan
+    to the dask.distributed cluster at `scheduler`. Every scan is scored on its own, so the
+    report is the same whichever runs it (the timings aside).
+    """
     from topgrasp.eval.segmentation import dataset_scores
 
     root = Path(folder)
     scans = find_scans(root)
     if not scans:
         raise InputError(f"{folder}: no .ply or .pcd scan below it")
-    rows: list[dict] = []
-    if workers <= 1:
-        for k, path in enumerate(scans):
+    progress = progress or (lambda done, total: None)
+    if executor == "dask":
+        rows = _on_dask(scans, root, config, scheduler, progress)
+    elif workers <= 1:
+        rows = []
+        for path in scans:
             rows.append(evaluate_scan(path, root, config))
-            if progress:
-                progress(k + 1, len(scans))
+            progress(len(rows), len(scans))
     else:
         # spawn, not fork: a forked child inherits the locks of the parent's threads (the
         # quality stage's pool) in whatever state they were, and can hang on them
         with ProcessPoolExecutor(max_workers=workers,
                                  mp_context=multiprocessing.get_context("spawn")) as pool:
             futures = [pool.submit(evaluate_scan, p, root, config) for p in scans]
-            for k, future in enumerate(as_completed(futures)):
-                if progress:
-                    progress(k + 1, len(scans))
+            for k, _ in enumerate(as_completed(futures)):
+                progress(k + 1, len(scans))
             rows = [f.result() for f in futures]
     scored = [{**r["scores"], "category": r["category"]} for r in rows if "scores" in r]
     summary = dataset_scores([{k: r[k] for k in SCORE_KEYS + ("category",)} for r in scored]) \
@@ -148,10 +159,30 @@ def run_eval(folder: str | Path, config, workers: int = 1,
             "summary": summary, "scans": rows}
 
 
+def _on_dask(scans, root, config, scheduler, progress) -> list[dict]:
+    """Rows computed on a running dask.distributed cluster (its workers need topgrasp and
+    must see the scans at the same paths, e.g. on a shared file system)."""
+    try:
+        from distributed import Client, as_completed as completed
+    except ImportError:
+        raise ConfigError("--executor dask needs dask.distributed: "
+                          "pip install 'topgrasp[dask]'") from None
+    if not scheduler:
+        raise ConfigError("--executor dask needs --scheduler ADDRESS (e.g. tcp://host:8786)")
+    try:
+        client = Client(scheduler, timeout=DASK_CONNECT_SECONDS)
+    except (OSError, TimeoutError) as e:
+        raise InputError(f"--scheduler {scheduler}: no dask scheduler there ({e})") from None
+    with client:
+        # pure=False: two scans with the same path and config still run (never deduplicated)
+        futures = client.map(evaluate_scan, scans, root=root, config=config, pure=False)
+        for k, _ in enumerate(completed(futures)):
+            progress(k + 1, len(scans))
+        return client.gather(futures)
+
+
 def parse_bars(bars: list[str]) -> list[tuple[str, float]]:
     """`--fail-under METRIC=VALUE` bars, validated before anything runs."""
-    from topgrasp.errors import ConfigError
-
     parsed = []
     for bar in bars:
         name, sep, value = bar.partition("=")
