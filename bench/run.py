@@ -6,6 +6,8 @@ Measures, on the shared benchmark scenes:
   3. the PCL C++ anchor (bench/pcl_anchor.sh), interleaved run by run with (1);
   4. candidate scoring: the `grasp` stage's work for one object (method 'antipodal'), per
      object, and the `quality` stage per grasp;
+  5. 20-fold cross-validation of LWR (issue 4), and `topgrasp eval` throughput over the
+     mOSD learn set with 1 and 2 workers;
 then writes bench/results/bench.json, prints tables and whether each target is met.
 Exit code 0 unless something crashed (a missing anchor or a missed target is not a crash).
 """
@@ -29,6 +31,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT.parent / "shared" / "data" / "bench"
+MOSD_LEARN = ROOT.parent / "shared" / "data" / "real" / "mosd" / "learn"
 RESULTS = ROOT / "bench" / "results" / "bench.json"
 ANCHOR_SCRIPT = ROOT / "bench" / "pcl_anchor.sh"
 # The console script of the interpreter running us (.venv for `make bench`); not resolved,
@@ -307,10 +310,14 @@ def main(argv=None) -> int:
                         help="timed runs of `topgrasp --help` (default 10)")
     parser.add_argument("--grasp-runs", type=int, default=21,
                         help="timed rounds of candidate scoring, per object (default 21)")
+    parser.add_argument("--eval-runs", type=int, default=3,
+                        help="timed eval runs over the mOSD learn set per worker count "
+                             "(default 3)")
     parser.add_argument("--no-pcl", action="store_true", help="skip the PCL anchor")
     parser.add_argument("-o", "--output", type=Path, default=RESULTS, help="JSON results file")
     args = parser.parse_args(argv)
-    if min(args.runs, args.cmd_runs, args.help_runs, args.grasp_runs) < 1:
+    if min(args.runs, args.cmd_runs, args.help_runs, args.grasp_runs,
+           args.eval_runs) < 1:
         parser.error("run counts must be >= 1")
 
     if not TOPGRASP.is_file():
@@ -326,7 +333,7 @@ def main(argv=None) -> int:
            "commit": git("rev-parse", "HEAD"), "dirty": bool(dirty), "dirty_files": dirty,
            "machine": machine(), "loadavg_start": [round(x, 2) for x in os.getloadavg()],
            "runs": args.runs, "cmd_runs": args.cmd_runs, "help_runs": args.help_runs,
-           "grasp_runs": args.grasp_runs}
+           "grasp_runs": args.grasp_runs, "eval_runs": args.eval_runs}
 
     scenes = {}
     for name in SCENES:
@@ -416,6 +423,13 @@ def main(argv=None) -> int:
     print("bench: learn, 20-fold cross-validation of LWR ...", flush=True)
     doc["learn"] = bench_learn(runs=3)
 
+    if MOSD_LEARN.is_dir():
+        print(f"bench: topgrasp eval {MOSD_LEARN.relative_to(ROOT.parent)}, 1 and 2 workers ...",
+              flush=True)
+        doc["eval"] = bench_eval(MOSD_LEARN, default, args.eval_runs)
+    else:
+        print(f"bench: skipping eval throughput: {MOSD_LEARN} not found")
+
     doc["targets"] = targets(doc)
     doc["loadavg_end"] = [round(x, 2) for x in os.getloadavg()]
     doc["bench_seconds"] = round(time.perf_counter() - started, 1)
@@ -432,6 +446,38 @@ def main(argv=None) -> int:
         print(f"bench: `{' '.join(doc['command'][key]['argv'])}` failed: "
               f"{doc['command'][key]['failed']}")
     return 1 if failed else 0
+
+
+EVAL_WORKERS = (1, 2)
+
+
+def bench_eval(folder: Path, config, runs: int) -> dict:
+    """`run_eval` over the folder, as `topgrasp eval` calls it, with 1 and 2 workers taking
+    turns (1, 2, 1, 2, ...: both see the same machine load). Wall seconds per whole run
+    (worker start-up included: users pay it), scans per second from the median, and whether
+    every run gave the same scores."""
+    from topgrasp.eval.runner import SCORE_KEYS, run_eval
+
+    times = {w: [] for w in EVAL_WORKERS}
+    reports = []
+    for _ in range(runs):
+        for w in EVAL_WORKERS:
+            gc.collect()
+            start = time.perf_counter()
+            report = run_eval(folder, config, workers=w)
+            times[w].append(time.perf_counter() - start)
+            reports.append(report)
+    untimed = [[{k: v for k, v in r.items() if k not in ("seconds", "stages")}
+                for r in rep["scans"]] for rep in reports]
+    out = {"dataset": str(folder), "n_scans": reports[0]["n_scans"],
+           "n_scored": reports[0]["n_scored"], "n_failed": len(reports[0]["failures"]),
+           "same_scores": all(u == untimed[0] for u in untimed),
+           "scores": {k: reports[0]["summary"].get(k) for k in SCORE_KEYS}}
+    for w in EVAL_WORKERS:
+        wall = summary(times[w])
+        out[f"workers/{w}"] = {"seconds": wall,
+                               "scans_per_s": round(out["n_scans"] / wall["median"], 2)}
+    return out
 
 
 LEARN_TARGETS_S = {80: 1.0, 10_000: 30.0}  # issue 4: 20-fold CV of LWR
@@ -635,6 +681,21 @@ def print_tables(doc: dict) -> None:
                   f"{c['wall_s']['min']:.3f}-{c['wall_s']['max']:.3f}",
                   f"{c['max_rss_mib']['median']:.0f}")
     console.print(t)
+
+    ev = doc.get("eval")
+    if ev:
+        t = Table(title=f"topgrasp eval over {Path(ev['dataset']).name} ({ev['n_scans']} scans), "
+                        f"median of {doc['eval_runs']} runs", title_justify="left",
+                  caption=f"the same scores in every run: {ev['same_scores']}",
+                  caption_justify="left")
+        for head in ("workers", "wall s (median)", "min-max", "scans/s"):
+            t.add_column(head, justify="right")
+        for w in EVAL_WORKERS:
+            r = ev[f"workers/{w}"]
+            t.add_row(str(w), f"{r['seconds']['median']:.2f}",
+                      f"{r['seconds']['min']:.2f}-{r['seconds']['max']:.2f}",
+                      f"{r['scans_per_s']:.2f}")
+        console.print(t)
 
     for tg in doc["targets"]:
         mark = {True: "[green]MET[/]", False: "[red]NOT MET[/]", None: "[yellow]NOT CHECKED[/]"}
