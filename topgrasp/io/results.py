@@ -2,17 +2,25 @@
 
 The same document is what `topgrasp detect` writes and what a stage file carries in its
 header, so a scene run stage by stage ends in exactly the document `detect` writes.
+
+Each object's `rows` are the rows of the input file its kept points came from, run-length
+encoded as COCO's uncompressed RLE: counts that alternate between rows outside and rows
+inside the object, starting outside ([2, 3, 1, 1] = rows 2, 3, 4 and 6). The voxel grid
+keeps a scattered half of an object's points, so runs are short; pairs of [start, stop]
+made the clutter sample's document 3.5 times as large, these counts 2 times.
 """
 
 from __future__ import annotations
 
 import json
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from topgrasp import __version__
+from topgrasp.errors import InputError
 from topgrasp.model import Grasp, ObjectCluster, Plane, Scene, Source, StageRun
 
 SCHEMA = "topgrasp.grasps"
@@ -45,7 +53,8 @@ def scene_document(scene: Scene, config: dict[str, Any]) -> dict[str, Any]:
         "table": None if scene.table is None else _plane(scene.table),
         "timings": [{"stage": run.name, "seconds": run.seconds} for run in scene.history],
         "total_seconds": sum(run.seconds for run in scene.history),
-        "objects": [_object(obj, _robot(config)) for obj in scene.objects or ()],
+        "objects": [_object(obj, scene.cloud.index, _robot(config))
+                    for obj in scene.objects or ()],
     }
 
 
@@ -60,14 +69,36 @@ def _plane(plane: Plane) -> dict[str, Any]:
             "frame": plane.frame.tolist(), "n_inliers": int(len(plane.inliers))}
 
 
-def _object(obj: ObjectCluster, robot: np.ndarray | None) -> dict[str, Any]:
+def _object(obj: ObjectCluster, file_rows: np.ndarray, robot: np.ndarray | None
+            ) -> dict[str, Any]:
+    """The object's entry; `file_rows` is Scene.cloud.index, the file row of each cloud row."""
     top = None
     if obj.top is not None:
         top = {**_plane(obj.top.plane), "height": obj.top.height,
                "centroid": obj.top.plane.frame[:3, 3].tolist(),
                "outline": None if obj.top.outline is None else _polygon(obj.top.outline)}
     return {"id": obj.id, "n_points": int(len(obj.index)), "status": obj.status,
-            "top_surface": top, "grasps": [_grasp(g, robot) for g in obj.grasps]}
+            "top_surface": top, "grasps": [_grasp(g, robot) for g in obj.grasps],
+            "rows": encode_rows(file_rows[obj.index])}
+
+
+def encode_rows(rows: np.ndarray) -> list[int]:
+    """Distinct rows (any order) as the alternating outside / inside counts of `rows`."""
+    rows = np.sort(np.asarray(rows, dtype=np.int64))
+    if len(rows) == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(rows) != 1) + 1
+    bounds = np.c_[rows[np.r_[0, breaks]], rows[np.r_[breaks - 1, len(rows) - 1]] + 1]
+    return np.diff(bounds.ravel(), prepend=0).tolist()
+
+
+def decode_rows(counts: list[int]) -> np.ndarray:
+    """The sorted (M,) int64 rows that `encode_rows` encoded as `counts`."""
+    bounds = np.cumsum(np.asarray(counts, dtype=np.int64)).reshape(-1, 2)
+    lengths = bounds[:, 1] - bounds[:, 0]
+    # Each run's rows are its start plus 0, 1, ...: one arange over all runs, shifted per run.
+    first = np.cumsum(lengths) - lengths
+    return np.repeat(bounds[:, 0] - first, lengths) + np.arange(lengths.sum())
 
 
 def _polygon(poly) -> dict[str, Any]:
@@ -87,6 +118,45 @@ def _grasp(g: Grasp, robot: np.ndarray | None) -> dict[str, Any]:
             "score": g.score,
             "contacts_2d": g.contacts2d.tolist(), "normals_2d": g.normals2d.tolist(),
             "metrics": dict(g.metrics)}
+
+
+def read_document(path: str | Path, name: str = "grasps") -> dict[str, Any]:
+    """The document in a file, checked against the shipped schema `name` ("grasps", or
+    "eval_report" for `topgrasp eval`'s report.json).
+
+    Raises InputError (one line, starting with the path) when the file is missing, is not
+    JSON, is another kind of document or version, or does not follow the schema.
+    """
+    import jsonschema
+
+    rules = schema(name)
+    kind = rules["properties"]["schema"]["const"]
+    version = rules["properties"]["version"]["const"]
+    try:
+        doc = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise InputError(f"{path}: not valid JSON ({e})") from None
+    if not isinstance(doc, dict) or doc.get("schema") != kind:
+        found = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
+        raise InputError(f"{path}: not a {kind} document (schema: {found!r})")
+    if doc.get("version") != version:
+        raise InputError(f"{path}: {kind} version {doc.get('version')!r}; this topgrasp reads "
+                         f"version {version}")
+    error = jsonschema.exceptions.best_match(
+        jsonschema.Draft202012Validator(rules).iter_errors(doc))
+    if error is not None:
+        where = "/".join(str(p) for p in error.absolute_path) or "the document"
+        # A message may quote a whole value (a rows array, a scan's row): the start says
+        # what is wrong; a oneOf's says nothing more than that.
+        message = ("matches none of the shapes allowed there" if error.validator == "oneOf"
+                   else error.message if len(error.message) <= 120
+                   else error.message[:117] + "...")
+        raise InputError(f"{path}: not a valid {kind} document: {where}: {message}")
+    return doc
 
 
 # -- back from the document (for stage files) ----------------------------------------------
