@@ -14,7 +14,8 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	@mkdir -p out/demo
-	$(VENV)/bin/topgrasp detect data/samples/seed_world_banana.ply -o out/demo/seed_world_banana.grasps.json
+	$(VENV)/bin/topgrasp detect data/samples/seed_world_banana.ply -o out/demo/seed_world_banana.grasps.json \
+		--viz out/demo/seed_world_banana.png
 
 test: $(STAMP)
 	$(PY) -m pytest -q

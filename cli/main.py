@@ -82,6 +82,9 @@ def detect(
     orientation_model: Optional[Path] = typer.Option(
         None, "--orientation-model", help="A model from 'topgrasp learn train': each grasp "
         "also gets the closing direction it predicts."),
+    viz: Optional[Path] = typer.Option(
+        None, "--viz", help="With one scene: also draw it, as a .png (the sensor's view and a "
+        "top-down view) or an interactive 3-D .html."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Print no tables."),
     debug: bool = DebugOpt,
 ):
@@ -98,6 +101,8 @@ def detect(
         cfg = _config(config, (set_ or []) + extra)
         targets = output_paths(scenes, output)
         check_outputs(targets, scenes, cfg["write"])
+        if viz is not None:
+            check_viz(viz, scenes, targets, cfg["write"])
     except Exception as e:  # noqa: BLE001 - every error becomes one line and an exit code
         raise typer.Exit(report.fail(e))
     from topgrasp.io.results import scene_document
@@ -113,6 +118,17 @@ def detect(
         doc = scene_document(scene, cfg.as_dict())
         if not quiet:
             print_scene(doc, target)
+        if viz is not None:
+            try:
+                from topgrasp.io.clouds import read_cloud
+                from topgrasp.viz import write_picture
+
+                write_picture(viz, doc, read_cloud(scene_path).cloud)
+            except Exception as e:  # noqa: BLE001
+                codes.append(report.fail(e))
+                continue
+            if not quiet:
+                typer.echo(f"wrote {viz}")
         got_grasp = any(obj["grasps"] for obj in doc["objects"])
         codes.append(EXIT_OK if got_grasp else EXIT_NO_GRASP)
     raise typer.Exit(EXIT_FAILED if EXIT_FAILED in codes else max(codes, default=EXIT_OK))
@@ -138,10 +154,28 @@ def output_paths(scenes: List[Path], output: Optional[Path]) -> List[Path]:
     return targets
 
 
-def check_outputs(targets: List[Path], inputs: List[Path], write_cfg=None) -> None:
+def check_viz(viz: Path, scenes: List[Path], targets: List[Path], write_cfg) -> None:
+    """A usage error, before anything runs, for a `detect --viz` picture that could not be
+    drawn: several scenes, a suffix other than .png or .html, or an unwritable path."""
+    from topgrasp.errors import ConfigError
+    from topgrasp.stages.write import output_paths as written_by
+    from topgrasp.viz import check_kind
+
+    if len(scenes) != 1:
+        raise ConfigError(f"--viz {viz}: draws one scene, got {len(scenes)}; run detect once "
+                          f"per scene, or 'topgrasp view' on each grasps JSON")
+    check_kind(viz, "--viz")
+    check_outputs([viz], scenes, option="--viz")
+    if viz.resolve() in {p.resolve() for p in written_by(targets[0], write_cfg)}:
+        raise ConfigError(f"--viz {viz}: detect writes its grasps JSON or report there")
+
+
+def check_outputs(targets: List[Path], inputs: List[Path], write_cfg=None,
+                  option: str = "--output") -> None:
     """A usage error, before anything runs, for an output that could not be written (its
     directory is missing, it is a directory) or would replace an input or another output.
-    With `write_cfg`, each target is a grasps JSON and the files written beside it count too."""
+    With `write_cfg`, each target is a grasps JSON and the files written beside it count too.
+    `option` is what the messages call the output."""
     from topgrasp.errors import ConfigError
     from topgrasp.stages.write import output_paths as written_by
 
@@ -149,17 +183,17 @@ def check_outputs(targets: List[Path], inputs: List[Path], write_cfg=None) -> No
     for target in targets:
         paths = [target] if write_cfg is None else written_by(target, write_cfg)
         if len(set(paths)) < len(paths):
-            raise ConfigError(f"--output {target}: the report (.md) or the graspnet array "
+            raise ConfigError(f"{option} {target}: the report (.md) or the graspnet array "
                               f"(.graspnet.npy) would replace it; give the grasps file another "
                               f"name (e.g. .json)")
         for path in paths:
             if not path.parent.is_dir():
                 what = "is not a directory" if path.parent.exists() else "does not exist"
-                raise ConfigError(f"--output {path}: directory '{path.parent}' {what}")
+                raise ConfigError(f"{option} {path}: directory '{path.parent}' {what}")
             if path.is_dir():
-                raise ConfigError(f"--output {path}: is a directory")
+                raise ConfigError(f"{option} {path}: is a directory")
             if path.resolve() in sources:
-                raise ConfigError(f"--output {path}: is an input file; writing there would "
+                raise ConfigError(f"{option} {path}: is an input file; writing there would "
                                   f"destroy it")
 
 
@@ -204,9 +238,14 @@ def print_scene(doc, target: Optional[Path]) -> None:
 
 @app.command("eval")
 def eval_(
-    dataset: Path = typer.Argument(..., help="A folder of PLY/PCD scans (searched recursively)."),
+    dataset: Optional[Path] = typer.Argument(None, help="A folder of PLY/PCD scans (searched "
+                                             "recursively); not with --compare."),
     output: Path = typer.Option(Path("eval"), "--output", "-o", help="Directory for "
-                                "report.json and report.md (created if missing)."),
+                                "report.json, report.md and the PNG figures (created if "
+                                "missing)."),
+    compare: Optional[tuple[Path, Path]] = typer.Option(
+        None, "--compare", metavar="A B", help="Instead of running: print what changed from "
+        "report A to report B (two report.json files)."),
     config: Optional[Path] = ConfigOpt,
     set_: Optional[List[str]] = SetOpt,
     workers: int = typer.Option(1, "--workers", help="Scans processed in parallel processes."),
@@ -220,15 +259,38 @@ def eval_(
     debug: bool = DebugOpt,
 ):
     """Run and score the pipeline over a data set; scans with a per-point `label` field are
-    scored against it (segmentation and grasps), the others timed."""
+    scored against it (segmentation and grasps), the others timed. With --compare A B, print
+    what changed between two earlier runs instead."""
     import json as json_
 
+    from rich.console import Console
     from rich.progress import BarColumn, Progress, TimeRemainingColumn
 
     report = Report(debug)
+    if compare is not None or dataset is None:
+        try:
+            from topgrasp.errors import ConfigError
+            from topgrasp.eval.compare import compare as compare_reports
+            from topgrasp.io.results import read_document
+            from topgrasp.eval.tables import compare_tables
+
+            if compare is None:
+                raise ConfigError("eval needs a DATASET folder to run on, or --compare A B "
+                                  "(two report.json files)")
+            if dataset is not None:
+                raise ConfigError(f"eval: a DATASET ({dataset}) or --compare, not both")
+            changes = compare_reports(*(read_document(p, "eval_report") for p in compare))
+        except Exception as e:  # noqa: BLE001
+            raise typer.Exit(report.fail(e))
+        console = Console(highlight=False)
+        for renderable in compare_tables(changes, *map(str, compare)):
+            console.print(renderable)
+        raise typer.Exit(EXIT_OK)
     try:
         from topgrasp.errors import ConfigError
+        from topgrasp.eval.figures import write_figures
         from topgrasp.eval.runner import EXECUTORS, check_bars, markdown, parse_bars, run_eval
+        from topgrasp.eval.tables import summary_table
         from topgrasp.io.atomic import atomic_output
 
         cfg = _config(config, set_)
@@ -252,17 +314,15 @@ def eval_(
         missed = check_bars(doc, bars)
         with atomic_output(output / "report.json") as tmp:
             tmp.write_text(json_.dumps(doc, indent=1) + "\n")
+        figures = [path.name for path in write_figures(doc, output)]
         with atomic_output(output / "report.md") as tmp:
-            tmp.write_text(markdown(doc))
+            tmp.write_text(markdown(doc, figures))
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
-    overall = doc["summary"].get("overall", doc["summary"])
-    typer.echo(f"{doc['n_scans']} scans, {doc['n_scored']} scored, {len(doc['failures'])} "
-               f"failed: " + ", ".join(f"{k} {v:.3f}" for k, v in overall.items()
-                                       if isinstance(v, float)))
+    Console(highlight=False).print(summary_table(doc))
     for failure in doc["failures"]:
         typer.echo(f"failed: {failure['path']}: {failure['error']}", err=True)
-    typer.echo(f"wrote {output / 'report.json'} and report.md")
+    typer.echo(f"wrote {output / 'report.json'}, " + ", ".join(["report.md", *figures]))
     for line in missed:
         typer.echo(f"topgrasp: below the bar: {line}", err=True)
     raise typer.Exit(EXIT_BELOW_BAR if missed else EXIT_FAILED if doc["failures"] else EXIT_OK)
@@ -308,6 +368,33 @@ def stage(
     typer.echo(f"{name}: {'skipped, ' if skipped else ''}{scene.status}; wrote {output}")
     got_grasp = any(obj.grasps for obj in scene.objects or ())
     raise typer.Exit(EXIT_NO_GRASP if name == "write" and not got_grasp else EXIT_OK)
+
+
+@app.command()
+def view(
+    result: Path = typer.Argument(..., help="A grasps JSON that 'topgrasp detect' wrote."),
+    output: Optional[Path] = typer.Option(
+        None, "--output", "-o", help="A .png (the sensor's view and a top-down view) or an "
+        "interactive 3-D .html (default: RESULT with the suffix .png)."),
+    cloud: Optional[Path] = typer.Option(
+        None, "--cloud", help="The scan the grasps were found in (default: the JSON's "
+        "input.path, as given or relative to the JSON's folder); its sha256 must match."),
+    debug: bool = DebugOpt,
+):
+    """Draw a scene from its grasps JSON and its scan."""
+    report = Report(debug)
+    try:
+        from topgrasp.io.results import read_document
+        from topgrasp.viz import check_kind, scene_cloud, write_picture
+
+        target = result.with_suffix(".png") if output is None else output
+        check_kind(target, "--output")
+        check_outputs([target], [result] + ([] if cloud is None else [cloud]))
+        doc = read_document(result)
+        write_picture(target, doc, scene_cloud(doc, result, cloud))
+    except Exception as e:  # noqa: BLE001
+        raise typer.Exit(report.fail(e))
+    typer.echo(f"wrote {target}")
 
 
 @stages_app.command("list")

@@ -1,37 +1,26 @@
-"""`topgrasp eval` over a folder: scores, failures recorded, bars, parallel == serial."""
+"""`topgrasp eval` over a folder: scores, failures recorded, outputs, bars, parallel ==
+serial."""
 
 import json
+import re
 import shutil
-from pathlib import Path
 
+import jsonschema
 import pytest
 from typer.testing import CliRunner
 
 from cli.main import app
 from topgrasp.config import resolve
+from tests.eval.conftest import SAMPLES
 from topgrasp.eval.runner import run_eval
-
-SAMPLES = Path(__file__).resolve().parents[2] / "data" / "samples"
-
-
-@pytest.fixture(scope="module")
-def mixed(tmp_path_factory):
-    """Two labelled scans in two categories, a truncated PLY and a file that is no cloud."""
-    root = tmp_path_factory.mktemp("mixed")
-    for category, name in (("world", "seed_world.ply"), ("banana", "seed_world_banana.ply")):
-        (root / category).mkdir()
-        shutil.copy(SAMPLES / name, root / category / name)
-    data = (SAMPLES / "seed_world.ply").read_bytes()
-    (root / "cut.ply").write_bytes(data[: len(data) // 2])
-    (root / "notes.pcd").write_text("not a point cloud\n")
-    return root
+from topgrasp.io.results import schema
 
 
 def test_mixed_folder_completes_and_lists_the_failures(mixed, tmp_path):
     result = CliRunner().invoke(app, ["eval", str(mixed), "-o", str(tmp_path)])
     assert result.exit_code == 1, result.stderr  # some scans failed
     report = json.loads((tmp_path / "report.json").read_text())
-    assert report["schema"] == "topgrasp.eval_report"
+    jsonschema.Draft202012Validator(schema("eval_report")).validate(report)
     assert report["n_scans"] == 4 and report["n_scored"] == 2
     assert sorted(f["path"] for f in report["failures"]) == ["cut.ply", "notes.pcd"]
     assert all("truncated" in f["error"] or "not a PCD" in f["error"]
@@ -41,6 +30,15 @@ def test_mixed_folder_completes_and_lists_the_failures(mixed, tmp_path):
     assert summary["f_measure"] > 0.8  # measured 0.86: low rims and bases stay with the table
     md = (tmp_path / "report.md").read_text()
     assert "## Failures" in md and "cut.ply" in md and "## Per category" in md
+    assert "## Time per stage" in md and "| table | 2 |" in md
+    figures = ("scores.png", "categories.png", "stages.png")
+    assert all((tmp_path / name).is_file() and f"]({name})" in md for name in figures)
+    # the terminal: a row per category and the total, then what was written
+    for category in ("world", "banana"):
+        assert re.search(rf"^\s*{category}\s+1\s+\d\.\d{{3}}\s", result.stdout, re.MULTILINE)
+    assert re.search(r"^\s*all\s+2\s+0\.8\d\d\s", result.stdout, re.MULTILINE)  # F first
+    assert f"wrote {tmp_path / 'report.json'}, report.md, " + ", ".join(figures) in result.stdout
+    assert "failed: cut.ply" in result.stderr and "failed:" not in result.stdout
 
 
 def test_fail_under_turns_a_low_score_into_exit_4(mixed, tmp_path):
@@ -53,17 +51,16 @@ def test_fail_under_turns_a_low_score_into_exit_4(mixed, tmp_path):
     assert bad.exit_code == 2 and "--fail-under 'accuracy=0.5'" in bad.stderr
 
 
-def test_two_workers_give_the_same_scores_as_one(mixed):
-    cfg = resolve()
-    serial, parallel = run_eval(mixed, cfg, workers=1), run_eval(mixed, cfg, workers=2)
+def test_two_workers_give_the_same_scores_as_one(mixed, mixed_report):
+    serial, parallel = mixed_report, run_eval(mixed, resolve(), workers=2)
     assert _untimed(serial["scans"]) == _untimed(parallel["scans"])
     assert serial["summary"] == parallel["summary"]
 
 
-def test_a_local_dask_cluster_gives_the_same_scores_as_one_process(mixed, tmp_path):
+def test_a_local_dask_cluster_gives_the_same_scores_as_one_process(mixed, mixed_report,
+                                                                    tmp_path):
     distributed = pytest.importorskip("distributed")
-    cfg = resolve()
-    serial = run_eval(mixed, cfg, workers=1)
+    cfg, serial = resolve(), mixed_report
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
         on_dask = run_eval(mixed, cfg, executor="dask", scheduler=cluster.scheduler_address)
@@ -94,3 +91,19 @@ def test_executor_options_are_checked_before_anything_runs(mixed, tmp_path, monk
 
 def _untimed(rows):
     return [{k: v for k, v in r.items() if k not in ("seconds", "stages")} for r in rows]
+
+
+def test_a_scan_in_millimetres_scores_as_in_metres(tmp_path):
+    """load.scale: ground truth and grasps are compared in metres, as the pipeline works."""
+    from dataclasses import replace
+
+    from topgrasp.io.clouds import read_cloud, write_cloud
+
+    cloud = read_cloud(SAMPLES / "seed_world.ply").cloud
+    (tmp_path / "m").mkdir()
+    (tmp_path / "mm").mkdir()
+    shutil.copy(SAMPLES / "seed_world.ply", tmp_path / "m" / "scan.ply")
+    write_cloud(tmp_path / "mm" / "scan.ply", replace(cloud, points=cloud.points * 1000.0))
+    metres = run_eval(tmp_path / "m", resolve())["scans"][0]["scores"]
+    millimetres = run_eval(tmp_path / "mm", resolve(None, ["load.scale=0.001"]))
+    assert millimetres["scans"][0]["scores"] == pytest.approx(metres, abs=1e-9)

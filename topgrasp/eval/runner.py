@@ -9,6 +9,7 @@ read or processed is recorded with its error, and the run goes on.
 from __future__ import annotations
 
 import multiprocessing
+from dataclasses import replace
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any, Callable
@@ -52,6 +53,8 @@ def evaluate_scan(path: Path, root: Path, config) -> dict[str, Any]:
     try:
         scene = detect(path, config)
         original = read_cloud(path).cloud
+        # in metres, as the load stage makes the points every result refers to
+        original = replace(original, points=original.points * config["load"].scale)
     except TopgraspError as e:
         return {**row, "error": " ".join(str(e).split())}
     row.update(status=scene.status, n_objects=len(scene.objects or ()),
@@ -198,7 +201,7 @@ def parse_bars(bars: list[str]) -> list[tuple[str, float]]:
 
 def check_bars(report: dict[str, Any], bars: list[tuple[str, float]]) -> list[str]:
     """The bars the report's overall scores miss (a score it lacks misses)."""
-    overall = report["summary"].get("overall", report["summary"])
+    overall = overall_scores(report)
     missed = []
     for name, limit in bars:
         got = overall.get(name)
@@ -207,22 +210,51 @@ def check_bars(report: dict[str, Any], bars: list[tuple[str, float]]) -> list[st
     return missed
 
 
-def markdown(report: dict[str, Any]) -> str:
-    """Summary, per category, then the scans, worst F-measure first, and the failures."""
-    summary = report["summary"]
-    overall = summary.get("overall", {k: summary.get(k) for k in SCORE_KEYS})
+def overall_scores(report: dict[str, Any]) -> dict[str, float | None]:
+    """The data set's mean of each score (None when no scan was scored)."""
+    return {k: report["summary"].get(k) for k in SCORE_KEYS}
+
+
+def stage_seconds(report: dict[str, Any]) -> dict[str, list[float]]:
+    """Seconds per stage over the scans that ran it, stages in pipeline order (a scan that
+    stopped early, e.g. without a table, has no time for the later stages)."""
+    times: dict[str, list[float]] = {}
+    for row in report["scans"]:
+        for stage, seconds in row.get("stages", {}).items():
+            times.setdefault(stage, []).append(seconds)
+    return times
+
+
+def markdown(report: dict[str, Any], figures: list[str] = ()) -> str:
+    """Summary, per category, the `figures` (PNG names next to report.md), time per stage,
+    then the scans, worst F-measure first, and the failures."""
+    overall = overall_scores(report)
     lines = [f"# topgrasp eval: {report['dataset']}", "",
              f"{report['n_scans']} scans, {report['n_scored']} with ground truth, "
              f"{len(report['failures'])} failed.", "",
              "| " + " | ".join(SCORE_KEYS) + " |", "|" + "---|" * len(SCORE_KEYS),
              "| " + " | ".join(_fmt(overall.get(k)) for k in SCORE_KEYS) + " |", ""]
-    categories = summary.get("per_category", {})
+    categories = report["summary"].get("per_category", {})
     if categories:
-        lines += ["## Per category", "", "| category | " + " | ".join(SCORE_KEYS) + " |",
-                  "|---|" + "---|" * len(SCORE_KEYS)]
-        lines += ["| " + name + " | " + " | ".join(_fmt(v.get(k)) for k in SCORE_KEYS) + " |"
+        lines += ["## Per category", "", "| category | scans | " + " | ".join(SCORE_KEYS) + " |",
+                  "|---|---|" + "---|" * len(SCORE_KEYS)]
+        lines += [f"| {name} | {v['n_scenes']} | "
+                  + " | ".join(_fmt(v.get(k)) for k in SCORE_KEYS) + " |"
                   for name, v in sorted(categories.items())]
         lines.append("")
+    if figures:
+        lines += ["## Figures", ""]
+        for name in figures:  # a paragraph each: side by side they would not fit
+            lines += [f"![{Path(name).stem}]({name})", ""]
+    times = stage_seconds(report)
+    if times:
+        lines += ["## Time per stage", "", "| stage | scans | mean ms | median ms |",
+                  "|---|---|---|---|"]
+        lines += [f"| {stage} | {len(t)} | {np.mean(t) * 1000:.1f} | {np.median(t) * 1000:.1f} |"
+                  for stage, t in times.items()]
+        total = [r["seconds"] for r in report["scans"] if "seconds" in r]
+        lines += [f"| total | {len(total)} | {np.mean(total) * 1000:.1f} | "
+                  f"{np.median(total) * 1000:.1f} |", ""]
     scored = sorted((r for r in report["scans"] if "scores" in r),
                     key=lambda r: r["scores"]["f_measure"])
     lines += ["## Scans, worst first", "", "| scan | F | %75 | objects gt/found | grasps | "
