@@ -5,6 +5,11 @@ releases the GIL, so a thread pool spreads its objects over the cores (38 -> 27 
 clutter_s1 with two). The other per-object stages are mostly Python and numpy on small
 arrays: threads made them slower, so they stay serial. `map` keeps the objects' order, so
 results are identical to a serial loop.
+
+Processes running scans side by side (`topgrasp eval --workers N`) each get their share of the
+cores (`share_cores`): N processes each running a BLAS and a pool as wide as the machine
+fight over it (two workers on two cores: 11.8 s of pipeline time instead of 5.1 s over the
+mOSD learn set).
 """
 
 from __future__ import annotations
@@ -17,14 +22,26 @@ T = TypeVar("T")
 R = TypeVar("R")
 
 _POOL: ThreadPoolExecutor | None = None
+_THREADS = os.cpu_count() or 1
+
+
+def share_cores(processes: int) -> None:
+    """Use this process's share of the cores when `processes` run at once: for the object
+    pool, and for the BLAS and OpenMP libraries numpy and scipy load (via threadpoolctl)."""
+    global _THREADS
+    import scipy.linalg  # noqa: F401 - loads the BLAS that threadpoolctl then limits
+    from threadpoolctl import threadpool_limits
+
+    _THREADS = max(1, (os.cpu_count() or 1) // processes)
+    threadpool_limits(_THREADS)
 
 
 def map_objects(fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
     """[fn(item) for item in items], computed on a shared pool of threads."""
     global _POOL
     items = list(items)
-    if len(items) < 2 or (os.cpu_count() or 1) < 2:
+    if len(items) < 2 or _THREADS < 2:
         return [fn(item) for item in items]
     if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=os.cpu_count(), thread_name_prefix="topgrasp")
+        _POOL = ThreadPoolExecutor(max_workers=_THREADS, thread_name_prefix="topgrasp")
     return list(_POOL.map(fn, items))

@@ -8,10 +8,9 @@ import pytest
 from topgrasp.eval.segmentation import (
     dataset_scores,
     gt_objects,
-    predicted_labels,
+    on_original_points,
     segmentation_scores,
     table_iou,
-    table_mask,
 )
 from topgrasp.model import Cloud, ObjectCluster, Plane, Scene, Source
 
@@ -167,49 +166,49 @@ def tiny_scene():
 def test_predicted_labels_maps_through_cloud_index():
     original, scene = tiny_scene()
     expected = [0, 1, 0, 1, 0, 0, 0, 2, 0, 0]
-    out = predicted_labels(original, scene)
+    out = on_original_points(original, scene)[0]
     assert out.dtype == np.int64 and out.tolist() == expected
-    assert predicted_labels(10, scene).tolist() == expected
+    assert on_original_points(10, scene)[0].tolist() == expected
 
 
 def test_predicted_labels_fills_voxel_dropped_points_within_voxel_only():
     original, scene = tiny_scene()
-    out = predicted_labels(original, scene, voxel=0.003)
+    out = on_original_points(original, scene, voxel=0.003)[0]
     assert out.tolist() == [0, 1, 1, 1, 0, 0, 0, 2, 2, 0]
     # a larger voxel reaches point 4 too
-    assert predicted_labels(original, scene, voxel=0.006).tolist()[4] == 1
+    assert on_original_points(original, scene, voxel=0.006)[0].tolist()[4] == 1
 
 
 def test_predicted_labels_fill_needs_points():
     _, scene = tiny_scene()
     with pytest.raises(ValueError):
-        predicted_labels(10, scene, voxel=0.003)
+        on_original_points(10, scene, voxel=0.003)[0]
 
 
 def test_table_mask_maps_and_fills():
     original, scene = tiny_scene()
-    assert np.flatnonzero(table_mask(original, scene)).tolist() == [5]
-    assert np.flatnonzero(table_mask(original, scene, voxel=0.003)).tolist() == [5, 6]
+    assert np.flatnonzero(on_original_points(original, scene)[1]).tolist() == [5]
+    assert np.flatnonzero(on_original_points(original, scene, voxel=0.003)[1]).tolist() == [5, 6]
 
 
 def test_scene_without_results_is_all_background():
     original, scene = tiny_scene()
     bare = Scene(source=Source(path="x"), cloud=scene.cloud)
-    assert not predicted_labels(original, bare, voxel=0.003).any()
-    assert not table_mask(original, bare).any()
-    assert not predicted_labels(original, Scene(source=Source(path="x"))).any()
+    assert not on_original_points(original, bare, voxel=0.003)[0].any()
+    assert not on_original_points(original, bare)[1].any()
+    assert not on_original_points(original, Scene(source=Source(path="x")))[0].any()
 
 
 def test_end_to_end_on_tiny_scene():
     original, scene = tiny_scene()
     gt = gt_objects(np.array([0, 21, 21, 21, 21, 1, 1, 31, 31, 0]))
-    s = segmentation_scores(gt, predicted_labels(original, scene, voxel=0.003))
+    s = segmentation_scores(gt, on_original_points(original, scene, voxel=0.003)[0])
     # object 21 (4 points): 3 predicted; object 31: both -> P = 5/5, R = 5/6
     assert s["precision"] == 1.0 and s["recall"] == pytest.approx(5 / 6)
     raw = np.array([0, 21, 21, 21, 21, 1, 1, 31, 31, 0])
     gt_table = (raw >= 1) & (raw <= 9)
-    assert table_iou(gt_table, table_mask(original, scene)) == pytest.approx(0.5)
-    assert table_iou(gt_table, table_mask(original, scene, voxel=0.003)) == 1.0
+    assert table_iou(gt_table, on_original_points(original, scene)[1]) == pytest.approx(0.5)
+    assert table_iou(gt_table, on_original_points(original, scene, voxel=0.003)[1]) == 1.0
 
 
 # --------------------------------------------------------------------------- data set

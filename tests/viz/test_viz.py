@@ -12,7 +12,7 @@ from scipy.ndimage import distance_transform_edt
 from tests.helpers import SAMPLES, run
 from topgrasp.config import resolve
 from topgrasp.errors import InputError
-from topgrasp.eval.segmentation import predicted_labels, table_mask
+from topgrasp.eval.segmentation import on_original_points
 from topgrasp.io.clouds import read_cloud, write_cloud
 from topgrasp.io.results import decode_rows, encode_rows, scene_document
 from topgrasp.model import Cloud
@@ -88,12 +88,12 @@ def test_document_rows_are_the_kept_file_rows(seed_world):
 def test_labels_from_the_document_are_evaluations(config, voxel):
     scene, doc, cloud = document(SEED_WORLD, config)
     labelled = label_cloud(doc, cloud)
-    expected = predicted_labels(cloud.points, scene, voxel)
+    expected = on_original_points(cloud.points, scene, voxel)[0]
     assert np.array_equal(labelled.objects, expected)
     # The voxel grid's dropped points are filled in; without it there are none to fill.
     kept = sum(len(o.index) for o in scene.objects)
     assert np.count_nonzero(expected) > kept if voxel else np.count_nonzero(expected) == kept
-    table = table_mask(cloud.points, scene, voxel) & (expected == 0)
+    table = on_original_points(cloud.points, scene, voxel)[1] & (expected == 0)
     assert np.array_equal(labelled.table, table)
 
 

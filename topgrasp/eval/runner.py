@@ -18,6 +18,7 @@ import numpy as np
 
 from topgrasp import __version__
 from topgrasp.errors import ConfigError, InputError, TopgraspError
+from topgrasp.parallel import share_cores
 
 SCHEMA = "topgrasp.eval_report"
 VERSION = 1
@@ -67,19 +68,19 @@ def evaluate_scan(path: Path, root: Path, config) -> dict[str, Any]:
 
 
 def _scores(scene, original, config) -> dict[str, Any]:
-    from topgrasp.eval.segmentation import (gt_objects, predicted_labels,
-                                            segmentation_scores, table_iou, table_mask)
+    from topgrasp.eval.segmentation import (gt_objects, on_original_points,
+                                            segmentation_scores, table_iou)
 
     downsample = config["downsample"]
     voxel = downsample.voxel_size if downsample.enabled else None
     gt = gt_objects(original.labels)
-    pred = predicted_labels(original.points, scene, voxel=voxel)
+    pred, table = on_original_points(original.points, scene, voxel=voxel)
     seg = segmentation_scores(gt, pred)
     gt_table = (original.labels >= 1) & (original.labels <= 9)
     scores = {k: seg[k] for k in ("precision", "recall", "f_measure", "share_f75", "n_gt",
                                   "n_pred", "over_segmented", "under_segmented")}
-    scores["table_iou"] = (table_iou(gt_table, table_mask(original.points, scene, voxel=voxel))
-                           if scene.table is not None else float(not gt_table.any()))
+    scores["table_iou"] = (table_iou(gt_table, table) if scene.table is not None
+                           else float(not gt_table.any()))
     scores.update(_grasp_scores(scene, original, gt, seg["matched"], config))
     return scores
 
@@ -148,7 +149,8 @@ def run_eval(folder: str | Path, config, workers: int = 1,
         # spawn, not fork: a forked child inherits the locks of the parent's threads (the
         # quality stage's pool) in whatever state they were, and can hang on them
         with ProcessPoolExecutor(max_workers=workers,
-                                 mp_context=multiprocessing.get_context("spawn")) as pool:
+                                 mp_context=multiprocessing.get_context("spawn"),
+                                 initializer=share_cores, initargs=(workers,)) as pool:
             futures = [pool.submit(evaluate_scan, p, root, config) for p in scans]
             for k, _ in enumerate(as_completed(futures)):
                 progress(k + 1, len(scans))

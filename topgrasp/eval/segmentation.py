@@ -13,7 +13,7 @@ Pure numpy/scipy, no I/O. The recipe (docs/segmentation-metrics.md of the shared
    F=0, %75=0 (as the reference implementations do); both empty: everything 1.
 7. Data set: plain means over scenes of each per-scene number (F averaged, not recomputed).
 
-Mapping a pipeline result back to the original points (`predicted_labels`, `table_mask`):
+Mapping a pipeline result back to the original points (`on_original_points`):
 every row of `scene.cloud` carries `scene.cloud.index`, its row in the original file. Points
 the pipeline dropped (non-finite, cropped, denoised, or merged by the voxel grid) are
 background by default (`voxel=None`), as the doc prescribes. With `voxel` given (the
@@ -44,9 +44,9 @@ MAJORITY = 0.5
 
 # --------------------------------------------------------------------------- mapping back
 
-def _map_back(points_original, scene, row_values: np.ndarray | None, voxel: float | None,
-              dtype) -> np.ndarray:
-    """Per-original-point values from per-cloud-row `row_values`; see the module docstring."""
+def _source_rows(points_original, scene, voxel: float | None) -> np.ndarray:
+    """(n,) int64: the row of `scene.cloud` whose value each original point takes, -1 for
+    none; see the module docstring."""
     if isinstance(points_original, Integral):
         n = int(points_original)
         points = None
@@ -55,16 +55,16 @@ def _map_back(points_original, scene, row_values: np.ndarray | None, voxel: floa
         if points.ndim != 2 or points.shape[1] != 3:
             raise ValueError(f"points_original must be (n, 3); got shape {points.shape}")
         n = len(points)
-    out = np.zeros(n, dtype=dtype)
+    source = np.full(n, -1, dtype=np.int64)
     cloud = getattr(scene, "cloud", None)
-    if cloud is None or row_values is None or len(cloud) == 0:
-        return out
+    if cloud is None or len(cloud) == 0:
+        return source
     index = np.asarray(cloud.index, dtype=np.int64)
     if len(index) and (index.min() < 0 or index.max() >= n):
         raise ValueError(f"scene.cloud.index points outside the {n} original points")
-    out[index] = row_values
+    source[index] = np.arange(len(index))
     if voxel is None:
-        return out
+        return source
     if points is None:
         raise ValueError("filling voxel-dropped points needs points_original as an (n, 3) array")
     if not voxel > 0:
@@ -73,42 +73,60 @@ def _map_back(points_original, scene, row_values: np.ndarray | None, voxel: floa
     dropped[index] = False
     query = np.flatnonzero(dropped)
     if len(query) == 0:
-        return out
+        return source
     tree = cKDTree(points[index])
     dist, nearest = tree.query(points[query], k=1, distance_upper_bound=voxel * (1 + 1e-9))
     near = dist <= voxel
-    out[query[near]] = row_values[nearest[near]]
+    source[query[near]] = nearest[near]
+    return source
+
+
+def _object_rows(scene) -> np.ndarray | None:
+    """Per row of `scene.cloud`: k + 1 for a point of `scene.objects[k]`, 0 for none."""
+    cloud = getattr(scene, "cloud", None)
+    if cloud is None:
+        return None
+    rows = np.zeros(len(cloud), dtype=np.int64)
+    for k, obj in enumerate(scene.objects or ()):
+        rows[np.asarray(obj.index, dtype=np.int64)] = k + 1
+    return rows
+
+
+def _table_rows(scene) -> np.ndarray | None:
+    """Per row of `scene.cloud`: True for the table's inliers."""
+    cloud = getattr(scene, "cloud", None)
+    if cloud is None:
+        return None
+    rows = np.zeros(len(cloud), dtype=bool)
+    if scene.table is not None:
+        rows[np.asarray(scene.table.inliers, dtype=np.int64)] = True
+    return rows
+
+
+def _take(row_values: np.ndarray | None, source: np.ndarray, dtype) -> np.ndarray:
+    out = np.zeros(len(source), dtype=dtype)
+    if row_values is not None:
+        have = source >= 0
+        out[have] = row_values[source[have]]
     return out
 
 
-def predicted_labels(points_original, scene, voxel: float | None = None) -> np.ndarray:
-    """(n,) int64: the scene's objects on ALL original points; 0 = background/unassigned,
-    `scene.objects[k]` -> k + 1 (via `scene.cloud.index[obj.index]`).
+def on_original_points(points_original, scene, voxel: float | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """The scene's objects and table on ALL original points (mapped back once for both):
+
+    objects : (n,) int64, 0 = background/unassigned, `scene.objects[k]` -> k + 1 (via
+              `scene.cloud.index[obj.index]`)
+    table   : (n,) bool, the table's inliers (`scene.table.inliers`)
 
     points_original : (n, 3) original points (NaN rows allowed), or just n (no fill then)
-    voxel : None -> points not in the cloud are 0 (the doc's rule). A float (metres, the voxel
-        edge) -> a finite dropped point takes the label of its nearest kept point when that point
-        is within `voxel` (0 if the nearest kept point is unassigned or farther).
+    voxel : None -> points not in the cloud are 0 / False (the doc's rule). A float (metres,
+        the voxel edge) -> a finite dropped point takes the value of its nearest kept point
+        when that point is within `voxel` (0 / False if that point has none or is farther).
     """
-    cloud = getattr(scene, "cloud", None)
-    rows = None
-    if cloud is not None:
-        rows = np.zeros(len(cloud), dtype=np.int64)
-        for k, obj in enumerate(scene.objects or ()):
-            rows[np.asarray(obj.index, dtype=np.int64)] = k + 1
-    return _map_back(points_original, scene, rows, voxel, np.int64)
-
-
-def table_mask(points_original, scene, voxel: float | None = None) -> np.ndarray:
-    """(n,) bool: the table inliers (`scene.table.inliers`) on all original points; the same
-    mapping and `voxel` fill as `predicted_labels`."""
-    cloud = getattr(scene, "cloud", None)
-    rows = None
-    if cloud is not None:
-        rows = np.zeros(len(cloud), dtype=bool)
-        if scene.table is not None:
-            rows[np.asarray(scene.table.inliers, dtype=np.int64)] = True
-    return _map_back(points_original, scene, rows, voxel, bool)
+    source = _source_rows(points_original, scene, voxel)
+    return (_take(_object_rows(scene), source, np.int64),
+            _take(_table_rows(scene), source, bool))
 
 
 def gt_objects(labels) -> np.ndarray:

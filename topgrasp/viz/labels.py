@@ -1,7 +1,7 @@
 """Which object, or the table, each point of the original file belongs to, from its document.
 
 A grasps document lists each object's kept points as rows of the file (`rows`). The eval
-module's mapping (`predicted_labels`, `table_mask`) carries those to every finite point of
+module's mapping (`on_original_points`) carries those to every finite point of
 the file, so a picture shows what evaluation scores: a point the voxel grid dropped takes the
 value of its nearest kept point within one voxel. That nearest kept point may be the table's
 or nobody's, which the document does not list; the kept cloud, though, is a deterministic
@@ -44,7 +44,7 @@ def label_cloud(doc: dict[str, Any], cloud: Cloud) -> LabelledCloud:
     keeps of this cloud (another cloud, or a document of another topgrasp version).
     """
     from topgrasp.config import from_mapping
-    from topgrasp.eval.segmentation import predicted_labels, table_mask
+    from topgrasp.eval.segmentation import on_original_points
 
     config = from_mapping(doc["config"], "the document's config")
     if config["load"].scale != 1.0:
@@ -52,8 +52,8 @@ def label_cloud(doc: dict[str, Any], cloud: Cloud) -> LabelledCloud:
     scene = kept_scene(doc, cloud, config)
     down = config["downsample"]
     voxel = down.voxel_size if down.enabled else None
-    objects = predicted_labels(cloud.points, scene, voxel)
-    return LabelledCloud(cloud, objects, table_mask(cloud.points, scene, voxel) & (objects == 0))
+    objects, table = on_original_points(cloud.points, scene, voxel)
+    return LabelledCloud(cloud, objects, table & (objects == 0))
 
 
 def kept_scene(doc: dict[str, Any], cloud: Cloud, config) -> Scene:
