@@ -39,6 +39,14 @@ def test_without_scores_only_the_timing_figure(unscored_report, tmp_path):
     assert_picture(tmp_path / "stages.png")
 
 
+def test_a_rerun_without_scores_removes_the_earlier_score_figures(mixed_report,
+                                                                  unscored_report, tmp_path):
+    write_figures(mixed_report, tmp_path)
+    (tmp_path / "notes.png").write_bytes(b"the user's")
+    write_figures(unscored_report, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.png", "stages.png"]
+
+
 def test_nothing_processed_draws_nothing(unscored_report, tmp_path):
     unscored_report["scans"] = unscored_report["failures"]
     assert write_figures(unscored_report, tmp_path) == [] and not list(tmp_path.iterdir())

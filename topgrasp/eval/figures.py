@@ -20,16 +20,21 @@ METRICS = (("f_measure", "F-measure"), ("share_f75", "share F > 0.75"),
            ("table_iou", "table IoU"), ("grasp_coverage", "grasp coverage"),
            ("grasp_validity", "grasp validity"))
 DPI = 120
+FIGURES = ("scores.png", "categories.png", "stages.png")
 SIZE = (10, 5.2)  # inches: 1200 x 624 pixels at DPI
 
 
 def write_figures(report: dict[str, Any], outdir: str | Path) -> list[Path]:
     """Write scores.png and categories.png (when some scan was scored) and stages.png (when
-    some scan was processed) into `outdir`; returns the paths written, in that order."""
+    some scan was processed) into `outdir`; returns the paths written, in that order. A
+    figure of an earlier run that this one does not draw is removed: it would belie the
+    report beside it."""
     scored = [r for r in report["scans"] if "scores" in r]
     drawers = [("scores.png", _scores), ("categories.png", _categories)] if scored else []
     if stage_seconds(report):
         drawers.append(("stages.png", _stages))
+    for name in set(FIGURES) - {name for name, _ in drawers}:
+        (Path(outdir) / name).unlink(missing_ok=True)
     written = []
     for name, draw in drawers:
         path = Path(outdir) / name
