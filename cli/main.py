@@ -261,31 +261,12 @@ def eval_(
     """Run and score the pipeline over a data set; scans with a per-point `label` field are
     scored against it (segmentation and grasps), the others timed. With --compare A B, print
     what changed between two earlier runs instead."""
-    import json as json_
-
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TimeRemainingColumn
 
     report = Report(debug)
     if compare is not None or dataset is None:
-        try:
-            from topgrasp.errors import ConfigError
-            from topgrasp.eval.compare import compare as compare_reports
-            from topgrasp.io.results import read_document
-            from topgrasp.eval.tables import compare_tables
-
-            if compare is None:
-                raise ConfigError("eval needs a DATASET folder to run on, or --compare A B "
-                                  "(two report.json files)")
-            if dataset is not None:
-                raise ConfigError(f"eval: a DATASET ({dataset}) or --compare, not both")
-            changes = compare_reports(*(read_document(p, "eval_report") for p in compare))
-        except Exception as e:  # noqa: BLE001
-            raise typer.Exit(report.fail(e))
-        console = Console(highlight=False)
-        for renderable in compare_tables(changes, *map(str, compare)):
-            console.print(renderable)
-        raise typer.Exit(EXIT_OK)
+        raise typer.Exit(compare_runs(dataset, compare, report))
     try:
         from topgrasp.errors import ConfigError
         from topgrasp.eval.figures import write_figures
@@ -313,7 +294,7 @@ def eval_(
                            executor=executor, scheduler=scheduler)
         missed = check_bars(doc, bars)
         with atomic_output(output / "report.json") as tmp:
-            tmp.write_text(json_.dumps(doc, indent=1) + "\n")
+            tmp.write_text(json.dumps(doc, indent=1) + "\n")
         figures = [path.name for path in write_figures(doc, output)]
         with atomic_output(output / "report.md") as tmp:
             tmp.write_text(markdown(doc, figures))
@@ -326,6 +307,31 @@ def eval_(
     for line in missed:
         typer.echo(f"topgrasp: below the bar: {line}", err=True)
     raise typer.Exit(EXIT_BELOW_BAR if missed else EXIT_FAILED if doc["failures"] else EXIT_OK)
+
+
+def compare_runs(dataset: Optional[Path], reports: Optional[tuple[Path, Path]],
+                 report: Report) -> int:
+    """`eval --compare A B`: print what changed from run A to run B; the exit code."""
+    from rich.console import Console
+
+    try:
+        from topgrasp.errors import ConfigError
+        from topgrasp.eval.compare import compare
+        from topgrasp.eval.tables import compare_tables
+        from topgrasp.io.results import read_document
+
+        if reports is None:
+            raise ConfigError("eval needs a DATASET folder to run on, or --compare A B "
+                              "(two report.json files)")
+        if dataset is not None:
+            raise ConfigError(f"eval: a DATASET ({dataset}) or --compare, not both")
+        changes = compare(*(read_document(p, "eval_report") for p in reports))
+    except Exception as e:  # noqa: BLE001
+        return report.fail(e)
+    console = Console(highlight=False)
+    for renderable in compare_tables(changes, *map(str, reports)):
+        console.print(renderable)
+    return EXIT_OK
 
 
 @app.command()
