@@ -107,3 +107,29 @@ def test_a_scan_in_millimetres_scores_as_in_metres(tmp_path):
     metres = run_eval(tmp_path / "m", resolve())["scans"][0]["scores"]
     millimetres = run_eval(tmp_path / "mm", resolve(None, ["load.scale=0.001"]))
     assert millimetres["scans"][0]["scores"] == pytest.approx(metres, abs=1e-9)
+
+
+def test_grasps_are_scored_per_object_with_its_parts_together(tmp_path):
+    """mOSD gives an object's parts (a tin, its lid) labels within one decade: segments for
+    the segmentation scores, but one object to grasp."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from topgrasp.io.clouds import read_cloud, write_cloud
+
+    cloud = read_cloud(SAMPLES / "seed_world.ply").cloud
+    labels = cloud.labels.copy()
+    first = labels == 20
+    lid = first & (cloud.points[:, 1] < np.median(cloud.points[first, 1]))  # half of it
+    labels[lid] = 21
+    for name, scan in (("whole", cloud), ("parts", replace(cloud, labels=labels))):
+        (tmp_path / name).mkdir()
+        write_cloud(tmp_path / name / "scan.ply", scan)
+    whole = run_eval(tmp_path / "whole", resolve())["scans"][0]["scores"]
+    parts = run_eval(tmp_path / "parts", resolve())["scans"][0]["scores"]
+    assert (whole["n_gt"], parts["n_gt"]) == (3, 4)
+    assert whole["n_gt_objects"] == parts["n_gt_objects"] == 3
+    assert parts["f_measure"] < whole["f_measure"]  # the pipeline keeps the object whole
+    assert parts["grasp_coverage"] == whole["grasp_coverage"]
+    assert parts["grasp_validity"] == whole["grasp_validity"]

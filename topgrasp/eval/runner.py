@@ -68,8 +68,9 @@ def evaluate_scan(path: Path, root: Path, config) -> dict[str, Any]:
 
 
 def _scores(scene, original, config) -> dict[str, Any]:
-    from topgrasp.eval.segmentation import (gt_objects, on_original_points,
-                                            segmentation_scores, table_iou)
+    from topgrasp.eval.segmentation import (gt_objects, gt_physical_objects,
+                                            on_original_points, segmentation_scores,
+                                            table_iou)
 
     downsample = config["downsample"]
     voxel = downsample.voxel_size if downsample.enabled else None
@@ -81,12 +82,18 @@ def _scores(scene, original, config) -> dict[str, Any]:
                                   "n_pred", "over_segmented", "under_segmented")}
     scores["table_iou"] = (table_iou(gt_table, table) if scene.table is not None
                            else float(not gt_table.any()))
-    scores.update(_grasp_scores(scene, original, gt, seg["matched"], config))
+    # Grasps are scored per thing to pick up: a tin and its lid, two segments, are one object
+    # (matched one-to-one to the predictions, as the segments are).
+    objects = gt_physical_objects(original.labels)
+    scores["n_gt_objects"] = len(np.unique(objects[objects > 0]))
+    scores.update(_grasp_scores(scene, original, objects,
+                                segmentation_scores(objects, pred)["matched"], config))
     return scores
 
 
 def _grasp_scores(scene, original, gt, matched, config) -> dict[str, Any]:
-    """Coverage: the share of GT objects whose matched prediction got a grasp. Validity: the
+    """Coverage: the share of GT objects (`gt`: ids per original point) whose matched
+    prediction got a grasp. Validity: the
     share of those top-ranked grasps with both contacts on that GT object, an opening within
     the gripper's, fingers and hand free of every other point of the scan (table, other
     objects), in force closure at mu = 0.5 (recomputed on the GT object's points' centre)."""

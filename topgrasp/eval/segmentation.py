@@ -131,9 +131,18 @@ def on_original_points(points_original, scene, voxel: float | None = None
 
 def gt_objects(labels) -> np.ndarray:
     """(n,) int64 GT object ids from mOSD labels: labels < 20 (invalid 0, table 1-9, anything
-    else below 20) -> 0; each distinct label >= 20 is its own object, id = the label itself."""
+    else below 20) -> 0; each distinct label >= 20 is its own object, id = the label itself
+    (the segmentation doc's rule: the parts of one object are scored as objects)."""
     labels = np.asarray(labels).astype(np.int64)
     return np.where(labels >= MOSD_FIRST_OBJECT_LABEL, labels, 0)
+
+
+def gt_physical_objects(labels) -> np.ndarray:
+    """(n,) int64 ids of the things one could pick up: label // 10 for labels >= 20 (mOSD
+    gives each object a decade, its parts, e.g. a tin and its lid, the labels within it),
+    0 for the rest."""
+    labels = np.asarray(labels).astype(np.int64)
+    return np.where(labels >= MOSD_FIRST_OBJECT_LABEL, labels // 10, 0)
 
 
 # --------------------------------------------------------------------------- per scene
