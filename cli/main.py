@@ -283,7 +283,7 @@ def eval_(
             raise ConfigError("--scheduler goes with --executor dask, and --executor dask "
                               "needs --scheduler ADDRESS")
         bars = parse_bars(fail_under or [])
-        output.mkdir(parents=True, exist_ok=True)
+        check_folder(output)
         with Progress("[progress.description]{task.description}", BarColumn(),
                       "{task.completed}/{task.total}", TimeRemainingColumn(),
                       transient=True) as bar:
@@ -293,6 +293,7 @@ def eval_(
                                                                    total=total),
                            executor=executor, scheduler=scheduler)
         missed = check_bars(doc, bars)
+        output.mkdir(parents=True, exist_ok=True)  # only now: a failed run leaves nothing
         with atomic_output(output / "report.json") as tmp:
             tmp.write_text(json.dumps(doc, indent=1) + "\n")
         figures = [path.name for path in write_figures(doc, output)]
@@ -307,6 +308,22 @@ def eval_(
     for line in missed:
         typer.echo(f"topgrasp: below the bar: {line}", err=True)
     raise typer.Exit(EXIT_BELOW_BAR if missed else EXIT_FAILED if doc["failures"] else EXIT_OK)
+
+
+def check_folder(folder: Path) -> None:
+    """A usage error, before anything runs, for an output folder that could not be made or
+    written to (it is a file, or what would hold it is not a writable directory)."""
+    import os
+
+    from topgrasp.errors import ConfigError
+
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError(f"--output {folder}: is a file; eval writes a folder of reports")
+    parent = next(p for p in [folder, *folder.absolute().parents] if p.exists())
+    if not parent.is_dir():
+        raise ConfigError(f"--output {folder}: '{parent}' is a file, not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"--output {folder}: '{parent}' is not writable")
 
 
 def compare_runs(dataset: Optional[Path], reports: Optional[tuple[Path, Path]],

@@ -133,3 +133,22 @@ def test_grasps_are_scored_per_object_with_its_parts_together(tmp_path):
     assert parts["f_measure"] < whole["f_measure"]  # the pipeline keeps the object whole
     assert parts["grasp_coverage"] == whole["grasp_coverage"]
     assert parts["grasp_validity"] == whole["grasp_validity"]
+
+
+def test_an_output_that_cannot_be_a_folder_is_refused_before_anything_runs(mixed, tmp_path):
+    runner = CliRunner()
+    afile = tmp_path / "report.txt"
+    afile.write_text("the user's")
+    for out, words in ((afile, "is a file; eval writes a folder"),
+                       (afile / "sub", "is a file, not a directory")):
+        result = runner.invoke(app, ["eval", str(mixed), "-o", str(out)])
+        assert result.exit_code == 2 and words in result.stderr, result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1
+    assert afile.read_text() == "the user's"
+
+
+def test_a_failed_run_leaves_no_output_folder(tmp_path):
+    result = CliRunner().invoke(app, ["eval", str(tmp_path / "nowhere"), "-o",
+                                      str(tmp_path / "out")])
+    assert result.exit_code == 1 and "not a directory of scans" in result.stderr
+    assert not (tmp_path / "out").exists()
