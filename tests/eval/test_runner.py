@@ -152,3 +152,22 @@ def test_a_failed_run_leaves_no_output_folder(tmp_path):
                                       str(tmp_path / "out")])
     assert result.exit_code == 1 and "not a directory of scans" in result.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_boundaries_are_scored_on_organized_scans_only(tmp_path):
+    from dataclasses import replace
+
+    from topgrasp.io.clouds import read_cloud, write_cloud
+
+    cloud = read_cloud(SAMPLES / "seed_world.ply").cloud
+    (tmp_path / "grid").mkdir()
+    (tmp_path / "list").mkdir()
+    shutil.copy(SAMPLES / "seed_world.ply", tmp_path / "grid" / "scan.ply")
+    write_cloud(tmp_path / "list" / "scan.ply", replace(cloud, width=len(cloud), height=1))
+    report = run_eval(tmp_path, resolve())
+    grid, listed = (r["scores"] for r in report["scans"])
+    assert 0.5 < grid["boundary_f_measure"] <= 1.0
+    assert "boundary_f_measure" not in listed
+    assert listed["f_measure"] == pytest.approx(grid["f_measure"])  # the same points
+    assert report["summary"]["boundary_f_measure"] == grid["boundary_f_measure"]
+    jsonschema.validate(report, schema("eval_report"))

@@ -6,6 +6,9 @@ import numpy as np
 import pytest
 
 from topgrasp.eval.segmentation import (
+    boundary_map,
+    boundary_radius,
+    boundary_scores,
     dataset_scores,
     gt_objects,
     on_original_points,
@@ -244,3 +247,56 @@ def test_dataset_scores_from_real_rows_without_category():
     assert d["f_measure"] == pytest.approx(0.5) and d["precision"] == 1.0
     assert d["recall"] == pytest.approx(0.5) and d["per_category"] == {}
     assert dataset_scores([]) == {"n_scenes": 0, "per_category": {}}
+
+
+# --------------------------------------------------------------------------- boundaries
+
+def square(shape=(40, 60), top=10, left=10, size=12, label=1, image=None):
+    image = np.zeros(shape, np.int64) if image is None else image
+    image[top:top + size, left:left + size] = label
+    return image
+
+
+def matched(gt, pred):
+    return segmentation_scores(gt.ravel(), pred.ravel())["matched"]
+
+
+def test_boundary_map_marks_the_pixels_before_a_change_right_or_down():
+    mask = square(shape=(6, 6), top=2, left=2, size=2).astype(bool)
+    expected = np.zeros((6, 6), bool)
+    expected[1, 1:4] = expected[1:4, 1] = True  # before the square, above and left of it
+    expected[2:4, 3] = expected[3, 2:4] = True  # its own last column and row
+    assert (boundary_map(mask) == expected).all()
+    assert not boundary_map(np.ones((4, 4), bool)).any()  # the image border is no boundary
+
+
+def test_boundary_radius_is_three_pixels_at_vga():
+    assert boundary_radius(480, 640) == 3 and boundary_radius(48, 64) == 1
+
+
+def test_boundaries_within_the_radius_match_and_farther_ones_do_not():
+    gt = square()
+    perfect = boundary_scores(gt, gt, matched(gt, gt), radius=3)
+    assert perfect == {"boundary_precision": 1.0, "boundary_recall": 1.0,
+                       "boundary_f_measure": 1.0}
+    near = square(left=12)  # 2 px to the right: every boundary pixel within 3 px
+    assert boundary_scores(gt, near, matched(gt, near), radius=3)["boundary_f_measure"] == 1.0
+    far = square(left=16)  # 6 px: only the top and bottom rows' overlapping parts match
+    s = boundary_scores(gt, far, matched(gt, far), radius=3)
+    assert 0.3 < s["boundary_f_measure"] < 0.8
+    assert s["boundary_precision"] == pytest.approx(s["boundary_recall"])  # same shape
+
+
+def test_a_missed_object_costs_boundary_recall_only():
+    gt = square(image=square(), left=35, label=2)
+    pred = square()  # finds the first square only
+    s = boundary_scores(gt, pred, matched(gt, pred), radius=3)
+    assert s["boundary_precision"] == 1.0 and s["boundary_recall"] == pytest.approx(0.5)
+
+
+def test_boundary_edge_cases_follow_the_overlap_scores():
+    empty, gt = np.zeros((20, 20), np.int64), square(shape=(20, 20), top=2, left=2)
+    assert boundary_scores(empty, empty, [])["boundary_f_measure"] == 1.0
+    assert boundary_scores(gt, empty, [])["boundary_precision"] == 1.0
+    assert boundary_scores(empty, gt, [])["boundary_recall"] == 1.0
+    assert boundary_scores(gt, empty, [])["boundary_f_measure"] == 0.0

@@ -17,8 +17,8 @@ from topgrasp.io.atomic import atomic_output
 
 #: the scores drawn, with their axis labels (precision and recall are folded into F)
 METRICS = (("f_measure", "F-measure"), ("share_f75", "share F > 0.75"),
-           ("table_iou", "table IoU"), ("grasp_coverage", "grasp coverage"),
-           ("grasp_validity", "grasp validity"))
+           ("boundary_f_measure", "boundary F"), ("table_iou", "table IoU"),
+           ("grasp_coverage", "grasp coverage"), ("grasp_validity", "grasp validity"))
 DPI = 120
 FIGURES = ("scores.png", "categories.png", "stages.png")
 SIZE = (10, 5.2)  # inches: 1200 x 624 pixels at DPI
@@ -71,10 +71,12 @@ def _scores(report):
     categories = sorted({r["category"] for r in scored})
     figure, ax = _figure(f"Per-scan scores: {len(scored)} scored scans of "
                          f"{Path(report['dataset']).name or report['dataset']}")
-    rows = np.arange(len(METRICS))[::-1]  # the first metric on top
-    values = [np.array([r["scores"][key] for r in scored]) for key, _ in METRICS]
+    metrics = _drawn(report)
+    rows = np.arange(len(metrics))[::-1]  # the first metric on top
+    # NaN where a scan lacks the score (boundaries of an unorganized scan): not drawn
+    values = [np.array([r["scores"].get(key, np.nan) for r in scored]) for key, _ in metrics]
     # drawn by hand, not with Axes.boxplot, whose orientation argument changed in 3.10
-    q1, median, q3 = np.percentile(values, [25, 50, 75], axis=1)
+    q1, median, q3 = np.nanpercentile(values, [25, 50, 75], axis=1)
     box = ax.barh(rows, q3 - q1, left=q1, height=0.6, color="0.92", edgecolor="0.5",
                   label="middle half")
     line = ax.vlines(median, rows - 0.3, rows + 0.3, color="0.3", linewidth=2, label="median")
@@ -86,17 +88,23 @@ def _scores(report):
                    np.concatenate([row + jitter[mine] for row in rows]), s=22, color=colour,
                    alpha=0.75, edgecolors="white", linewidths=0.4, zorder=3,
                    label=f"{_label(category)} ({mine.sum()})"))
-    means = [v.mean() for v in values]
+    means = [np.nanmean(v) for v in values]
     diamond = ax.scatter(means, rows, marker="D", s=55, color="black", zorder=4, label="mean")
-    ax.set_yticks(rows, [f"{label}\nmean {mean:.3f}" for (_, label), mean in zip(METRICS, means)],
+    ax.set_yticks(rows, [f"{label}\nmean {mean:.3f}" for (_, label), mean in zip(metrics, means)],
                   fontsize=11)
     ax.set_xlim(-0.03, 1.03)
-    ax.set_ylim(-0.6, len(METRICS) - 0.35)
+    ax.set_ylim(-0.6, len(metrics) - 0.35)
     ax.set_xlabel("per-scan score (0 to 1, higher is better)")
     ax.grid(axis="x", alpha=0.3)
     ax.legend(handles=[*dots, diamond, line, box], title="scans (per category)",
               loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     return figure
+
+
+def _drawn(report) -> list[tuple[str, str]]:
+    """The METRICS the report has an overall mean of (boundaries need organized scans)."""
+    overall = overall_scores(report)
+    return [(key, label) for key, label in METRICS if overall.get(key) is not None]
 
 
 def _categories(report):
@@ -109,11 +117,12 @@ def _categories(report):
         groups += [(f"{_label(name)}\n{means['n_scenes']} scans", means)
                    for name, means in per_category.items()]
     figure, ax = _figure("Mean scores per category")
-    width = 0.8 / len(METRICS)
+    metrics = _drawn(report)
+    width = 0.8 / len(metrics)
     x = np.arange(len(groups))
-    for k, ((key, label), colour) in enumerate(zip(METRICS, _colours(len(METRICS)))):
-        heights = [means[key] for _, means in groups]
-        bars = ax.bar(x + (k - (len(METRICS) - 1) / 2) * width, heights, width * 0.92,
+    for k, ((key, label), colour) in enumerate(zip(metrics, _colours(len(metrics)))):
+        heights = [means.get(key, np.nan) for _, means in groups]
+        bars = ax.bar(x + (k - (len(metrics) - 1) / 2) * width, heights, width * 0.92,
                       color=colour, label=label)
         ax.bar_label(bars, fmt="%.2f", fontsize=7, padding=2, rotation=90)
     ax.set_xticks(x, [name for name, _ in groups], fontsize=10)

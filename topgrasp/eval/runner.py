@@ -25,8 +25,9 @@ VERSION = 1
 SCAN_EXTENSIONS = (".ply", ".pcd")
 CONTACT_RADIUS = 0.005  # a contact is on an object when one of its points is this close
 DASK_CONNECT_SECONDS = 10  # then a scheduler address that answers nothing is an error
-SCORE_KEYS = ("precision", "recall", "f_measure", "share_f75", "table_iou",
-              "grasp_coverage", "grasp_validity")
+SCORE_KEYS = ("precision", "recall", "f_measure", "share_f75", "boundary_precision",
+              "boundary_recall", "boundary_f_measure", "table_iou", "grasp_coverage",
+              "grasp_validity")
 
 
 def find_scans(folder: str | Path) -> list[Path]:
@@ -68,7 +69,7 @@ def evaluate_scan(path: Path, root: Path, config) -> dict[str, Any]:
 
 
 def _scores(scene, original, config) -> dict[str, Any]:
-    from topgrasp.eval.segmentation import (gt_objects, gt_physical_objects,
+    from topgrasp.eval.segmentation import (boundary_scores, gt_objects, gt_physical_objects,
                                             on_original_points, segmentation_scores,
                                             table_iou)
 
@@ -82,6 +83,9 @@ def _scores(scene, original, config) -> dict[str, Any]:
                                   "n_pred", "over_segmented", "under_segmented")}
     scores["table_iou"] = (table_iou(gt_table, table) if scene.table is not None
                            else float(not gt_table.any()))
+    if original.organized:  # boundaries are the image's: organized scans only
+        scores.update(boundary_scores(_image(original, gt), _image(original, pred),
+                                      seg["matched"]))
     # Grasps are scored per thing to pick up: a tin and its lid, two segments, are one object
     # (matched one-to-one to the predictions, as the segments are).
     objects = gt_physical_objects(original.labels)
@@ -89,6 +93,13 @@ def _scores(scene, original, config) -> dict[str, Any]:
     scores.update(_grasp_scores(scene, original, objects,
                                 segmentation_scores(objects, pred)["matched"], config))
     return scores
+
+
+def _image(cloud, values: np.ndarray) -> np.ndarray:
+    """(height, width) image of per-point `values` of an organized cloud (0 where none)."""
+    image = np.zeros(cloud.width * cloud.height, dtype=values.dtype)
+    image[cloud.index] = values
+    return image.reshape(cloud.height, cloud.width)
 
 
 def _grasp_scores(scene, original, gt, matched, config) -> dict[str, Any]:
@@ -163,7 +174,9 @@ def run_eval(folder: str | Path, config, workers: int = 1,
                 progress(k + 1, len(scans))
             rows = [f.result() for f in futures]
     scored = [{**r["scores"], "category": r["category"]} for r in rows if "scores" in r]
-    summary = dataset_scores([{k: r[k] for k in SCORE_KEYS + ("category",)} for r in scored]) \
+    # a score a scan lacks (boundaries of an unorganized scan) is averaged over those with it
+    summary = dataset_scores([{k: r.get(k) for k in SCORE_KEYS + ("category",)}
+                              for r in scored]) \
         if scored else {}
     return {"schema": SCHEMA, "version": VERSION, "generator": f"topgrasp {__version__}",
             "dataset": str(root), "config": config.as_dict(), "n_scans": len(rows),

@@ -40,6 +40,8 @@ MOSD_FIRST_OBJECT_LABEL = 20
 F_THRESHOLD = 0.75
 #: share of points that makes an object "taken" (under-) or a piece "inside" (over-segmentation)
 MAJORITY = 0.5
+#: boundary pixels match within this share of the image diagonal (the doc's 0.003: 3 px)
+BOUNDARY_TOLERANCE = 0.003
 
 
 # --------------------------------------------------------------------------- mapping back
@@ -207,6 +209,66 @@ def segmentation_scores(gt, pred) -> dict:
         over_segmented=int(np.maximum(inside.sum(axis=1) - 1, 0).sum()),
     )
     return result
+
+
+def boundary_radius(height: int, width: int) -> int:
+    """The doc's boundary tolerance in pixels: ceil(0.003 x the image diagonal) (3 at 640x480)."""
+    return int(np.ceil(BOUNDARY_TOLERANCE * np.hypot(height, width)))
+
+
+def boundary_map(mask: np.ndarray) -> np.ndarray:
+    """(H, W) bool: the pixels of a (H, W) bool mask whose right, lower or lower-right
+    neighbour differs from them (the doc's rule, DAVIS's seg2bmap: boundaries one pixel wide,
+    half a pixel towards the origin); on the last row only the right neighbour counts, on
+    the last column the lower, and never the last pixel."""
+    mask = np.asarray(mask, dtype=bool)
+    right = np.zeros_like(mask)
+    below = np.zeros_like(mask)
+    diagonal = np.zeros_like(mask)
+    right[:, :-1] = mask[:, 1:]
+    below[:-1, :] = mask[1:, :]
+    diagonal[:-1, :-1] = mask[1:, 1:]
+    edge = (mask ^ right) | (mask ^ below) | (mask ^ diagonal)
+    edge[-1, :] = mask[-1, :] ^ right[-1, :]
+    edge[:, -1] = mask[:, -1] ^ below[:, -1]
+    edge[-1, -1] = False
+    return edge
+
+
+def boundary_scores(gt_image, pred_image, matched, radius: int | None = None) -> dict:
+    """The doc's boundary precision, recall and F over (H, W) integer label images, for the
+    Hungarian pairs `matched` of `segmentation_scores` on the same labels (as UOIS-Net and
+    UCN compute them). A matched prediction's boundary pixels within `radius` pixels (a disk;
+    default `boundary_radius`) of its GT object's boundary count towards precision, over the
+    boundary pixels of every predicted object; the GT's within `radius` of the prediction's,
+    towards recall, over every GT object's. Edge cases as `segmentation_scores`."""
+    from scipy.ndimage import binary_dilation
+
+    gt_image, pred_image = np.asarray(gt_image), np.asarray(pred_image)
+    if gt_image.ndim != 2 or gt_image.shape != pred_image.shape:
+        raise ValueError(f"need two label images of one shape; got {gt_image.shape} and "
+                         f"{pred_image.shape}")
+    radius = boundary_radius(*gt_image.shape) if radius is None else radius
+    gt_ids = np.unique(gt_image[gt_image > 0])
+    pred_ids = np.unique(pred_image[pred_image > 0])
+    if len(gt_ids) == 0 or len(pred_ids) == 0:
+        p, r = (1.0, 1.0) if len(gt_ids) == len(pred_ids) else \
+            (1.0, 0.0) if len(pred_ids) == 0 else (0.0, 1.0)
+        f = 1.0 if len(gt_ids) == len(pred_ids) == 0 else 0.0
+        return {"boundary_precision": p, "boundary_recall": r, "boundary_f_measure": f}
+    y, x = np.mgrid[-radius:radius + 1, -radius:radius + 1]
+    disk = x * x + y * y <= radius * radius
+    gt_edges = {i: boundary_map(gt_image == i) for i in gt_ids}
+    pred_edges = {j: boundary_map(pred_image == j) for j in pred_ids}
+    precise = recalled = 0
+    for gt_id, pred_id, _ in matched:
+        g, q = gt_edges[gt_id], pred_edges[pred_id]
+        precise += np.count_nonzero(q & binary_dilation(g, disk))
+        recalled += np.count_nonzero(g & binary_dilation(q, disk))
+    p = precise / max(sum(np.count_nonzero(e) for e in pred_edges.values()), 1)
+    r = recalled / max(sum(np.count_nonzero(e) for e in gt_edges.values()), 1)
+    return {"boundary_precision": float(p), "boundary_recall": float(r),
+            "boundary_f_measure": float(2 * p * r / (p + r)) if p + r > 0 else 0.0}
 
 
 def table_iou(gt_table, pred_table) -> float:

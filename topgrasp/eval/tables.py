@@ -15,32 +15,34 @@ from topgrasp.eval.compare import TOLERANCE
 from topgrasp.eval.runner import overall_scores
 
 #: score key -> column header (two lines keep the tables within 80 columns)
-COLUMNS = {"f_measure": "F", "precision": "P", "recall": "R", "share_f75": "F>0.75",
-           "table_iou": "table\nIoU", "grasp_coverage": "grasp\ncover", "grasp_validity":
-           "grasp\nvalid"}
-#: the per-category change table leaves precision and recall to the overall one
-CATEGORY_KEYS = ("f_measure", "share_f75", "table_iou", "grasp_coverage", "grasp_validity")
+COLUMNS = {"f_measure": "F", "share_f75": "F>0.75", "boundary_f_measure": "bound.\nF",
+           "table_iou": "table\nIoU", "grasp_coverage": "grasp\ncover",
+           "grasp_validity": "grasp\nvalid"}
+#: the headline scores, per category in the tables; precision, recall and the boundary's are
+#: in report.md, and the overall change of every score in `compare_tables`
+HEADLINE_KEYS = tuple(COLUMNS)
 SCANS_SHOWN = 15  # changed scans listed; the rest are counted
 
 
 def summary_table(report: dict[str, Any]) -> Table:
-    """Mean scores per category (when there are several) and over all scored scans."""
+    """The headline mean scores per category (when there are several) and over all scored
+    scans."""
     summary = report["summary"]
     table = Table(title=f"{report['n_scans']} scans, {report['n_scored']} scored, "
                         f"{len(report['failures'])} failed", box=box.SIMPLE_HEAD)
     table.add_column("category")
     table.add_column("scans", justify="right")
-    for key in COLUMNS:
+    for key in HEADLINE_KEYS:
         table.add_column(COLUMNS[key], justify="right")
     categories = summary.get("per_category", {})
     if len(categories) > 1:
         for name, means in categories.items():
             table.add_row(name or "(top)", str(means["n_scenes"]),
-                          *(_number(means.get(key)) for key in COLUMNS))
+                          *(_number(means.get(key)) for key in HEADLINE_KEYS))
         table.add_section()
     overall = overall_scores(report)
     table.add_row("all", str(summary.get("n_scenes", 0)),
-                  *(_number(overall[key]) for key in COLUMNS), style="bold")
+                  *(_number(overall[key]) for key in HEADLINE_KEYS), style="bold")
     return table
 
 
@@ -84,11 +86,11 @@ def _category_table(per_category: dict) -> Table:
     table = Table(title="per category, change B - A", box=box.SIMPLE_HEAD)
     table.add_column("category")
     table.add_column("scans", justify="right")
-    for key in CATEGORY_KEYS:
+    for key in HEADLINE_KEYS:
         table.add_column(COLUMNS[key], justify="right")
     for name, d in per_category.items():
         scans = f"{d['n_scenes']['a'] or 0} → {d['n_scenes']['b'] or 0}"
-        table.add_row(name or "(top)", scans, *(_delta(d[key]["delta"]) for key in CATEGORY_KEYS))
+        table.add_row(name or "(top)", scans, *(_delta(d[key]["delta"]) for key in HEADLINE_KEYS))
     return table
 
 
