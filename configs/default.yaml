@@ -34,6 +34,9 @@ cluster:
   max_points: 25000
   min_height: 0.01
   max_height: 0.5
+  crease_angle: 25.0
+  crease_radius: 0.008
+  min_share: 0.1
 top_surface:
   threshold: 0.002
   band: 0.005

@@ -300,3 +300,20 @@ def test_milk_carton_gets_an_executable_grasp_or_says_why():
     carton = finite_points(str(real_path("pcl", "milk.pcd")))
     (obj,) = [o for o in scene.objects if share_within(object_points(scene, o), carton, NEAR) > 0.9]
     assert_executable_or_explained(scene, obj)
+
+
+# ----------------------------------------------------------------------- touching objects
+
+@pytest.mark.parametrize("name", ["learn17", "learn20", "learn21", "learn23"])
+def test_stacked_boxes_are_split_at_the_crease_between_them(name):
+    """mOSD's stacked boxes touch, so they are one Euclidean cluster; the concave crease where
+    one stands on the other separates them (cluster.crease_angle), as the labels do."""
+    from topgrasp.config import resolve
+    from topgrasp.eval.runner import evaluate_scan
+
+    path = real_path("mosd", "learn", "stacked", f"{name}.pcd")
+    split = evaluate_scan(path, path.parent, resolve())["scores"]
+    whole = evaluate_scan(path, path.parent, resolve(None, ["cluster.crease_angle=null"]))
+    assert split["n_pred"] == split["n_gt"] and split["under_segmented"] == 0, split
+    assert split["f_measure"] > 0.95, split
+    assert whole["scores"]["under_segmented"] >= 1  # without the creases: merged

@@ -38,7 +38,8 @@ STAGES: dict[str, StageInfo] = {s.name: s for s in [
     _info("denoise", denoise, ("finite",), (), "statistical outlier removal (optional)"),
     _info("downsample", downsample, ("finite",), (), "voxel grid keeping one real point per voxel"),
     _info("table", table, ("finite",), ("table",), "RANSAC table plane, normal towards the sensor"),
-    _info("cluster", cluster, ("table",), ("objects",), "Euclidean clusters above the table"),
+    _info("cluster", cluster, ("table",), ("objects",), "Euclidean clusters above the table, "
+          "cut where touching objects meet"),
     _info("top_surface", top_surface, ("objects",), ("top_surfaces",),
           "per object: top plane, the band below it, projected into the plane"),
     _info("hull", hull, ("top_surfaces",), ("outlines",), "2-D outline of each top surface"),

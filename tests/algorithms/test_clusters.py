@@ -52,3 +52,78 @@ def test_two_points_exactly_at_the_tolerance_join_and_just_beyond_split():
     pts = np.array([[0.0, 0, 0], [0.01, 0, 0], [0.0201, 0, 0]])
     assert as_partition(euclidean_clusters(pts, 0.01, 1, 10)) == [(0, 1), (2,)]
     assert euclidean_clusters(np.zeros((0, 3)), 0.01, 1, 10) == []
+
+
+# --------------------------------------------------------------------------- creases
+
+STEP = 0.003  # the 3 mm cloud the pipeline works on
+TABLE = np.eye(4)  # the table is z = 0, up is +z; the sensor looks down from above
+TABLE[:3, 3] = (0.0, 0.0, -0.8)
+SENSOR_SIDE = -0.5  # the sensor sees faces at low y (the objects stand at y about 0)
+
+
+def face(axis, at, lo, hi):
+    """Grid points of an axis-aligned rectangle: coordinate `axis` == `at`, the other two
+    from lo to hi (pairs, in axis order)."""
+    others = [k for k in range(3) if k != axis]
+    u = np.arange(lo[0], hi[0] + 1e-9, STEP)
+    v = np.arange(lo[1], hi[1] + 1e-9, STEP)
+    uu, vv = np.meshgrid(u, v)
+    points = np.zeros((uu.size, 3))
+    points[:, axis] = at
+    points[:, others[0]], points[:, others[1]] = uu.ravel(), vv.ravel()
+    return points - (0.0, 0.0, 0.8)  # onto the table
+
+
+def box(x0, x1, y0, y1, z0, z1):
+    """The faces of a box the sensor sees: its top and its front (low y), as a scan has them."""
+    return np.r_[face(2, z1, (x0, y0), (x1, y1)), face(1, y0, (x0, z0), (x1, z1 - STEP))]
+
+
+def split(points, clusters=None):
+    from topgrasp.algorithms.clusters import split_at_creases
+
+    clusters = [np.arange(len(points))] if clusters is None else clusters
+    return split_at_creases(points, clusters, TABLE, tolerance=0.015, radius=0.008,
+                            max_angle=25.0, min_points=100, min_share=0.1)
+
+
+def test_a_concave_crease_is_cut_and_a_convex_edge_is_not():
+    from topgrasp.algorithms.clusters import crease_pieces
+
+    floor = face(2, 0.0, (0.003, 0.0), (0.05, 0.05))
+    wall = face(0, 0.0, (0.0, 0.003), (0.05, 0.05))  # rising from the floor's edge: concave
+    normals = np.r_[np.tile([0, 0, 1.0], (len(floor), 1)), np.tile([1.0, 0, 0], (len(wall), 1))]
+    piece, across = crease_pieces(np.r_[floor, wall], normals, 0.008, 25.0)
+    assert len(set(piece[piece >= 0].tolist())) == 2 and len(across) == 1
+    assert len(set(piece[:len(floor)][piece[:len(floor)] >= 0].tolist())) == 1
+    down = face(0, 0.0, (0.0, -0.05), (0.05, -0.003))  # falling from the edge: convex
+    normals = np.r_[normals[:len(floor)], np.tile([-1.0, 0, 0], (len(down), 1))]
+    piece, across = crease_pieces(np.r_[floor, down], normals, 0.008, 25.0)
+    assert (piece == piece[0]).all() and len(across) == 0
+
+
+def test_a_box_standing_on_a_box_is_two_objects():
+    lower = box(-0.1, 0.1, 0.0, 0.2, 0.0, 0.1)
+    upper = box(-0.04, 0.04, 0.06, 0.14, 0.1, 0.16)
+    seen_top = ~((np.abs(lower[:, 0]) < 0.04) & (lower[:, 1] > 0.06) & (lower[:, 1] < 0.14)
+                 & np.isclose(lower[:, 2], 0.1 - 0.8))  # the lower top under the upper box
+    points = np.r_[lower[seen_top], upper]
+    truth = np.r_[np.zeros(seen_top.sum(), int), np.ones(len(upper), int)]
+    objects = split(points)
+    assert len(objects) == 2
+    for rows in objects:  # each object is (almost all) one box
+        assert np.bincount(truth[rows]).max() / len(rows) > 0.97
+
+
+def test_one_box_with_a_stripe_missing_stays_one_object():
+    whole = box(-0.05, 0.05, 0.0, 0.1, 0.0, 0.08)
+    points = whole[np.abs(whole[:, 0]) > 0.005]  # a 1 cm stripe the sensor missed
+    assert [len(rows) for rows in split(points)] == [len(points)]
+
+
+def test_each_cluster_is_split_on_its_own():
+    a, b = box(-0.3, -0.2, 0.0, 0.1, 0.0, 0.05), box(0.2, 0.3, 0.0, 0.1, 0.0, 0.05)
+    points = np.r_[a, b]
+    clusters = [np.arange(len(a)), np.arange(len(a), len(points))]
+    assert [r.tolist() for r in split(points, clusters)] == [r.tolist() for r in clusters]

@@ -91,3 +91,164 @@ def _join_close_groups(points, labels, tolerance) -> np.ndarray:
     for g, r in zip(groups, roots):
         out[g] = r
     return out
+
+
+# --------------------------------------------------------------------------- creases
+
+# Objects that touch (a box on a box, tins side by side) make one Euclidean cluster. Where two
+# touching surfaces meet, the surface folds inwards: a concave crease, which a single convex
+# object's outside never has (its edges fold outwards), in the spirit of LCCP (Stein et al.,
+# "Object partitioning using local convexity", CVPR 2014). So: cut the cluster along its
+# sharp concave creases and keep the large pieces apart. The inside of a container (a bowl's
+# or a mug's inner wall and bottom) is concave too, and noisy normals at a thin rim can fold
+# it away from the outside; such a piece lies within the other's footprint and no higher, or
+# has its top level with the other's and meets it there (the rim), and stays with it.
+CREASE_SPACING = 0.005  # the creases are looked for on a grid this coarse (metres): 4x fewer
+#                         points than the 3 mm cloud, and less noise in the normals
+CREASE_NEIGHBOURS = 15  # points in each normal's plane fit (Open3D, within 2.5 spacings)
+INSIDE_SHARE = 0.8  # a piece is in a container when this share of it is within its footprint
+LEVEL = 0.01  # metres: tops this close are level (a container's inside is not above its top)
+RIM = 0.02  # metres: a container's walls meet within this band below their tops
+TOP_PERCENTILE = 98
+
+
+def crease_pieces(points: np.ndarray, normals: np.ndarray, radius: float,
+                  max_angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """The pieces of (N, 3) points once their sharp concave creases are cut out.
+
+    Two points within `radius` whose normals (unit, towards the sensor) differ by more than
+    `max_angle` degrees meet at a concave crease when (n_i - n_j) . (p_i - p_j) < 0 (their
+    normals turn towards each other); both are crease points. The pieces are the connected
+    components of the other points within `radius` of each other.
+
+    Returns piece : (N,) int64, the piece of each point, -1 on a crease; and across : (K, 2)
+    the pairs of pieces a crease lies between (both touch one connected run of crease
+    points). Pieces apart without a crease between them are merely apart (a gap in the
+    scan), not cut.
+    """
+    n = len(points)
+    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
+    i, j = pairs[:, 0], pairs[:, 1]
+    ni, nj = normals[i], normals[j]
+    sharp = np.flatnonzero(np.einsum("ij,ij->i", ni, nj) < np.cos(np.radians(max_angle)))
+    si, sj = i[sharp], j[sharp]  # few: the fold test only for them
+    folds_in = np.einsum("ij,ij->i", ni[sharp] - nj[sharp], points[si] - points[sj]) < 0
+    crease = np.zeros(n, bool)
+    crease[si[folds_in]] = True
+    crease[sj[folds_in]] = True
+    piece = _components(n, pairs[~crease[i] & ~crease[j]])
+    piece[crease] = -1
+    run = _components(n, pairs[crease[i] & crease[j]])  # runs of crease points
+    edge = crease[i] != crease[j]  # a crease point next to a piece's point
+    on = np.where(crease[i[edge]], i[edge], j[edge])
+    off = np.where(crease[i[edge]], j[edge], i[edge])
+    touching = np.unique(np.c_[run[on], piece[off]], axis=0)  # (crease run, piece), by run
+    groups = np.split(touching[:, 1], np.flatnonzero(np.diff(touching[:, 0])) + 1)
+    across = [np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2) for g in groups if len(g) > 1]
+    across = np.concatenate(across) if across else np.zeros((0, 2), np.int64)
+    return piece, np.unique(across[across[:, 0] < across[:, 1]], axis=0)
+
+
+def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame: np.ndarray,
+                     tolerance: float, radius: float, max_angle: float, min_points: int,
+                     min_share: float) -> list[np.ndarray]:
+    """The objects in Euclidean `clusters` (rows of (N, 3) points standing on the table,
+    `table_frame` 4x4 with z up, found with `tolerance`): each cluster, or its pieces.
+
+    The creases (`crease_pieces`) are found on a CREASE_SPACING grid, over all clusters at
+    once (no pair of points within `radius` spans two clusters). In each cluster, pieces of
+    at least `min_points` points and `min_share` of it are objects, except that pieces join
+    (`_one_object`) when no crease lies between them and a gap within `tolerance` does, or
+    when one is the inside of the other, a container; every other point goes to the object
+    of its nearest grid point.
+    """
+    from topgrasp.algorithms.voxels import voxel_representatives
+
+    rows = np.concatenate(clusters) if clusters else np.zeros(0, np.int64)
+    grid = rows[voxel_representatives(points[rows], CREASE_SPACING)] if len(rows) else rows
+    if len(grid) < 4:
+        return list(clusters)
+    piece_of = np.full(len(points), -1, np.int64)
+    piece_of[grid], across = crease_pieces(points[grid], _normals(points[grid]), radius,
+                                           max_angle)
+    cut = {tuple(pair) for pair in across.tolist()}
+    on_grid = np.zeros(len(points), bool)
+    on_grid[grid] = True
+    local = (points - table_frame[:3, 3]) @ table_frame[:3, :3]  # x, y on the table, z up
+    out = []
+    for cluster in clusters:
+        grid_rows = cluster[on_grid[cluster]]
+        pieces, counts = np.unique(piece_of[grid_rows], return_counts=True)
+        size = counts * (len(cluster) / len(grid_rows))  # in cluster points
+        large = pieces[(pieces >= 0) & (size >= max(min_points, min_share * len(cluster)))]
+        if len(large) < 2:
+            out.append(cluster)
+            continue
+        core = grid_rows[np.isin(piece_of[grid_rows], large)]
+        owner = piece_of[core][cKDTree(local[core]).query(local[cluster])[1]]
+        out += _objects_of({k: cluster[owner == k] for k in large}, local, cut, tolerance,
+                           radius)
+    return out
+
+
+def _objects_of(pieces: dict, local: np.ndarray, cut: set, tolerance: float,
+                radius: float) -> list[np.ndarray]:
+    """A cluster's objects (sorted rows) from its large pieces {piece id: rows}: pieces that
+    are one object (`_one_object`) joined, lowest top first, until none is left to join."""
+    objects = {k: (rows, {k}) for k, rows in pieces.items()}  # rows, and the pieces in it
+    joined = True
+    while joined and len(objects) > 1:
+        joined = False
+        for a in sorted(objects, key=lambda k: _top(local[objects[k][0]])):
+            (rows_a, of_a), others = objects[a], [b for b in objects if b != a]
+            for b in others:
+                rows_b, of_b = objects[b]
+                creased = any((min(x, y), max(x, y)) in cut for x in of_a for y in of_b)
+                if _one_object(local[rows_a], local[rows_b], creased, tolerance, radius):
+                    objects[b] = (np.sort(np.concatenate([rows_b, rows_a])), of_a | of_b)
+                    del objects[a]
+                    joined = True
+                    break
+            if joined:
+                break
+    return [rows for rows, _ in objects.values()]
+
+
+def _one_object(a: np.ndarray, b: np.ndarray, creased: bool, tolerance: float,
+                radius: float) -> bool:
+    """Whether piece `a` (table-frame points, z up) belongs to piece `b`'s object: no crease
+    lies between them (`creased`) and a gap of at most `tolerance` does (a stripe the sensor
+    missed); or `a` is the inside of container `b` (within its footprint, not above its
+    top); or the two are the inner and outer walls of one (their tops level, and meeting
+    near them: a rim)."""
+    import shapely
+
+    if not creased and cKDTree(b).query(a)[0].min() <= tolerance:
+        return True
+    top_a, top_b = _top(a), _top(b)
+    if top_a > top_b + LEVEL:
+        return False
+    footprint = shapely.MultiPoint(b[:, :2]).convex_hull  # a flat one contains nothing
+    if np.mean(shapely.contains_xy(footprint, *a[:, :2].T)) >= INSIDE_SHARE:
+        return True
+    if top_a < top_b - LEVEL:
+        return False
+    rim_a, rim_b = a[a[:, 2] > top_a - RIM], b[b[:, 2] > top_b - RIM]
+    return bool(cKDTree(rim_b).query(rim_a)[0].min() <= 2 * radius)
+
+
+def _top(points: np.ndarray) -> float:
+    """The height of a piece's top: a high percentile, not the maximum, which a few stray
+    points of a stereo or Kinect scan set."""
+    return float(np.percentile(points[:, 2], TOP_PERCENTILE))
+
+
+def _normals(points: np.ndarray) -> np.ndarray:
+    """(N, 3) unit surface normals, turned towards the sensor at the origin (Open3D)."""
+    import open3d as o3d
+
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(
+        radius=2.5 * CREASE_SPACING, max_nn=CREASE_NEIGHBOURS))
+    cloud.orient_normals_towards_camera_location(np.zeros(3))
+    return np.asarray(cloud.normals)

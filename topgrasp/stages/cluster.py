@@ -1,4 +1,8 @@
-"""cluster: Euclidean clusters of the points above the table, one per object."""
+"""cluster: Euclidean clusters of the points above the table, split where objects touch.
+
+Euclidean clustering joins objects that touch (stacked boxes, tins side by side); each
+cluster is then cut along its sharp concave creases (algorithms.clusters.split_at_creases).
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from topgrasp.algorithms.clusters import euclidean_clusters
+from topgrasp.algorithms.clusters import euclidean_clusters, split_at_creases
 from topgrasp.errors import ConfigError
 from topgrasp.model import ObjectCluster
 from topgrasp.options import option
@@ -23,6 +27,14 @@ class Config:
     max_height: float | None = option(
         0.5, "clusters reaching higher above the table are not tabletop objects (people, walls), "
              "metres; null: no limit", low=0.0, low_open=True)
+    crease_angle: float | None = option(
+        25.0, "split a cluster where its surface folds inwards by more than this, degrees "
+              "(objects stacked or standing together; the inside of a container stays "
+              "whole); null: never (the report's pipeline)", low=0.0, high=180.0, low_open=True)
+    crease_radius: float = option(0.008, "points this close are compared for a crease, metres",
+                                  low=0.0, low_open=True)
+    min_share: float = option(0.1, "a piece split off must hold this share of its cluster",
+                              low=0.0, high=1.0)
 
     def __post_init__(self):
         if self.min_points > self.max_points:
@@ -38,6 +50,11 @@ def run(scene, cfg: Config, ctx):
                                                    cfg.max_points)]
     if cfg.max_height is not None:
         groups = [g for g in groups if heights[g].max() <= cfg.max_height]
+    if cfg.crease_angle is not None:
+        groups = split_at_creases(scene.cloud.points, groups, scene.table.frame,
+                                  cfg.tolerance, cfg.crease_radius, cfg.crease_angle,
+                                  cfg.min_points, cfg.min_share)
+        groups.sort(key=lambda g: (-len(g), g[0]))  # ids as euclidean_clusters orders them
     objects = tuple(ObjectCluster(id=i, index=np.sort(g)) for i, g in enumerate(groups))
     status = scene.status if objects else (
         f"no_objects: no cluster of {cfg.min_points} to {cfg.max_points} points "
