@@ -57,9 +57,11 @@ def test_two_points_exactly_at_the_tolerance_join_and_just_beyond_split():
 # --------------------------------------------------------------------------- creases
 
 STEP = 0.003  # the 3 mm cloud the pipeline works on
-TABLE = np.eye(4)  # the table is z = 0, up is +z; the sensor looks down from above
-TABLE[:3, 3] = (0.0, 0.0, -0.8)
-SENSOR_SIDE = -0.5  # the sensor sees faces at low y (the objects stand at y about 0)
+# The sensor at the origin looks down and forward (+y) at a table 0.8 m below it, so it sees
+# the objects' tops and their low-y faces; face() builds in table coordinates and moves there.
+OFFSET = np.array([0.0, 0.3, -0.8])
+TABLE = np.eye(4)  # the table is z = 0 of the table frame, up is +z
+TABLE[:3, 3] = OFFSET
 
 
 def face(axis, at, lo, hi):
@@ -72,7 +74,7 @@ def face(axis, at, lo, hi):
     points = np.zeros((uu.size, 3))
     points[:, axis] = at
     points[:, others[0]], points[:, others[1]] = uu.ravel(), vv.ravel()
-    return points - (0.0, 0.0, 0.8)  # onto the table
+    return points + OFFSET
 
 
 def box(x0, x1, y0, y1, z0, z1):
@@ -94,20 +96,36 @@ def test_a_concave_crease_is_cut_and_a_convex_edge_is_not():
     floor = face(2, 0.0, (0.003, 0.0), (0.05, 0.05))
     wall = face(0, 0.0, (0.0, 0.003), (0.05, 0.05))  # rising from the floor's edge: concave
     normals = np.r_[np.tile([0, 0, 1.0], (len(floor), 1)), np.tile([1.0, 0, 0], (len(wall), 1))]
-    piece, across = crease_pieces(np.r_[floor, wall], normals, 0.008, 25.0)
+    points = np.r_[floor, wall]
+    pairs = cKDTree(points).query_pairs(0.008, output_type="ndarray")
+    piece, across = crease_pieces(points, normals, pairs, 25.0)
     assert len(set(piece[piece >= 0].tolist())) == 2 and len(across) == 1
     assert len(set(piece[:len(floor)][piece[:len(floor)] >= 0].tolist())) == 1
     down = face(0, 0.0, (0.0, -0.05), (0.05, -0.003))  # falling from the edge: convex
     normals = np.r_[normals[:len(floor)], np.tile([-1.0, 0, 0], (len(down), 1))]
-    piece, across = crease_pieces(np.r_[floor, down], normals, 0.008, 25.0)
+    points = np.r_[floor, down]
+    pairs = cKDTree(points).query_pairs(0.008, output_type="ndarray")
+    piece, across = crease_pieces(points, normals, pairs, 25.0)
     assert (piece == piece[0]).all() and len(across) == 0
+
+
+def test_normals_are_the_surfaces_and_face_the_sensor():
+    from topgrasp.algorithms.clusters import surface_normals
+
+    top = face(2, 0.05, (0.0, 0.0), (0.05, 0.05))  # seen from above: normal +z
+    front = face(1, -0.01, (0.0, 0.0), (0.05, 0.05))  # seen from low y: normal -y
+    for points, expected in ((top, [0, 0, 1.0]), (front, [0, -1.0, 0])):
+        pairs = cKDTree(points).query_pairs(0.0125, output_type="ndarray")
+        normals = surface_normals(points, pairs)
+        assert np.allclose(normals, expected, atol=1e-9)
 
 
 def test_a_box_standing_on_a_box_is_two_objects():
     lower = box(-0.1, 0.1, 0.0, 0.2, 0.0, 0.1)
     upper = box(-0.04, 0.04, 0.06, 0.14, 0.1, 0.16)
-    seen_top = ~((np.abs(lower[:, 0]) < 0.04) & (lower[:, 1] > 0.06) & (lower[:, 1] < 0.14)
-                 & np.isclose(lower[:, 2], 0.1 - 0.8))  # the lower top under the upper box
+    y = lower[:, 1] - OFFSET[1]
+    seen_top = ~((np.abs(lower[:, 0]) < 0.04) & (y > 0.06) & (y < 0.14)
+                 & np.isclose(lower[:, 2], 0.1 + OFFSET[2]))  # the lower top under the upper
     points = np.r_[lower[seen_top], upper]
     truth = np.r_[np.zeros(seen_top.sum(), int), np.ones(len(upper), int)]
     objects = split(points)

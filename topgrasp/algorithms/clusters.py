@@ -105,21 +105,21 @@ def _join_close_groups(points, labels, tolerance) -> np.ndarray:
 # has its top level with the other's and meets it there (the rim), and stays with it.
 CREASE_SPACING = 0.005  # the creases are looked for on a grid this coarse (metres): 4x fewer
 #                         points than the 3 mm cloud, and less noise in the normals
-CREASE_NEIGHBOURS = 15  # points in each normal's plane fit (Open3D, within 2.5 spacings)
+NORMAL_RADIUS = 2.0 * CREASE_SPACING  # metres: the neighbourhood each normal is fitted to
 INSIDE_SHARE = 0.8  # a piece is in a container when this share of it is within its footprint
 LEVEL = 0.01  # metres: tops this close are level (a container's inside is not above its top)
 RIM = 0.02  # metres: a container's walls meet within this band below their tops
 TOP_PERCENTILE = 98
 
 
-def crease_pieces(points: np.ndarray, normals: np.ndarray, radius: float,
+def crease_pieces(points: np.ndarray, normals: np.ndarray, pairs: np.ndarray,
                   max_angle: float) -> tuple[np.ndarray, np.ndarray]:
     """The pieces of (N, 3) points once their sharp concave creases are cut out.
 
-    Two points within `radius` whose normals (unit, towards the sensor) differ by more than
-    `max_angle` degrees meet at a concave crease when (n_i - n_j) . (p_i - p_j) < 0 (their
-    normals turn towards each other); both are crease points. The pieces are the connected
-    components of the other points within `radius` of each other.
+    Two neighbours (a row of `pairs`, (M, 2)) whose normals (unit, towards the sensor) differ
+    by more than `max_angle` degrees meet at a concave crease when
+    (n_i - n_j) . (p_i - p_j) < 0 (their normals turn towards each other); both are crease
+    points. The pieces are the connected components of the other points' neighbour pairs.
 
     Returns piece : (N,) int64, the piece of each point, -1 on a crease; and across : (K, 2)
     the pairs of pieces a crease lies between (both touch one connected run of crease
@@ -127,7 +127,6 @@ def crease_pieces(points: np.ndarray, normals: np.ndarray, radius: float,
     scan), not cut.
     """
     n = len(points)
-    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
     i, j = pairs[:, 0], pairs[:, 1]
     ni, nj = normals[i], normals[j]
     sharp = np.flatnonzero(np.einsum("ij,ij->i", ni, nj) < np.cos(np.radians(max_angle)))
@@ -169,8 +168,11 @@ def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame
     if len(grid) < 4:
         return list(clusters)
     piece_of = np.full(len(points), -1, np.int64)
-    piece_of[grid], across = crease_pieces(points[grid], _normals(points[grid]), radius,
-                                           max_angle)
+    on = points[grid]
+    wide = cKDTree(on).query_pairs(max(radius, NORMAL_RADIUS), output_type="ndarray")
+    length = np.linalg.norm(on[wide[:, 0]] - on[wide[:, 1]], axis=1)
+    normals = surface_normals(on, wide[length <= NORMAL_RADIUS])
+    piece_of[grid], across = crease_pieces(on, normals, wide[length <= radius], max_angle)
     cut = {tuple(pair) for pair in across.tolist()}
     on_grid = np.zeros(len(points), bool)
     on_grid[grid] = True
@@ -243,12 +245,49 @@ def _top(points: np.ndarray) -> float:
     return float(np.percentile(points[:, 2], TOP_PERCENTILE))
 
 
-def _normals(points: np.ndarray) -> np.ndarray:
-    """(N, 3) unit surface normals, turned towards the sensor at the origin (Open3D)."""
-    import open3d as o3d
+def surface_normals(points: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """(N, 3) unit normals of (N, 3) points, turned towards the sensor at the origin: the
+    least principal axis of each point's neighbourhood (itself and its partners in `pairs`,
+    (M, 2)), from the 3x3 covariances in closed form.
 
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(
-        radius=2.5 * CREASE_SPACING, max_nn=CREASE_NEIGHBOURS))
-    cloud.orient_normals_towards_camera_location(np.zeros(3))
-    return np.asarray(cloud.normals)
+    Open3D's estimate_normals does the same, but importing Open3D costs a `topgrasp detect`
+    0.8 s and 140 MiB, more than the whole rest of the run.
+    """
+    n = len(points)
+    centred = points - points.mean(axis=0)  # small numbers: no cancellation in E[xx] - E[x]^2
+    # neighbourhood sums as one sparse product: (point x neighbour) ones times per-point
+    # moments [1, x, y, z, xx, xy, xz, yy, yz, zz]
+    at = np.concatenate([pairs[:, 0], pairs[:, 1], np.arange(n)])
+    of = np.concatenate([pairs[:, 1], pairs[:, 0], np.arange(n)])
+    x, y, z = centred.T
+    moments = np.stack([np.ones(n), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z], axis=1)
+    sums = coo_array((np.ones(len(at)), (at, of)), shape=(n, n)).tocsr() @ moments
+    e = sums / sums[:, :1]  # means over each neighbourhood
+    mean = e[:, 1:4]
+    second = e[:, [4, 5, 6, 5, 7, 8, 6, 8, 9]].reshape(n, 3, 3)
+    normals = _least_axis(second - mean[:, :, None] * mean[:, None, :])
+    flip = np.einsum("ij,ij->i", normals, points) > 0  # pointing away from the origin
+    normals[flip] *= -1
+    return normals
+
+
+def _least_axis(cov: np.ndarray) -> np.ndarray:
+    """(N, 3) unit eigenvectors of the smallest eigenvalue of (N, 3, 3) symmetric matrices:
+    the eigenvalue by the trigonometric closed form of the characteristic cubic, the vector
+    as the longest cross product of two rows of (cov - value I)."""
+    q = np.trace(cov, axis1=1, axis2=2) / 3
+    shifted = cov - q[:, None, None] * np.eye(3)
+    p = np.sqrt(np.einsum("nij,nij->n", shifted, shifted) / 6)
+    safe = np.where(p > 0, p, 1.0)
+    r = np.linalg.det(shifted / safe[:, None, None]) / 2
+    phi = np.arccos(np.clip(r, -1.0, 1.0)) / 3
+    smallest = q + 2 * p * np.cos(phi + 2 * np.pi / 3)
+    rows = cov - smallest[:, None, None] * np.eye(3)
+    crosses = np.stack([np.cross(rows[:, 0], rows[:, 1]), np.cross(rows[:, 0], rows[:, 2]),
+                        np.cross(rows[:, 1], rows[:, 2])], axis=1)
+    norms = np.linalg.norm(crosses, axis=2)
+    best = crosses[np.arange(len(cov)), norms.argmax(axis=1)]
+    length = norms.max(axis=1)
+    # no plane (a point alone, or all neighbours on a line): no direction; say "up the view"
+    return np.where(length[:, None] > 0, best / np.where(length > 0, length, 1.0)[:, None],
+                    np.array([0.0, 0.0, -1.0]))
