@@ -170,13 +170,16 @@ def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame
     piece_of = np.full(len(points), -1, np.int64)
     on = points[grid]
     wide = cKDTree(on).query_pairs(max(radius, NORMAL_RADIUS), output_type="ndarray")
-    length = np.linalg.norm(on[wide[:, 0]] - on[wide[:, 1]], axis=1)
-    normals = surface_normals(on, wide[length <= NORMAL_RADIUS])
-    piece_of[grid], across = crease_pieces(on, normals, wide[length <= radius], max_angle)
+    step = on[wide[:, 0]] - on[wide[:, 1]]
+    length2 = np.einsum("ij,ij->i", step, step)
+    normals = surface_normals(on, wide[length2 <= NORMAL_RADIUS ** 2])
+    piece_of[grid], across = crease_pieces(on, normals, wide[length2 <= radius ** 2],
+                                           max_angle)
     cut = {tuple(pair) for pair in across.tolist()}
     on_grid = np.zeros(len(points), bool)
     on_grid[grid] = True
-    local = (points - table_frame[:3, 3]) @ table_frame[:3, :3]  # x, y on the table, z up
+    local = np.zeros_like(points)  # x, y on the table, z up (for the clusters' rows only)
+    local[rows] = (points[rows] - table_frame[:3, 3]) @ table_frame[:3, :3]
     out = []
     for cluster in clusters:
         grid_rows = cluster[on_grid[cluster]]
