@@ -6,8 +6,8 @@ the cluster stage only looks above the plane.
 
 The largest plane is not always the table: a scan that shows the floor around a table finds
 the floor first. So after the largest plane, up to `planes - 1` more are fitted to what is
-left; one that is level with the first (within LEVEL_DEG), nearer the sensor, and holds at
-least LEVEL_SHARE of the first's points is a table standing on that floor, and replaces it.
+left above the first; one that is level with it (within LEVEL_DEG), nearer the sensor, and
+holds at least LEVEL_SHARE of its points is a table standing on that floor, and replaces it.
 """
 
 from __future__ import annotations
@@ -57,9 +57,11 @@ def _table_above_floor(points, first, cfg: Config, seed: int):
     """`first`, or a later plane level with it, nearer the sensor and big enough to be a table."""
     if cfg.planes == 1:
         return first
-    outside = np.ones(len(points), bool)
-    outside[first.inliers] = False
-    rest = np.flatnonzero(outside)
+    # A table standing on the floor `first` is nearer the sensor: only points above it can
+    # hold it (when `first` is the table itself, that is just the objects: a cheap search).
+    above = points @ first.normal + first.offset > cfg.distance_threshold
+    above[first.inliers] = False
+    rest = np.flatnonzero(above)
     best = first
     for k in range(1, cfg.planes):
         if len(rest) < 3:
