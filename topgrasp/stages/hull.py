@@ -6,6 +6,7 @@ from dataclasses import dataclass, replace
 
 from topgrasp.algorithms.hull import BACKENDS, outline
 from topgrasp.options import option
+from topgrasp.parallel import map_objects
 
 
 @dataclass(frozen=True)
@@ -30,4 +31,7 @@ def run(scene, cfg: Config, ctx):
             return replace(obj, status=f"no_outline: {shape.reason}")
         return replace(obj, top=replace(obj.top, outline=shape))
 
-    return replace(scene, objects=tuple(map(one, scene.objects)))
+    # The alphashape library is pure Python (threads gain nothing), and its warnings are
+    # silenced with warnings.catch_warnings, which threads would race on: it runs serially.
+    each = map if cfg.backend == "alphashape" else map_objects
+    return replace(scene, objects=tuple(each(one, scene.objects)))
