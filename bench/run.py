@@ -360,14 +360,19 @@ def main(argv=None) -> int:
     # 1 + 3: in-process, default config, interleaved with the anchor so both see the same
     # machine load (other people's tests, builds): ours, PCL, ours, PCL, ...
     default = resolve()
-    doc["configs"] = {"default": default.as_dict()}  # the options each run used, in full
+    # The default without its crease search (cluster.crease_angle), in the same loop: what
+    # cutting touching objects apart costs, measured side by side.
+    plain = resolve(None, ["cluster.crease_angle=null"])
+    doc["configs"] = {"default": default.as_dict(), "no-creases": plain.as_dict()}
     doc["in_process"], doc["pcl"]["scenes"] = {}, {}
     for name, (ply, pcd) in scenes.items():
         print(f"bench: {name}, default config{' vs PCL' if anchor else ''} ...", flush=True)
         run_ours(ply, default)  # warm-up: first-use imports (scipy, shapely), page cache
-        ours, pcl = [], []
+        run_ours(ply, plain)
+        ours, pcl, without = [], [], []
         for _ in range(args.runs):
             ours.append(run_ours(ply, default))
+            without.append(run_ours(ply, plain))
             if anchor is not None:
                 try:
                     pcl.append(run_pcl(anchor, pcd))
@@ -377,6 +382,8 @@ def main(argv=None) -> int:
                     doc["pcl"].update(available=False, reason=str(e))
         doc["in_process"][f"default/{name}"] = {"config": "default", "scene": name,
                                                **summarize_runs(ours)}
+        doc["in_process"][f"no-creases/{name}"] = {"config": "no-creases", "scene": name,
+                                                  **summarize_runs(without)}
         if pcl:
             doc["pcl"]["scenes"][name] = summarize_runs(pcl)
             doc["pcl"]["scenes"][name]["side_by_side_ms"] = side_by_side(ours, pcl)
@@ -546,6 +553,11 @@ def targets(doc: dict) -> list[dict]:
         value, limit = ours["total_ms"]["median"], pcl["total_ms"]["median"]
         check.update(value=value, limit=limit, met=value <= limit,
                      ratio=round(value / limit, 3))
+        plain = doc["in_process"].get("no-creases/clutter_s1")
+        if plain:
+            check["note"] = (f"without the crease search (cluster.crease_angle: null) "
+                             f"{plain['total_ms']['median']:.1f} ms, ratio "
+                             f"{plain['total_ms']['median'] / limit:.3f}")
     else:
         check.update(value=ours and ours["total_ms"]["median"], limit=None, met=None,
                      note="not checked: " + ("clutter_s1 missing" if not ours
