@@ -199,24 +199,27 @@ def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame
 def _objects_of(pieces: dict, local: np.ndarray, cut: set, tolerance: float,
                 radius: float) -> list[np.ndarray]:
     """A cluster's objects (sorted rows) from its large pieces {piece id: rows}: pieces that
-    are one object (`_one_object`) joined, lowest top first, until none is left to join."""
-    objects = {k: (rows, {k}) for k, rows in pieces.items()}  # rows, and the pieces in it
-    joined = True
-    while joined and len(objects) > 1:
-        joined = False
-        for a in sorted(objects, key=lambda k: _top(local[objects[k][0]])):
-            (rows_a, of_a), others = objects[a], [b for b in objects if b != a]
-            for b in others:
-                rows_b, of_b = objects[b]
-                creased = any((min(x, y), max(x, y)) in cut for x in of_a for y in of_b)
-                if _one_object(local[rows_a], local[rows_b], creased, tolerance, radius):
-                    objects[b] = (np.sort(np.concatenate([rows_b, rows_a])), of_a | of_b)
-                    del objects[a]
-                    joined = True
-                    break
-            if joined:
-                break
-    return [rows for rows, _ in objects.values()]
+    are one object (`_one_object`) joined, one pair at a time, until none is left to join."""
+    objects = [(rows, {k}) for k, rows in pieces.items()]  # rows, and the pieces in them
+    while (pair := _joinable(objects, local, cut, tolerance, radius)) is not None:
+        (rows_a, of_a), (rows_b, of_b) = objects[pair[0]], objects[pair[1]]
+        objects[pair[1]] = (np.sort(np.concatenate([rows_b, rows_a])), of_a | of_b)
+        del objects[pair[0]]
+    return [rows for rows, _ in objects]
+
+
+def _joinable(objects, local, cut, tolerance, radius) -> tuple[int, int] | None:
+    """(a, b): the first object, lowest top first, that belongs to object b; None if none."""
+    for a in sorted(range(len(objects)), key=lambda k: _top(local[objects[k][0]])):
+        for b in range(len(objects)):
+            if b == a:
+                continue
+            creased = any((min(x, y), max(x, y)) in cut
+                          for x in objects[a][1] for y in objects[b][1])
+            if _one_object(local[objects[a][0]], local[objects[b][0]], creased, tolerance,
+                           radius):
+                return a, b
+    return None
 
 
 def _one_object(a: np.ndarray, b: np.ndarray, creased: bool, tolerance: float,
