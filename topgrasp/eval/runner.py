@@ -9,8 +9,8 @@ read or processed is recorded with its error, and the run goes on.
 from __future__ import annotations
 
 import multiprocessing
-from dataclasses import replace
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable
 
@@ -104,10 +104,10 @@ def _image(cloud, values: np.ndarray) -> np.ndarray:
 
 def _grasp_scores(scene, original, gt, matched, config) -> dict[str, Any]:
     """Coverage: the share of GT objects (`gt`: ids per original point) whose matched
-    prediction got a grasp. Validity: the
-    share of those top-ranked grasps with both contacts on that GT object, an opening within
-    the gripper's, fingers and hand free of every other point of the scan (table, other
-    objects), in force closure at mu = 0.5 (recomputed on the GT object's points' centre)."""
+    prediction got a grasp. Validity: the share of those top-ranked grasps with both contacts
+    on that GT object, an opening within the gripper's, fingers and hand free of every other
+    point of the scan (table, other objects), in force closure at mu = 0.5 (recomputed on the
+    GT object's points' centre)."""
     from scipy.spatial import cKDTree
 
     from topgrasp.algorithms.collision import collisions
