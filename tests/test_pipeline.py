@@ -226,3 +226,17 @@ def test_requirements_are_checked_before_any_point_is_read():
         run_stages(raw_scene("/nonexistent/scan.ply"), ["load", "crop", "hull"], ctx)
     with pytest.raises(InputError):
         run_stages(raw_scene("/nonexistent/scan.ply"), ["load"], ctx)
+
+
+def test_filled_puts_each_point_at_its_file_row():
+    from topgrasp.model import Cloud
+
+    cloud = Cloud(points=np.array([[1.0, 2, 3], [4, 5, 6]]), index=np.array([3, 1]),
+                  labels=np.array([20, 30]), width=3, height=2)
+    full = cloud.filled()
+    assert len(full) == 6 and full.index.tolist() == list(range(6))
+    assert full.points[3].tolist() == [1, 2, 3] and full.points[1].tolist() == [4, 5, 6]
+    assert np.isnan(full.points[[0, 2, 4, 5]]).all()
+    assert full.labels.tolist() == [0, 30, 0, 20, 0, 0] and full.colors is None
+    whole = Cloud(points=np.zeros((6, 3)), index=np.arange(6), width=3, height=2)
+    assert whole.filled() is whole

@@ -62,6 +62,29 @@ class Cloud:
         return replace(self, points=pick(self.points), index=pick(self.index),
                        colors=pick(self.colors), labels=pick(self.labels))
 
+    def filled(self) -> "Cloud":
+        """One point per row of the original (index 0 .. n-1; n = width x height, or more).
+
+        A file may list only some rows (an `index` column: a grid with its NaN points left
+        out); the others become NaN points, black, label 0. Results name points by original
+        row, so scoring and pictures read a scan this way.
+        """
+        n = max(self.width * self.height, len(self),
+                int(self.index.max()) + 1 if len(self) else 0)
+        if len(self) == n and np.array_equal(self.index, np.arange(n)):
+            return self
+
+        def spread(a, fill):
+            if a is None:
+                return None
+            out = np.full((n,) + a.shape[1:], fill, dtype=a.dtype)
+            out[self.index] = a
+            return out
+
+        return replace(self, points=spread(self.points, np.nan),
+                       index=np.arange(n, dtype=np.int64), colors=spread(self.colors, 0),
+                       labels=spread(self.labels, 0))
+
 
 @dataclass(frozen=True)
 class Source:

@@ -171,3 +171,31 @@ def test_boundaries_are_scored_on_organized_scans_only(tmp_path):
     assert listed["f_measure"] == pytest.approx(grid["f_measure"])  # the same points
     assert report["summary"]["boundary_f_measure"] == grid["boundary_f_measure"]
     jsonschema.validate(report, schema("eval_report"))
+
+
+def test_a_grid_listing_only_its_valid_points_is_scored_by_file_row(tmp_path):
+    """A PLY with an `index` column (a 448 x 252 grid, its NaN points left out) names its
+    points by grid row; the scores and the boundary image must use those rows."""
+    scan = SAMPLES / "grasp_labels" / "scene_00.ply"
+    shutil.copy(scan, tmp_path / "scan.ply")
+    row = run_eval(tmp_path, resolve())["scans"][0]
+    assert "error" not in row, row
+    assert row["scores"]["n_gt"] == 8 and 0 < row["scores"]["f_measure"] <= 1
+    assert "boundary_f_measure" in row["scores"]
+
+
+def test_a_bug_on_one_scan_is_recorded_and_the_others_are_scored(mixed, monkeypatch):
+    import topgrasp.eval.runner as runner
+
+    def broken(scene, original, config):
+        if "banana" in scene.source.path:
+            raise ZeroDivisionError("division by zero")
+        return real(scene, original, config)
+
+    real = runner._scores
+    monkeypatch.setattr(runner, "_scores", broken)
+    report = run_eval(mixed, resolve())
+    failed = {f["path"]: f["error"] for f in report["failures"]}
+    assert failed["banana/seed_world_banana.ply"].startswith(
+        "internal error: ZeroDivisionError: division by zero (topgrasp detect ")
+    assert report["n_scored"] == 1 and len(failed) == 3

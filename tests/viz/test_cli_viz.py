@@ -158,3 +158,14 @@ def test_detect_several_scenes_with_viz_exits_2(tmp_path):
     assert_fails(cli("detect", SEED_WORLD, BANANA, "-o", tmp_path, "--viz", tmp_path / "v.png"),
                  2, "--viz", "one scene", "got 2")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_view_of_a_grid_listing_only_its_valid_points(tmp_path):
+    """The learning samples store a 448 x 252 grid without its NaN points (an `index`
+    column); the picture places each point at its grid row."""
+    scan = SAMPLES / "grasp_labels" / "scene_00.ply"
+    result = cli("detect", scan, "-o", tmp_path / "scene.json", "-q")
+    assert result.exit_code in (0, 3), result.stderr
+    viewed = cli("view", tmp_path / "scene.json", "--cloud", scan, "-o", tmp_path / "s.png")
+    assert viewed.exit_code == 0, viewed.stderr
+    assert_png(tmp_path / "s.png")

@@ -54,18 +54,22 @@ def evaluate_scan(path: Path, root: Path, config) -> dict[str, Any]:
                            "category": category_of(path, root)}
     try:
         scene = detect(path, config)
-        original = read_cloud(path).cloud
+        original = read_cloud(path).cloud.filled()  # one point per original row
         # in metres, as the load stage makes the points every result refers to
         original = replace(original, points=original.points * config["load"].scale)
+        row.update(status=scene.status, n_objects=len(scene.objects or ()),
+                   n_grasps=sum(len(o.grasps) for o in scene.objects or ()),
+                   seconds=sum(r.seconds for r in scene.history),
+                   stages={r.name: r.seconds for r in scene.history})
+        if original.labels is not None:
+            row["scores"] = _scores(scene, original, config)
+        return row
     except TopgraspError as e:
-        return {**row, "error": " ".join(str(e).split())}
-    row.update(status=scene.status, n_objects=len(scene.objects or ()),
-               n_grasps=sum(len(o.grasps) for o in scene.objects or ()),
-               seconds=sum(r.seconds for r in scene.history),
-               stages={r.name: r.seconds for r in scene.history})
-    if original.labels is not None:
-        row["scores"] = _scores(scene, original, config)
-    return row
+        error = str(e)
+    except Exception as e:  # noqa: BLE001 - a bug on one scan must not cost the others
+        error = (f"internal error: {type(e).__name__}: {e} (topgrasp detect {path} --debug "
+                 f"shows where)")
+    return {"path": row["path"], "category": row["category"], "error": " ".join(error.split())}
 
 
 def _scores(scene, original, config) -> dict[str, Any]:

@@ -47,6 +47,7 @@ def label_cloud(doc: dict[str, Any], cloud: Cloud) -> LabelledCloud:
     from topgrasp.eval.segmentation import on_original_points
 
     config = from_mapping(doc["config"], "the document's config")
+    cloud = cloud.filled()  # the document names points by original row
     if config["load"].scale != 1.0:
         cloud = replace(cloud, points=cloud.points * config["load"].scale)
     scene = kept_scene(doc, cloud, config)
