@@ -505,7 +505,8 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
 
 
 DatasetArg = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds).")
-FeaturesOpt = typer.Option("planar", "--features", help="'planar' or 'ellipsoid'.")
+FeaturesOpt = typer.Option("planar", "--features", help="'planar', 'ellipsoid' (the paper's "
+                           "26 normals) or 'ellipsoid-unit' (the same, scaled to unit length).")
 NeighboursOpt = typer.Option(30, "--k", help="Neighbours of a grasp point.")
 
 

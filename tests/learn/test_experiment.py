@@ -57,6 +57,15 @@ def test_table_shows_the_papers_qualitative_findings(table_doc):
     assert "Rows marked * read the test examples' labels" in table_markdown(table_doc)
 
 
+def test_unit_ellipsoid_normals_learn_what_the_papers_lengths_hide(table_doc):
+    """The paper's ellipsoid normals scale as 1 / eigenvalue, which swamps the regressions;
+    as directions only they do as well as the planar features (measured 25.3 vs 37.2 deg)."""
+    oracle = {r["row"]: r for r in table_doc["rows"]}["LR (modified PCA)"]
+    assert oracle["ellipsoid-unit"] < oracle["ellipsoid"] - 5
+    assert abs(oracle["ellipsoid-unit"] - oracle["planar"]) < 5
+    assert "| ellipsoid, unit |" in table_markdown(table_doc)
+
+
 def test_learn_commands(tmp_path):
     runner = CliRunner()
     cv = runner.invoke(app, ["learn", "cv", str(LABELS), "--orient", "oracle", "--folds", "5"])

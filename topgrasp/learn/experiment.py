@@ -26,7 +26,9 @@ from topgrasp.learn.dataset import Dataset
 from topgrasp.learn.features import (ellipsoid_features, local_geometry, neighbourhood, orient,
                                      planar_features)
 
-FEATURES = ("planar", "ellipsoid")
+# "ellipsoid-unit": the 26 ellipsoid normals scaled to unit length, directions only: the
+# paper's lengths scale as 1 / eigenvalue (metres^-2), which swamps the regressions.
+FEATURES = ("planar", "ellipsoid", "ellipsoid-unit")
 ORIENTATIONS = ("none", "oracle", "label-free")
 NEIGHBOURS = 30  # k: the paper does not give its value
 
@@ -58,8 +60,9 @@ def feature_matrices(cloud: np.ndarray, points: np.ndarray, base: np.ndarray, fe
         vectors = orient(vectors, "oracle", labels=labels)
     elif orientation == "label-free":
         vectors = orient(vectors, "sensor", reference=base, points=points)
-    return planar_features(vectors) if features == "planar" else ellipsoid_features(values,
-                                                                                   vectors)
+    if features == "planar":
+        return planar_features(vectors)
+    return ellipsoid_features(values, vectors, unit=features == "ellipsoid-unit")
 
 
 def examples(data: Dataset, features: str = "planar", orientation: str = "none",
@@ -126,13 +129,15 @@ def table_markdown(doc: dict) -> str:
              f"{doc['examples']} examples, {doc['folds']}-fold cross-validation (seed "
              f"{doc['seed']}), k = {doc['neighbours']} neighbours; mean error in degrees "
              f"(the paper's value in brackets). Rows marked * read the test examples' labels "
-             f"(the paper's modified PCA).", "",
-             "| | planar | ellipsoid |", "|---|---|---|"]
+             f"(the paper's modified PCA). 'ellipsoid, unit' is not the paper's: its 26 "
+             f"normals scaled to unit length.", "",
+             "| | planar | ellipsoid | ellipsoid, unit |", "|---|---|---|---|"]
     for r in doc["rows"]:
         paper = r["paper"] or {}
         cell = lambda f: f"{r[f]:.1f}" + (f" ({paper[f]})" if f in paper else "")  # noqa: E731
         mark = " *" if r["reads_test_labels"] else ""
-        lines.append(f"| {r['row']}{mark} | {cell('planar')} | {cell('ellipsoid')} |")
+        lines.append(f"| {r['row']}{mark} | {cell('planar')} | {cell('ellipsoid')} | "
+                     f"{cell('ellipsoid-unit')} |")
     return "\n".join(lines) + "\n"
 
 
