@@ -258,9 +258,10 @@ def eval_(
         "(repeatable; e.g. f_measure=0.8)."),
     debug: bool = DebugOpt,
 ):
-    """Run and score the pipeline over a data set; scans with a per-point `label` field are
-    scored against it (segmentation and grasps), the others timed. With --compare A B, print
-    what changed between two earlier runs instead."""
+    """Run and score the pipeline over a folder of scans, or --compare two runs.
+
+    Scans with a per-point `label` field are scored (segmentation, grasps); others are timed.
+    """
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TimeRemainingColumn
 
