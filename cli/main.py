@@ -269,20 +269,14 @@ def eval_(
     if compare is not None or dataset is None:
         raise typer.Exit(compare_runs(dataset, compare, report))
     try:
-        from topgrasp.errors import ConfigError
         from topgrasp.eval.figures import write_figures
-        from topgrasp.eval.runner import EXECUTORS, check_bars, markdown, parse_bars, run_eval
+        from topgrasp.eval.runner import (check_bars, check_executor, markdown, parse_bars,
+                                          run_eval)
         from topgrasp.eval.tables import summary_table
         from topgrasp.io.atomic import atomic_output
 
         cfg = _config(config, set_)
-        if workers < 1:
-            raise ConfigError(f"--workers {workers}: at least 1")
-        if executor not in EXECUTORS:
-            raise ConfigError(f"--executor {executor!r}: expected one of {', '.join(EXECUTORS)}")
-        if (executor == "dask") != (scheduler is not None):
-            raise ConfigError("--scheduler goes with --executor dask, and --executor dask "
-                              "needs --scheduler ADDRESS")
+        check_executor(workers, executor, scheduler)
         bars = parse_bars(fail_under or [])
         check_folder(output)
         with Progress("[progress.description]{task.description}", BarColumn(),

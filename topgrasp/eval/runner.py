@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable
 
@@ -47,16 +46,18 @@ def category_of(path: Path, root: Path) -> str:
 
 def evaluate_scan(path: Path, root: Path, config) -> dict[str, Any]:
     """One row of the report: timings, and the scores where the scan has ground truth."""
-    from topgrasp.io.clouds import read_cloud
-    from topgrasp.pipeline import detect
+    from topgrasp.io.scene_file import raw_scene
+    from topgrasp.pipeline import PIPELINE, Context, run_stages
 
     row: dict[str, Any] = {"path": str(path.relative_to(root)),
                            "category": category_of(path, root)}
     try:
-        scene = detect(path, config)
-        original = read_cloud(path).cloud.filled()  # one point per original row
-        # in metres, as the load stage makes the points every result refers to
-        original = replace(original, points=original.points * config["load"].scale)
+        ctx = Context(config)
+        # The load stage's cloud is the scan every result refers to (in metres): the ground
+        # truth, one point per original row.
+        loaded = run_stages(raw_scene(path), PIPELINE[:1], ctx)
+        scene = run_stages(loaded, PIPELINE[1:], ctx)
+        original = loaded.cloud.filled()
         row.update(status=scene.status, n_objects=len(scene.objects or ()),
                    n_grasps=sum(len(o.grasps) for o in scene.objects or ()),
                    seconds=sum(r.seconds for r in scene.history),
@@ -144,6 +145,17 @@ def _grasp_scores(scene, original, gt, matched, config) -> dict[str, Any]:
 EXECUTORS = ("process", "dask")
 
 
+def check_executor(workers: int, executor: str, scheduler: str | None) -> None:
+    """ConfigError for `run_eval` arguments that cannot run (the CLI calls it up front)."""
+    if workers < 1:
+        raise ConfigError(f"--workers {workers}: at least 1")
+    if executor not in EXECUTORS:
+        raise ConfigError(f"--executor {executor!r}: expected one of {', '.join(EXECUTORS)}")
+    if (executor == "dask") != (scheduler is not None):
+        raise ConfigError("--scheduler goes with --executor dask, and --executor dask "
+                          "needs --scheduler ADDRESS")
+
+
 def run_eval(folder: str | Path, config, workers: int = 1,
              progress: Callable[[int, int], None] | None = None,
              executor: str = "process", scheduler: str | None = None) -> dict[str, Any]:
@@ -155,6 +167,7 @@ def run_eval(folder: str | Path, config, workers: int = 1,
     """
     from topgrasp.eval.segmentation import dataset_scores
 
+    check_executor(workers, executor, scheduler)
     root = Path(folder)
     scans = find_scans(root)
     if not scans:
@@ -196,8 +209,6 @@ def _on_dask(scans, root, config, scheduler, progress) -> list[dict]:
     except ImportError:
         raise ConfigError("--executor dask needs dask.distributed: "
                           "pip install 'topgrasp[dask]'") from None
-    if not scheduler:
-        raise ConfigError("--executor dask needs --scheduler ADDRESS (e.g. tcp://host:8786)")
     try:
         client = Client(scheduler, timeout=DASK_CONNECT_SECONDS)
     except (OSError, TimeoutError) as e:
