@@ -2,8 +2,8 @@
 
 The quality and hull stages' time is almost all Qhull (the Ferrari-Canny wrench hulls, the
 Delaunay triangulations of the top surfaces), which releases the GIL, so a thread pool
-spreads their objects over the cores (on clutter_s1 with two: quality 38 -> 27 ms, hull
-47 -> 33 ms). The other per-object stages are mostly Python and numpy on small arrays:
+spreads their objects over the cores (on clutter_s1 with two: quality 38 -> 27 ms; the
+hull stage, called repeatedly on one scene, 47 -> 33 ms). The other per-object stages are mostly Python and numpy on small arrays:
 threads made them slower, so they stay serial. `map` keeps the objects' order, so
 results are identical to a serial loop.
 
