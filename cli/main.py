@@ -279,9 +279,10 @@ def eval_(
         check_executor(workers, executor, scheduler)
         bars = parse_bars(fail_under or [])
         check_folder(output)
+        # on stderr: stdout holds only the results (a run that fails leaves it empty)
         with Progress("[progress.description]{task.description}", BarColumn(),
                       "{task.completed}/{task.total}", TimeRemainingColumn(),
-                      transient=True) as bar:
+                      console=Console(stderr=True), transient=True) as bar:
             task = bar.add_task("scans", total=None)
             doc = run_eval(dataset, cfg, workers,
                            progress=lambda done, total: bar.update(task, completed=done,
