@@ -279,10 +279,13 @@ def eval_(
         check_executor(workers, executor, scheduler)
         bars = parse_bars(fail_under or [])
         check_folder(output)
-        # on stderr: stdout holds only the results (a run that fails leaves it empty)
+        # on stderr, and only on a terminal: stdout holds only the results, and a script's
+        # log gets no bar (nor the blank line a stopped bar leaves)
+        progress_console = Console(stderr=True)
         with Progress("[progress.description]{task.description}", BarColumn(),
                       "{task.completed}/{task.total}", TimeRemainingColumn(),
-                      console=Console(stderr=True), transient=True) as bar:
+                      console=progress_console, transient=True,
+                      disable=not progress_console.is_terminal) as bar:
             task = bar.add_task("scans", total=None)
             doc = run_eval(dataset, cfg, workers,
                            progress=lambda done, total: bar.update(task, completed=done,
