@@ -4,12 +4,15 @@ PYTHON ?= python3
 PY      = $(VENV)/bin/python
 STAMP   = $(VENV)/.installed
 
-.PHONY: demo test bench samples clean
+PIP     = -m pip install --quiet --disable-pip-version-check
 
-$(STAMP): pyproject.toml
+.PHONY: demo test test-latest lock bench samples clean
+
+# The tested versions (constraints.txt), so a fresh machine runs what the tests ran with.
+$(STAMP): pyproject.toml constraints.txt
 	@bash scripts/system-deps.sh
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	$(PY) $(PIP) -c constraints.txt -e '.[test]'
 	@touch $(STAMP)
 
 demo: $(STAMP)
@@ -20,6 +23,18 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
+# The same tests against the newest releases of every dependency, in a venv of their own.
+test-latest:
+	@bash scripts/system-deps.sh
+	$(PYTHON) -m venv .venv-latest
+	.venv-latest/bin/python $(PIP) --upgrade -e '.[test]'
+	.venv-latest/bin/python -m pytest -q
+
+# Pin what test-latest installed (run it first).
+lock:
+	{ sed -n '1,2p' constraints.txt; .venv-latest/bin/python -m pip freeze --exclude-editable; } \
+		> constraints.txt.new && mv constraints.txt.new constraints.txt
+
 bench: $(STAMP)
 	$(PY) bench/run.py
 
@@ -27,4 +42,4 @@ samples: $(STAMP)
 	$(VENV)/bin/topgrasp synth -o data/samples
 
 clean:
-	rm -rf $(VENV) out bench/results
+	rm -rf $(VENV) .venv-latest out bench/results

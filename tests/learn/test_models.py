@@ -196,7 +196,8 @@ def test_vectorised_lwr_is_one_weighted_fit_per_query(weights, monkeypatch):
     np.testing.assert_array_equal(given, got)
     monkeypatch.setattr(models, "_CHUNK_ENTRIES", 3 * 26 * 26)  # several chunks of 3 queries
     np.testing.assert_allclose(lwr_predict(X[train], y[train], p[train], X[query], p[query],
-                                           weights=weights, tau=0.3, k=30), got, rtol=1e-12)
+                                           weights=weights, tau=0.3, k=30), got,
+                               rtol=1e-9, atol=1e-12)  # chunks change BLAS's summation order
 
 
 def test_lwr_follows_a_mapping_that_changes_with_position():
