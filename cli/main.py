@@ -485,18 +485,32 @@ def config_show(config: Optional[Path] = ConfigOpt, set_: Optional[List[str]] = 
     typer.echo(text, nl=False)
 
 
+SYNTH_SUITES = ("samples", "failure-modes")
+
+
 @app.command()
 def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
                                       help="Directory for the scenes and their ground truth."),
-          seed: int = typer.Option(0, "--seed", help="Noise seed."),
+          seed: int = typer.Option(0, "--seed", help="Noise seed (the samples); the first "
+                                   "layout seed (the failure modes)."),
+          suite: str = typer.Option("samples", "--suite", help="'samples' (the bundled "
+                                    "scenes) or 'failure-modes' (one folder per way real "
+                                    "clutter goes wrong, for topgrasp eval)."),
+          seeds: int = typer.Option(3, "--seeds", min=1, help="Failure modes: layouts of "
+                                    "each kind."),
           debug: bool = DebugOpt):
-    """Write the bundled sample scenes (PLY) with their ground-truth JSON sidecars."""
-    report = Report(debug)
-    try:
-        from topgrasp.synth import write_samples
+    """Write synthetic scenes (PLY) with their ground-truth JSON sidecars."""
+    from topgrasp.errors import ConfigError
 
-        output.mkdir(parents=True, exist_ok=True)
-        written = write_samples(output, seed=seed)
+    report = Report(debug)
+    if suite not in SYNTH_SUITES:
+        raise typer.Exit(report.fail(ConfigError(
+            f"--suite must be one of {', '.join(SYNTH_SUITES)}; got {suite!r}")))
+    try:
+        from topgrasp.synth import write_failure_modes, write_samples
+
+        written = (write_samples(output, seed=seed) if suite == "samples" else
+                   write_failure_modes(output, seeds=range(seed, seed + seeds)))
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     for path in written:

@@ -8,13 +8,14 @@
 Clouds are organized (one row per pixel, NaN where nothing was seen) in the camera optical
 frame; the ground truth (a JSON-able dict, schema "topgrasp.ground_truth") names the frame
 of every quantity. shapes.py builds the meshes, render.py casts the rays (open3d, imported
-on first render), scenes.py holds the bundled scenes and `write_samples`.
+on first render), scenes.py holds the bundled scenes and `write_samples`, failure_modes.py
+the scenes of the ways real clutter goes wrong (`write_failure_modes`).
 """
 
 from topgrasp.synth import shapes
 from topgrasp.synth.render import (NO_NOISE, Camera, Noise, Room, object_label,
                                    render_scene)
-from topgrasp.synth.scenes import SCENES, write_samples
+from topgrasp.synth.scenes import SCENES, write_failure_modes, write_samples
 
 __all__ = ["SCENES", "NO_NOISE", "Camera", "Noise", "Room", "object_label", "render_scene",
-           "shapes", "write_samples"]
+           "shapes", "write_failure_modes", "write_samples"]

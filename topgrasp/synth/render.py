@@ -197,11 +197,13 @@ def _cast(camera: Camera, vertices: np.ndarray, triangles: np.ndarray
 
 
 def render_scene(objects: Sequence[Shape], camera: Camera, noise: Noise = Noise(),
-                 seed: int = 0, *, room: Room | None = None, name: str = "scene"
-                 ) -> tuple[Cloud, dict]:
+                 seed: int = 0, *, room: Room | None = None, name: str = "scene",
+                 distractors: Sequence[Shape] = ()) -> tuple[Cloud, dict]:
     """Render objects standing on the table as an organized depth-camera cloud.
 
     objects : shapes placed in the world (Shape.at); object k gets label 20 + 10 k
+    distractors : shapes that are no tabletop objects (a robot arm, furniture), seen with
+             the background label 0
     returns the Cloud and its ground truth (a JSON-able dict, see `ground_truth`):
       points (H*W, 3) float64, camera frame, metres, row-major pixels; NaN where the ray
              hits nothing or the pixel dropped out
@@ -212,8 +214,8 @@ def render_scene(objects: Sequence[Shape], camera: Camera, noise: Noise = Noise(
     """
     room = room or Room()
     floor = [room.floor] if room.floor is not None else []
-    parts = [room.table] + floor + list(objects)
-    part_label = np.array([TABLE_LABEL] + [FLOOR_LABEL] * len(floor)
+    parts = [room.table] + floor + list(distractors) + list(objects)
+    part_label = np.array([TABLE_LABEL] + [FLOOR_LABEL] * (len(floor) + len(distractors))
                           + [object_label(k) for k in range(len(objects))], np.int64)
     vertices = np.vstack([p.world_vertices() for p in parts])
     first = np.cumsum([0] + [len(p.vertices) for p in parts])  # each part's first vertex
@@ -252,9 +254,10 @@ def render_scene(objects: Sequence[Shape], camera: Camera, noise: Noise = Noise(
 
     cloud = Cloud(points=points, index=np.arange(n_pix, dtype=np.int64), colors=colors,
                   labels=labels, width=camera.width, height=camera.height)
-    n_floor = int(np.count_nonzero(part == 1)) if floor else 0  # the floor is part 1
+    seen = np.bincount(part, minlength=len(parts))  # valid pixels of each part
     gt = ground_truth(name, objects, camera, noise, seed, room, labels,
-                      int(np.count_nonzero(valid)), n_floor)
+                      int(np.count_nonzero(valid)), int(seen[1]) if floor else 0,
+                      distractors, seen[1 + len(floor):1 + len(floor) + len(distractors)])
     return cloud, gt
 
 
@@ -276,26 +279,35 @@ def _plane_in_camera(camera: Camera, height: float) -> dict:
             "equation": "normal . p + offset = 0; normal points towards the camera"}
 
 
+def _pose_json(shape: Shape) -> dict:
+    return {"frame": "world", "x": shape.x, "y": shape.y, "yaw": shape.yaw,
+            "base": shape.base, "roll": shape.roll, "pitch": shape.pitch,
+            "matrix": shape.pose.tolist(),
+            "matrix_note": "object -> world; object frame: z up, base at z = 0"}
+
+
 def ground_truth(name: str, objects: Sequence[Shape], camera: Camera, noise: Noise,
-                 seed: int, room: Room, labels: np.ndarray, n_valid: int, n_floor: int) -> dict:
+                 seed: int, room: Room, labels: np.ndarray, n_valid: int, n_floor: int,
+                 distractors: Sequence[Shape] = (), n_distractor=()) -> dict:
     """The scene's ground truth as a JSON-able dict (every quantity names its frame).
 
-    labels : (H*W,) the rendered labels; n_valid, n_floor : finite points, floor points
+    labels : (H*W,) the rendered labels; n_valid, n_floor : finite points, floor points;
+    n_distractor : the points of each distractor
     """
     objs = []
     for k, shape in enumerate(objects):
         label = object_label(k)
+        level = shape.top_outline is not None and not shape.tilted_
         top = {
-            "height": shape.top_height,
-            "height_note": "metres above the table along world z; for a non-flat top "
-                           "(banana) its highest point",
-            "flat": shape.top_outline is not None,
-            "outline": _outline_json(shape),
+            "height": shape.top_z if not shape.tilted_ else float(shape.world_vertices()[:, 2].max()),
+            "height_note": "metres above the table along world z; for a top that is not "
+                           "flat and level (a banana, a tilted box) its highest point",
+            "flat": level,
+            "outline": _outline_json(shape) if level else None,
             "circle": None,
-            "plane_camera": _plane_in_camera(camera, shape.top_height)
-            if shape.top_outline is not None else None,
+            "plane_camera": _plane_in_camera(camera, shape.top_z) if level else None,
         }
-        if shape.top_circle is not None:
+        if shape.top_circle is not None and level:
             outer, inner = shape.top_circle
             top["circle"] = {"frame": "world", "center": [shape.x, shape.y],
                              "radius": outer, "inner_radius": inner}
@@ -303,9 +315,8 @@ def ground_truth(name: str, objects: Sequence[Shape], camera: Camera, noise: Noi
         objs.append({
             "id": k, "label": label, "name": shape.name, "type": shape.type,
             "params": dict(shape.params), "color": list(shape.color),
-            "pose": {"frame": "world", "x": shape.x, "y": shape.y, "yaw": shape.yaw,
-                     "matrix": shape.pose.tolist(),
-                     "matrix_note": "object -> world; object frame: z up, base at z = 0"},
+            "pose": _pose_json(shape),
+            "graspable": shape.graspable,
             "top": top,
             "footprint": {"frame": "world",
                           "exterior": np.asarray(fp.exterior.coords)[:-1].tolist()},
@@ -339,4 +350,7 @@ def ground_truth(name: str, objects: Sequence[Shape], camera: Camera, noise: Noi
             "note": "a plane below the table; its points carry the background label 0",
             "n_points": int(n_floor)},
         "objects": objs,
+        "distractors": [{"name": d.name, "type": d.type, "params": dict(d.params),
+                         "pose": _pose_json(d), "label": FLOOR_LABEL, "n_points": int(n)}
+                        for d, n in zip(distractors, n_distractor)],
     }

@@ -98,19 +98,36 @@ def write_samples(outdir, seed: int = 0, names=None) -> list[Path]:
     """Render the bundled scenes (all, or `names`) and write `<name>.ply` (binary PLY, the
     organized grid with colours and labels) and `<name>.gt.json` (the ground truth,
     pretty-printed, sorted keys) into outdir. Returns the paths written, in that order."""
+    out = Path(outdir)
+    written = []
+    for name in names or SCENES:
+        written += write_scene(out, name, *SCENES[name](seed), seed)
+    return written
+
+
+def write_failure_modes(outdir, seeds=range(3), kinds=None) -> list[Path]:
+    """Render each failure-mode kind (failure_modes.KINDS; all, or `kinds`) with each seed
+    into outdir/<kind>/<kind>_s<seed>.ply and .gt.json: one eval category per kind."""
+    from topgrasp.synth.failure_modes import KINDS
+
+    written = []
+    for kind in kinds or KINDS:
+        for seed in seeds:
+            written += write_scene(Path(outdir) / kind, f"{kind}_s{seed}", *KINDS[kind](seed),
+                                   seed)
+    return written
+
+
+def write_scene(out: Path, name: str, cloud: Cloud, gt: dict, seed: int) -> list[Path]:
+    """`<name>.ply` and `<name>.gt.json` in `out` (created), written atomically."""
     from topgrasp.io.atomic import atomic_output
     from topgrasp.io.clouds import write_cloud
 
-    out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name in names or SCENES:
-        cloud, gt = SCENES[name](seed)
-        ply, js = out / f"{name}.ply", out / f"{name}.gt.json"
-        # float coordinates: what a depth camera gives, and half the size of double
-        write_cloud(ply, cloud, comments=(f"topgrasp synthetic scene {name}, seed {seed}",
-                                          f"ground truth: {js.name}"), coordinates="float")
-        with atomic_output(js) as tmp:
-            tmp.write_text(json.dumps(gt, indent=1, sort_keys=True) + "\n")
-        written += [ply, js]
-    return written
+    ply, js = out / f"{name}.ply", out / f"{name}.gt.json"
+    # float coordinates: what a depth camera gives, and half the size of double
+    write_cloud(ply, cloud, comments=(f"topgrasp synthetic scene {name}, seed {seed}",
+                                      f"ground truth: {js.name}"), coordinates="float")
+    with atomic_output(js) as tmp:
+        tmp.write_text(json.dumps(gt, indent=1, sort_keys=True) + "\n")
+    return [ply, js]

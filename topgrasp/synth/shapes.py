@@ -3,8 +3,11 @@
 Frames:
 - OBJECT frame: z up, the object's base on the plane z = 0, origin at the object's reference
   point (the axis of a round object, the centre of the bounding box otherwise), metres.
-- WORLD frame: z up, table top at z = 0, metres. A Shape stands on the table at world
-  (x, y) turned by `yaw` (radians, about z): p_world = Rz(yaw) p_object + (x, y, 0).
+- WORLD frame: z up, table top at z = 0, metres. A Shape stands at world (x, y) turned by
+  `yaw` (radians, about z) on a surface at height `base` (0: the table; another shape's top
+  when stacked, `Shape.on`), optionally tilted by `roll` and `pitch` first (about the
+  object's x and y axes, `Shape.tilted`), resting with its lowest point on that surface:
+  p_world = Rz(yaw) Ry(pitch) Rx(roll) p_object + (x, y, lift).
 
 Meshes are closed and outward-oriented where that makes sense (all objects and the table; the
 floor is a single quad). Pure numpy; shapely only for the footprint. The renderer lives in
@@ -67,17 +70,59 @@ class Shape:
     y: float = 0.0
     yaw: float = 0.0
     footprint_local: np.ndarray | None = None
+    base: float = 0.0
+    roll: float = 0.0
+    pitch: float = 0.0
+    graspable: bool = True  # False: no two-finger top grasp can take it (a book, a tray)
 
     def at(self, x: float, y: float, yaw: float = 0.0) -> "Shape":
         """The same shape standing at world (x, y) with `yaw` (radians)."""
         return replace(self, x=float(x), y=float(y), yaw=float(yaw))
 
+    def on(self, support: "Shape", dx: float = 0.0, dy: float = 0.0,
+           yaw: float | None = None) -> "Shape":
+        """The same shape standing on `support`'s level top, offset by world (dx, dy) from
+        its reference point (stacked boxes, a cup on a book)."""
+        if support.tilted_:
+            raise ValueError(f"Shape.on: {support.name}'s top is not level")
+        return replace(self, x=support.x + float(dx), y=support.y + float(dy),
+                       yaw=support.yaw if yaw is None else float(yaw), base=support.top_z)
+
+    def tilted(self, roll: float = 0.0, pitch: float = 0.0) -> "Shape":
+        """The same shape turned by `roll` and `pitch` (radians, about its own x and y axes)
+        before its yaw, resting on its lowest point (an object leaning on another)."""
+        return replace(self, roll=float(roll), pitch=float(pitch))
+
+    @property
+    def tilted_(self) -> bool:
+        return self.roll != 0.0 or self.pitch != 0.0
+
+    @property
+    def top_z(self) -> float:
+        """World height of the top (`top_height` above what it stands on; untilted only)."""
+        return self.base + self.top_height
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """(3, 3) object -> world rotation."""
+        cz, sz = np.cos(self.yaw), np.sin(self.yaw)
+        cy, sy = np.cos(self.pitch), np.sin(self.pitch)
+        cx, sx = np.cos(self.roll), np.sin(self.roll)
+        rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
+        ry = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
+        rx = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
+        return rz @ ry @ rx
+
     @property
     def pose(self) -> np.ndarray:
         """(4, 4) object -> world."""
-        c, s = np.cos(self.yaw), np.sin(self.yaw)
-        return np.array([[c, -s, 0.0, self.x], [s, c, 0.0, self.y],
-                         [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+        m = np.eye(4)
+        m[:3, :3] = self.rotation
+        lift = self.base
+        if self.tilted_:  # rest the lowest point where the untilted one would be
+            lift += self.vertices[:, 2].min() - (self.vertices @ m[2, :3]).min()
+        m[:3, 3] = self.x, self.y, lift
+        return m
 
     def world_vertices(self) -> np.ndarray:
         """(V, 3) float64 vertices in the world frame."""
@@ -93,7 +138,7 @@ class Shape:
         """shapely Polygon: the vertical projection of the shape onto the table, world frame."""
         from shapely import Polygon
 
-        if self.footprint_local is not None:
+        if self.footprint_local is not None and not self.tilted_:
             return Polygon(self.to_world_2d(self.footprint_local))
         return _projected_union(self.world_vertices(), self.triangles)
 
@@ -364,6 +409,126 @@ def lshape(sx: float = 0.12, sy: float = 0.10, arm: float = 0.04, height: float 
     v, t = prism(outline, height)
     params = {"sx": sx, "sy": sy, "arm": arm, "height": height}
     return Shape("lshape", name, params, v, t, tuple(color), float(height), (outline, ()))
+
+
+def _merged(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """One mesh of several closed ones (they may overlap: the renderer sees the outer
+    surface, and every vertical line through the solid still enters through a face)."""
+    first = np.cumsum([0] + [len(v) for v, _ in parts])
+    return (np.vstack([v for v, _ in parts]),
+            np.vstack([t + f for (_, t), f in zip(parts, first)]))
+
+
+def _block(x0: float, y0: float, x1: float, y1: float, z0: float, z1: float):
+    rect = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    return prism(rect, z1 - z0, z0=z0)
+
+
+def book(sx: float = 0.24, sy: float = 0.17, sz: float = 0.03, *, name: str = "book",
+         color=(40, 70, 140)) -> Shape:
+    """A book lying flat: a box wider than a gripper opens, so other objects can stand on
+    it and no top grasp takes it (graspable False)."""
+    return replace(box(sx, sy, sz, name=name, color=color), type="book", graspable=False)
+
+
+def tray(sx: float = 0.32, sy: float = 0.22, height: float = 0.025, wall: float = 0.008,
+         floor: float = 0.006, *, name: str = "tray", color=(120, 120, 125)) -> Shape:
+    """An open tray: a flat bottom `floor` thick with a rim `height` tall and `wall` thick;
+    objects stand on its bottom. Wider than a gripper opens: graspable False."""
+    hx, hy = sx / 2.0, sy / 2.0
+    v, t = _merged([_block(-hx, -hy, hx, hy, 0.0, floor),
+                    _block(-hx, -hy, hx, -hy + wall, floor, height),
+                    _block(-hx, hy - wall, hx, hy, floor, height),
+                    _block(-hx, -hy + wall, -hx + wall, hy - wall, floor, height),
+                    _block(hx - wall, -hy + wall, hx, hy - wall, floor, height)])
+    rect = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    inner = np.array([[-hx + wall, -hy + wall], [-hx + wall, hy - wall],
+                      [hx - wall, hy - wall], [hx - wall, -hy + wall]])
+    params = {"sx": sx, "sy": sy, "height": height, "wall": wall, "floor": floor}
+    return Shape("tray", name, params, v, t, tuple(color), float(height), (rect, (inner,)),
+                 footprint_local=rect, graspable=False)
+
+
+def tray_floor(shape: Shape) -> float:
+    """World height of a tray's bottom, where objects in it stand."""
+    return shape.base + shape.params["floor"]
+
+
+def marker(radius: float = 0.008, length: float = 0.13, *, name: str = "marker",
+           color=(30, 30, 30)) -> Shape:
+    """A pen or marker lying on the table along the object's x axis: a capped cylinder
+    `2 radius` tall. Its top is a line, not a face: no outline."""
+    path = np.column_stack([np.linspace(-length / 2, length / 2, 9), np.zeros(9),
+                            np.full(9, radius)])
+    v, t = tube(path, np.full(9, radius), (0.0, 0.0, 1.0), segments=24)
+    v[:, 2] -= v[:, 2].min()
+    return Shape("marker", name, {"radius": radius, "length": length}, v, t, tuple(color),
+                 float(v[:, 2].max()))
+
+
+def scissors(length: float = 0.17, blade: float = 0.016, thickness: float = 0.008,
+             angle_deg: float = 14.0, *, name: str = "scissors", color=(200, 60, 60)) -> Shape:
+    """Closed scissors lying flat: two blades `length` long crossing at `angle_deg`, each
+    `thickness` thick (the second on the first), handles at -x. Flat top: no outline."""
+    parts = []
+    for k, turn in enumerate((np.radians(angle_deg) / 2, -np.radians(angle_deg) / 2)):
+        v, t = _block(-length / 2, -blade / 2, length / 2, blade / 2, k * thickness,
+                      (k + 1) * thickness)
+        c, s_ = np.cos(turn), np.sin(turn)
+        v = v @ np.array([[c, s_, 0.0], [-s_, c, 0.0], [0.0, 0.0, 1.0]])
+        parts.append((v, t))
+    v, t = _merged(parts)
+    params = {"length": length, "blade": blade, "thickness": thickness, "angle_deg": angle_deg}
+    return Shape("scissors", name, params, v, t, tuple(color), float(2 * thickness))
+
+
+def clamp(sx: float = 0.11, sy: float = 0.07, arm: float = 0.022, height: float = 0.025, *,
+          name: str = "clamp", color=(230, 120, 20)) -> Shape:
+    """A small clamp lying flat: an L `height` (1 to 3 cm) tall."""
+    shape = lshape(sx, sy, arm, height, name=name, color=color)
+    return replace(shape, type="clamp")
+
+
+# ---------------------------------------------------------------- not objects
+# Things a sensor sees beside the objects that no tabletop pipeline should grasp. They are
+# rendered with the background label 0.
+
+
+def robot_gripper(reach: float = 0.45, *, name: str = "robot_arm", color=(170, 175, 185)
+                  ) -> Shape:
+    """A robot's forearm, wrist and open parallel gripper, fingertips at the object origin
+    pointing down (-z), the forearm reaching `reach` metres along -x at 0.12 m above the
+    fingertips. Place it with `base` > 0 (it hangs over the table) near the image border."""
+    fingers = [_block(-0.01, y - 0.005, 0.01, y + 0.005, 0.0, 0.05) for y in (-0.045, 0.035)]
+    v, t = _merged(fingers + [
+        _block(-0.02, -0.055, 0.02, 0.055, 0.05, 0.08),   # palm
+        _block(-0.04, -0.04, 0.04, 0.04, 0.08, 0.16),     # wrist
+        _block(-reach, -0.045, 0.0, 0.045, 0.12, 0.21),   # forearm
+    ])
+    return Shape("robot_arm", name, {"reach": reach}, v, t, tuple(color), 0.21,
+                 graspable=False)
+
+
+def cabinet(sx: float = 0.5, sy: float = 0.4, sz: float = 0.8, *, name: str = "cabinet",
+            color=(210, 200, 180)) -> Shape:
+    """Furniture standing on the floor beside the table (a cabinet, a chair): a box."""
+    return replace(box(sx, sy, sz, name=name, color=color), type="cabinet", graspable=False)
+
+
+def rig(sx: float = 0.3, sy: float = 0.3, sz: float = 1.2, bar: float = 0.03, *,
+        name: str = "rig", color=(190, 190, 200)) -> Shape:
+    """A metal rig: four vertical bars on the corners of sx x sy, tied by two rings of
+    horizontal bars, `sz` tall (a sensor mount, a shelf frame)."""
+    hx, hy, b = sx / 2.0, sy / 2.0, bar / 2.0
+    bars = [_block(x - b, y - b, x + b, y + b, 0.0, sz) for x in (-hx, hx) for y in (-hy, hy)]
+    for z in (0.4 * sz, 0.95 * sz):
+        bars += [_block(-hx, -hy - b, hx, -hy + b, z, z + bar),
+                 _block(-hx, hy - b, hx, hy + b, z, z + bar),
+                 _block(-hx - b, -hy, -hx + b, hy, z, z + bar),
+                 _block(hx - b, -hy, hx + b, hy, z, z + bar)]
+    v, t = _merged(bars)
+    return Shape("rig", name, {"sx": sx, "sy": sy, "sz": sz, "bar": bar}, v, t, tuple(color),
+                 float(sz), graspable=False)
 
 
 # ---------------------------------------------------------------- the room
