@@ -27,7 +27,7 @@ table:
   distance_threshold: 0.01
   iterations: 1000
   min_fraction: 0.05
-  planes: 2
+  planes: 4
 cluster:
   tolerance: 0.015
   min_points: 100
@@ -37,6 +37,9 @@ cluster:
   crease_angle: 25.0
   crease_radius: 0.008
   min_share: 0.1
+  footprint_split: true
+  feet: true
+  on_table: true
 top_surface:
   threshold: 0.002
   band: 0.005

@@ -164,10 +164,10 @@ LMS400 = ("crop.z_min=-2", "crop.z_max=0", "downsample.enabled=false",
           "cluster.max_points=25000", "cluster.min_height=0.02", "cluster.max_height=null")
 
 
-def lms400_scene(planes: int):
+def lms400_scene(planes: int, *more: str):
     ref = "pcl_reference"
     scene = run(str(real_path(ref, "table_scene_lms400_downsampled.pcd")), None,
-                LMS400 + (f"table.planes={planes}",))
+                LMS400 + (f"table.planes={planes}",) + more)
     clusters = [finite_points(str(real_path(ref, "cluster_extraction", f"cloud_cluster_{k}.pcd")))
                 for k in range(5)]
     # PCL's second plane (the first is the floor, the largest plane, 0.7 m below it).
@@ -187,8 +187,11 @@ def lms400():
 
 @pytest.fixture(scope="module")
 def lms400_floor():
-    """The report's single largest plane: here the floor, as PCL's first plane."""
-    return lms400_scene(planes=1)
+    """The report's single largest plane: here the floor, as PCL's first plane, and its
+    clusters: everything above that plane (what stands on the table top floats above the
+    floor, and would be set aside)."""
+    return lms400_scene(1, "cluster.on_table=false", "cluster.footprint_split=false",
+                        "cluster.feet=false")
 
 
 def centroid_matches(scene, clusters) -> list[tuple[int, int, int, float]]:

@@ -186,6 +186,18 @@ class ObjectCluster:
     grasps: tuple[Grasp, ...] = ()
 
 
+@dataclass(frozen=True, eq=False)
+class Excluded:
+    """A cluster above the table that is no object standing on it (a robot's arm, furniture
+    beyond the table's edge), and why.
+
+    index : (M,) int64 rows into Scene.cloud, sorted
+    """
+
+    index: np.ndarray
+    reason: str
+
+
 @dataclass(frozen=True)
 class StageRun:
     """One stage that has run on the scene, and how long it took."""
@@ -199,12 +211,14 @@ class Scene:
     """Everything known about one input, growing stage by stage.
 
     status : "ok", or why the pipeline could not find grasps (e.g. "no_table: ...")
+    excluded : the clusters above the table the cluster stage did not take as objects
     """
 
     source: Source
     cloud: Cloud | None = None
     table: Plane | None = None
     objects: tuple[ObjectCluster, ...] | None = None
+    excluded: tuple[Excluded, ...] = ()
     status: str = "ok"
     history: tuple[StageRun, ...] = ()
 

@@ -297,3 +297,163 @@ def _least_axis(cov: np.ndarray) -> np.ndarray:
     # no plane (a point alone, or all neighbours on a line): no direction; say "up the view"
     return np.where(length[:, None] > 0, best / np.where(length > 0, length, 1.0)[:, None],
                     np.array([0.0, 0.0, -1.0]))
+
+
+# --------------------------------------------------------------------------- footprints
+
+# Objects of one height that touch (tins rim to rim, a box against a can) meet in no crease
+# on top: their tops are one level surface. Seen from above, though, their footprint is two
+# round or square shapes joined by a neck narrower than either: a single object is rarely
+# so pinched. So the footprint (the points projected onto the table) is cut where it
+# narrows to less than NECK_RATIO of the width on both sides, as a watershed of its distance
+# transform would, and the cut follows the radical line of the two shapes' inscribed
+# circles (for touching circles, the line through their point of contact).
+FOOTPRINT_CELL = 0.003  # metres: the footprint's grid (finest)
+FOOTPRINT_LEVELS = (0.005, 0.0075, 0.01, 0.015, 0.02, 0.03)  # neck half-widths tried, metres
+MIN_HALF_WIDTH = 0.012  # metres: a part narrower than 2.4 cm is no object of its own
+RIM_RADIUS = 0.02  # metres: a container's hollow holds a disc this wide, seen from above
+NECK_RATIO = 0.6  # a neck narrower than this share of both sides' widths joins two objects
+#                   (touching circles: the grid and the sensor fill the cusp between them)
+
+
+def split_footprints(points: np.ndarray, clusters: list[np.ndarray], table_frame: np.ndarray,
+                     min_points: int) -> list[np.ndarray]:
+    """Each cluster (rows of (N, 3) points standing on the table, `table_frame` 4x4 with z
+    up; all the scan's points in the sensor's frame), or its parts where its footprint is
+    pinched (above), each of `min_points` or more.
+
+    A neck is narrow only where the space beside it is seen to be empty: a box stacked on
+    another hides the middle of the lower box's top, a box in front of another hides part
+    of its top, and neither footprint may then look like a U. So the cells some cluster
+    covers, and at the cluster's top height the cells the sensor cannot see, count as
+    footprint too."""
+    from scipy import ndimage
+
+    if not clusters:
+        return []
+    xys = [(points[rows] - table_frame[:3, 3]) @ table_frame[:3, :2] for rows in clusters]
+    size = _spacing(np.concatenate(xys))
+    lo = np.min([xy.min(axis=0) for xy in xys], axis=0) - size
+    cells = [np.floor((xy - lo) / size).astype(np.int64) + 1 for xy in xys]
+    covered = np.zeros(np.max([c.max(axis=0) for c in cells], axis=0) + 3, bool)
+    for c in cells:
+        covered[c[:, 0], c[:, 1]] = True
+    covered = ndimage.binary_fill_holes(ndimage.binary_closing(covered))  # enclosed: unseen
+    sight = None
+    out = []
+    for rows, cell in zip(clusters, cells):
+        first, last = cell.min(axis=0) - 1, cell.max(axis=0) + 2
+        window = covered[first[0]:last[0], first[1]:last[1]]
+        part = _footprint_parts(cell - first, window, size)
+        if part.max() > 0 and _rim(cell - first, window.shape, size):
+            part[:] = 0
+        if part.max() > 0:  # pinched where the clusters leave off: and where it is seen?
+            sight = sight or _Sight(points)
+            top = np.percentile((points[rows] - table_frame[:3, 3]) @ table_frame[:3, 2], 90)
+            ij = np.indices(window.shape).reshape(2, -1).T + first - 0.5
+            xy = lo + ij * size
+            at = table_frame[:3, 3] + xy @ table_frame[:3, :2].T + top * table_frame[:3, 2]
+            hidden = sight.hidden(at).reshape(window.shape)
+            part = _footprint_parts(cell - first, window | hidden, size)
+        sizes = np.bincount(part)
+        if len(sizes) < 2 or sizes.min() < min_points:
+            out.append(rows)
+        else:
+            out += [rows[part == k] for k in range(len(sizes))]
+    return out
+
+
+def _spacing(xy: np.ndarray) -> float:
+    """The footprint grid's cell: FOOTPRINT_CELL, or the points' median spacing when they
+    are sparser (a laser scan on a 1 cm grid), so that sampling leaves no false necks."""
+    sample = xy[np.linspace(0, len(xy) - 1, min(len(xy), 4096)).astype(np.int64)]
+    spacing = np.median(cKDTree(sample).query(sample, k=2)[0][:, 1]) if len(sample) > 1 else 0
+    return max(FOOTPRINT_CELL, float(spacing))
+
+
+def _rim(cell: np.ndarray, shape: tuple[int, int], size: float) -> bool:
+    """Whether the footprint (its (P, 2) grid cells) is a container's rim: inside its convex
+    hull it leaves room for a disc of RIM_RADIUS that no point covers (a bowl's hollow, its
+    rim lost where the sensor sees it edge-on). Touching tins leave only the cusps between
+    them, where no disc of over a quarter of their radius fits."""
+    from scipy import ndimage
+    from scipy.spatial import Delaunay, QhullError
+
+    inside = np.zeros(shape, bool)
+    inside[cell[:, 0], cell[:, 1]] = True
+    inside = ndimage.binary_closing(inside)
+    try:
+        hull = Delaunay(np.unique(cell, axis=0))
+    except QhullError:
+        return False
+    grid = np.indices(shape).reshape(2, -1).T
+    hollow = (hull.find_simplex(grid) >= 0).reshape(shape) & ~inside
+    return ndimage.distance_transform_edt(hollow).max() * size >= RIM_RADIUS
+
+
+SIGHT_BIN = 0.003  # the sensor's view in bins of ~3 mrad (2 Kinect pixels)
+SIGHT_MARGIN = 0.01  # metres: a point this much behind what the sensor saw is hidden
+
+
+class _Sight:
+    """What the sensor (at the origin) saw nearest in each direction of its view."""
+
+    def __init__(self, points: np.ndarray):
+        points = points[np.isfinite(points).all(axis=1)]
+        distance = np.linalg.norm(points, axis=1)
+        keys = self._keys(points)
+        self.keys, inverse = np.unique(keys, return_inverse=True)
+        self.nearest = np.full(len(self.keys), np.inf)
+        np.minimum.at(self.nearest, inverse, distance)
+
+    @staticmethod
+    def _keys(points: np.ndarray) -> np.ndarray:
+        """Direction bins on a cube around the sensor (any sensor: a camera or a laser):
+        the axis a direction is nearest, and the other two coordinates over that one."""
+        axis = np.argmax(np.abs(points), axis=1)
+        rows = np.arange(len(points))
+        major = points[rows, axis]
+        u = points[rows, (axis + 1) % 3] / np.where(major != 0, np.abs(major), 1.0)
+        v = points[rows, (axis + 2) % 3] / np.where(major != 0, np.abs(major), 1.0)
+        face = 2 * axis + (major < 0)
+        return ((face * 4096 + np.floor(u / SIGHT_BIN).astype(np.int64)) * 4096
+                + np.floor(v / SIGHT_BIN).astype(np.int64))
+
+    def hidden(self, points: np.ndarray) -> np.ndarray:
+        """(N,) bool: the sensor saw something nearer than each point, or nothing at all
+        in its direction (a hole in the scan: the point may be anywhere)."""
+        if len(self.keys) == 0:
+            return np.ones(len(points), bool)
+        distance = np.linalg.norm(points, axis=1)
+        keys = self._keys(points)
+        k = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
+        seen = self.keys[k] == keys
+        return ~seen | (self.nearest[k] < distance - SIGHT_MARGIN)
+
+
+def _footprint_parts(cell: np.ndarray, covered: np.ndarray, size: float) -> np.ndarray:
+    """(P,) int64: the part of each footprint point (its (P, 2) grid cell), 0 for all when
+    the footprint is not pinched; `covered`: the grid's cells some cluster covers (the
+    footprint's among them)."""
+    from scipy import ndimage
+
+    inside = np.zeros(covered.shape, bool)
+    inside[cell[:, 0], cell[:, 1]] = True
+    region = ndimage.binary_fill_holes(ndimage.binary_closing(inside)) | covered
+    # (padded: beyond the window counts as uncovered)
+    depth = ndimage.distance_transform_edt(np.pad(region, 1))[1:-1, 1:-1] * size
+    for level in FOOTPRINT_LEVELS:
+        labels, n = ndimage.label(depth > level)
+        if n < 2:
+            continue
+        peaks = ndimage.maximum(depth, labels, np.arange(1, n + 1))
+        mine = np.bincount(labels[cell[:, 0], cell[:, 1]], minlength=n + 1)[1:] > 0
+        deep = np.flatnonzero(mine & (peaks * NECK_RATIO >= level) & (peaks >= MIN_HALF_WIDTH))
+        if len(deep) < 2:
+            continue
+        # Each deep part's inscribed circle: its deepest cell and its depth there.
+        centres = np.array(ndimage.maximum_position(depth, labels, deep + 1), float)
+        radii = peaks[deep] / size
+        d2 = ((cell[:, None, :] - centres[None]) ** 2).sum(axis=2) - radii[None] ** 2
+        return np.argmin(d2, axis=1)
+    return np.zeros(len(cell), np.int64)

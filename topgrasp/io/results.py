@@ -55,6 +55,9 @@ def scene_document(scene: Scene, config: dict[str, Any]) -> dict[str, Any]:
         "total_seconds": sum(run.seconds for run in scene.history),
         "objects": [_object(obj, scene.cloud.index, _robot(config))
                     for obj in scene.objects or ()],
+        "excluded": [{"n_points": int(len(e.index)), "reason": e.reason,
+                      "rows": encode_rows(scene.cloud.index[e.index])}
+                     for e in scene.excluded],
     }
 
 

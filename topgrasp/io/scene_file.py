@@ -17,9 +17,9 @@ import numpy as np
 
 from topgrasp.errors import InputError
 from topgrasp.io.clouds import read_cloud, write_cloud
-from topgrasp.io.results import (grasp_from, history_from, plane_from, polygon_from,
-                                 scene_document, source_from)
-from topgrasp.model import ObjectCluster, Scene, Source
+from topgrasp.io.results import (decode_rows, grasp_from, history_from, plane_from,
+                                 polygon_from, scene_document, source_from)
+from topgrasp.model import Excluded, ObjectCluster, Scene, Source
 from topgrasp.stages.top_surface import top_surface
 
 MARKER = "topgrasp-scene "
@@ -77,8 +77,10 @@ def _scene(doc, cloud, columns) -> Scene:
     objects = None
     if "cluster" in (run.name for run in history):
         objects = tuple(_object(d, cloud, columns, table) for d in doc["objects"])
+    excluded = tuple(Excluded(np.flatnonzero(np.isin(cloud.index, decode_rows(e["rows"]))),
+                              e["reason"]) for e in doc.get("excluded", ()))
     return Scene(source=source_from(doc), cloud=cloud, table=table, objects=objects,
-                 status=doc["status"], history=history)
+                 excluded=excluded, status=doc["status"], history=history)
 
 
 def _object(d, cloud, columns, table) -> ObjectCluster:

@@ -1,7 +1,11 @@
 """cluster: Euclidean clusters of the points above the table, split where objects touch.
 
-Euclidean clustering joins objects that touch (stacked boxes, tins side by side); each
-cluster is then cut along its sharp concave creases (algorithms.clusters.split_at_creases).
+Not everything above the table plane stands on the table: a cluster taller than any
+tabletop object, one beyond the table's edge, or one the table is seen beneath (a robot's
+arm hanging over it) is listed in the scene's `excluded`, with the reason
+(algorithms/support.py). Euclidean clustering joins objects that touch (stacked boxes, tins
+side by side); each cluster is then cut along its sharp concave creases
+(algorithms.clusters.split_at_creases).
 """
 
 from __future__ import annotations
@@ -10,9 +14,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from topgrasp.algorithms.clusters import euclidean_clusters, split_at_creases
+from topgrasp.algorithms import support
+from topgrasp.algorithms.clusters import (euclidean_clusters, split_at_creases,
+                                          split_footprints)
 from topgrasp.errors import ConfigError
-from topgrasp.model import ObjectCluster
+from topgrasp.model import Excluded, ObjectCluster
 from topgrasp.options import option
 
 
@@ -35,6 +41,15 @@ class Config:
                                   low=0.0, low_open=True)
     min_share: float = option(0.1, "a piece split off must hold this share of its cluster",
                               low=0.0, high=1.0)
+    footprint_split: bool = option(True, "split a cluster where its footprint seen from "
+                                         "above narrows to a neck (tins of one height "
+                                         "touching rim to rim); false: never")
+    feet: bool = option(True, "points below min_height that touch an object and stand out of "
+                              "the table's noise (3 sigma) are the object's: its foot, all of "
+                              "a marker or a clamp; false: the table's (the report)")
+    on_table: bool = option(True, "objects are the clusters that stand on the table: inside "
+                                  "its extent, the table not seen beneath them; false: every "
+                                  "cluster above the table plane (the report)")
 
     def __post_init__(self):
         if self.min_points > self.max_points:
@@ -43,20 +58,45 @@ class Config:
 
 
 def run(scene, cfg: Config, ctx):
-    heights = scene.table.height(scene.cloud.points)
+    points, table = scene.cloud.points, scene.table
+    heights = support.heights(points, table.normal, table.offset)
     above = np.flatnonzero(heights > cfg.min_height)
-    candidates = np.take(scene.cloud.points, above, axis=0)
-    groups = [above[g] for g in euclidean_clusters(candidates, cfg.tolerance, cfg.min_points,
-                                                   cfg.max_points)]
-    if cfg.max_height is not None:
-        groups = [g for g in groups if heights[g].max() <= cfg.max_height]
+    candidates = np.take(points, above, axis=0)
+    groups, excluded = [], []
+    for g in euclidean_clusters(candidates, cfg.tolerance, cfg.min_points, cfg.max_points):
+        g = above[g]
+        top = heights[g].max()
+        if cfg.max_height is not None and top > cfg.max_height:
+            excluded.append((g, f"reaches {top:.2f} m above the table, higher than a "
+                                f"tabletop object (max_height {cfg.max_height:g})"))
+        else:
+            groups.append(g)
+    if cfg.on_table and groups:
+        where = support.extent(points, table.inliers, table.frame)
+        groups, aside = support.standing_objects(points, groups, heights, table.inliers,
+                                                 where, cfg.tolerance)
+        excluded += aside
+    # Footprints first: a stack's footprint is its lowest box's, whatever the creases leave.
+    if cfg.footprint_split:
+        groups = split_footprints(points, groups, table.frame, cfg.min_points)
     if cfg.crease_angle is not None:
-        groups = split_at_creases(scene.cloud.points, groups, scene.table.frame,
-                                  cfg.tolerance, cfg.crease_radius, cfg.crease_angle,
-                                  cfg.min_points, cfg.min_share)
-        groups.sort(key=lambda g: (-len(g), g[0]))  # ids as euclidean_clusters orders them
+        groups = split_at_creases(points, groups, table.frame, cfg.tolerance,
+                                  cfg.crease_radius, cfg.crease_angle, cfg.min_points,
+                                  cfg.min_share)
+    groups.sort(key=lambda g: (-len(g), g[0]))  # ids as euclidean_clusters orders them
+    # Below min_height, what touches an object and stands out of the table's noise is the
+    # object's: the table keeps the rest.
+    low = support.NOISE_SIGMAS * support.table_noise(heights, table.inliers)
+    if cfg.feet and low < cfg.min_height:
+        groups = support.grow_down(points, groups, heights, low, cfg.min_height,
+                                   cfg.crease_radius)
+        if groups:
+            table = replace(table, inliers=np.setdiff1d(table.inliers, np.concatenate(groups),
+                                                        assume_unique=True))
     objects = tuple(ObjectCluster(id=i, index=np.sort(g)) for i, g in enumerate(groups))
     status = scene.status if objects else (
         f"no_objects: no cluster of {cfg.min_points} to {cfg.max_points} points "
         f"stands on the table")
-    return replace(scene, objects=objects, status=status)
+    return replace(scene, table=table, objects=objects,
+                   excluded=tuple(Excluded(np.sort(g), why) for g, why in excluded),
+                   status=status)

@@ -1,0 +1,247 @@
+"""Which plane is the table, and which clusters stand on it.
+
+The largest plane in view is not always the table. A floor shows around a table; in clutter
+a book, a tray or a board lying on the table can hold more points than the table itself;
+furniture beyond the table's edge has level tops of its own; and a blob of points with no
+plane at all still has a "largest plane", a slab through it. So the table is chosen among
+the planes level with the largest one (`level_planes`), as the one that:
+
+1. is a surface (`behind_share`): nothing is seen just behind it. A table hides its
+   underside, and beyond its edge the floor lies far below; a slab through a blob has points
+   on both sides, and a book's top has the table a few centimetres behind it;
+2. holds enough of the scan (the table stage's `min_fraction`);
+3. is no floor (`floors`): no other such plane lies FLOOR_GAP or more above it;
+4. has the most points standing on it (`standing_points`): points a tabletop object's
+   height above it, over its extent, in columns of the plane's grid that no taller thing
+   (a wall, a cabinet) reaches into. Everything on a book also stands on the table beneath
+   it, so the table wins; a cabinet's top beside the table holds nothing.
+
+A cluster above the table is an object only when it stands on the table
+(`standing_objects`): its base lies inside the table's extent (PCL's tabletop pipeline keeps
+the prism above the table's hull), and it touches the table, or is part of an object that
+does, or rests on a support hidden beneath it; a robot's arm hanging over the table from
+the image border touches nothing, and the table is seen beneath it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from topgrasp.algorithms.planes import PlaneFit, fit_plane
+
+LEVEL_DEG = 10.0  # planes this close to parallel are level with each other
+BEHIND = 5.0  # "just behind" a plane: from its inlier distance to this many times it
+BEHIND_SHARE = 0.25  # a surface has at most this share of its inliers just behind it
+OBJECT_HEIGHTS = (0.01, 0.5)  # metres: what rises this high above a table is a tabletop object
+FLOOR_GAP = 0.3  # metres: a table's top stands at least this high above the floor
+COLUMN = 0.02  # metres: the grid of columns over a plane (a tabletop object's smallest size)
+HULL_SAMPLE = 4096  # inliers the extent's convex hull is computed from
+FLOAT_CELL = 0.005  # metres: the grid the table is looked for beneath a cluster on
+FLOAT_GAP = 0.02  # metres: an object's underside this close to the table touches it
+# A cluster floats when the table is seen beneath this share of it. Under a round object
+# resting on the table (a can on its side) or one whose foot another hides, the sensor sees
+# the table only where it overhangs on the sensor's side: at most about half of it.
+FLOAT_SHARE = 0.7
+INSIDE_SHARE = 0.5  # an object has at least this share of its base inside the table's extent
+PART_SHARE = 0.8  # a loose cluster this much within an object's footprint is part of it
+LEVEL = 0.01  # metres: a part is no higher than its object's top (plus this)
+
+
+@dataclass(frozen=True, eq=False)
+class Extent:
+    """A plane's extent: the convex hull of its inliers, in its frame's x, y (shapely)."""
+
+    frame: np.ndarray
+    hull: object
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """(N,) bool: which (N, 3) points lie over the extent (projected along the normal)."""
+        import shapely
+
+        xy = (points - self.frame[:3, 3]) @ self.frame[:3, :2]
+        return shapely.contains_xy(self.hull, xy[:, 0], xy[:, 1])
+
+
+def heights(points: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
+    """(N,) signed distances above the plane, without BLAS (whose threads slow small
+    products on a busy machine)."""
+    return points[:, 0] * normal[0] + points[:, 1] * normal[1] + points[:, 2] * normal[2] + offset
+
+
+def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, iterations: int,
+                 seed: int, min_points: int, most: int) -> list[PlaneFit]:
+    """`first` and up to `most - 1` other planes level with it, nearest the sensor first
+    and farther ones after, each holding at least `min_points` points: the peaks of the
+    histogram of heights above `first`, each refined by a RANSAC among the points near it
+    that only takes planes within LEVEL_DEG of `first`."""
+    h = heights(points, first.normal, first.offset)
+    finite = h[np.isfinite(h)]
+    if most < 2 or len(finite) == 0:
+        return [first]
+    edges = np.arange(finite.min() - threshold, finite.max() + 2 * threshold, threshold)
+    counts, edges = np.histogram(finite, edges)
+    centres = (edges[:-1] + edges[1:]) / 2
+    peak = (counts >= min_points) & (counts >= np.r_[0, counts[:-1]]) & (
+        counts > np.r_[counts[1:], 0]) & (np.abs(centres) > 2 * threshold)
+    out = [first]
+    for k in np.flatnonzero(peak)[np.argsort(-counts[peak], kind="stable")][:most - 1]:
+        near = np.flatnonzero(np.abs(h - centres[k]) <= 2 * threshold)
+        fit = fit_plane(points[near], threshold, iterations, seed + 1 + int(k),
+                        towards=np.zeros(3), axis=first.normal, max_angle_deg=LEVEL_DEG)
+        if not fit:
+            continue
+        inliers = np.flatnonzero(np.abs(heights(points, fit.normal, fit.offset)) <= threshold)
+        if len(inliers) >= min_points and not any(
+                abs(fit.offset - p.offset) <= threshold for p in out):
+            out.append(PlaneFit(fit.normal, fit.offset, inliers))
+    return out
+
+
+def floors(planes: list[PlaneFit]) -> list[bool]:
+    """Which of the level planes lie FLOOR_GAP or more below another (a floor under a table;
+    the table's offset is the smaller, its normal pointing towards the sensor)."""
+    return [any(p.offset - q.offset >= FLOOR_GAP for q in planes) for p in planes]
+
+
+def behind_share(points: np.ndarray, plane: PlaneFit, threshold: float) -> float:
+    """Points just behind the plane (between `threshold` and BEHIND x `threshold`, on the
+    side away from the sensor) per inlier."""
+    h = heights(points, plane.normal, plane.offset)
+    behind = np.count_nonzero((h < -threshold) & (h >= -BEHIND * threshold))
+    return behind / max(len(plane.inliers), 1)
+
+
+def extent(points: np.ndarray, inliers: np.ndarray, frame: np.ndarray) -> Extent:
+    """The convex hull of a plane's inliers (rows of (N, 3) points; at most HULL_SAMPLE of
+    them, evenly spread) in the plane's `frame` (4, 4)."""
+    import shapely
+    from scipy.spatial import ConvexHull, QhullError
+
+    rows = inliers[np.linspace(0, len(inliers) - 1,
+                               min(len(inliers), HULL_SAMPLE)).astype(np.int64)]
+    xy = (points[rows] - frame[:3, 3]) @ frame[:3, :2]
+    try:
+        hull = shapely.Polygon(xy[ConvexHull(xy).vertices])
+    except (QhullError, ValueError):  # all inliers on a line: no extent
+        hull = shapely.Polygon()
+    return Extent(frame, hull)
+
+
+def standing_points(points: np.ndarray, plane: PlaneFit, where: Extent) -> int:
+    """How many points stand on the plane: OBJECT_HEIGHTS above it, over its extent, in a
+    COLUMN-wide column of its grid that nothing above OBJECT_HEIGHTS reaches into."""
+    low, high = OBJECT_HEIGHTS
+    h = heights(points, plane.normal, plane.offset)
+    above = np.flatnonzero(h > low)
+    if len(above) == 0:
+        return 0
+    xy = (points[above] - where.frame[:3, 3]) @ where.frame[:3, :2]
+    cells = np.floor(xy / COLUMN).astype(np.int64)
+    key = cells[:, 0] * 1_000_003 + cells[:, 1]
+    tall = np.isin(key, np.unique(key[h[above] > high]))
+    object_like = np.flatnonzero(~tall & (h[above] <= high))
+    return int(np.count_nonzero(where.contains(points[above[object_like]])))
+
+
+def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
+                     table_heights: np.ndarray, table_rows: np.ndarray, where: Extent,
+                     tolerance: float) -> tuple[list[np.ndarray], list[tuple[np.ndarray, str]]]:
+    """The clusters (rows of (N, 3) points) that stand on the table, and the others with
+    the reason.
+
+    table_heights : (N,) every point's height above the table; table_rows : its inliers;
+    where : its extent; tolerance : the clusters' largest gap.
+
+    A cluster whose base is not over the table's extent is beyond its edge. One with a point
+    within FLOAT_GAP of the table stands on it. One without is part of the object it lies
+    against (the near wall of a bowl seen from the side, its rim lost to the sensor: within
+    that object's footprint, no higher than its top); or, when the table is seen beneath
+    FLOAT_SHARE of it, floating (a robot's arm); or else an object whose foot is hidden
+    (a can lying on its side, a box behind another).
+    """
+    import shapely
+
+    objects, excluded, loose = [], [], []
+    for rows in clusters:
+        h = table_heights[rows]
+        base = rows[h <= np.percentile(h, 20)]
+        inside = float(np.mean(where.contains(points[base])))
+        if inside < INSIDE_SHARE:
+            excluded.append((rows, f"beyond the table's edge ({inside:.0%} of its base over "
+                                   f"the table)"))
+        elif h.min() <= FLOAT_GAP:
+            objects.append(rows)
+        else:
+            loose.append(rows)
+    frame = where.frame
+    flat = [(points[o] - frame[:3, 3]) @ frame[:3, :2] for o in objects]
+    hulls = [shapely.MultiPoint(xy).convex_hull.buffer(tolerance) for xy in flat]
+    for rows in loose:
+        xy = (points[rows] - frame[:3, 3]) @ frame[:3, :2]
+        top = np.percentile(table_heights[rows], 98)
+        host = next((k for k, hull in enumerate(hulls)
+                     if np.mean(shapely.contains_xy(hull, xy[:, 0], xy[:, 1])) >= PART_SHARE
+                     and top <= np.percentile(table_heights[objects[k]], 98) + LEVEL), None)
+        if host is not None:
+            objects[host] = np.sort(np.concatenate([objects[host], rows]))
+            continue
+        seen = _table_seen_beneath(points, rows, xy, table_heights, table_rows, frame)
+        if seen >= FLOAT_SHARE:
+            excluded.append((rows, f"floats above the table (the table is seen beneath "
+                                   f"{seen:.0%} of it; its lowest point is "
+                                   f"{table_heights[rows].min() * 100:.0f} cm above the table)"))
+        else:
+            objects.append(rows)
+    return objects, excluded
+
+
+def _table_seen_beneath(points, rows, xy, table_heights, table_rows, frame) -> float:
+    """The share of the cluster's footprint cells (FLOAT_CELL) whose lowest point of the
+    cluster is more than FLOAT_GAP above the table and that hold table points."""
+    import shapely
+
+    cell = np.floor(xy / FLOAT_CELL).astype(np.int64)
+    keys, first = np.unique(cell[:, 0] * 1_000_003 + cell[:, 1], return_inverse=True)
+    lowest = np.full(len(keys), np.inf)
+    np.minimum.at(lowest, first, table_heights[rows])
+    txy = (points[table_rows] - frame[:3, 3]) @ frame[:3, :2]
+    near = shapely.contains_xy(shapely.box(*xy.min(axis=0), *xy.max(axis=0)), *txy.T)
+    tcell = np.floor(txy[near] / FLOAT_CELL).astype(np.int64)
+    seen = np.isin(keys, np.unique(tcell[:, 0] * 1_000_003 + tcell[:, 1]))
+    return float(np.mean(seen & (lowest > FLOAT_GAP)))
+
+
+NOISE_SIGMAS = 3.0  # points this many of the table's noise sigmas above it are above it
+
+
+def table_noise(table_heights: np.ndarray, table_rows: np.ndarray) -> float:
+    """The sigma of the table's points about its plane, robustly (1.4826 x their median
+    absolute deviation): the sensor's noise there."""
+    h = table_heights[table_rows]
+    return float(1.4826 * np.median(np.abs(h - np.median(h)))) if len(h) else 0.0
+
+
+def grow_down(points: np.ndarray, objects: list[np.ndarray], table_heights: np.ndarray,
+              low: float, high: float, radius: float) -> list[np.ndarray]:
+    """Each object (rows of (N, 3) points) with the points between `low` and `high` above
+    the table that lie within `radius` of it, each to its nearest object: an object's foot,
+    and the whole of a clamp or a marker a centimetre or two tall, lie below the height
+    clusters start at, and are the object's, not the table's."""
+    from scipy.spatial import cKDTree
+
+    band = np.flatnonzero((table_heights > low) & (table_heights <= high))
+    if len(band) == 0 or not objects:
+        return objects
+    owner = np.concatenate([np.full(len(o), k) for k, o in enumerate(objects)])
+    rows = np.concatenate(objects)
+    foot = table_heights[rows] <= high + radius  # only an object's lowest points can be near
+    if not foot.any():
+        return objects
+    distance, nearest = cKDTree(points[rows[foot]]).query(points[band],
+                                                           distance_upper_bound=radius)
+    near = np.isfinite(distance)
+    gained = owner[foot][nearest[near]]
+    return [np.sort(np.concatenate([o, band[near][gained == k]]))
+            for k, o in enumerate(objects)]
