@@ -48,7 +48,7 @@ def fit_plane(points: np.ndarray, threshold: float, iterations: int, seed: int,
     normal, offset = model
     inliers = np.flatnonzero(np.abs(points @ normal + offset) <= threshold)
     if len(inliers) >= 3:
-        refined = _least_squares(np.take(points, inliers, axis=0), normal)
+        refined = least_squares(np.take(points, inliers, axis=0), normal)
         if axis is None or abs(refined[0] @ axis) >= min_cos:
             normal, offset = refined
         inliers = np.flatnonzero(np.abs(points @ normal + offset) <= threshold)
@@ -99,7 +99,7 @@ def _unit(n: np.ndarray, d: float) -> tuple[np.ndarray | None, float]:
     return n / length, float(d) / length
 
 
-def _least_squares(points: np.ndarray, like: np.ndarray) -> tuple[np.ndarray, float]:
+def least_squares(points: np.ndarray, like: np.ndarray) -> tuple[np.ndarray, float]:
     """Total least squares plane through (K, 3) points, normal signed like `like`."""
     centre = column_mean(points)
     # The normal is the eigenvector of the smallest eigenvalue of the scatter matrix.

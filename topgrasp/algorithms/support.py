@@ -37,6 +37,7 @@ BEHIND_SHARE = 0.25  # a surface has at most this share of its inliers just behi
 OBJECT_HEIGHTS = (0.01, 0.5)  # metres: what rises this high above a table is a tabletop object
 FLOOR_GAP = 0.3  # metres: a table's top stands at least this high above the floor
 COLUMN = 0.02  # metres: the grid of columns over a plane (a tabletop object's smallest size)
+TABLE_CELL = 0.02  # metres: a table's parts this close (a cell apart) are one surface
 HULL_SAMPLE = 4096  # inliers the extent's convex hull is computed from
 FLOAT_CELL = 0.005  # metres: the grid the table is looked for beneath a cluster on
 FLOAT_GAP = 0.02  # metres: an object's underside this close to the table touches it
@@ -72,31 +73,63 @@ def heights(points: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray
 
 def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, iterations: int,
                  seed: int, min_points: int, most: int) -> list[PlaneFit]:
-    """`first` and up to `most - 1` other planes level with it, nearest the sensor first
-    and farther ones after, each holding at least `min_points` points: the peaks of the
-    histogram of heights above `first`, each refined by a RANSAC among the points near it
-    that only takes planes within LEVEL_DEG of `first`."""
+    """Up to `most` planes level with `first` (the largest plane), the largest first, each
+    holding at least `min_points` points: the levels where the heights above `first` pile up
+    (on bins of a quarter of `threshold`, so that a board lying on a table, a centimetre
+    above it, is a level of its own and not half of one plane with the table), each refined
+    by a RANSAC among the points near it that only takes planes within LEVEL_DEG of `first`,
+    with inliers no farther than half-way to the next level (levels that come out the same
+    plane are one)."""
     h = heights(points, first.normal, first.offset)
     finite = h[np.isfinite(h)]
     if most < 2 or len(finite) == 0:
         return [first]
-    edges = np.arange(finite.min() - threshold, finite.max() + 2 * threshold, threshold)
-    counts, edges = np.histogram(finite, edges)
-    centres = (edges[:-1] + edges[1:]) / 2
-    peak = (counts >= min_points) & (counts >= np.r_[0, counts[:-1]]) & (
-        counts > np.r_[counts[1:], 0]) & (np.abs(centres) > 2 * threshold)
-    out = [first]
-    for k in np.flatnonzero(peak)[np.argsort(-counts[peak], kind="stable")][:most - 1]:
-        near = np.flatnonzero(np.abs(h - centres[k]) <= 2 * threshold)
-        fit = fit_plane(points[near], threshold, iterations, seed + 1 + int(k),
-                        towards=np.zeros(3), axis=first.normal, max_angle_deg=LEVEL_DEG)
-        if not fit:
+    step = threshold / 4
+    edges = np.arange(finite.min() - 2 * step, finite.max() + 3 * step, step)
+    counts = np.histogram(finite, edges)[0].astype(float)
+    smooth = np.convolve(counts, [0.25, 0.5, 0.25], mode="same")
+    mass = np.convolve(counts, np.ones(9), mode="same")  # within a threshold of the bin
+    peak = np.flatnonzero((smooth >= np.r_[0, smooth[:-1]]) & (smooth > np.r_[smooth[1:], 0])
+                          & (mass >= min_points))
+    levels: list[int] = []
+    for k in peak:  # neighbouring maxima with no clear valley between them are one level
+        if levels and smooth[levels[-1]:k + 1].min() >= 0.5 * min(smooth[levels[-1]], smooth[k]):
+            levels[-1] = max(levels[-1], k, key=lambda b: smooth[b])
+        else:
+            levels.append(int(k))
+    levels = sorted(levels, key=lambda b: -mass[b])[:most]
+    centres = (edges[levels] + edges[np.add(levels, 1)]) / 2
+    out = []
+    for k, c in enumerate(centres):
+        others = np.abs(np.delete(centres, k) - c)
+        band = min(threshold, others.min() / 2) if len(others) else threshold
+        # `first` may lean between two levels: look for the plane farther out than its band
+        near = np.flatnonzero(np.abs(h - c) <= 3 * threshold)
+        fit = fit_plane(points[near], band, iterations, seed + k, towards=np.zeros(3),
+                        axis=first.normal, max_angle_deg=LEVEL_DEG)
+        if not fit or any(abs(fit.offset - p.offset) <= band for p in out):
             continue
-        inliers = np.flatnonzero(np.abs(heights(points, fit.normal, fit.offset)) <= threshold)
-        if len(inliers) >= min_points and not any(
-                abs(fit.offset - p.offset) <= threshold for p in out):
+        inliers = np.flatnonzero(np.abs(heights(points, fit.normal, fit.offset)) <= band)
+        if len(inliers) >= min_points:
             out.append(PlaneFit(fit.normal, fit.offset, inliers))
-    return out
+    return out or [first]
+
+
+def connected(points: np.ndarray, inliers: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """The inliers (rows of (N, 3) points) of the plane's largest connected part: on a grid
+    of TABLE_CELL in its `frame`, cells touching at an edge or a corner. A table is one surface; another as
+    high beyond a gap (a cabinet's top past the table's edge) is not the table."""
+    from scipy import ndimage
+
+    xy = (points[inliers] - frame[:3, 3]) @ frame[:3, :2]
+    cell = np.floor((xy - xy.min(axis=0)) / TABLE_CELL).astype(np.int64)
+    grid = np.zeros(cell.max(axis=0) + 1, bool)
+    grid[cell[:, 0], cell[:, 1]] = True
+    labels, n = ndimage.label(grid, structure=np.ones((3, 3)))
+    if n < 2:
+        return inliers
+    of = labels[cell[:, 0], cell[:, 1]]
+    return inliers[of == np.argmax(np.bincount(of)[1:]) + 1]
 
 
 def floors(planes: list[PlaneFit]) -> list[bool]:

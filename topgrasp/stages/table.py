@@ -16,9 +16,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from topgrasp.algorithms.columns import column_mean
-from topgrasp.algorithms.planes import fit_plane, plane_frame
-from topgrasp.algorithms.support import (BEHIND_SHARE, behind_share, extent, floors,
-                                         level_planes, standing_points)
+from topgrasp.algorithms.planes import PlaneFit, fit_plane, least_squares, plane_frame
+from topgrasp.algorithms.support import (BEHIND_SHARE, behind_share, connected, extent,
+                                         floors, level_planes, standing_points)
 from topgrasp.model import Plane
 from topgrasp.options import option
 
@@ -61,10 +61,21 @@ def run(scene, cfg: Config, ctx):
                     for p, f in zip(candidates, frames)]
         best = max(range(len(candidates)), key=lambda k: (standing[k],
                                                           len(candidates[k].inliers)))
-        fit, frame = candidates[best], frames[best]
+        fit = _one_surface(points, candidates[best], frames[best], cfg.distance_threshold)
+        frame = _frame(points, fit)
     else:
         frame = _frame(points, fit)
     return replace(scene, table=Plane(fit.normal, fit.offset, frame, fit.inliers))
+
+
+def _one_surface(points, fit, frame, threshold) -> PlaneFit:
+    """The plane through the largest connected part of `fit`'s inliers, and its inliers in
+    that part: a plane that leaned between the table and another surface as high within its
+    RANSAC distance (a cabinet's top beyond the table's edge) settles on the table."""
+    rows = connected(points, fit.inliers, frame)
+    normal, offset = least_squares(np.take(points, rows, axis=0), fit.normal)
+    inliers = np.flatnonzero(np.abs(points @ normal + offset) <= threshold)
+    return PlaneFit(normal, offset, connected(points, inliers, frame))
 
 
 def _frame(points, fit):
