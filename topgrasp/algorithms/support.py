@@ -80,6 +80,8 @@ def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, iteratio
     by a RANSAC among the points near it that only takes planes within LEVEL_DEG of `first`,
     with inliers no farther than half-way to the next level (levels that come out the same
     plane are one)."""
+    from scipy import ndimage
+
     h = heights(points, first.normal, first.offset)
     finite = h[np.isfinite(h)]
     if most < 2 or len(finite) == 0:
@@ -87,8 +89,8 @@ def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, iteratio
     step = threshold / 4
     edges = np.arange(finite.min() - 2 * step, finite.max() + 3 * step, step)
     counts = np.histogram(finite, edges)[0].astype(float)
-    smooth = np.convolve(counts, [0.25, 0.5, 0.25], mode="same")
-    mass = np.convolve(counts, np.ones(9), mode="same")  # within a threshold of the bin
+    smooth = ndimage.convolve1d(counts, [0.25, 0.5, 0.25], mode="constant")
+    mass = ndimage.convolve1d(counts, np.ones(9), mode="constant")  # within a threshold
     peak = np.flatnonzero((smooth >= np.r_[0, smooth[:-1]]) & (smooth > np.r_[smooth[1:], 0])
                           & (mass >= min_points))
     levels: list[int] = []
