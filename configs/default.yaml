@@ -36,7 +36,7 @@ cluster:
   max_height: 0.5
   crease_angle: 25.0
   crease_radius: 0.008
-  min_share: 0.1
+  min_share: 0.02
   footprint_split: true
   feet: true
   on_table: true

@@ -25,6 +25,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from topgrasp.algorithms.columns import column_min
+from topgrasp.algorithms.support import FLOAT_SHARE, seen_beneath
 
 
 def euclidean_clusters(points: np.ndarray, tolerance: float, min_points: int,
@@ -149,17 +150,18 @@ def crease_pieces(points: np.ndarray, normals: np.ndarray, pairs: np.ndarray,
 
 
 def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame: np.ndarray,
-                     tolerance: float, radius: float, max_angle: float, min_points: int,
-                     min_share: float) -> list[np.ndarray]:
+                     table_rows: np.ndarray, tolerance: float, radius: float,
+                     max_angle: float, min_points: int, min_share: float) -> list[np.ndarray]:
     """The objects in Euclidean `clusters` (rows of (N, 3) points standing on the table,
-    `table_frame` 4x4 with z up, found with `tolerance`): each cluster, or its pieces.
+    `table_frame` 4x4 with z up, `table_rows` its points, found with `tolerance`): each
+    cluster, or its pieces.
 
     The creases (`crease_pieces`) are found on a CREASE_SPACING grid, over all clusters at
     once (no pair of points within `radius` spans two clusters). In each cluster, pieces of
     at least `min_points` points and `min_share` of it are objects, except that pieces join
-    (`_one_object`) when no crease lies between them and a gap within `tolerance` does, or
-    when one is the inside of the other, a container; every other point goes to the object
-    of its nearest grid point.
+    (`_joinable`) when one stands on nothing (a mug's handle), when no crease lies between
+    them and a gap within `tolerance` does, or when one is the inside of the other, a
+    container; every other point goes to the object of its nearest grid point.
     """
     from topgrasp.algorithms.voxels import voxel_representatives
 
@@ -180,6 +182,7 @@ def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame
     on_grid[grid] = True
     local = np.zeros_like(points)  # x, y on the table, z up (for the clusters' rows only)
     local[rows] = (points[rows] - table_frame[:3, 3]) @ table_frame[:3, :3]
+    table_xy = (points[table_rows] - table_frame[:3, 3]) @ table_frame[:3, :2]
     out = []
     for cluster in clusters:
         grid_rows = cluster[on_grid[cluster]]
@@ -191,25 +194,33 @@ def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame
             continue
         core = grid_rows[np.isin(piece_of[grid_rows], large)]
         owner = piece_of[core][cKDTree(local[core]).query(local[cluster])[1]]
-        out += _objects_of({k: cluster[owner == k] for k in large}, local, cut, tolerance,
-                           radius)
+        out += _objects_of({k: cluster[owner == k] for k in large}, local, table_xy, cut,
+                           tolerance, radius)
     return out
 
 
-def _objects_of(pieces: dict, local: np.ndarray, cut: set, tolerance: float,
-                radius: float) -> list[np.ndarray]:
+def _objects_of(pieces: dict, local: np.ndarray, table_xy: np.ndarray, cut: set,
+                tolerance: float, radius: float) -> list[np.ndarray]:
     """A cluster's objects (sorted rows) from its large pieces {piece id: rows}: pieces that
     are one object (`_one_object`) joined, one pair at a time, until none is left to join."""
     objects = [(rows, {k}) for k, rows in pieces.items()]  # rows, and the pieces in them
-    while (pair := _joinable(objects, local, cut, tolerance, radius)) is not None:
+    while (pair := _joinable(objects, local, table_xy, cut, tolerance, radius)) is not None:
         (rows_a, of_a), (rows_b, of_b) = objects[pair[0]], objects[pair[1]]
         objects[pair[1]] = (np.sort(np.concatenate([rows_b, rows_a])), of_a | of_b)
         del objects[pair[0]]
     return [rows for rows, _ in objects]
 
 
-def _joinable(objects, local, cut, tolerance, radius) -> tuple[int, int] | None:
-    """(a, b): the first object, lowest top first, that belongs to object b; None if none."""
+def _joinable(objects, local, table_xy, cut, tolerance, radius) -> tuple[int, int] | None:
+    """(a, b): the first object that belongs to object b: one that stands on nothing (the
+    table is seen beneath it: a mug's handle cut off at its crease) to the nearest, then,
+    lowest top first, by `_one_object`; None if none."""
+    pieces = [local[rows] for rows, _ in objects]
+    for a, piece in enumerate(pieces if len(pieces) > 1 else ()):
+        if seen_beneath(piece[:, :2], piece[:, 2], table_xy) >= FLOAT_SHARE:
+            near = [cKDTree(p).query(piece)[0].min() for k, p in enumerate(pieces) if k != a]
+            b = int(np.argmin(near))
+            return a, b + (b >= a)
     for a in sorted(range(len(objects)), key=lambda k: _top(local[objects[k][0]])):
         for b in range(len(objects)):
             if b == a:

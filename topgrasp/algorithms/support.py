@@ -211,6 +211,7 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
         else:
             loose.append(rows)
     frame = where.frame
+    table_xy = (points[table_rows] - frame[:3, 3]) @ frame[:3, :2]
     flat = [(points[o] - frame[:3, 3]) @ frame[:3, :2] for o in objects]
     hulls = [shapely.MultiPoint(xy).convex_hull.buffer(tolerance) for xy in flat]
     for rows in loose:
@@ -222,7 +223,7 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
         if host is not None:
             objects[host] = np.sort(np.concatenate([objects[host], rows]))
             continue
-        seen = _table_seen_beneath(points, rows, xy, table_heights, table_rows, frame)
+        seen = seen_beneath(xy, table_heights[rows], table_xy)
         if seen >= FLOAT_SHARE:
             excluded.append((rows, f"floats above the table (the table is seen beneath "
                                    f"{seen:.0%} of it; its lowest point is "
@@ -232,18 +233,17 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
     return objects, excluded
 
 
-def _table_seen_beneath(points, rows, xy, table_heights, table_rows, frame) -> float:
-    """The share of the cluster's footprint cells (FLOAT_CELL) whose lowest point of the
-    cluster is more than FLOAT_GAP above the table and that hold table points."""
-    import shapely
-
+def seen_beneath(xy: np.ndarray, h: np.ndarray, table_xy: np.ndarray) -> float:
+    """The share of a cluster's footprint cells (FLOAT_CELL) in which the table is seen
+    (some of `table_xy` (T, 2)) although the cluster's lowest point there is more than
+    FLOAT_GAP above the table: xy (P, 2), h (P,) its points in the table's frame."""
     cell = np.floor(xy / FLOAT_CELL).astype(np.int64)
     keys, first = np.unique(cell[:, 0] * 1_000_003 + cell[:, 1], return_inverse=True)
     lowest = np.full(len(keys), np.inf)
-    np.minimum.at(lowest, first, table_heights[rows])
-    txy = (points[table_rows] - frame[:3, 3]) @ frame[:3, :2]
-    near = shapely.contains_xy(shapely.box(*xy.min(axis=0), *xy.max(axis=0)), *txy.T)
-    tcell = np.floor(txy[near] / FLOAT_CELL).astype(np.int64)
+    np.minimum.at(lowest, first, h)
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    near = ((table_xy >= lo) & (table_xy <= hi)).all(axis=1)
+    tcell = np.floor(table_xy[near] / FLOAT_CELL).astype(np.int64)
     seen = np.isin(keys, np.unique(tcell[:, 0] * 1_000_003 + tcell[:, 1]))
     return float(np.mean(seen & (lowest > FLOAT_GAP)))
 

@@ -39,7 +39,7 @@ class Config:
               "whole); null: never (the report's pipeline)", low=0.0, high=180.0, low_open=True)
     crease_radius: float = option(0.008, "points this close are compared for a crease, metres",
                                   low=0.0, low_open=True)
-    min_share: float = option(0.1, "a piece split off must hold this share of its cluster",
+    min_share: float = option(0.02, "a piece split off must hold this share of its cluster",
                               low=0.0, high=1.0)
     footprint_split: bool = option(True, "split a cluster where its footprint seen from "
                                          "above narrows to a neck (tins of one height "
@@ -80,7 +80,7 @@ def run(scene, cfg: Config, ctx):
     if cfg.footprint_split:
         groups = split_footprints(points, groups, table.frame, cfg.min_points)
     if cfg.crease_angle is not None:
-        groups = split_at_creases(points, groups, table.frame, cfg.tolerance,
+        groups = split_at_creases(points, groups, table.frame, table.inliers, cfg.tolerance,
                                   cfg.crease_radius, cfg.crease_angle, cfg.min_points,
                                   cfg.min_share)
     groups.sort(key=lambda g: (-len(g), g[0]))  # ids as euclidean_clusters orders them
