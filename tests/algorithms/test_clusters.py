@@ -146,3 +146,58 @@ def test_each_cluster_is_split_on_its_own():
     points = np.r_[a, b]
     clusters = [np.arange(len(a)), np.arange(len(a), len(points))]
     assert [r.tolist() for r in split(points, clusters)] == [r.tolist() for r in clusters]
+
+
+# --------------------------------------------------------------------------- footprints
+
+def disc_wall(cx, cy, radius, height, step=0.003):
+    """The top disc and the whole round side of an upright cylinder (table frame, z up)."""
+    xx, yy = np.meshgrid(np.arange(-radius, radius, step), np.arange(-radius, radius, step))
+    inside = xx ** 2 + yy ** 2 <= radius ** 2
+    top = np.c_[xx[inside] + cx, yy[inside] + cy, np.full(inside.sum(), height)]
+    a, z = np.meshgrid(np.arange(0, 2 * np.pi, step / radius), np.arange(0.0, height, step))
+    side = np.c_[cx + radius * np.cos(a.ravel()), cy + radius * np.sin(a.ravel()), z.ravel()]
+    return np.r_[top, side]
+
+
+def footprint_split(*parts):
+    """The parts (table-frame points) as one cluster on a table seen from 1 m above it."""
+    from topgrasp.algorithms.clusters import split_footprints
+
+    xx, yy = np.meshgrid(np.arange(-0.3, 0.3, 0.003), np.arange(-0.3, 0.3, 0.003))
+    table = np.c_[xx.ravel(), yy.ravel(), np.zeros(xx.size)]
+    cluster = np.concatenate(parts)
+    points = np.r_[cluster, table] + [0.0, 0.0, -1.0]
+    frame = np.eye(4)
+    frame[2, 3] = -1.0
+    return split_footprints(points, [np.arange(len(cluster))], frame, min_points=100)
+
+
+def test_tins_of_one_height_rim_to_rim_are_cut_at_their_point_of_contact():
+    a, b = disc_wall(0.0, 0.0, 0.033, 0.1), disc_wall(0.066, 0.0, 0.033, 0.1)
+    parts = footprint_split(a, b)
+    assert len(parts) == 2
+    for part in parts:  # each is one tin but for a millimetre of wall at the contact
+        assert max(np.mean(part < len(a)), np.mean(part >= len(a))) > 0.98
+
+
+def bowl_rim(radius=0.08, height=0.05):
+    """A bowl's wall seen from the side: two arcs whose ends are lost where it is seen
+    edge-on, and nothing of its hollow."""
+    a = np.linspace(0, 2 * np.pi, 400)
+    a = a[np.abs(np.sin(a)) < 0.9]
+    ring = np.c_[radius * np.cos(a), radius * np.sin(a), np.zeros(len(a))]
+    return np.concatenate([ring + [0.0, 0.0, z] for z in np.arange(0.0, height, 0.003)])
+
+
+ONE_OBJECT = {
+    "box": lambda: box(-0.05, 0.05, -0.03, 0.03, 0.0, 0.06) - OFFSET,
+    "L": lambda: np.r_[box(-0.06, 0.06, -0.05, -0.01, 0.0, 0.04),
+                       box(-0.06, -0.02, -0.01, 0.06, 0.0, 0.04)] - OFFSET,
+    "bowl": bowl_rim,
+}
+
+
+@pytest.mark.parametrize("name", ONE_OBJECT)
+def test_one_object_s_footprint_is_never_cut(name):
+    assert len(footprint_split(ONE_OBJECT[name]())) == 1

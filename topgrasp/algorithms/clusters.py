@@ -387,18 +387,20 @@ def _rim(cell: np.ndarray, shape: tuple[int, int], size: float) -> bool:
     hull it leaves room for a disc of RIM_RADIUS that no point covers (a bowl's hollow, its
     rim lost where the sensor sees it edge-on). Touching tins leave only the cusps between
     them, where no disc of over a quarter of their radius fits."""
+    import shapely
     from scipy import ndimage
-    from scipy.spatial import Delaunay, QhullError
+    from scipy.spatial import ConvexHull, QhullError
 
     inside = np.zeros(shape, bool)
     inside[cell[:, 0], cell[:, 1]] = True
     inside = ndimage.binary_closing(inside)
+    corners = np.unique(cell, axis=0)
     try:
-        hull = Delaunay(np.unique(cell, axis=0))
-    except QhullError:
+        hull = shapely.Polygon(corners[ConvexHull(corners).vertices])
+    except (QhullError, ValueError):
         return False
-    grid = np.indices(shape).reshape(2, -1).T
-    hollow = (hull.find_simplex(grid) >= 0).reshape(shape) & ~inside
+    i, j = np.indices(shape)
+    hollow = shapely.contains_xy(hull, i, j) & ~inside
     return ndimage.distance_transform_edt(hollow).max() * size >= RIM_RADIUS
 
 

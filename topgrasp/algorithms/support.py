@@ -105,8 +105,7 @@ def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, iteratio
     for k, c in enumerate(centres):
         others = np.abs(np.delete(centres, k) - c)
         band = min(threshold, others.min() / 2) if len(others) else threshold
-        # `first` may lean between two levels: look for the plane farther out than its band
-        near = np.flatnonzero(np.abs(h - c) <= 3 * threshold)
+        near = np.flatnonzero(np.abs(h - c) <= band)
         fit = fit_plane(points[near], band, iterations, seed + k, towards=np.zeros(3),
                         axis=first.normal, max_angle_deg=LEVEL_DEG)
         if not fit or any(abs(fit.offset - p.offset) <= band for p in out):
