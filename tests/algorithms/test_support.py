@@ -27,7 +27,7 @@ def test_a_board_a_centimetre_above_the_table_is_a_level_of_its_own():
     table = sheet(-0.4, 0.4, -0.3, 0.3, 0.0)
     board = sheet(-0.15, 0.15, -0.1, 0.1, 0.013, seed=1)
     points = np.r_[table[np.abs(table[:, 0]) > 0.16], board]  # the board hides the table
-    levels = support.level_planes(points, first_plane(points), 0.01, 1000, 0, 500, 4)
+    levels = support.level_planes(points, first_plane(points), 0.01, 500, 4)
     heights = sorted(SENSOR_HEIGHT - p.offset for p in levels)  # offset = distance below
     assert len(levels) == 2
     assert heights == pytest.approx([0.0, 0.013], abs=0.002)
@@ -46,7 +46,7 @@ def test_a_book_s_top_has_the_table_just_behind_it():
     table = sheet(-0.4, 0.4, -0.3, 0.3, 0.0)
     book = sheet(-0.1, 0.1, -0.08, 0.08, 0.03, seed=2)
     points = np.r_[table, book]
-    top = next(p for p in support.level_planes(points, first_plane(points), 0.01, 1000, 0,
+    top = next(p for p in support.level_planes(points, first_plane(points), 0.01,
                                                500, 4) if SENSOR_HEIGHT - p.offset > 0.02)
     assert support.behind_share(points, top, 0.01) > support.BEHIND_SHARE
 

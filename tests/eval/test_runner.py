@@ -178,7 +178,9 @@ def test_a_grid_listing_only_its_valid_points_is_scored_by_file_row(tmp_path):
     points by grid row; the scores and the boundary image must use those rows."""
     scan = SAMPLES / "grasp_labels" / "scene_00.ply"
     shutil.copy(scan, tmp_path / "scan.ply")
-    row = run_eval(tmp_path, resolve())["scans"][0]
+    # The learning scans keep only the table within 1.5 cm of each object: no table in view
+    # but two plates, 1 to 2 cm above it; the report's largest plane takes the plates.
+    row = run_eval(tmp_path, resolve(None, ["table.planes=1"]))["scans"][0]
     assert "error" not in row, row
     assert row["scores"]["n_gt"] == 8 and 0 < row["scores"]["f_measure"] <= 1
     assert "boundary_f_measure" in row["scores"]

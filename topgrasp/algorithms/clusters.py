@@ -24,8 +24,8 @@ from scipy.sparse import coo_array
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from topgrasp.algorithms.columns import column_min
-from topgrasp.algorithms.support import FLOAT_SHARE, seen_beneath
+from topgrasp.algorithms.columns import column_min, in_frame
+from topgrasp.algorithms.support import seen_beneath
 
 
 def euclidean_clusters(points: np.ndarray, tolerance: float, min_points: int,
@@ -111,6 +111,11 @@ INSIDE_SHARE = 0.8  # a piece is in a container when this share of it is within 
 LEVEL = 0.01  # metres: tops this close are level (a container's inside is not above its top)
 RIM = 0.02  # metres: a container's walls meet within this band below their tops
 TOP_PERCENTILE = 98
+# A piece that reaches no lower than HANG_GAP above the table, with the table seen beneath
+# HANG_SHARE of it, hangs from the piece it was cut from (a mug's handle). A whole object
+# resting on its foot shows the table beneath only where it overhangs (a third of a bowl).
+HANG_GAP = 0.01
+HANG_SHARE = 0.5
 
 
 def crease_pieces(points: np.ndarray, normals: np.ndarray, pairs: np.ndarray,
@@ -181,8 +186,8 @@ def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame
     on_grid = np.zeros(len(points), bool)
     on_grid[grid] = True
     local = np.zeros_like(points)  # x, y on the table, z up (for the clusters' rows only)
-    local[rows] = (points[rows] - table_frame[:3, 3]) @ table_frame[:3, :3]
-    table_xy = (points[table_rows] - table_frame[:3, 3]) @ table_frame[:3, :2]
+    local[rows] = in_frame(points[rows], table_frame, 3)
+    table_xy = in_frame(points[table_rows], table_frame)
     out = []
     for cluster in clusters:
         grid_rows = cluster[on_grid[cluster]]
@@ -212,12 +217,13 @@ def _objects_of(pieces: dict, local: np.ndarray, table_xy: np.ndarray, cut: set,
 
 
 def _joinable(objects, local, table_xy, cut, tolerance, radius) -> tuple[int, int] | None:
-    """(a, b): the first object that belongs to object b: one that stands on nothing (the
-    table is seen beneath it: a mug's handle cut off at its crease) to the nearest, then,
-    lowest top first, by `_one_object`; None if none."""
+    """(a, b): the first object that belongs to object b: one that hangs (a mug's handle
+    cut off at its crease) to the nearest, then, lowest top first, by `_one_object`; None
+    if none."""
     pieces = [local[rows] for rows, _ in objects]
     for a, piece in enumerate(pieces if len(pieces) > 1 else ()):
-        if seen_beneath(piece[:, :2], piece[:, 2], table_xy) >= FLOAT_SHARE:
+        if (piece[:, 2].min() > HANG_GAP
+                and seen_beneath(piece[:, :2], piece[:, 2], table_xy) >= HANG_SHARE):
             near = [cKDTree(p).query(piece)[0].min() for k, p in enumerate(pieces) if k != a]
             b = int(np.argmin(near))
             return a, b + (b >= a)
@@ -342,7 +348,7 @@ def split_footprints(points: np.ndarray, clusters: list[np.ndarray], table_frame
 
     if not clusters:
         return []
-    xys = [(points[rows] - table_frame[:3, 3]) @ table_frame[:3, :2] for rows in clusters]
+    xys = [in_frame(points[rows], table_frame) for rows in clusters]
     size = _spacing(np.concatenate(xys))
     lo = np.min([xy.min(axis=0) for xy in xys], axis=0) - size
     cells = [np.floor((xy - lo) / size).astype(np.int64) + 1 for xy in xys]
@@ -360,7 +366,7 @@ def split_footprints(points: np.ndarray, clusters: list[np.ndarray], table_frame
             part[:] = 0
         if part.max() > 0:  # pinched where the clusters leave off: and where it is seen?
             sight = sight or _Sight(points)
-            top = np.percentile((points[rows] - table_frame[:3, 3]) @ table_frame[:3, 2], 90)
+            top = np.percentile(in_frame(points[rows], table_frame, 3)[:, 2], 90)
             ij = np.indices(window.shape).reshape(2, -1).T + first - 0.5
             xy = lo + ij * size
             at = table_frame[:3, 3] + xy @ table_frame[:3, :2].T + top * table_frame[:3, 2]

@@ -1,8 +1,10 @@
-"""Reductions of (N, 3) point arrays, one column at a time.
+"""Reductions and products of (N, 3) point arrays, one column at a time.
 
 numpy reduces a C-ordered (N, 3) array along axis 0 three values at a time: on a
 305,600-point scan `points.min(axis=0)` takes about 8 ms and `points.mean(axis=0)` 4 ms,
-where the same reductions column by column take 0.3 ms. The pipeline's large arrays go
+where the same reductions column by column take 0.3 ms. And `points @ axes` hands a tall,
+thin product to BLAS, whose threads fight other processes for the cores: on a busy machine
+it took 10 times as long as the same sums column by column. The pipeline's large arrays go
 through these.
 """
 
@@ -30,3 +32,14 @@ def in_box(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         column = points[:, j]
         inside &= (column >= lo[j]) & (column <= hi[j])
     return inside
+
+
+def in_frame(points: np.ndarray, frame: np.ndarray, axes: int = 2) -> np.ndarray:
+    """(N, axes) coordinates of (N, 3) points along the first `axes` axes of a (4, 4) frame
+    (local -> input), from its origin."""
+    out = np.empty((len(points), axes))
+    for k in range(axes):
+        axis, origin = frame[:3, k], frame[:3, 3]
+        out[:, k] = ((points[:, 0] - origin[0]) * axis[0] + (points[:, 1] - origin[1]) * axis[1]
+                     + (points[:, 2] - origin[2]) * axis[2])
+    return out

@@ -29,7 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from topgrasp.algorithms.planes import PlaneFit, fit_plane
+from topgrasp.algorithms.columns import in_frame
+from topgrasp.algorithms.planes import PlaneFit, least_squares
 
 LEVEL_DEG = 10.0  # planes this close to parallel are level with each other
 BEHIND = 5.0  # "just behind" a plane: from its inlier distance to this many times it
@@ -61,7 +62,7 @@ class Extent:
         """(N,) bool: which (N, 3) points lie over the extent (projected along the normal)."""
         import shapely
 
-        xy = (points - self.frame[:3, 3]) @ self.frame[:3, :2]
+        xy = in_frame(points, self.frame)
         return shapely.contains_xy(self.hull, xy[:, 0], xy[:, 1])
 
 
@@ -71,15 +72,14 @@ def heights(points: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray
     return points[:, 0] * normal[0] + points[:, 1] * normal[1] + points[:, 2] * normal[2] + offset
 
 
-def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, iterations: int,
-                 seed: int, min_points: int, most: int) -> list[PlaneFit]:
+def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, min_points: int,
+                 most: int) -> list[PlaneFit]:
     """Up to `most` planes level with `first` (the largest plane), the largest first, each
     holding at least `min_points` points: the levels where the heights above `first` pile up
     (on bins of a quarter of `threshold`, so that a board lying on a table, a centimetre
-    above it, is a level of its own and not half of one plane with the table), each refined
-    by a RANSAC among the points near it that only takes planes within LEVEL_DEG of `first`,
-    with inliers no farther than half-way to the next level (levels that come out the same
-    plane are one)."""
+    above it, is a level of its own and not half of one plane with the table), each the
+    least-squares plane of the points near it (within LEVEL_DEG of `first`), with inliers no
+    farther than half-way to the next level (levels that come out the same plane are one)."""
     from scipy import ndimage
 
     h = heights(points, first.normal, first.offset)
@@ -106,13 +106,13 @@ def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, iteratio
         others = np.abs(np.delete(centres, k) - c)
         band = min(threshold, others.min() / 2) if len(others) else threshold
         near = np.flatnonzero(np.abs(h - c) <= band)
-        fit = fit_plane(points[near], band, iterations, seed + k, towards=np.zeros(3),
-                        axis=first.normal, max_angle_deg=LEVEL_DEG)
-        if not fit or any(abs(fit.offset - p.offset) <= band for p in out):
+        normal, offset = least_squares(points[near], first.normal)
+        if (normal @ first.normal < np.cos(np.radians(LEVEL_DEG))
+                or any(abs(offset - p.offset) <= band for p in out)):
             continue
-        inliers = np.flatnonzero(np.abs(heights(points, fit.normal, fit.offset)) <= band)
+        inliers = np.flatnonzero(np.abs(heights(points, normal, offset)) <= band)
         if len(inliers) >= min_points:
-            out.append(PlaneFit(fit.normal, fit.offset, inliers))
+            out.append(PlaneFit(normal, offset, inliers))
     return out or [first]
 
 
@@ -122,7 +122,7 @@ def connected(points: np.ndarray, inliers: np.ndarray, frame: np.ndarray) -> np.
     high beyond a gap (a cabinet's top past the table's edge) is not the table."""
     from scipy import ndimage
 
-    xy = (points[inliers] - frame[:3, 3]) @ frame[:3, :2]
+    xy = in_frame(points[inliers], frame)
     cell = np.floor((xy - xy.min(axis=0)) / TABLE_CELL).astype(np.int64)
     grid = np.zeros(cell.max(axis=0) + 1, bool)
     grid[cell[:, 0], cell[:, 1]] = True
@@ -140,10 +140,12 @@ def floors(planes: list[PlaneFit]) -> list[bool]:
 
 
 def behind_share(points: np.ndarray, plane: PlaneFit, threshold: float) -> float:
-    """Points just behind the plane (between `threshold` and BEHIND x `threshold`, on the
-    side away from the sensor) per inlier."""
+    """Points just behind the plane (on the side away from the sensor, from beyond its own
+    noise, `threshold` or 3 robust sigmas of its inliers, to BEHIND x `threshold`) per
+    inlier."""
     h = heights(points, plane.normal, plane.offset)
-    behind = np.count_nonzero((h < -threshold) & (h >= -BEHIND * threshold))
+    own = max(threshold, NOISE_SIGMAS * table_noise(h, plane.inliers))
+    behind = np.count_nonzero((h < -own) & (h >= -BEHIND * threshold))
     return behind / max(len(plane.inliers), 1)
 
 
@@ -155,7 +157,7 @@ def extent(points: np.ndarray, inliers: np.ndarray, frame: np.ndarray) -> Extent
 
     rows = inliers[np.linspace(0, len(inliers) - 1,
                                min(len(inliers), HULL_SAMPLE)).astype(np.int64)]
-    xy = (points[rows] - frame[:3, 3]) @ frame[:3, :2]
+    xy = in_frame(points[rows], frame)
     try:
         hull = shapely.Polygon(xy[ConvexHull(xy).vertices])
     except (QhullError, ValueError):  # all inliers on a line: no extent
@@ -171,7 +173,7 @@ def standing_points(points: np.ndarray, plane: PlaneFit, where: Extent) -> int:
     above = np.flatnonzero(h > low)
     if len(above) == 0:
         return 0
-    xy = (points[above] - where.frame[:3, 3]) @ where.frame[:3, :2]
+    xy = in_frame(points[above], where.frame)
     cells = np.floor(xy / COLUMN).astype(np.int64)
     key = cells[:, 0] * 1_000_003 + cells[:, 1]
     tall = np.isin(key, np.unique(key[h[above] > high]))
@@ -209,12 +211,14 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
             objects.append(rows)
         else:
             loose.append(rows)
+    if not loose:
+        return objects, excluded
     frame = where.frame
-    table_xy = (points[table_rows] - frame[:3, 3]) @ frame[:3, :2]
-    flat = [(points[o] - frame[:3, 3]) @ frame[:3, :2] for o in objects]
-    hulls = [shapely.MultiPoint(xy).convex_hull.buffer(tolerance) for xy in flat]
+    table_xy = in_frame(points[table_rows], frame)
+    hulls = [shapely.MultiPoint(in_frame(points[o], frame)).convex_hull.buffer(tolerance)
+             for o in objects]
     for rows in loose:
-        xy = (points[rows] - frame[:3, 3]) @ frame[:3, :2]
+        xy = in_frame(points[rows], frame)
         top = np.percentile(table_heights[rows], 98)
         host = next((k for k, hull in enumerate(hulls)
                      if np.mean(shapely.contains_xy(hull, xy[:, 0], xy[:, 1])) >= PART_SHARE

@@ -18,7 +18,7 @@ import numpy as np
 from topgrasp.algorithms.columns import column_mean
 from topgrasp.algorithms.planes import PlaneFit, fit_plane, least_squares, plane_frame
 from topgrasp.algorithms.support import (BEHIND_SHARE, behind_share, connected, extent,
-                                         floors, level_planes, standing_points)
+                                         floors, heights, level_planes, standing_points)
 from topgrasp.model import Plane
 from topgrasp.options import option
 
@@ -48,8 +48,8 @@ def run(scene, cfg: Config, ctx):
         return replace(scene, status=f"no_table: the largest plane holds {share:.1%} of the "
                                      f"points, less than min_fraction {cfg.min_fraction:g}")
     if cfg.planes > 1:
-        candidates = [p for p in level_planes(points, fit, cfg.distance_threshold,
-                                              cfg.iterations, ctx.seed, enough, cfg.planes)
+        candidates = [p for p in level_planes(points, fit, cfg.distance_threshold, enough,
+                                              cfg.planes)
                       if behind_share(points, p, cfg.distance_threshold) <= BEHIND_SHARE]
         if not candidates:
             share = behind_share(points, fit, cfg.distance_threshold)
@@ -74,7 +74,7 @@ def _one_surface(points, fit, frame, threshold) -> PlaneFit:
     RANSAC distance (a cabinet's top beyond the table's edge) settles on the table."""
     rows = connected(points, fit.inliers, frame)
     normal, offset = least_squares(np.take(points, rows, axis=0), fit.normal)
-    inliers = np.flatnonzero(np.abs(points @ normal + offset) <= threshold)
+    inliers = np.flatnonzero(np.abs(heights(points, normal, offset)) <= threshold)
     return PlaneFit(normal, offset, connected(points, inliers, frame))
 
 
