@@ -54,7 +54,7 @@ hull:
 grasp:
   method: antipodal
   top_k: 2
-  min_width: 0.004
+  min_width: 0.002
   directions: 36
   spacing: 0.004
   smoothing: 0.01

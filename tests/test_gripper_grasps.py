@@ -215,3 +215,58 @@ def test_grasps_move_with_the_scene(tmp_path, method):
             assert ga.width == pytest.approx(gb.width, abs=1e-6)
             for key, value in ga.metrics.items():
                 assert value == pytest.approx(gb.metrics[key], rel=1e-5, abs=1e-9), key
+
+
+# --- low, flat objects --------------------------------------------------------------------
+# A robot picks a clamp, scissors or a marker 1 to 3 cm tall every day: the fingertips go
+# down to a few millimetres above the table, and the table must still be checked truthfully.
+
+LOW_CAMERAS = {"oblique": Camera.oblique(0.7, 40.0, 20.0),
+               "steep": Camera.oblique(0.6, 55.0, -60.0)}
+# each with the width across it: the marker's diameter, the clamp's arm, a blade
+LOW_OBJECTS = {"marker 1.5 cm": (lambda: S.marker(0.0075).at(0.0, 0.0, 0.4), 0.015),
+               "clamp 2 cm": (lambda: S.clamp(height=0.02).at(0.0, 0.0, 0.7), 0.022),
+               "scissors": (lambda: S.scissors().at(0.0, 0.0, -0.3), 0.016)}
+
+
+@pytest.mark.parametrize("camera", LOW_CAMERAS, ids=str)
+@pytest.mark.parametrize("name", LOW_OBJECTS, ids=str)
+def test_low_flat_object_gets_a_grasp_that_holds_no_table_point(tmp_path, name, camera):
+    from topgrasp.stages.grasp import MIN_DEPTH, TABLE_CLEARANCE
+
+    shape, across = LOW_OBJECTS[name]
+    scene, cloud, gt, _ = run_scene(tmp_path, [shape()], LOW_CAMERAS[camera])
+    label = gt["objects"][0]["label"]
+    obj = the_object(scene, cloud, label)
+    assert obj.grasps, obj.status
+    # across it (the marker's contacts lie where its top band ends, below the top and above
+    # its widest line, so its grasp is up to a few millimetres narrower than the marker)
+    assert abs(obj.grasps[0].width - across) <= 0.005, obj.grasps[0].width
+    # Every rendered point of the table (the whole scan, not the downsampled cloud), with no
+    # clearance: the fingers and the hand must hold none of them.
+    table = cloud.points[np.isfinite(cloud.points).all(axis=1) & (cloud.labels > 0)
+                         & (cloud.labels != label)]
+    gripper = resolve().gripper
+    for g in obj.grasps:
+        assert g.metrics["force_closure"] == 1.0
+        assert 0 < g.width <= gripper.max_opening
+        hits = collisions(table, g.center[None], g.approach[None], g.closing[None], [g.width],
+                          [g.depth], gripper, clearance=0.0)
+        assert hits[0] == 0, (g.width, g.depth)
+        # the fingertips stop above the table, and reach below the contacts
+        tips = scene.table.height(g.center[None])[0] - g.depth
+        assert tips >= TABLE_CLEARANCE - 1e-9 and g.depth >= MIN_DEPTH - 1e-12, (tips, g.depth)
+        # both contacts on the object (within 5 mm of its rendered points)
+        own = cloud.points[cloud.labels == label]
+        assert np.linalg.norm(own[:, None] - g.contacts[None], axis=2).min(axis=0).max() <= 0.005
+
+
+def test_sheet_too_thin_for_the_fingers_says_why(tmp_path):
+    # A 5 mm sheet (kept as an object: clusters start 3 mm above the table here): its contacts
+    # are 5 mm up, where the fingertips stop, so no finger can get around it.
+    scene, cloud, gt, _ = run_scene(tmp_path, [S.box(0.08, 0.05, 0.005).at(0.0, 0.0, 0.2)],
+                                    overrides=["cluster.min_height=0.003"])
+    obj = the_object(scene, cloud, gt["objects"][0]["label"])
+    assert not obj.grasps
+    assert obj.status.startswith("no_grasp: too low: the contacts are at most 0.00"), obj.status
+    assert "fingertips kept 0.005 m above it cannot reach 0.003 m below them" in obj.status

@@ -319,6 +319,18 @@ def test_reach_depth_clamps():
         reach_depth(np.nan, G, 0.02)
 
 
+def test_reach_depth_per_grasp():
+    # One depth per grasp centre: a lying marker's contacts sit lower than its top, and each
+    # grasp's fingertips stop 5 mm above the table under its own centre.
+    heights = np.array([0.2, 0.03, 0.012, 0.006, 0.003])
+    depth = reach_depth(heights, G, desired=0.02)
+    assert isinstance(depth, np.ndarray) and depth.shape == (5,)
+    assert depth == pytest.approx([0.02, 0.02, 0.007, 0.001, 0.0])
+    assert isinstance(reach_depth(0.012, G, desired=0.02), float)
+    with pytest.raises(ValueError):
+        reach_depth(np.array([0.02, np.nan]), G, 0.02)
+
+
 def test_gripper_refuses_impossible_sizes():
     with pytest.raises(ValueError):
         Gripper(finger_width=0.0)

@@ -96,7 +96,8 @@ def empty_candidates() -> Candidates:
 
 def candidates(outline, *, directions: int = 36, spacing: float = 0.004,
                smoothing: float = SMOOTHING, min_width: float = 0.0, max_width: float = 0.085,
-               max_angle_deg: float = 75.0, points2d: np.ndarray | None = None) -> Candidates:
+               max_angle_deg: float = 75.0, points2d: np.ndarray | None = None,
+               through: np.ndarray | None = None) -> Candidates:
     """All candidates of every kind on an outline, deduplicated.
 
     outline       : shapely Polygon (holes allowed), metres; anything else (empty, invalid,
@@ -112,8 +113,13 @@ def candidates(outline, *, directions: int = 36, spacing: float = 0.004,
                     (contact 0's against it, contact 1's along it)
     points2d      : (N, 2) the top surface's points; their mean and covariance give the
                     principal axes (else the outline's area centroid and moments)
-    Returns Candidates ordered principal_axis first, then per direction and line; of near
-    duplicates (contacts within ~DUPLICATE, either order) the first is kept.
+    through       : (M, 2) closing directions (any length) of one more line each through
+                    the centre, besides the sweep's (which need not contain them), e.g. a
+                    preferred direction; their pairs are of kind antipodal (rim where a
+                    piece touches a hole), as the sweep's
+    Returns Candidates ordered principal_axis first, then the `through` lines, then per
+    direction and line; of near duplicates (contacts within ~DUPLICATE, either order) the
+    first is kept.
     Raises ValueError for parameters out of range (configuration mistakes), never for the
     outline.
     """
@@ -144,8 +150,13 @@ def candidates(outline, *, directions: int = 36, spacing: float = 0.004,
     axis_angles = np.arctan2(axes[:, 1], axes[:, 0]) % np.pi
     far = 100.0 * (table.size + float(np.hypot(*(centre - table.origin))))
     sweep = np.pi * np.arange(int(directions)) / int(directions)
-    groups = [_line_pairs(table, axis_angles, centre, far, PRINCIPAL_AXIS),
-              _line_pairs(table, sweep, centre, float(spacing), ANTIPODAL)]
+    groups = [_line_pairs(table, axis_angles, centre, far, PRINCIPAL_AXIS)]
+    if through is not None and len(through):
+        extra = np.asarray(through, dtype=np.float64).reshape(-1, 2)
+        extra = extra[np.isfinite(extra).all(axis=1) & (np.hypot(*extra.T) > 0)]
+        groups.append(_line_pairs(table, np.arctan2(extra[:, 1], extra[:, 0]) % np.pi,
+                                  centre, far, ANTIPODAL))
+    groups.append(_line_pairs(table, sweep, centre, float(spacing), ANTIPODAL))
     # Crossing rows of the second group follow those of the first.
     shift = np.cumsum([0] + [len(g.edge) for g in groups[:-1]])
     first = np.concatenate([g.first + o for g, o in zip(groups, shift)])

@@ -249,26 +249,29 @@ def opening_ok(widths: np.ndarray, gripper: Gripper) -> np.ndarray:
     return (widths >= gripper.min_opening) & (widths <= gripper.max_opening)
 
 
-def reach_depth(top_height: float, gripper: Gripper, desired: float,
-                table_clearance: float = 0.005) -> float:
-    """How far (m) the fingertips may go below a top surface.
+def reach_depth(top_height, gripper: Gripper, desired: float,
+                table_clearance: float = 0.005):
+    """How far (m) the fingertips may go below a grasp's contacts.
 
-    top_height      : (m) the top surface above the table, at the grasp
+    top_height      : (m) the contacts above the table (float or (K,) array)
     desired         : (m) the depth asked for (e.g. half the object's height); inf for
                       "as deep as allowed"
     table_clearance : (m) the gap the fingertips keep above the table
-    Returns max(0, min(desired, finger_length, top_height - table_clearance)): never more
-    than the fingers are long (any deeper and the hand would sink into the top surface),
-    never closer to the table than table_clearance, and 0 (fingertips at contact height,
-    the fingers just touching the top's rim) when the top is lower than table_clearance
-    or `desired` is negative; such a grasp holds nothing, which the caller should judge.
+    Returns max(0, min(desired, finger_length, top_height - table_clearance)), a float or
+    a (K,) array like `top_height`: never more than the fingers are long (any deeper and
+    the hand would sink into the top surface), never closer to the table than
+    table_clearance, and 0 (fingertips at contact height, the fingers just touching the
+    top's rim) when the contacts are lower than table_clearance or `desired` is negative;
+    such a grasp holds nothing, which the caller should judge.
     Raises ValueError when any argument is NaN (min and max would pick an arbitrary side).
     """
-    if np.isnan([top_height, desired, table_clearance]).any():
+    heights = np.asarray(top_height, float)
+    if np.isnan(heights).any() or np.isnan([desired, table_clearance]).any():
         raise ValueError(f"NaN in reach_depth({top_height}, desired={desired}, "
                          f"table_clearance={table_clearance})")
-    depth = min(float(desired), gripper.finger_length, float(top_height) - table_clearance)
-    return max(0.0, depth)
+    depth = np.maximum(0.0, np.minimum(min(float(desired), gripper.finger_length),
+                                       heights - table_clearance))
+    return float(depth) if depth.ndim == 0 else depth
 
 
 def _rotations(approaches: np.ndarray, closings: np.ndarray) -> np.ndarray:

@@ -1,9 +1,19 @@
 """Choosing among feasible grasp candidates: one documented score, then non-maximum suppression.
 
-score = 0.5 closure + 0.4 centring + 0.1 narrowness, each term in [0, 1]:
+score = (1 - p) quality + p preference, every term in [0, 1], so the score is too:
 
-- closure    = closure margin / atan(mu): 1 when both normals lie along the closing line,
-               0 at the edge of the friction cone (candidates outside it are not scored);
+quality = 0.5 closure + 0.4 centring + 0.1 narrowness:
+
+- closure    = closure margin / (f atan(mu)), at most 1: 0 at the edge of the friction cone
+               (candidates outside it are not scored). The margin is the one the quality
+               stage reports as `closure_margin_deg`. Margins from f atan(mu) up count in
+               full, f = 0.85 on an elongated top and 0.6 on a round or square one (in
+               between with its `symmetry`): 4 to 11 degrees below the largest possible
+               margin, which is what 1 mm of sensor noise does to the smoothed outline
+               normals (2 to 4 degrees) and more. Above it the margins of equally good grasps
+               (a round top's diameters, the pinches around a rim) differ by that noise
+               alone, which would pick a different one each time; below it closure still
+               ranks (a box's grasp 5 degrees off its sides loses to the square one);
 - centring   = 1 - (distance from the object's centre to the closing line) / (object radius):
                a grasp through the centre of mass needs no friction to hold the object's
                weight against twisting out of the fingers;
@@ -13,6 +23,27 @@ score = 0.5 closure + 0.4 centring + 0.1 narrowness, each term in [0, 1]:
 The weights favour what makes a grasp hold (closure), then what keeps the load small
 (centring); narrowness breaks ties between equally good closing directions (a pinch of a
 mug's rim wall must not beat a grasp across the whole mug for being narrow).
+
+preference = 0.8 heading + 0.2 side, a choice among grasps of about equal quality that the
+sensor's noise does not change:
+
+- heading = 1 - min(turn, w) / w, turn the angle (sign-free, 0 to 90 degrees) between the
+            closing axis and the object's reference direction: in the table's plane, from
+            the object's centre towards the middle of the table (the centroid of the table's
+            points; its major axis for an object within REFERENCE_MIN of it). Fixed by the
+            scene, not by the noise, and carried along when the whole scene moves. w grows
+            from 15 degrees (elongated tops: only near-ties move) to 90 (round and square
+            tops, where every direction is about as good: the nearest to the reference wins);
+- side    = (1 + the grasp centre's offset from the object's centre along the reference
+            direction / the object's radius) / 2, clipped to [0, 1]: of two otherwise equal
+            grasps (a rim pinch on either side of a bowl) the one facing the table's middle.
+
+p = 0.05 + 0.15 symmetry: 0.05 on elongated tops, less than any difference in quality worth
+the name (5 degrees of closure margin, or 5 mm of centring on a 7 cm object), and 0.2 on
+round and square ones, where the quality of the candidates differs by noise alone.
+symmetry = clip((r - 0.7) / 0.2, 0, 1), r = the square root of the ratio of the top points'
+principal variances (minor over major spread): 0 up to 0.7 (a 10 x 7 cm box), 1 from 0.9
+on, continuous so that no threshold flips a choice.
 """
 
 from __future__ import annotations
@@ -20,26 +51,69 @@ from __future__ import annotations
 import numpy as np
 
 WEIGHTS = {"closure": 0.5, "centring": 0.4, "narrowness": 0.1}
+PREFERENCE = {"heading": 0.8, "side": 0.2}
+PREFERENCE_SHARE = (0.05, 0.2)  # p on an elongated and on a symmetric top
+FULL_CLOSURE = (0.85, 0.6)  # f on an elongated and on a symmetric top
+HEADING_DEG = (15.0, 90.0)  # w on an elongated and on a symmetric top
+SYMMETRY_SPREAD = (0.7, 0.9)  # spread ratios r at which symmetry is 0 and 1
+REFERENCE_MIN = 0.02  # metres: an object this close to the table's middle takes its major axis
+
+
+def symmetry(points2d: np.ndarray) -> float:
+    """How round or square a top is, 0 (elongated) to 1, from its (K, 2) points: see the
+    module docstring."""
+    points2d = np.asarray(points2d, float)
+    points2d = points2d[np.isfinite(points2d).all(axis=1)]
+    if len(points2d) < 3:
+        return 0.0
+    low, high = np.linalg.eigvalsh(np.cov(points2d, rowvar=False))
+    if not high > 0:
+        return 0.0
+    ratio = np.sqrt(max(low, 0.0) / high)
+    lo, hi = SYMMETRY_SPREAD
+    return float(np.clip((ratio - lo) / (hi - lo), 0.0, 1.0))
+
+
+def _between(pair: tuple[float, float], s: float) -> float:
+    return pair[0] + (pair[1] - pair[0]) * s
 
 
 def grasp_scores(margins: np.ndarray, mu: float, contacts2d: np.ndarray, centre2d: np.ndarray,
-                 radius: float, max_opening: float) -> np.ndarray:
+                 radius: float, max_opening: float, reference2d: np.ndarray | None = None,
+                 symmetry: float = 0.0) -> np.ndarray:
     """(K,) scores in [0, 1].
 
-    margins    : (K,) closure margins, radians (atan(mu) - the larger contact angle)
-    contacts2d : (K, 2, 2) the contacts in the top surface's plane
-    centre2d   : (2,) the object's centre in that plane; radius : its size, metres
+    margins     : (K,) closure margins, radians (atan(mu) - the larger contact angle; those
+                  below 0 score as 0)
+    contacts2d  : (K, 2, 2) the contacts in the top surface's plane
+    centre2d    : (2,) the object's centre in that plane; radius : its size, metres
+    reference2d : (2,) unit, the object's reference direction in that plane; None: no
+                  preference, the score is the quality alone (one grasp, nothing to choose)
+    symmetry    : the top's `symmetry`, 0 to 1
     """
-    closure = np.clip(margins / np.arctan(mu), 0.0, 1.0)
+    s = float(np.clip(symmetry, 0.0, 1.0))
+    full = np.arctan(mu) * _between(FULL_CLOSURE, s)
+    closure = np.clip(np.asarray(margins, float) / full, 0.0, 1.0)
     a, b = contacts2d[:, 0], contacts2d[:, 1]
     d = b - a
     length = np.maximum(np.linalg.norm(d, axis=1), 1e-12)
     to_centre = centre2d - a
     off_line = np.abs(d[:, 0] * to_centre[:, 1] - d[:, 1] * to_centre[:, 0]) / length
-    centring = np.clip(1.0 - off_line / max(radius, 1e-9), 0.0, 1.0)
+    radius = max(float(radius), 1e-9)
+    centring = np.clip(1.0 - off_line / radius, 0.0, 1.0)
     narrowness = np.clip(1.0 - length / max_opening, 0.0, 1.0)
-    return (WEIGHTS["closure"] * closure + WEIGHTS["centring"] * centring
-            + WEIGHTS["narrowness"] * narrowness)
+    quality = (WEIGHTS["closure"] * closure + WEIGHTS["centring"] * centring
+               + WEIGHTS["narrowness"] * narrowness)
+    if reference2d is None:
+        return quality
+    r = np.asarray(reference2d, float)
+    turn = np.degrees(np.arccos(np.clip(np.abs(d @ r) / length, 0.0, 1.0)))
+    window = _between(HEADING_DEG, s)
+    heading = 1.0 - np.minimum(turn, window) / window
+    side = np.clip(0.5 + 0.5 * ((0.5 * (a + b) - centre2d) @ r) / radius, 0.0, 1.0)
+    preference = PREFERENCE["heading"] * heading + PREFERENCE["side"] * side
+    p = _between(PREFERENCE_SHARE, s)
+    return (1.0 - p) * quality + p * preference
 
 
 def non_maximum_suppression(scores: np.ndarray, centres: np.ndarray, closings: np.ndarray,
