@@ -256,11 +256,18 @@ def eval_(
     fail_under: Optional[List[str]] = typer.Option(
         None, "--fail-under", help="METRIC=VALUE: exit 4 when the overall score is below "
         "(repeatable; e.g. f_measure=0.8)."),
+    noise_seeds: int = typer.Option(0, "--noise-seeds", metavar="K", help="Also run each "
+                                    "scan on K copies with depth noise and report how far "
+                                    "each object's top grasp moves (0: off)."),
+    noise_sigma: float = typer.Option(0.001, "--noise-sigma", metavar="METRES", help="The "
+                                      "noise of --noise-seeds: Gaussian, along each point's "
+                                      "ray from the sensor."),
     debug: bool = DebugOpt,
 ):
     """Run and score the pipeline over a folder of scans, or --compare two runs.
 
     Scans with a per-point `label` field are scored (segmentation, grasps); others are timed.
+    With --noise-seeds K, each scan also runs on K noisy copies: how far its top grasps move.
     """
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TimeRemainingColumn
@@ -270,13 +277,14 @@ def eval_(
         raise typer.Exit(compare_runs(dataset, compare, report))
     try:
         from topgrasp.eval.figures import write_figures
-        from topgrasp.eval.runner import (check_bars, check_executor, markdown, parse_bars,
-                                          run_eval)
-        from topgrasp.eval.tables import summary_table
+        from topgrasp.eval.runner import (check_bars, check_executor, check_noise, markdown,
+                                          parse_bars, run_eval)
+        from topgrasp.eval.tables import stability_lines, summary_table
         from topgrasp.io.atomic import atomic_output
 
         cfg = _config(config, set_)
         check_executor(workers, executor, scheduler)
+        check_noise(noise_seeds, noise_sigma)
         bars = parse_bars(fail_under or [])
         check_folder(output)
         # on stderr, and only on a terminal: stdout holds only the results, and a script's
@@ -290,7 +298,8 @@ def eval_(
             doc = run_eval(dataset, cfg, workers,
                            progress=lambda done, total: bar.update(task, completed=done,
                                                                    total=total),
-                           executor=executor, scheduler=scheduler)
+                           executor=executor, scheduler=scheduler,
+                           noise_seeds=noise_seeds, noise_sigma=noise_sigma)
         missed = check_bars(doc, bars)
         output.mkdir(parents=True, exist_ok=True)  # only now: a failed run leaves nothing
         with atomic_output(output / "report.json") as tmp:
@@ -300,7 +309,10 @@ def eval_(
             tmp.write_text(markdown(doc, figures))
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
-    Console(highlight=False).print(summary_table(doc))
+    console = Console(highlight=False)
+    console.print(summary_table(doc))
+    for renderable in stability_lines(doc):
+        console.print(renderable)
     for failure in doc["failures"]:
         typer.echo(f"failed: {failure['path']}: {failure['error']}", err=True)
     typer.echo(f"wrote {output / 'report.json'}, " + ", ".join(["report.md", *figures]))

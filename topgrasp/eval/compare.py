@@ -11,8 +11,11 @@ import numpy as np
 
 from topgrasp.eval.runner import SCORE_KEYS, overall_scores
 
-#: per scan, what is compared: three scores, and the grasp count of the row itself
-SCAN_KEYS = ("f_measure", "grasp_coverage", "grasp_validity", "n_grasps")
+#: per scan, what is compared: three scores, the grasp count of the row itself, and the
+#: noise-stability check's share of stable top grasps (None in a run without the check)
+SCAN_KEYS = ("f_measure", "grasp_coverage", "grasp_validity", "n_grasps", "stable_share")
+#: the noise-stability check's totals compared (eval/stability.py)
+STABILITY_KEYS = ("share", "median_mm", "median_deg", "n_pairs", "n_lost")
 #: a smaller difference is floating-point noise (e.g. a sum taken in another order)
 TOLERANCE = 1e-9
 
@@ -22,9 +25,12 @@ def compare(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
 
     overall, per_category[name]: {key: {"a", "b", "delta"}} for every score key and n_scenes
         (None where a report lacks it, e.g. a category only one of them has);
+    stability: {key: {"a", "b", "delta"}} for STABILITY_KEYS, the noise-stability totals
+        (None where a run had no such check);
     only_in_a, only_in_b: scan paths; scans: the scans in both whose f_measure,
-        grasp_coverage, grasp_validity or n_grasps changed, each {"path", "category",
-        "changes": {key: {"a", "b", "delta"}} for all four}, largest score change first;
+        grasp_coverage, grasp_validity, n_grasps or stable_share changed, each {"path",
+        "category", "changes": {key: {"a", "b", "delta"}} for all of SCAN_KEYS}, largest score
+        change first;
     new_failures, fixed: [{"path", "error"}] of scans in both that fail in b but not in a,
         and the reverse (with a's error);
     timing: median seconds per processed scan in a and b, and their ratio b / a;
@@ -47,6 +53,8 @@ def compare(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
     median_a, median_b = _median_seconds(a), _median_seconds(b)
     return {
         "overall": _deltas(overall_a, overall_b, keys),
+        "stability": _deltas(a.get("stability") or {}, b.get("stability") or {},
+                             STABILITY_KEYS),
         "per_category": {name: _deltas(categories_a.get(name, {}), categories_b.get(name, {}),
                                        keys)
                          for name in sorted(set(categories_a) | set(categories_b))},
@@ -72,7 +80,8 @@ def _by_path(report) -> dict[str, dict]:
 def _scan_values(row) -> dict[str, Any]:
     scores = row.get("scores", {})  # an unlabelled scan has its grasp count only
     return {"f_measure": scores.get("f_measure"), "grasp_coverage": scores.get("grasp_coverage"),
-            "grasp_validity": scores.get("grasp_validity"), "n_grasps": row["n_grasps"]}
+            "grasp_validity": scores.get("grasp_validity"), "n_grasps": row["n_grasps"],
+            "stable_share": row.get("stability", {}).get("share")}
 
 
 def _deltas(a: dict, b: dict, keys) -> dict[str, dict]:

@@ -20,19 +20,22 @@ METRICS = (("f_measure", "F-measure"), ("share_f75", "share F > 0.75"),
            ("boundary_f_measure", "boundary F"), ("table_iou", "table IoU"),
            ("grasp_coverage", "grasp coverage"), ("grasp_validity", "grasp validity"))
 DPI = 120
-FIGURES = ("scores.png", "categories.png", "stages.png")
+FIGURES = ("scores.png", "categories.png", "stages.png", "stability.png")
 SIZE = (10, 5.2)  # inches: 1200 x 624 pixels at DPI
 
 
 def write_figures(report: dict[str, Any], outdir: str | Path) -> list[Path]:
-    """Write scores.png and categories.png (when some scan was scored) and stages.png (when
-    some scan was processed) into `outdir`; returns the paths written, in that order. A
-    figure of an earlier run that this one does not draw is removed: it would belie the
-    report beside it."""
+    """Write scores.png and categories.png (when some scan was scored), stages.png (when
+    some scan was processed) and stability.png (when the noise-stability check followed
+    some top grasp) into `outdir`; returns the paths written, in that order. A figure of an
+    earlier run that this one does not draw is removed: it would belie the report beside
+    it."""
     scored = [r for r in report["scans"] if "scores" in r]
     drawers = [("scores.png", _scores), ("categories.png", _categories)] if scored else []
     if stage_seconds(report):
         drawers.append(("stages.png", _stages))
+    if (report.get("stability") or {}).get("n_pairs"):
+        drawers.append(("stability.png", _stability))
     for name in set(FIGURES) - {name for name, _ in drawers}:
         (Path(outdir) / name).unlink(missing_ok=True)
     written = []
@@ -165,4 +168,40 @@ def _stages(report):
     right.set_title("total", fontsize=11)
     right.yaxis.get_major_locator().set_params(integer=True)
     right.legend(frameon=False)
+    return figure
+
+
+def _stability(report):
+    """The noise-stability check: per pair (a top grasp, noise-free against one noisy copy)
+    how far the centre moved (left) and the closing axis turned (right), as histograms with
+    the stable limits; lost grasps are counted in the titles."""
+    from topgrasp.eval.stability import STABLE_DEG, STABLE_MM
+
+    stability = report["stability"]
+    objects = [o for r in report["scans"] for o in r.get("stability", {}).get("objects", ())]
+    moved = np.array([m for o in objects for m in o["moved_mm"] if m is not None])
+    turned = np.array([t for o in objects for t in o["turned_deg"] if t is not None])
+    share = stability["share"]
+    figure, (left, right) = _figure(
+        f"Top grasps under {stability['sigma'] * 1000:g} mm of depth noise, "
+        f"{stability['seeds']} seeds: {stability['n_stable']} of {stability['n_pairs']} "
+        f"stable ({share:.1%}), {stability['n_lost']} lost", ncols=2)
+    for ax, values, limit, unit, top in ((left, moved, STABLE_MM, "mm", None),
+                                         (right, turned, STABLE_DEG, "degrees", 90.0)):
+        # a long tail (a grasp that jumped across the object) on a scale that keeps the
+        # stable ones readable
+        cap = top if top is not None else max(4 * limit, float(np.percentile(values, 95))
+                                              if len(values) else limit)
+        shown = np.minimum(values, cap)
+        ax.hist(shown, bins=np.linspace(0, cap, 41), color="tab:blue", edgecolor="white")
+        ax.axvline(limit, color="black", linestyle="--",
+                   label=f"stable up to {limit:g} {unit}")
+        beyond = int(np.count_nonzero(values > limit))
+        ax.set_title(f"{'centre moved' if unit == 'mm' else 'closing axis turned'}: "
+                     f"{beyond} of {len(values)} beyond", fontsize=11)
+        ax.set_xlabel(f"{unit} (noise-free against each noisy copy"
+                      f"{'; the last bin holds the rest' if top is None else ''})")
+        ax.set_ylabel("top grasps")
+        ax.yaxis.get_major_locator().set_params(integer=True)
+        ax.legend(frameon=False)
     return figure

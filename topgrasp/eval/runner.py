@@ -24,6 +24,7 @@ VERSION = 1
 SCAN_EXTENSIONS = (".ply", ".pcd")
 CONTACT_RADIUS = 0.005  # a contact is on an object when one of its points is this close
 DASK_CONNECT_SECONDS = 10  # then a scheduler address that answers nothing is an error
+NOISE_SIGMA = 0.001  # eval --noise-sigma's default: 1 mm of depth noise
 SCORE_KEYS = ("precision", "recall", "f_measure", "share_f75", "boundary_precision",
               "boundary_recall", "boundary_f_measure", "table_iou", "grasp_coverage",
               "grasp_validity")
@@ -44,8 +45,11 @@ def category_of(path: Path, root: Path) -> str:
     return parts[0] if len(parts) > 1 else ""
 
 
-def evaluate_scan(path: Path, root: Path, config) -> dict[str, Any]:
-    """One row of the report: timings, and the scores where the scan has ground truth."""
+def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
+                  noise_sigma: float = NOISE_SIGMA) -> dict[str, Any]:
+    """One row of the report: timings, the scores where the scan has ground truth, and with
+    `noise_seeds` > 0 how far each object's top grasp moves under `noise_sigma` metres of
+    depth noise (eval/stability.py)."""
     from topgrasp.io.scene_file import raw_scene
     from topgrasp.pipeline import PIPELINE, Context, run_stages
 
@@ -64,6 +68,12 @@ def evaluate_scan(path: Path, root: Path, config) -> dict[str, Any]:
                    stages={r.name: r.seconds for r in scene.history})
         if original.labels is not None:
             row["scores"] = _scores(scene, original, config)
+        if noise_seeds > 0:
+            from topgrasp.eval.stability import noise_stability
+
+            row["stability"] = noise_stability(
+                loaded, scene, lambda noisy: run_stages(noisy, PIPELINE[1:], Context(config)),
+                noise_sigma, noise_seeds, _voxel(config))
         return row
     except TopgraspError as e:
         error = str(e)
@@ -73,13 +83,19 @@ def evaluate_scan(path: Path, root: Path, config) -> dict[str, Any]:
     return {"path": row["path"], "category": row["category"], "error": " ".join(error.split())}
 
 
+def _voxel(config) -> float | None:
+    """The downsample stage's voxel edge (None when it is off)."""
+    downsample = config["downsample"]
+    return downsample.voxel_size if downsample.enabled else None
+
+
 def _scores(scene, original, config) -> dict[str, Any]:
+    """The scan's scores against its labels (and its ground-truth sidecar, if any)."""
     from topgrasp.eval.segmentation import (boundary_scores, gt_objects, gt_physical_objects,
                                             on_original_points, segmentation_scores,
                                             table_iou)
 
-    downsample = config["downsample"]
-    voxel = downsample.voxel_size if downsample.enabled else None
+    voxel = _voxel(config)
     gt = gt_objects(original.labels)
     pred, table = on_original_points(original.points, scene, voxel=voxel)
     seg = segmentation_scores(gt, pred)
@@ -96,8 +112,34 @@ def _scores(scene, original, config) -> dict[str, Any]:
     objects = gt_physical_objects(original.labels)
     scores["n_gt_objects"] = len(np.unique(objects[objects > 0]))
     scores.update(_grasp_scores(scene, original, objects,
-                                segmentation_scores(objects, pred)["matched"], config))
+                                segmentation_scores(objects, pred)["matched"], config,
+                                ungraspable=_ungraspable(_ground_truth(
+                                    Path(scene.source.path)))))
     return scores
+
+
+def _ground_truth(path: Path) -> dict | None:
+    """The scan's ground-truth sidecar `<stem>.gt.json` (topgrasp synth writes one), or None
+    when there is none. One that cannot be read is an InputError: scoring without it would
+    silently change the grasp scores."""
+    import json
+
+    sidecar = path.with_name(path.stem + ".gt.json")
+    if not sidecar.is_file():
+        return None
+    try:
+        doc = json.loads(sidecar.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise InputError(f"{sidecar}: not a readable ground-truth sidecar ({e})") from None
+    return doc if isinstance(doc, dict) else None
+
+
+def _ungraspable(sidecar: dict | None) -> set[int]:
+    """The grasp scores' object ids (label // 10) of the sidecar's objects with
+    `graspable: false`: wider than any gripper opens (a book, a tray, a board)."""
+    objects = (sidecar or {}).get("objects") or []
+    return {int(o["label"]) // 10 for o in objects
+            if isinstance(o, dict) and o.get("graspable") is False and "label" in o}
 
 
 def _image(cloud, values: np.ndarray) -> np.ndarray:
@@ -107,12 +149,15 @@ def _image(cloud, values: np.ndarray) -> np.ndarray:
     return image.reshape(cloud.height, cloud.width)
 
 
-def _grasp_scores(scene, original, gt, matched, config) -> dict[str, Any]:
+def _grasp_scores(scene, original, gt, matched, config, ungraspable: set[int] = frozenset()
+                  ) -> dict[str, Any]:
     """Coverage: the share of GT objects (`gt`: ids per original point) whose matched
-    prediction got a grasp. Validity: the share of those top-ranked grasps with both contacts
-    on that GT object, an opening within the gripper's, fingers and hand free of every other
-    point of the scan (table, other objects), in force closure at mu = 0.5 (recomputed on the
-    GT object's points' centre)."""
+    prediction got a grasp, over the objects a top grasp can take (the ids in `ungraspable`,
+    wider than any gripper opens, are left out; they still count for segmentation).
+    Validity: the share of the matched predictions' top-ranked grasps (an ungraspable
+    object's too, should it get one) with both contacts on that GT object, an opening within
+    the gripper's, fingers and hand free of every other point of the scan (table, other
+    objects), in force closure at mu = 0.5 (recomputed on the GT object's points' centre)."""
     from scipy.spatial import cKDTree
 
     from topgrasp.algorithms.collision import collisions
@@ -121,12 +166,15 @@ def _grasp_scores(scene, original, gt, matched, config) -> dict[str, Any]:
     gripper = config.gripper
     objects = {obj.id: obj for obj in scene.objects or ()}
     finite = np.isfinite(original.points).all(axis=1)
-    n_gt = len(np.unique(gt[gt > 0]))
-    grasped = valid = 0
+    present = set(np.unique(gt[gt > 0]).tolist())
+    left_out = present & set(ungraspable)
+    n_gt = len(present - left_out)
+    covered = grasped = valid = 0
     for gt_id, pred_id, f in matched:
         obj = objects.get(pred_id - 1)
         if obj is None or f <= 0 or not obj.grasps:
             continue
+        covered += gt_id not in left_out
         grasped += 1
         g = obj.grasps[0]
         own = original.points[finite & (gt == gt_id)]
@@ -138,8 +186,9 @@ def _grasp_scores(scene, original, gt, matched, config) -> dict[str, Any]:
                           clearance=0.0)[0] == 0
         closes = bool(force_closure(g.contacts, -g.normals, 0.5))
         valid += bool(on_object and fits and free and closes)
-    return {"grasp_coverage": grasped / n_gt if n_gt else 1.0,
-            "grasp_validity": valid / grasped if grasped else (1.0 if not n_gt else 0.0)}
+    return {"grasp_coverage": covered / n_gt if n_gt else 1.0,
+            "grasp_validity": valid / grasped if grasped else (1.0 if not n_gt else 0.0),
+            "n_ungraspable": len(left_out)}
 
 
 EXECUTORS = ("process", "dask")
@@ -156,29 +205,43 @@ def check_executor(workers: int, executor: str, scheduler: str | None) -> None:
                           "needs --scheduler ADDRESS")
 
 
+def check_noise(seeds: int, sigma: float) -> None:
+    """ConfigError for noise-stability arguments that cannot run."""
+    if seeds < 0:
+        raise ConfigError(f"--noise-seeds {seeds}: 0 (off) or more")
+    if not (np.isfinite(sigma) and sigma >= 0):
+        raise ConfigError(f"--noise-sigma {sigma}: metres, 0 or more")
+
+
 def run_eval(folder: str | Path, config, workers: int = 1,
              progress: Callable[[int, int], None] | None = None,
-             executor: str = "process", scheduler: str | None = None) -> dict[str, Any]:
+             executor: str = "process", scheduler: str | None = None,
+             noise_seeds: int = 0, noise_sigma: float = NOISE_SIGMA) -> dict[str, Any]:
     """The report of `config` over every scan under `folder` (rows in path order).
 
     executor "process" runs `workers` local processes (1: in this one); "dask" sends each scan
     to the dask.distributed cluster at `scheduler`. Every scan is scored on its own, so the
-    report is the same whichever runs it (the timings aside).
+    report is the same whichever runs it (the timings aside). With `noise_seeds` > 0 each
+    scan also runs on that many noisy copies (`noise_sigma` metres along the rays) and its row
+    gets `stability`, the report the pooled `stability` (eval/stability.py).
     """
+    from topgrasp.eval import stability
     from topgrasp.eval.segmentation import dataset_scores
 
     check_executor(workers, executor, scheduler)
+    check_noise(noise_seeds, noise_sigma)
+    noise = {"noise_seeds": noise_seeds, "noise_sigma": noise_sigma}
     root = Path(folder)
     scans = find_scans(root)
     if not scans:
         raise InputError(f"{folder}: no .ply or .pcd scan below it")
     progress = progress or (lambda done, total: None)
     if executor == "dask":
-        rows = _on_dask(scans, root, config, scheduler, progress)
+        rows = _on_dask(scans, root, config, scheduler, progress, noise)
     elif workers <= 1:
         rows = []
         for path in scans:
-            rows.append(evaluate_scan(path, root, config))
+            rows.append(evaluate_scan(path, root, config, **noise))
             progress(len(rows), len(scans))
     else:
         # spawn, not fork: a forked child inherits the locks of the parent's threads (the
@@ -186,7 +249,7 @@ def run_eval(folder: str | Path, config, workers: int = 1,
         with ProcessPoolExecutor(max_workers=workers,
                                  mp_context=multiprocessing.get_context("spawn"),
                                  initializer=share_cores, initargs=(workers,)) as pool:
-            futures = [pool.submit(evaluate_scan, p, root, config) for p in scans]
+            futures = [pool.submit(evaluate_scan, p, root, config, **noise) for p in scans]
             for k, _ in enumerate(as_completed(futures)):
                 progress(k + 1, len(scans))
             rows = [f.result() for f in futures]
@@ -195,13 +258,16 @@ def run_eval(folder: str | Path, config, workers: int = 1,
     summary = dataset_scores([{k: r.get(k) for k in SCORE_KEYS + ("category",)}
                               for r in scored]) \
         if scored else {}
-    return {"schema": SCHEMA, "version": VERSION, "generator": f"topgrasp {__version__}",
-            "dataset": str(root), "config": config.as_dict(), "n_scans": len(rows),
-            "n_scored": len(scored), "failures": [r for r in rows if "error" in r],
-            "summary": summary, "scans": rows}
+    report = {"schema": SCHEMA, "version": VERSION, "generator": f"topgrasp {__version__}",
+              "dataset": str(root), "config": config.as_dict(), "n_scans": len(rows),
+              "n_scored": len(scored), "failures": [r for r in rows if "error" in r],
+              "summary": summary, "scans": rows}
+    if noise_seeds > 0:
+        report["stability"] = stability.summary(rows, noise_sigma, noise_seeds)
+    return report
 
 
-def _on_dask(scans, root, config, scheduler, progress) -> list[dict]:
+def _on_dask(scans, root, config, scheduler, progress, noise) -> list[dict]:
     """Rows computed on a running dask.distributed cluster (its workers need topgrasp and
     must see the scans at the same paths, e.g. on a shared file system)."""
     try:
@@ -215,7 +281,8 @@ def _on_dask(scans, root, config, scheduler, progress) -> list[dict]:
         raise InputError(f"--scheduler {scheduler}: no dask scheduler there ({e})") from None
     with client:
         # pure=False: two scans with the same path and config still run (never deduplicated)
-        futures = client.map(evaluate_scan, scans, root=root, config=config, pure=False)
+        futures = client.map(evaluate_scan, scans, root=root, config=config, pure=False,
+                             **noise)
         for k, _ in enumerate(completed(futures)):
             progress(k + 1, len(scans))
         return client.gather(futures)
@@ -271,6 +338,13 @@ def markdown(report: dict[str, Any], figures: list[str] = ()) -> str:
              f"{len(report['failures'])} failed.", "",
              "| " + " | ".join(SCORE_KEYS) + " |", "|" + "---|" * len(SCORE_KEYS),
              "| " + " | ".join(_fmt(overall.get(k)) for k in SCORE_KEYS) + " |", ""]
+    left_out = [(r["path"], r["scores"].get("n_ungraspable", 0)) for r in report["scans"]
+                if r.get("scores", {}).get("n_ungraspable")]
+    if left_out:
+        lines += [f"Left out of grasp coverage as no top grasp can take them (`graspable: "
+                  f"false` in the scan's ground-truth sidecar): "
+                  f"{sum(n for _, n in left_out)} objects in {len(left_out)} scans ("
+                  + ", ".join(f"{path} {n}" for path, n in left_out) + ").", ""]
     categories = report["summary"].get("per_category", {})
     if categories:
         lines += ["## Per category", "", "| category | scans | " + " | ".join(SCORE_KEYS) + " |",
@@ -292,6 +366,7 @@ def markdown(report: dict[str, Any], figures: list[str] = ()) -> str:
         total = [r["seconds"] for r in report["scans"] if "seconds" in r]
         lines += [f"| total | {len(total)} | {np.mean(total) * 1000:.1f} | "
                   f"{np.median(total) * 1000:.1f} |", ""]
+    lines += _stability_markdown(report)
     scored = sorted((r for r in report["scans"] if "scores" in r),
                     key=lambda r: r["scores"]["f_measure"])
     lines += ["## Scans, worst first", "", "| scan | F | %75 | objects gt/found | grasps | "
@@ -307,5 +382,53 @@ def markdown(report: dict[str, Any], figures: list[str] = ()) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _fmt(value) -> str:
-    return "-" if value is None else f"{value:.3f}"
+def _stability_markdown(report: dict[str, Any]) -> list[str]:
+    """The noise-stability section (nothing without the check): totals, per category, and
+    the scans with top grasps, least stable first, with each lost or moved grasp."""
+    from topgrasp.eval.stability import STABLE_DEG, STABLE_MM, is_stable
+
+    stability = report.get("stability")
+    if not stability:
+        return []
+    header = ("| | scans | top grasps | pairs | stable | share | median mm | median deg | "
+              "lost |")
+
+    def row(name, part):
+        return (f"| {name} | {part['n_scans']} | {part['n_grasps']} | {part['n_pairs']} | "
+                f"{part['n_stable']} | {_fmt(part['share'])} | {_fmt(part['median_mm'], 1)} | "
+                f"{_fmt(part['median_deg'], 1)} | {part['n_lost']} |")
+
+    lines = ["## Noise stability", "",
+             f"Each scan again with {stability['sigma'] * 1000:g} mm of Gaussian noise along "
+             f"every point's ray from the sensor, seeds 1 to {stability['seeds']}: a top grasp "
+             f"(each object's first) is stable when its counterpart's lies within "
+             f"{STABLE_MM:g} mm and {STABLE_DEG:g} degrees (closing axis, sign-free); one lost "
+             f"(no counterpart object, or no grasp on it) has moved.", "",
+             header, "|---|---|---|---|---|---|---|---|---|"]
+    categories = stability["per_category"]
+    if len(categories) > 1:
+        lines += [row(name or "(top)", part) for name, part in categories.items()]
+    lines += [row("**all**", stability), ""]
+    rows = sorted((r for r in report["scans"] if r.get("stability", {}).get("n_pairs")),
+                  key=lambda r: (r["stability"]["share"], r["path"]))
+    if rows:
+        lines += ["| scan | stable | share | median mm | median deg | moved (object: mm / deg "
+                  "per seed) |", "|---|---|---|---|---|---|"]
+        for r in rows:
+            st = r["stability"]
+            moved = "; ".join(
+                f"{o['object']}: " + ", ".join("lost" if mm is None else f"{mm:.1f}/{deg:.0f}"
+                                               for mm, deg in zip(o["moved_mm"],
+                                                                  o["turned_deg"]))
+                for o in st["objects"]
+                if not all(is_stable(mm, deg) for mm, deg in zip(o["moved_mm"],
+                                                                  o["turned_deg"])))
+            lines.append(f"| {r['path']} | {st['n_stable']}/{st['n_pairs']} | "
+                         f"{_fmt(st['share'])} | {_fmt(st['median_mm'], 1)} | "
+                         f"{_fmt(st['median_deg'], 1)} | {moved or '-'} |")
+        lines.append("")
+    return lines
+
+
+def _fmt(value, digits: int = 3) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"

@@ -13,6 +13,7 @@ from rich.text import Text
 
 from topgrasp.eval.compare import TOLERANCE
 from topgrasp.eval.runner import overall_scores
+from topgrasp.eval.stability import STABLE_DEG, STABLE_MM
 
 #: score key -> column header (two lines keep the tables within 80 columns)
 COLUMNS = {"f_measure": "F", "share_f75": "F>0.75", "boundary_f_measure": "bound.\nF",
@@ -22,28 +23,79 @@ COLUMNS = {"f_measure": "F", "share_f75": "F>0.75", "boundary_f_measure": "bound
 #: in report.md, and the overall change of every score in `compare_tables`
 HEADLINE_KEYS = tuple(COLUMNS)
 SCANS_SHOWN = 15  # changed scans listed; the rest are counted
+STABLE_COLUMN = "stable\nshare"  # the noise-stability check's share of stable top grasps
 
 
 def summary_table(report: dict[str, Any]) -> Table:
     """The headline mean scores per category (when there are several) and over all scored
-    scans."""
+    scans; with a noise-stability check also its stable share (over every processed scan,
+    labelled or not)."""
     summary = report["summary"]
+    stability = report.get("stability")
     table = Table(title=f"{report['n_scans']} scans, {report['n_scored']} scored, "
                         f"{len(report['failures'])} failed", box=box.SIMPLE_HEAD)
     table.add_column("category")
     table.add_column("scans", justify="right")
     for key in HEADLINE_KEYS:
         table.add_column(COLUMNS[key], justify="right")
+    if stability:
+        table.add_column(STABLE_COLUMN, justify="right")
+
+    def stable(part):
+        return (_number(part.get("share")),) if stability else ()
+
     categories = summary.get("per_category", {})
-    if len(categories) > 1:
-        for name, means in categories.items():
-            table.add_row(name or "(top)", str(means["n_scenes"]),
-                          *(_number(means.get(key)) for key in HEADLINE_KEYS))
+    stable_categories = stability["per_category"] if stability else {}
+    names = sorted(set(categories) | set(stable_categories))
+    if len(names) > 1:
+        for name in names:
+            means = categories.get(name, {})
+            table.add_row(name or "(top)", str(means.get("n_scenes", 0)),
+                          *(_number(means.get(key)) for key in HEADLINE_KEYS),
+                          *stable(stable_categories.get(name, {})))
         table.add_section()
     overall = overall_scores(report)
     table.add_row("all", str(summary.get("n_scenes", 0)),
-                  *(_number(overall[key]) for key in HEADLINE_KEYS), style="bold")
+                  *(_number(overall[key]) for key in HEADLINE_KEYS), *stable(stability or {}),
+                  style="bold")
     return table
+
+
+def stability_lines(report: dict[str, Any]) -> list:
+    """With a noise-stability check: one line of its totals, and the scans with top grasps,
+    least stable first (at most SCANS_SHOWN); nothing without one."""
+    stability = report.get("stability")
+    if not stability:
+        return []
+    out = [Text(f"noise stability ({stability['sigma'] * 1000:g} mm along the rays, "
+                f"{stability['seeds']} seeds): " + _tally(stability)
+                + f" (stable: within {STABLE_MM:g} mm and {STABLE_DEG:g} degrees)")]
+    rows = sorted((r for r in report["scans"] if r.get("stability", {}).get("n_pairs")),
+                  key=lambda r: (r["stability"]["share"], r["path"]))
+    if not rows:
+        return out
+    table = Table(title="top grasps under noise, least stable first", box=box.SIMPLE_HEAD,
+                  caption=f"and {len(rows) - SCANS_SHOWN} more" if len(rows) > SCANS_SHOWN
+                  else None)
+    table.add_column("scan", overflow="fold")
+    for header in ("grasps", "stable", "share", "median\nmm", "median\ndeg", "lost"):
+        table.add_column(header, justify="right", no_wrap=True)
+    for r in rows[:SCANS_SHOWN]:
+        s = r["stability"]
+        table.add_row(r["path"], str(s["n_grasps"]), f"{s['n_stable']}/{s['n_pairs']}",
+                      _number(s["share"]), _number(s["median_mm"], 1),
+                      _number(s["median_deg"], 1), str(s["n_lost"]))
+    return out + [table]
+
+
+def _tally(part: dict) -> str:
+    """"36 of 39 top grasps stable (0.923), median 1.8 mm and 1.2 degrees, 0 lost"."""
+    if not part.get("n_pairs"):
+        return "no top grasp to follow"
+    text = f"{part['n_stable']} of {part['n_pairs']} top grasps stable ({part['share']:.3f})"
+    if part["median_mm"] is not None:
+        text += f", median {part['median_mm']:.1f} mm and {part['median_deg']:.1f} degrees"
+    return text + f", {part['n_lost']} lost"
 
 
 def compare_tables(diff: dict[str, Any], name_a: str, name_b: str) -> list:
@@ -64,6 +116,16 @@ def compare_tables(diff: dict[str, Any], name_a: str, name_b: str) -> list:
             overall.add_row(key, _number(d["a"]), _number(d["b"]), _delta(d["delta"]))
     n = diff["overall"]["n_scenes"]
     overall.add_row("scored scans", str(n["a"] or 0), str(n["b"] or 0), _delta(n["delta"], 0))
+    stability = diff.get("stability", {})
+    if any(d["a"] is not None or d["b"] is not None for d in stability.values()):
+        overall.add_section()
+        for key, label, digits, better in (("share", "stable share", 3, 1),
+                                           ("median_mm", "median moved, mm", 1, -1),
+                                           ("median_deg", "median turned, deg", 1, -1),
+                                           ("n_lost", "lost top grasps", 0, -1)):
+            d = stability[key]
+            overall.add_row(label, _number(d["a"], digits), _number(d["b"], digits),
+                            _delta(d["delta"], digits, better))
     out.append(overall)
     if len(diff["per_category"]) > 1:
         out.append(_category_table(diff["per_category"]))
@@ -99,13 +161,16 @@ def _scans_table(scans: list[dict]) -> Table:
                   caption=f"and {len(scans) - SCANS_SHOWN} more" if len(scans) > SCANS_SHOWN
                   else None)
     table.add_column("scan", overflow="fold")
-    for header in (COLUMNS["f_measure"], COLUMNS["grasp_coverage"], COLUMNS["grasp_validity"],
-                   "grasps"):
+    columns = [("f_measure", 3), ("grasp_coverage", 2), ("grasp_validity", 2), ("n_grasps", 0)]
+    if any(scan["changes"]["stable_share"]["a"] is not None
+           or scan["changes"]["stable_share"]["b"] is not None for scan in scans):
+        columns.append(("stable_share", 2))
+    for key, _ in columns:
+        header = {"n_grasps": "grasps", "stable_share": STABLE_COLUMN}.get(key) or COLUMNS[key]
         table.add_column(header, justify="right", no_wrap=True)
     for scan in scans[:SCANS_SHOWN]:
         table.add_row(scan["path"], *(_before_after(scan["changes"][key], digits)
-                                      for key, digits in (("f_measure", 3), ("grasp_coverage", 2),
-                                                          ("grasp_validity", 2), ("n_grasps", 0))))
+                                      for key, digits in columns))
     return table
 
 
@@ -118,8 +183,8 @@ def _timing(timing: dict) -> Text:
     return text.append(f"(x {timing['ratio']:.2f})", style=_style(1 - timing["ratio"]))
 
 
-def _number(value) -> str:
-    return "-" if value is None else f"{value:.3f}"
+def _number(value, digits: int = 3) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
 
 
 def _style(change: float | None) -> str:
@@ -128,7 +193,8 @@ def _style(change: float | None) -> str:
     return "green" if change > 0 else "red"
 
 
-def _delta(change: float | None, digits: int = 3) -> Text:
+def _delta(change: float | None, digits: int = 3, better: int = 1) -> Text:
+    """The change, green when it is for the better (`better` -1: lower is better)."""
     if change is None:
         return Text("-", style="dim")
     if abs(change) <= TOLERANCE:
@@ -136,7 +202,7 @@ def _delta(change: float | None, digits: int = 3) -> Text:
     shown = f"{change:+.{digits}f}"
     if float(shown) == 0:  # a change too small for `digits`: still say which way
         shown = f"{change:+.0e}"
-    return Text(shown, style=_style(change))
+    return Text(shown, style=_style(better * change))
 
 
 def _before_after(d: dict, digits: int) -> Text:

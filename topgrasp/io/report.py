@@ -68,4 +68,16 @@ def markdown(doc: dict[str, Any]) -> str:
                  fmt(r.get("center"))]
         cells += [fmt(r.get("metrics", {}).get(m), 6) for m in metrics] + [r["status"]]
         lines.append("| " + " | ".join(str(c) for c in cells) + " |")
+    if doc.get("config", {}).get("grasp", {}).get("method") == "antipodal":
+        lines += ["", RANKING]
     return "\n".join(lines) + "\n"
+
+
+#: how an object's grasps are ranked, below the table (algorithms/selection.py has it all)
+RANKING = ("Each object's grasps are ranked by score: quality (0.5 closure, from the "
+           "closure_margin_deg shown, full from 85 % of atan(mu) on elongated tops down to "
+           "60 % on round and square ones; 0.4 centring; 0.1 narrowness) weighed 0.95 to "
+           "0.8, and a preference weighed 0.05 to 0.2 for closing towards the middle of the "
+           "table, so that among about equally good grasps the same one wins under sensor "
+           "noise. epsilon and the grasp-matrix metrics are shown, not scored: a grasp with "
+           "a larger margin or epsilon can rank lower.")
