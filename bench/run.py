@@ -124,11 +124,12 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
     for round_ in range(runs + 1):  # round 0: warm-up, discarded
         gc.collect()
         start = time.perf_counter()
-        reachable = grasp.reachable_points(scene, grasp_cfg.clearance)
+        context = (grasp.reachable_points(scene, grasp_cfg.clearance),
+                   grasp.table_middle(scene))
         setup_ms = (time.perf_counter() - start) * 1e3
         for obj in objects:
             start = time.perf_counter()
-            found[obj.id] = grasp._antipodal(scene, obj, grasp_cfg, gripper, reachable)
+            found[obj.id] = grasp._antipodal(scene, obj, grasp_cfg, gripper, context)
             elapsed = (time.perf_counter() - start) * 1e3
             if round_:
                 times[obj.id].append(elapsed)

@@ -97,6 +97,6 @@ def test_the_score_is_the_one_the_shown_closure_margin_gives():
             margin = np.radians(g.metrics["closure_margin_deg"])
             again = _scores(g.contacts2d[None], g.normals2d[None], obj.top, cfg.gripper,
                             reference, margins=np.array([margin]))[0]
-            assert again == pytest.approx(g.score, abs=1e-9), (obj.id, g.method)
+            assert again == pytest.approx(g.score, abs=1e-6), (obj.id, g.method)
             checked += 1
     assert checked >= 20

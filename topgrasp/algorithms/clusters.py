@@ -24,8 +24,8 @@ from scipy.sparse import coo_array
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from topgrasp.algorithms.columns import column_min, in_frame
-from topgrasp.algorithms.support import seen_beneath
+from topgrasp.algorithms.columns import column_max, column_min, in_frame
+from topgrasp.algorithms.support import bounds, seen_beneath, table_cells
 
 
 def euclidean_clusters(points: np.ndarray, tolerance: float, min_points: int,
@@ -111,10 +111,9 @@ INSIDE_SHARE = 0.8  # a piece is in a container when this share of it is within 
 LEVEL = 0.01  # metres: tops this close are level (a container's inside is not above its top)
 RIM = 0.02  # metres: a container's walls meet within this band below their tops
 TOP_PERCENTILE = 98
-# A piece that reaches no lower than HANG_GAP above the table, with the table seen beneath
-# HANG_SHARE of it, hangs from the piece it was cut from (a mug's handle). A whole object
-# resting on its foot shows the table beneath only where it overhangs (a third of a bowl).
-HANG_GAP = 0.01
+# (split_at_creases' `hangs`) A whole object resting on its foot shows the table beneath only
+# where it overhangs (a third of a bowl), a mug's handle over half of it.
+HANG_GAP = 0.01  # metres
 HANG_SHARE = 0.5
 
 
@@ -187,7 +186,18 @@ def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame
     on_grid[grid] = True
     local = np.zeros_like(points)  # x, y on the table, z up (for the clusters' rows only)
     local[rows] = in_frame(points[rows], table_frame, 3)
-    table_xy = in_frame(points[table_rows], table_frame)
+    cells = None  # where the table is seen, found once a piece might hang
+
+    def hangs(piece: np.ndarray) -> bool:
+        """A piece that reaches no lower than HANG_GAP above the table, with the table seen
+        beneath HANG_SHARE of it, hangs from the piece it was cut from (a mug's handle)."""
+        nonlocal cells
+        if piece[:, 2].min() <= HANG_GAP:
+            return False
+        if cells is None:
+            cells = table_cells(points, table_rows, table_frame, bounds(local[rows, :2]))
+        return seen_beneath(piece[:, :2], piece[:, 2], cells) >= HANG_SHARE
+
     out = []
     for cluster in clusters:
         grid_rows = cluster[on_grid[cluster]]
@@ -199,31 +209,30 @@ def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame
             continue
         core = grid_rows[np.isin(piece_of[grid_rows], large)]
         owner = piece_of[core][cKDTree(local[core]).query(local[cluster])[1]]
-        out += _objects_of({k: cluster[owner == k] for k in large}, local, table_xy, cut,
+        out += _objects_of({k: cluster[owner == k] for k in large}, local, hangs, cut,
                            tolerance, radius)
     return out
 
 
-def _objects_of(pieces: dict, local: np.ndarray, table_xy: np.ndarray, cut: set,
-                tolerance: float, radius: float) -> list[np.ndarray]:
+def _objects_of(pieces: dict, local: np.ndarray, hangs, cut: set, tolerance: float,
+                radius: float) -> list[np.ndarray]:
     """A cluster's objects (sorted rows) from its large pieces {piece id: rows}: pieces that
     are one object (`_one_object`) joined, one pair at a time, until none is left to join."""
     objects = [(rows, {k}) for k, rows in pieces.items()]  # rows, and the pieces in them
-    while (pair := _joinable(objects, local, table_xy, cut, tolerance, radius)) is not None:
+    while (pair := _joinable(objects, local, hangs, cut, tolerance, radius)) is not None:
         (rows_a, of_a), (rows_b, of_b) = objects[pair[0]], objects[pair[1]]
         objects[pair[1]] = (np.sort(np.concatenate([rows_b, rows_a])), of_a | of_b)
         del objects[pair[0]]
     return [rows for rows, _ in objects]
 
 
-def _joinable(objects, local, table_xy, cut, tolerance, radius) -> tuple[int, int] | None:
+def _joinable(objects, local, hangs, cut, tolerance, radius) -> tuple[int, int] | None:
     """(a, b): the first object that belongs to object b: one that hangs (a mug's handle
     cut off at its crease) to the nearest, then, lowest top first, by `_one_object`; None
     if none."""
     pieces = [local[rows] for rows, _ in objects]
     for a, piece in enumerate(pieces if len(pieces) > 1 else ()):
-        if (piece[:, 2].min() > HANG_GAP
-                and seen_beneath(piece[:, :2], piece[:, 2], table_xy) >= HANG_SHARE):
+        if hangs(piece):
             near = [cKDTree(p).query(piece)[0].min() for k, p in enumerate(pieces) if k != a]
             b = int(np.argmin(near))
             return a, b + (b >= a)
@@ -350,9 +359,9 @@ def split_footprints(points: np.ndarray, clusters: list[np.ndarray], table_frame
         return []
     xys = [in_frame(points[rows], table_frame) for rows in clusters]
     size = _spacing(np.concatenate(xys))
-    lo = np.min([xy.min(axis=0) for xy in xys], axis=0) - size
+    lo = np.min([column_min(xy) for xy in xys], axis=0) - size
     cells = [np.floor((xy - lo) / size).astype(np.int64) + 1 for xy in xys]
-    covered = np.zeros(np.max([c.max(axis=0) for c in cells], axis=0) + 3, bool)
+    covered = np.zeros(np.max([column_max(c) for c in cells], axis=0) + 3, bool)
     for c in cells:
         covered[c[:, 0], c[:, 1]] = True
     covered = ndimage.binary_fill_holes(ndimage.binary_closing(covered))  # enclosed: unseen

@@ -104,7 +104,10 @@ def least_squares(points: np.ndarray, like: np.ndarray) -> tuple[np.ndarray, flo
     centre = column_mean(points)
     # The normal is the eigenvector of the smallest eigenvalue of the scatter matrix.
     offsets = points - centre
-    _, vectors = np.linalg.eigh(offsets.T @ offsets)
+    # (the 3 x 3 scatter column by column: `offsets.T @ offsets` goes to BLAS's threads)
+    scatter = np.array([[np.einsum("i,i", offsets[:, a], offsets[:, b]) for b in range(3)]
+                        for a in range(3)])
+    _, vectors = np.linalg.eigh(scatter)
     normal = vectors[:, 0] if vectors[:, 0] @ like >= 0 else -vectors[:, 0]
     return normal, float(-normal @ centre)
 

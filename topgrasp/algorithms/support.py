@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from topgrasp.algorithms.columns import in_frame
+from topgrasp.algorithms.columns import column_max, column_min, in_frame
 from topgrasp.algorithms.planes import PlaneFit, least_squares
 
 LEVEL_DEG = 10.0  # planes this close to parallel are level with each other
@@ -123,8 +123,8 @@ def connected(points: np.ndarray, inliers: np.ndarray, frame: np.ndarray) -> np.
     from scipy import ndimage
 
     xy = in_frame(points[inliers], frame)
-    cell = np.floor((xy - xy.min(axis=0)) / TABLE_CELL).astype(np.int64)
-    grid = np.zeros(cell.max(axis=0) + 1, bool)
+    cell = np.floor((xy - column_min(xy)) / TABLE_CELL).astype(np.int64)
+    grid = np.zeros(column_max(cell) + 1, bool)
     grid[cell[:, 0], cell[:, 1]] = True
     labels, n = ndimage.label(grid, structure=np.ones((3, 3)))
     if n < 2:
@@ -214,19 +214,25 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
     if not loose:
         return objects, excluded
     frame = where.frame
-    table_xy = in_frame(points[table_rows], frame)
-    hulls = [shapely.MultiPoint(in_frame(points[o], frame)).convex_hull.buffer(tolerance)
-             for o in objects]
+    cells = table_cells(points, table_rows, frame,
+                        bounds(*(in_frame(points[rows], frame) for rows in loose)))
+    flat = [in_frame(points[o], frame) for o in objects]
+    boxes = np.array([[*xy.min(axis=0), *xy.max(axis=0)] for xy in flat]).reshape(-1, 4)
     for rows in loose:
         xy = in_frame(points[rows], frame)
         top = np.percentile(table_heights[rows], 98)
-        host = next((k for k, hull in enumerate(hulls)
-                     if np.mean(shapely.contains_xy(hull, xy[:, 0], xy[:, 1])) >= PART_SHARE
-                     and top <= np.percentile(table_heights[objects[k]], 98) + LEVEL), None)
+        near = np.flatnonzero((boxes[:, :2] <= xy.max(axis=0) + tolerance).all(axis=1)
+                              & (boxes[:, 2:] >= xy.min(axis=0) - tolerance).all(axis=1))
+        host = next((k for k in near
+                     if top <= np.percentile(table_heights[objects[k]], 98) + LEVEL
+                     and np.mean(shapely.contains_xy(
+                         shapely.MultiPoint(flat[k]).convex_hull.buffer(tolerance),
+                         xy[:, 0], xy[:, 1])) >= PART_SHARE), None)
         if host is not None:
             objects[host] = np.sort(np.concatenate([objects[host], rows]))
+            flat[host] = np.r_[flat[host], xy]
             continue
-        seen = seen_beneath(xy, table_heights[rows], table_xy)
+        seen = seen_beneath(xy, table_heights[rows], cells)
         if seen >= FLOAT_SHARE:
             excluded.append((rows, f"floats above the table (the table is seen beneath "
                                    f"{seen:.0%} of it; its lowest point is "
@@ -236,28 +242,44 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
     return objects, excluded
 
 
-def seen_beneath(xy: np.ndarray, h: np.ndarray, table_xy: np.ndarray) -> float:
+def table_cells(points: np.ndarray, table_rows: np.ndarray, frame: np.ndarray,
+                within: np.ndarray) -> np.ndarray:
+    """The sorted keys of the FLOAT_CELL grid cells (in the table's `frame`) where the
+    table's points (rows of (N, 3) points) are seen, for `seen_beneath`, in the box `within`
+    (xmin, ymin, xmax, ymax in that frame)."""
+    xy = in_frame(points[table_rows], frame)
+    inside = ((xy[:, 0] >= within[0]) & (xy[:, 1] >= within[1]) & (xy[:, 0] <= within[2])
+              & (xy[:, 1] <= within[3]))
+    cell = np.floor(xy[inside] / FLOAT_CELL).astype(np.int64)
+    return np.unique(cell[:, 0] * 1_000_003 + cell[:, 1])
+
+
+def bounds(*xys: np.ndarray) -> np.ndarray:
+    """(4,) xmin, ymin, xmax, ymax of (P, 2) point sets."""
+    return np.r_[np.min([column_min(xy) for xy in xys], axis=0),
+                 np.max([column_max(xy) for xy in xys], axis=0)]
+
+
+def seen_beneath(xy: np.ndarray, h: np.ndarray, cells: np.ndarray) -> float:
     """The share of a cluster's footprint cells (FLOAT_CELL) in which the table is seen
-    (some of `table_xy` (T, 2)) although the cluster's lowest point there is more than
+    (`cells`, from `table_cells`) although the cluster's lowest point there is more than
     FLOAT_GAP above the table: xy (P, 2), h (P,) its points in the table's frame."""
     cell = np.floor(xy / FLOAT_CELL).astype(np.int64)
     keys, first = np.unique(cell[:, 0] * 1_000_003 + cell[:, 1], return_inverse=True)
     lowest = np.full(len(keys), np.inf)
     np.minimum.at(lowest, first, h)
-    lo, hi = xy.min(axis=0), xy.max(axis=0)
-    near = ((table_xy >= lo) & (table_xy <= hi)).all(axis=1)
-    tcell = np.floor(table_xy[near] / FLOAT_CELL).astype(np.int64)
-    seen = np.isin(keys, np.unique(tcell[:, 0] * 1_000_003 + tcell[:, 1]))
+    seen = np.isin(keys, cells, assume_unique=True)
     return float(np.mean(seen & (lowest > FLOAT_GAP)))
 
 
 NOISE_SIGMAS = 3.0  # points this many of the table's noise sigmas above it are above it
+NOISE_SAMPLE = 20000  # points the noise is measured on (evenly spread over the table's)
 
 
 def table_noise(table_heights: np.ndarray, table_rows: np.ndarray) -> float:
     """The sigma of the table's points about its plane, robustly (1.4826 x their median
-    absolute deviation): the sensor's noise there."""
-    h = table_heights[table_rows]
+    absolute deviation, on NOISE_SAMPLE of them): the sensor's noise there."""
+    h = table_heights[table_rows[::max(1, len(table_rows) // NOISE_SAMPLE)]]
     return float(1.4826 * np.median(np.abs(h - np.median(h)))) if len(h) else 0.0
 
 

@@ -24,9 +24,10 @@ import numpy as np
 
 from topgrasp.algorithms.candidates import KINDS, candidates
 from topgrasp.algorithms.collision import collisions, reach_depth
-from topgrasp.algorithms.columns import in_box
+from topgrasp.algorithms.columns import column_mean, in_box
 from topgrasp.algorithms.grasp_metrics import closure_margin
 from topgrasp.algorithms.planes import from_plane, local_offsets
+from topgrasp.algorithms.support import extent
 from topgrasp.algorithms.seed_grasp import CENTER_MODES, OPPOSITE_MODES, grasp_center, seed_grasp
 from topgrasp.algorithms.selection import (REFERENCE_MIN, grasp_scores,
                                            non_maximum_suppression, symmetry)
@@ -119,23 +120,18 @@ def table_middle(scene) -> tuple[np.ndarray, np.ndarray]:
     """The middle of the table and its major axis in its plane (both (3,), input frame):
     what each object's reference direction (algorithms/selection.py) is taken from.
 
-    The area centroid and the major principal axis of the convex hull of the table's points
-    seen from above: they come from the scene itself, so they move with it, and they do not
+    The area centroid and the major principal axis of the table's extent (the convex hull of
+    its points seen from above): they come from the scene itself, so they move with it, and they do not
     depend on how densely the points lie (the voxel grid keeps 12 % more of a table's points
     once 1 mm of noise is added, most of them where it is seen obliquely, which moved the
     points' plain mean by 13 mm), only on the table's outline, which a millimetre of noise
     hardly moves.
     """
-    from scipy.spatial import ConvexHull
-    from scipy.spatial import QhullError
-
     frame = scene.table.frame
-    flat = (scene.cloud.points[scene.table.inliers] - frame[:3, 3]) @ frame[:3, :2]
-    centre2d, axis2d = flat.mean(axis=0), np.array([1.0, 0.0])
-    try:
-        ring = flat[ConvexHull(flat).vertices]  # counter-clockwise
-    except (QhullError, ValueError):  # fewer than 3 points, or all on a line
-        ring = None
+    hull = extent(scene.cloud.points, scene.table.inliers, frame).hull
+    ring = None if hull.is_empty else np.asarray(hull.exterior.coords)[:-1]  # anticlockwise
+    centre2d = np.zeros(2) if ring is None else column_mean(ring)
+    axis2d = np.array([1.0, 0.0])
     if ring is not None:
         x0, y0 = ring[:, 0] - centre2d[0], ring[:, 1] - centre2d[1]
         x1, y1 = np.roll(x0, -1), np.roll(y0, -1)

@@ -57,10 +57,10 @@ def run(scene, cfg: Config, ctx):
                                          f"{share:.0%} as many points just behind it as on it)")
         candidates = [p for p, floor in zip(candidates, floors(candidates)) if not floor]
         frames = [_frame(points, p) for p in candidates]
-        standing = [standing_points(points, p, extent(points, p.inliers, f))
-                    for p, f in zip(candidates, frames)]
-        best = max(range(len(candidates)), key=lambda k: (standing[k],
-                                                          len(candidates[k].inliers)))
+        best = 0 if len(candidates) == 1 else max(range(len(candidates)), key=lambda k: (
+            standing_points(points, candidates[k], extent(points, candidates[k].inliers,
+                                                          frames[k])),
+            len(candidates[k].inliers)))
         fit = _one_surface(points, candidates[best], frames[best], cfg.distance_threshold)
         frame = _frame(points, fit)
     else:
