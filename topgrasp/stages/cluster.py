@@ -87,12 +87,11 @@ def run(scene, cfg: Config, ctx):
     # Below min_height, what touches an object and stands out of the table's noise is the
     # object's: the table keeps the rest.
     low = support.NOISE_SIGMAS * support.table_noise(heights, table.inliers)
-    if cfg.feet and low < cfg.min_height:
+    if cfg.feet and groups and low < cfg.min_height:
         groups = support.grow_down(points, groups, heights, low, cfg.min_height,
                                    cfg.crease_radius)
-        if groups:
-            table = replace(table, inliers=np.setdiff1d(table.inliers, np.concatenate(groups),
-                                                        assume_unique=True))
+        table = replace(table, inliers=np.setdiff1d(table.inliers, np.concatenate(groups),
+                                                    assume_unique=True))
     objects = tuple(ObjectCluster(id=i, index=np.sort(g)) for i, g in enumerate(groups))
     status = scene.status if objects else (
         f"no_objects: no cluster of {cfg.min_points} to {cfg.max_points} points "

@@ -62,10 +62,7 @@ def run(scene, cfg: Config, ctx):
                                                           frames[k])),
             len(candidates[k].inliers)))
         fit = _one_surface(points, candidates[best], frames[best], cfg.distance_threshold)
-        frame = _frame(points, fit)
-    else:
-        frame = _frame(points, fit)
-    return replace(scene, table=Plane(fit.normal, fit.offset, frame, fit.inliers))
+    return replace(scene, table=Plane(fit.normal, fit.offset, _frame(points, fit), fit.inliers))
 
 
 def _one_surface(points, fit, frame, threshold) -> PlaneFit:
