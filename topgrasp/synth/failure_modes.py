@@ -110,10 +110,10 @@ def flat_support(seed: int = 0) -> tuple[Cloud, dict]:
                 for m, (x, y) in zip(made, zones)]
     objects = list(supports)
     for support in supports:
-        lx, ly = (support.params["sx"], support.params["sy"])
+        lx, ly = support.params["sx"], support.params["sy"]
         c, s_ = np.cos(support.yaw), np.sin(support.yaw)
         placed: list[S.Shape] = []
-        for k in range(2):
+        for _ in range(2):
             for _ in range(100):  # two objects standing on the support, apart
                 obj = _random_object(rng, tall=0.12)
                 ox, oy = u(-0.3, 0.3) * lx, u(-0.3, 0.3) * ly
@@ -167,8 +167,8 @@ def robot_arm(seed: int = 0) -> tuple[Cloud, dict]:
     side = np.arctan2(right[1], right[0])
     arm = S.robot_gripper(reach=0.6)
     for _ in range(200):
-        x, y = 0.25 * np.cos(side) + rng.uniform(-0.08, 0.08), 0.25 * np.sin(side) + \
-            rng.uniform(-0.15, 0.15)
+        x = 0.25 * np.cos(side) + rng.uniform(-0.08, 0.08)
+        y = 0.25 * np.sin(side) + rng.uniform(-0.15, 0.15)
         placed = replace(arm.at(x, y, side + np.pi), base=rng.uniform(0.03, 0.15))
         fp = placed.footprint()
         if all(fp.distance(o.footprint()) > 0.02 for o in objects):
