@@ -392,7 +392,7 @@ def split_footprints(points: np.ndarray, clusters: list[np.ndarray], table_frame
 def _spacing(xy: np.ndarray) -> float:
     """The footprint grid's cell: FOOTPRINT_CELL, or the points' median spacing when they
     are sparser (a laser scan on a 1 cm grid), so that sampling leaves no false necks."""
-    sample = xy[np.linspace(0, len(xy) - 1, min(len(xy), 4096)).astype(np.int64)]
+    sample = xy[np.linspace(0, len(xy) - 1, min(len(xy), 2048)).astype(np.int64)]
     spacing = np.median(cKDTree(sample).query(sample, k=2)[0][:, 1]) if len(sample) > 1 else 0
     return max(FOOTPRINT_CELL, float(spacing))
 
@@ -470,7 +470,8 @@ def _footprint_parts(cell: np.ndarray, covered: np.ndarray, size: float) -> np.n
     region = ndimage.binary_fill_holes(ndimage.binary_closing(inside)) | covered
     # (padded: beyond the window counts as uncovered)
     depth = ndimage.distance_transform_edt(np.pad(region, 1))[1:-1, 1:-1] * size
-    for level in FOOTPRINT_LEVELS:
+    deepest = depth.max()
+    for level in (lv for lv in FOOTPRINT_LEVELS if lv <= NECK_RATIO * deepest):
         labels, n = ndimage.label(depth > level)
         if n < 2:
             continue
