@@ -508,8 +508,8 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
           suite: str = typer.Option("samples", "--suite", help="'samples' (the bundled "
                                     "scenes) or 'failure-modes' (one folder per way real "
                                     "clutter goes wrong, for topgrasp eval)."),
-          seeds: int = typer.Option(3, "--seeds", min=1, help="Failure modes: layouts of "
-                                    "each kind."),
+          seeds: int = typer.Option(3, "--seeds", help="Failure modes: layouts of each "
+                                    "kind (1 or more)."),
           debug: bool = DebugOpt):
     """Write synthetic scenes (PLY) with their ground-truth JSON sidecars."""
     from topgrasp.errors import ConfigError
@@ -518,6 +518,8 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
     if suite not in SYNTH_SUITES:
         raise typer.Exit(report.fail(ConfigError(
             f"--suite must be one of {', '.join(SYNTH_SUITES)}; got {suite!r}")))
+    if seeds < 1:
+        raise typer.Exit(report.fail(ConfigError(f"--seeds must be 1 or more; got {seeds}")))
     try:
         from topgrasp.synth import write_failure_modes, write_samples
 

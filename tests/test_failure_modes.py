@@ -94,3 +94,16 @@ def test_a_blob_of_points_with_no_plane_has_no_table(tmp_path):
     write_cloud(tmp_path / "blob.ply", Cloud(points=points, index=np.arange(len(points))))
     scene = detect(tmp_path / "blob.ply", resolve())
     assert scene.status.startswith("no_table: no surface in view"), scene.status
+
+
+def test_synth_refuses_a_bad_suite_or_seed_count_in_one_line(tmp_path):
+    from typer.testing import CliRunner
+
+    from cli.main import app
+
+    for args, words in ((["--suite", "nope"], "--suite must be one of samples, failure-modes"),
+                        (["--suite", "failure-modes", "--seeds", "0"], "--seeds must be 1")):
+        result = CliRunner().invoke(app, ["synth", *args, "-o", str(tmp_path / "out")])
+        assert result.exit_code == 2 and words in result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
