@@ -118,8 +118,9 @@ def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, min_poin
 
 def connected(points: np.ndarray, inliers: np.ndarray, frame: np.ndarray) -> np.ndarray:
     """The inliers (rows of (N, 3) points) of the plane's largest connected part: on a grid
-    of TABLE_CELL in its `frame`, cells touching at an edge or a corner. A table is one surface; another as
-    high beyond a gap (a cabinet's top past the table's edge) is not the table."""
+    of TABLE_CELL in its `frame`, cells touching at an edge or a corner. A table is one
+    surface; another as high beyond a gap (a cabinet's top past the table's edge) is not the
+    table."""
     from scipy import ndimage
 
     xy = in_frame(points[inliers], frame)

@@ -6,8 +6,8 @@ the principal-axis method and rim pinches across the walls of outlines with hole
 closure at its friction, and whose fingers and hand, reaching `depth` below the contacts
 (less where they are low: the fingertips stop TABLE_CLEARANCE above the table, and must reach
 MIN_DEPTH below the contacts), hold no point of another object or of anything else above the
-table's plane; then
-the documented score, non-maximum suppression and the best `top_k` (algorithms/selection.py).
+table's plane; then the documented score, non-maximum suppression and the best `top_k`
+(algorithms/selection.py).
 
 method 'seed': the report's grasp points. Contact 0 is the outline point nearest to the
 centre; contact 1 its mirror through the centre, found by nearest-vertex look-up
@@ -121,8 +121,8 @@ def table_middle(scene) -> tuple[np.ndarray, np.ndarray]:
     what each object's reference direction (algorithms/selection.py) is taken from.
 
     The area centroid and the major principal axis of the table's extent (the convex hull of
-    its points seen from above): they come from the scene itself, so they move with it, and they do not
-    depend on how densely the points lie (the voxel grid keeps 12 % more of a table's points
+    its points seen from above): they come from the scene itself, so they move with it, and
+    they do not depend on how densely the points lie (the voxel grid keeps 12 % more of a table's points
     once 1 mm of noise is added, most of them where it is seen obliquely, which moved the
     points' plain mean by 13 mm), only on the table's outline, which a millimetre of noise
     hardly moves.

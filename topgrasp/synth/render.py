@@ -298,8 +298,9 @@ def ground_truth(name: str, objects: Sequence[Shape], camera: Camera, noise: Noi
     for k, shape in enumerate(objects):
         label = object_label(k)
         level = shape.top_outline is not None and not shape.tilted_
+        highest = shape.top_z if not shape.tilted_ else float(shape.world_vertices()[:, 2].max())
         top = {
-            "height": shape.top_z if not shape.tilted_ else float(shape.world_vertices()[:, 2].max()),
+            "height": highest,
             "height_note": "metres above the table along world z; for a top that is not "
                            "flat and level (a banana, a tilted box) its highest point",
             "flat": level,
