@@ -39,6 +39,7 @@ cluster:
   min_share: 0.02
   footprint_split: true
   feet: true
+  floors: true
   on_table: true
 top_surface:
   threshold: 0.002

@@ -43,7 +43,8 @@ BARS = {
     "table_edge": {"table_iou": 0.95, "precision": 0.98},  # (0.997, 1.0); was 0.00, 0.40 F
     "robot_arm": {"precision": 0.95, "f_measure": 0.93},  # (1.0, 0.96); was F 0.70
     "touching_cylinders": {"f_measure": 0.82},  # (0.86); was 0.63
-    "containers_oblique": {"f_measure": 0.92},  # (0.94); was 0.91
+    "containers_oblique": {"f_measure": 0.96, "table_iou": 0.99},  # (0.99, 0.996); was 0.94,
+    # 0.982 before their floors were theirs
     "low_flat": {"grasp_coverage": 1.0, "f_measure": 0.93},  # (1.0, 0.96); was 0.83, 0.87
     "dense_clutter": {"f_measure": 0.89, "table_iou": 0.9},  # (0.92, 0.93); was 0.88, 0.90
 }

@@ -134,3 +134,37 @@ def test_the_table_s_noise_is_its_points_robust_sigma():
     table = sheet(-0.4, 0.4, -0.3, 0.3, 0.0, noise=0.002)
     h = support.heights(table, UP, SENSOR_HEIGHT)
     assert support.table_noise(h, np.arange(len(h))) == pytest.approx(0.002, rel=0.05)
+
+
+def _ring_on_table(inside_height):
+    """A ring's wall (a bowl's, a roll of tape's: radius 5 to 5.5 cm, 1 to 4 cm high) on a
+    noisy table; inside it, points at `inside_height` that the table's plane takes in. Returns
+    points, table rows, heights, the table's frame and the wall's rows."""
+    table = sheet(-0.3, 0.3, -0.3, 0.3, 0.0)
+    inside = sheet(-0.05, 0.05, -0.05, 0.05, inside_height, seed=5)
+    rng = np.random.default_rng(6)
+    a, r = rng.uniform(0, 2 * np.pi, 6000), rng.uniform(0.05, 0.055, 6000)
+    wall = np.c_[r * np.cos(a), r * np.sin(a), rng.uniform(0.01, 0.04, 6000) - SENSOR_HEIGHT]
+    table = table[np.hypot(table[:, 0], table[:, 1]) > 0.055]
+    inside = inside[np.hypot(inside[:, 0], inside[:, 1]) < 0.05]
+    points = np.r_[table, inside, wall]
+    rows = np.arange(len(table) + len(inside))
+    frame = plane_frame(UP, np.array([0.0, 0.0, -SENSOR_HEIGHT]), np.array([1.0, 0, 0]))
+    return points, rows, support.heights(points, UP, SENSOR_HEIGHT), frame, np.arange(
+        len(rows), len(points)), slice(len(table), len(rows))
+
+
+def test_a_container_s_floor_a_few_millimetres_up_is_the_container_s():
+    points, rows, h, frame, wall, floor = _ring_on_table(0.004)
+    [grown] = support.container_floors(points, [wall], h, rows, frame)
+    gained = np.setdiff1d(grown, wall)
+    # Nothing of the table; of the floor, all but its edge in the cells it shares with the
+    # wall (a 5 mm ring of a 5 cm disc: up to 19 % of it).
+    assert np.isin(gained, rows[floor]).all()
+    assert len(gained) >= 0.8 * len(rows[floor])
+
+
+def test_the_table_seen_through_a_ring_stays_the_table_s():
+    points, rows, h, frame, wall, _ = _ring_on_table(0.0)
+    [grown] = support.container_floors(points, [wall], h, rows, frame)
+    assert np.array_equal(grown, wall)

@@ -306,3 +306,86 @@ def grow_down(points: np.ndarray, objects: list[np.ndarray], table_heights: np.n
     gained = owner[foot][nearest[near]]
     return [np.sort(np.concatenate([o, band[near][gained == k]]))
             for k, o in enumerate(objects)]
+
+
+FLOOR_CELL = 0.005  # metres: the grid an object's footprint is drawn on to find its inside
+FLOOR_RISE = 0.001  # metres: a container's floor stands at least this far above the table
+FLOOR_POINTS = 10  # a part of a floor holds at least this many points
+
+
+def container_floors(points: np.ndarray, objects: list[np.ndarray], table_heights: np.ndarray,
+                     table_rows: np.ndarray, frame: np.ndarray) -> list[np.ndarray]:
+    """Each object (rows of (N, 3) points) with the table's points (`table_rows`) that lie
+    inside it: a bowl's or a tray's floor, a few millimetres above the table, is within the
+    table's inlier distance, and is the container's.
+
+    Inside: in the convex hull of the object's top-down footprint (cells of FLOOR_CELL in the
+    table's `frame`), off the footprint. The table beneath an object is hidden, so what is
+    seen there is the object's floor, or the table: through a hole (a roll of tape), in a bay
+    (inside a banana's curve, between a mug and its handle), under a bowl's curved foot. Each
+    connected part of what is seen inside is the floor when it stands above the table around
+    the object (their median heights differ by more than FLOOR_RISE and three standard
+    errors), in its cells that stand nearer the floor's height than the table's; the table
+    does not.
+    A point inside two objects (a cup standing in a tray) is the smaller one's."""
+    import shapely
+    from scipy import ndimage
+    from scipy.spatial import ConvexHull, QhullError
+
+    if not objects or len(table_rows) == 0:
+        return objects
+    # The table's points in cells of one grid, sorted by x: each object takes its box's slice.
+    table_cell = np.floor(in_frame(points[table_rows], frame) / FLOOR_CELL).astype(np.int64)
+    by_x = np.argsort(table_cell[:, 0], kind="stable")
+    table_rows, table_cell = table_rows[by_x], table_cell[by_x]
+    free = np.ones(len(table_rows), bool)
+    out = list(objects)
+    for k in sorted(range(len(objects)), key=lambda k: len(objects[k])):
+        cell = np.floor(in_frame(points[objects[k]], frame) / FLOOR_CELL).astype(np.int64)
+        lo = column_min(cell) - 2
+        shape = column_max(cell) + 3 - lo
+        cell -= lo
+        wall = np.zeros(shape, bool)
+        wall[cell[:, 0], cell[:, 1]] = True
+        wall = ndimage.binary_closing(wall)  # the sensor's dropouts are no openings
+        filled = np.argwhere(wall)
+        try:
+            hull = shapely.Polygon(filled[ConvexHull(filled).vertices])
+        except (QhullError, ValueError):  # a footprint on a line encloses nothing
+            continue
+        gx, gy = np.nonzero(~wall)
+        inside = np.zeros(shape, bool)
+        inside[gx, gy] = shapely.contains_xy(hull, gx, gy)
+        a, b = np.searchsorted(table_cell[:, 0], [lo[0], lo[0] + shape[0]])
+        t = table_cell[a:b] - lo
+        near = a + np.flatnonzero((t[:, 1] >= 0) & (t[:, 1] < shape[1]))
+        t = table_cell[near] - lo
+        seen = np.zeros(shape, bool)
+        seen[t[:, 0], t[:, 1]] = True
+        # Parts of what is seen: a floor and the table under a bowl's curved foot (seen from
+        # the side) lie on either side of cells hidden by the wall.
+        parts, n = ndimage.label(inside & seen)
+        if n == 0:
+            continue
+        part = parts[t[:, 0], t[:, 1]]
+        around = table_heights[table_rows[near[
+            ~ndimage.binary_dilation(wall | inside)[t[:, 0], t[:, 1]]]]]
+        if len(around) == 0:
+            continue
+        big = np.flatnonzero(np.bincount(part, minlength=n + 1) >= FLOOR_POINTS)
+        for j in big[big > 0]:
+            floor = near[(part == j) & free[near]]
+            h = table_heights[table_rows[floor]]
+            error = 1.2533 * np.hypot(np.std(h) / np.sqrt(len(h)),
+                                      np.std(around) / np.sqrt(len(around)))
+            rise = np.median(h) - np.median(around)
+            if rise > max(FLOOR_RISE, 3 * error):
+                # Of the part, the cells nearer the floor's height than the table's: where
+                # a floor and the table's hidden edge meet in one part, the floor.
+                key = np.unique(t[np.searchsorted(near, floor)] @ [shape[1], 1],
+                                return_inverse=True)[1]
+                level = np.bincount(key, h) / np.bincount(key)
+                floor = floor[level[key] > np.median(around) + rise / 2]
+                out[k] = np.sort(np.concatenate([out[k], table_rows[floor]]))
+                free[floor] = False
+    return out

@@ -47,6 +47,9 @@ class Config:
     feet: bool = option(True, "points below min_height that touch an object and stand out of "
                               "the table's noise (3 sigma) are the object's: its foot, all of "
                               "a marker or a clamp; false: the table's (the report)")
+    floors: bool = option(True, "the table's points that an object's walls enclose, seen "
+                                "above the table around it, are the object's: a bowl's or a "
+                                "tray's floor; false: the table's (the report)")
     on_table: bool = option(True, "objects are the clusters that stand on the table: inside "
                                   "its extent, the table not seen beneath them; false: every "
                                   "cluster above the table plane (the report)")
@@ -90,6 +93,9 @@ def run(scene, cfg: Config, ctx):
     if cfg.feet and groups and low < cfg.min_height:
         groups = support.grow_down(points, groups, heights, low, cfg.min_height,
                                    cfg.crease_radius)
+    if cfg.floors and groups:
+        groups = support.container_floors(points, groups, heights, table.inliers, table.frame)
+    if (cfg.feet or cfg.floors) and groups:
         table = replace(table, inliers=np.setdiff1d(table.inliers, np.concatenate(groups),
                                                     assume_unique=True))
     objects = tuple(ObjectCluster(id=i, index=np.sort(g)) for i, g in enumerate(groups))
