@@ -243,16 +243,28 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
     return objects, excluded
 
 
+@dataclass(frozen=True, eq=False)
+class TableCells:
+    """Where the table is seen, for `seen_beneath`: `seen[i, j]` for the FLOAT_CELL cell
+    (origin + (i, j)) of the table's frame."""
+
+    origin: np.ndarray
+    seen: np.ndarray
+
+
 def table_cells(points: np.ndarray, table_rows: np.ndarray, frame: np.ndarray,
-                within: np.ndarray) -> np.ndarray:
-    """The sorted keys of the FLOAT_CELL grid cells (in the table's `frame`) where the
-    table's points (rows of (N, 3) points) are seen, for `seen_beneath`, in the box `within`
-    (xmin, ymin, xmax, ymax in that frame)."""
+                within: np.ndarray) -> TableCells:
+    """The FLOAT_CELL grid cells (in the table's `frame`) where the table's points (rows of
+    (N, 3) points) are seen, in the box `within` (xmin, ymin, xmax, ymax in that frame)."""
     xy = in_frame(points[table_rows], frame)
     inside = ((xy[:, 0] >= within[0]) & (xy[:, 1] >= within[1]) & (xy[:, 0] <= within[2])
               & (xy[:, 1] <= within[3]))
-    cell = np.floor(xy[inside] / FLOAT_CELL).astype(np.int64)
-    return np.unique(cell[:, 0] * 1_000_003 + cell[:, 1])
+    origin = np.floor(np.asarray(within[:2]) / FLOAT_CELL).astype(np.int64)
+    cell = np.floor(xy[inside] / FLOAT_CELL).astype(np.int64) - origin
+    seen = np.zeros(np.floor(np.asarray(within[2:]) / FLOAT_CELL).astype(np.int64) - origin + 1,
+                    bool)
+    seen[cell[:, 0], cell[:, 1]] = True
+    return TableCells(origin, seen)
 
 
 def bounds(*xys: np.ndarray) -> np.ndarray:
@@ -261,15 +273,19 @@ def bounds(*xys: np.ndarray) -> np.ndarray:
                  np.max([column_max(xy) for xy in xys], axis=0)]
 
 
-def seen_beneath(xy: np.ndarray, h: np.ndarray, cells: np.ndarray) -> float:
+def seen_beneath(xy: np.ndarray, h: np.ndarray, cells: TableCells) -> float:
     """The share of a cluster's footprint cells (FLOAT_CELL) in which the table is seen
     (`cells`, from `table_cells`) although the cluster's lowest point there is more than
     FLOAT_GAP above the table: xy (P, 2), h (P,) its points in the table's frame."""
-    cell = np.floor(xy / FLOAT_CELL).astype(np.int64)
-    keys, first = np.unique(cell[:, 0] * 1_000_003 + cell[:, 1], return_inverse=True)
+    cell = np.floor(xy / FLOAT_CELL).astype(np.int64) - cells.origin
+    keys, one, first = np.unique(cell[:, 0] * 1_000_003 + cell[:, 1], return_index=True,
+                                 return_inverse=True)
     lowest = np.full(len(keys), np.inf)
     np.minimum.at(lowest, first, h)
-    seen = np.isin(keys, cells, assume_unique=True)
+    at = cell[one]
+    grid = ((at >= 0) & (at < cells.seen.shape)).all(axis=1)
+    seen = np.zeros(len(keys), bool)
+    seen[grid] = cells.seen[at[grid, 0], at[grid, 1]]
     return float(np.mean(seen & (lowest > FLOAT_GAP)))
 
 
