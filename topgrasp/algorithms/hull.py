@@ -78,9 +78,10 @@ def outline(points2d: np.ndarray, backend: str, alpha: float | None = None,
         return Failed("non-finite coordinates in the points")
 
     # The convex hull is needed anyway to reject degenerate input before Qhull sees it
-    # (Qhull raises on flat input), and it is the "convex" result itself.
-    cloud = shapely.multipoints(pts)
-    hull = shapely.convex_hull(cloud)
+    # (Qhull raises on flat input), and it is the "convex" result itself. GEOS takes the
+    # hull of a geometry's coordinates whatever its type, and one LineString through the
+    # points costs a tenth of a MultiPoint (one Point geometry per point).
+    hull = shapely.convex_hull(shapely.linestrings(pts))
     extent = float(np.ptp(pts, axis=0).max())
     if hull.geom_type != "Polygon" or hull.area <= _DEGENERATE_AREA * extent ** 2:
         return Failed("degenerate points: collinear or coincident, they enclose no area")
@@ -88,7 +89,7 @@ def outline(points2d: np.ndarray, backend: str, alpha: float | None = None,
     if backend == "convex":
         shape = hull
     elif backend == "concave":
-        shape = shapely.concave_hull(cloud, ratio=ratio, allow_holes=True)
+        shape = shapely.concave_hull(shapely.multipoints(pts), ratio=ratio, allow_holes=True)
     elif backend == "pcl":
         shape = _pcl_concave_hull(pts, float(alpha))
         if isinstance(shape, Failed):
@@ -123,39 +124,52 @@ def _pcl_concave_hull(pts: np.ndarray, alpha: float):
     except QhullError as e:
         return Failed(f"Delaunay triangulation failed ({str(e).splitlines()[0]})")
     simplices = tri.simplices
-    a, b, c = (pts[simplices[:, i]] for i in range(3))
-    ab, ac = b - a, c - a
-    cross = ab[:, 0] * ac[:, 1] - ab[:, 1] * ac[:, 0]
-    edge_product = (np.linalg.norm(b - c, axis=1) * np.linalg.norm(ac, axis=1)
-                    * np.linalg.norm(ab, axis=1))
+    # Per coordinate, on 1-D columns: numpy gathers and combines them several times faster
+    # than rows of (T, 2) arrays (the same arithmetic, so the same values).
+    x, y = np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1])
+    i0, i1, i2 = (np.ascontiguousarray(simplices[:, i]) for i in range(3))
+    ax, ay = x[i0], y[i0]
+    abx, aby, acx, acy = x[i1] - ax, y[i1] - ay, x[i2] - ax, y[i2] - ay
+    bcx, bcy = x[i1] - x[i2], y[i1] - y[i2]
+    cross = abx * acy - aby * acx
+    edge_product = (np.sqrt(bcx * bcx + bcy * bcy) * np.sqrt(acx * acx + acy * acy)
+                    * np.sqrt(abx * abx + aby * aby))
     with np.errstate(divide="ignore", invalid="ignore"):
         circumradius = edge_product / (2.0 * np.abs(cross))  # R = abc / (4 * area)
     keep = (cross != 0) & (circumradius <= alpha)
     if not keep.any():
         return Failed(f"no Delaunay triangle has a circumradius <= alpha = {alpha:g} m")
 
-    kept = simplices[keep]
-    clockwise = cross[keep] < 0
+    rows = np.flatnonzero(keep)
+    kept, across = simplices[rows], tri.neighbors[rows]  # neighbour k is opposite vertex k
+    clockwise = cross[rows] < 0
     kept[clockwise] = kept[clockwise][:, [0, 2, 1]]
+    across[clockwise] = across[clockwise][:, [0, 2, 1]]
     # Directed edges of counter-clockwise triangles: the triangle lies on each edge's left.
     directed = np.concatenate([kept[:, [0, 1]], kept[:, [1, 2]], kept[:, [2, 0]]])
+    beyond = np.concatenate([across[:, 2], across[:, 0], across[:, 1]])
+    # A boundary edge has no kept triangle across it (-1: none at all). The triangulation's
+    # neighbours say so directly, where counting each edge's uses would sort all 3T edges.
+    open_edge = (beyond < 0) | ~keep[np.maximum(beyond, 0)]
+    boundary = directed[open_edge]
+    # Listed by undirected edge (a boundary edge's key is unique): the order polygonize
+    # gets its lines in decides where the rings start.
     n = len(pts)
-    undirected = np.sort(directed, axis=1)
-    _, first, counts = np.unique(undirected[:, 0] * n + undirected[:, 1],
-                                 return_index=True, return_counts=True)
-    boundary = directed[first[counts == 1]]
-    lines = shapely.linestrings(np.stack([pts[boundary[:, 0]], pts[boundary[:, 1]]], axis=1))
+    boundary = boundary[np.argsort(boundary.min(axis=1) * n + boundary.max(axis=1))]
+    start_x, start_y = x[boundary[:, 0]], y[boundary[:, 0]]
+    end_x, end_y = x[boundary[:, 1]], y[boundary[:, 1]]
+    lines = shapely.linestrings(pts[boundary])
     faces = shapely.get_parts(shapely.polygonize(lines))
     if len(faces) == 0:
         return Failed("the kept triangles bound no face")
 
-    index_of = {tuple(pts[k]): k for k in np.unique(boundary)}
-    left_of = set(zip(boundary[:, 0].tolist(), boundary[:, 1].tolist()))
+    # Qhull makes no two vertices of one point (duplicates are left out as coplanar), so
+    # a face's first edge is matched by its coordinates.
     material = []
     for face in faces:
-        ring = np.asarray(orient(face, sign=1.0).exterior.coords)
-        first_edge = (index_of.get(tuple(ring[0])), index_of.get(tuple(ring[1])))
-        material.append(first_edge in left_of)
+        ring = shapely.get_coordinates(orient(face, sign=1.0).exterior)
+        material.append(bool(np.any((start_x == ring[0, 0]) & (start_y == ring[0, 1])
+                                    & (end_x == ring[1, 0]) & (end_y == ring[1, 1]))))
     return shapely.multipolygons(faces[np.asarray(material, dtype=bool)])
 
 
