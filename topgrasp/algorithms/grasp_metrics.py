@@ -137,8 +137,12 @@ def soft_finger_grasp_matrix(contacts: np.ndarray, normals: np.ndarray, center: 
     """
     p, n_raw, c = _grasp(contacts, normals, center)
     lam = _torque_scale(torque_scale)
-    n, valid = _unit_normals(n_raw)
-    t, b = _tangent_frames(p, n, c)
+    return _soft_finger_matrix(p, c, lam, *_contact_frames(p, n_raw, c))
+
+
+def _soft_finger_matrix(p: np.ndarray, c: np.ndarray, lam: float, n: np.ndarray,
+                        valid: np.ndarray, t: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """`soft_finger_grasp_matrix` of checked inputs and their `_contact_frames`."""
     g = np.zeros((6, 8))
     for i in range(2):
         if not valid[i]:
@@ -192,14 +196,23 @@ def ferrari_canny_l1(contacts: np.ndarray, normals: np.ndarray, center: np.ndarr
     """
     p, n_raw, c = _grasp(contacts, normals, center)
     mu, lam = _mu(mu), _torque_scale(torque_scale)
+    _check_cones(edges, contact_radius)
+    if not force_closure(p, n_raw, mu):
+        return 0.0
+    n, _, t, b = _contact_frames(p, n_raw, c)
+    return _ferrari_canny(p, c, mu, lam, n, t, b, edges, contact_radius)
+
+
+def _check_cones(edges, contact_radius) -> None:
     if not isinstance(edges, (int, np.integer)) or edges < 3:
         raise ValueError(f"edges must be an integer >= 3, got {edges!r}")
     if not np.isfinite(contact_radius) or contact_radius < 0:
         raise ValueError(f"contact_radius must be finite and >= 0, got {contact_radius!r}")
-    if not force_closure(p, n_raw, mu):
-        return 0.0
-    n, _ = _unit_normals(n_raw)
-    t, b = _tangent_frames(p, n, c)
+
+
+def _ferrari_canny(p: np.ndarray, c: np.ndarray, mu: float, lam: float, n: np.ndarray,
+                   t: np.ndarray, b: np.ndarray, edges: int, contact_radius: float) -> float:
+    """`ferrari_canny_l1` of checked inputs in force closure, with their `_contact_frames`."""
     a = 2.0 * np.pi * np.arange(edges) / edges
     gamma = mu * contact_radius
     wrenches = []
@@ -232,17 +245,24 @@ def grasp_metrics(contacts: np.ndarray, normals: np.ndarray, center: np.ndarray,
     "epsilon". Raises ValueError for wrong shapes or non-finite inputs.
     """
     p, n, c = _grasp(contacts, normals, center)
-    mu = _mu(mu)
+    mu, lam = _mu(mu), _torque_scale(torque_scale)
+    _check_cones(edges, contact_radius)
     angle = closure_angles(p, n)
+    closes = bool(_closes(angle, mu))
     score = float(_score(angle, np.asarray(FRICTION_LEVELS)))
     out: dict[str, float | None] = {
-        "force_closure": 1.0 if _closes(angle, mu) else 0.0,
+        "force_closure": 1.0 if closes else 0.0,
         "closure_margin_deg": float(np.degrees(np.arctan(mu) - angle)),
         "friction_score": score if np.isfinite(score) else None,
     }
-    out.update(svd_metrics(soft_finger_grasp_matrix(p, n, c, torque_scale)))
-    out["epsilon"] = ferrari_canny_l1(p, n, c, mu, torque_scale, edges,
-                                      contact_radius=contact_radius)
+    # What soft_finger_grasp_matrix and ferrari_canny_l1 would each check and derive again
+    # (the closure test, unit normals, tangent frames), computed once: per grasp, that
+    # Python-level overhead is about as costly as the epsilon hull itself.
+    frames = _contact_frames(p, n, c)
+    out.update(svd_metrics(_soft_finger_matrix(p, c, lam, *frames)))
+    unit, _, t, b = frames
+    out["epsilon"] = (_ferrari_canny(p, c, mu, lam, unit, t, b, edges, contact_radius)
+                      if closes else 0.0)
     return out
 
 
@@ -269,6 +289,13 @@ def _cross_norm(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.sqrt(x * x + y * y + z * z)
 
 
+def _contact_frames(p: np.ndarray, n_raw: np.ndarray, c: np.ndarray):
+    """Unit normals (2, 3), which contacts have one (2,) bool, and tangents t, b (2, 3)."""
+    n, valid = _unit_normals(n_raw)
+    t, b = _tangent_frames(p, n, c)
+    return n, valid, t, b
+
+
 def _tangent_frames(p: np.ndarray, n: np.ndarray, c: np.ndarray):
     """Orthonormal tangents (t_i, b_i) of both contacts, chosen from the geometry.
 
@@ -284,14 +311,14 @@ def _tangent_frames(p: np.ndarray, n: np.ndarray, c: np.ndarray):
     width = float(np.sqrt(_dot(p[1] - p[0], p[1] - p[0])))
     tol = max(_EPS_REL * width, _EPS_LEN)
     lean = [_across(p[1] - p[0], n[0]), _across(p[0] - p[1], n[1])]
-    first = n[0] if n[0].any() else n[1]
-    fixed = _any_perpendicular(first) if first.any() else first  # unused without normals
     t, b = np.zeros((2, 3)), np.zeros((2, 3))
     for i in range(2):
         if not n[i].any():  # no normal: any frame, it is never used
             t[i], b[i] = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)
             continue
-        for ref, limit in ((lean[i], tol), (lean[1 - i], tol), (c - p[i], tol), (fixed, 0.5)):
+        for ref, limit in ((lean[i], tol), (lean[1 - i], tol), (c - p[i], tol), (None, 0.5)):
+            if ref is None:  # the fixed perpendicular, made only when it is reached (rarely)
+                ref = _any_perpendicular(n[0] if n[0].any() else n[1])
             q = _across(ref, n[i])
             length = float(np.sqrt(_dot(q, q)))
             if length > limit:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from topgrasp.algorithms.columns import column_max, column_min
 from topgrasp.algorithms.grasp_metrics import grasp_metrics
 from topgrasp.algorithms.seed_metrics import seed_metrics
 from topgrasp.options import option
@@ -53,4 +54,4 @@ def characteristic_length(offsets: np.ndarray) -> float:
     """The median extent of (M, 3) centred points along their principal axes, metres."""
     _, axes = np.linalg.eigh(offsets.T @ offsets)
     along = offsets @ axes
-    return float(np.median(along.max(axis=0) - along.min(axis=0)))
+    return float(np.median(column_max(along) - column_min(along)))  # exact, column by column
