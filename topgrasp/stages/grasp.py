@@ -174,7 +174,7 @@ def _seed(scene, obj, cfg: Config, gripper, context) -> tuple[Grasp, ...] | Fail
         return pair
     contacts2d, normals2d = pair.contacts[None], pair.normals[None]
     contacts = _lift(scene, top, contacts2d)
-    score = _scores(contacts2d, normals2d, top, gripper)
+    score = _scorer(top, gripper)(contacts2d, normals2d)
     return (_grasp("seed", contacts2d[0], normals2d[0], contacts[0], scene, top, 0.0,
                    float(score[0])),)
 
@@ -200,7 +200,8 @@ def _antipodal(scene, obj, cfg: Config, gripper, context) -> tuple[Grasp, ...] |
     # in 3-D too, they go first, and the others are ranked by their score in the plane, a
     # bound of their score with the 3-D margin (the one the quality metrics show), which
     # replaces it once they are lifted.
-    scores = _scores(found.contacts, found.normals, top, gripper, reference)
+    score_of = _scorer(top, gripper, reference)
+    scores = score_of(found.contacts, found.normals)
     ranked = np.argsort(-scores, kind="stable")
     ranked = ranked[scores[ranked] >= 0]
     if len(ranked) == 0:
@@ -224,8 +225,8 @@ def _antipodal(scene, obj, cfg: Config, gripper, context) -> tuple[Grasp, ...] |
         batch, lifted = batch[ok], lifted[ok]
         # scored again with the 3-D margin, the one the quality stage reports (the plane's
         # where the contacts were levelled; lower where they lie at different heights)
-        scores[batch] = _scores(found.contacts[batch], found.normals[batch], top, gripper,
-                                reference, margins=margins[ok])
+        scores[batch] = score_of(found.contacts[batch], found.normals[batch],
+                                 margins=margins[ok])
         closing_3d += len(batch)
         if len(batch) == 0:
             continue
@@ -329,21 +330,29 @@ def _closing_axes(contacts: np.ndarray, approach: np.ndarray) -> np.ndarray:
     return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
-def _scores(contacts2d, normals2d, top, gripper, reference2d=None, margins=None
-            ) -> np.ndarray:
-    """(K,) selection scores (algorithms/selection.py), with the object's reference
-    direction (None: the seed method's one grasp, nothing to choose among) and its top's
-    symmetry; -1 where the pair is not in force closure. `margins` (K,) radians, the 3-D
-    closure margins; by default the ones in the top surface's plane, which are never lower
-    (lifting the contacts can only tilt the closing line against the normals)."""
-    if margins is None:
-        margins = closure_margin(_in_3d(contacts2d), _in_3d(-normals2d), gripper.friction)
+def _scorer(top, gripper, reference2d=None):
+    """The selection score (algorithms/selection.py) of contact pairs on `top`, with the
+    object's reference direction (None: the seed method's one grasp, nothing to choose
+    among) and its top's symmetry: a function (contacts2d (K, 2, 2), normals2d (K, 2, 2),
+    margins=None) -> (K,) scores, -1 where the pair is not in force closure. `margins` (K,)
+    radians, the 3-D closure margins; by default the ones in the top surface's plane, which
+    are never lower (lifting the contacts can only tilt the closing line against the normals).
+
+    What depends on the top alone (its radius, and its symmetry, from the covariance of all
+    its points) is computed here once, not again for every batch of candidates scored."""
     lo, hi = top.points2d.min(axis=0), top.points2d.max(axis=0)
-    scores = grasp_scores(np.maximum(margins, 0.0), gripper.friction, contacts2d,
-                          top.centroid2d, radius=float(np.linalg.norm(hi - lo)) / 2,
-                          max_opening=gripper.max_opening, reference2d=reference2d,
-                          symmetry=symmetry(top.points2d) if reference2d is not None else 0.0)
-    return np.where(margins >= 0, scores, -1.0)
+    radius = float(np.linalg.norm(hi - lo)) / 2
+    top_symmetry = symmetry(top.points2d) if reference2d is not None else 0.0
+
+    def scores(contacts2d, normals2d, margins=None) -> np.ndarray:
+        if margins is None:
+            margins = closure_margin(_in_3d(contacts2d), _in_3d(-normals2d), gripper.friction)
+        values = grasp_scores(np.maximum(margins, 0.0), gripper.friction, contacts2d,
+                              top.centroid2d, radius=radius, max_opening=gripper.max_opening,
+                              reference2d=reference2d, symmetry=top_symmetry)
+        return np.where(margins >= 0, values, -1.0)
+
+    return scores
 
 
 def _obstacles(obj, reachable, top, gripper) -> np.ndarray:
