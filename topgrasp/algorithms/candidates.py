@@ -425,9 +425,10 @@ def _line_pairs(table: _RingTable, angles: np.ndarray, through: np.ndarray, spac
     order = np.argsort(line.astype(narrow), kind="stable")
     order = order[np.argsort(key[order], kind="stable")]
     line, e, x, y, t = line[order], e[order], x[order], y[order], t[order]
-    new_line = np.r_[True, line[1:] != line[:-1]]
+    # np.concatenate, not np.r_: the same arrays without its index-trick overhead
+    new_line = np.concatenate([[True], line[1:] != line[:-1]])
     starts = np.flatnonzero(new_line)
-    sizes = np.diff(np.r_[starts, total])
+    sizes = np.diff(np.append(starts, total))
     # Every line crosses each ring an even number of times; an odd count could only come
     # from an invalid ring, and its pairing would then be meaningless.
     good = sizes % 2 == 0

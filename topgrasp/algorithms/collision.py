@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from topgrasp.algorithms.columns import in_box
 from topgrasp.options import option
 
 # Points within this distance (m) of a finger's inner face, on the object's side, are the
@@ -181,10 +182,11 @@ def collisions(obstacles: np.ndarray, centers: np.ndarray, approaches: np.ndarra
     hand_r, finger_r = float(np.linalg.norm(hand_half)), float(np.linalg.norm(finger_half))
 
     # A plain comparison first: building a tree over 2e5 points costs more than testing
-    # them against one box, and most of a scene is far from every grasp.
+    # them against one box, and most of a scene is far from every grasp. Column by column
+    # (columns.py): numpy's (N, 3) comparisons and row reductions are several times slower.
     lo = np.minimum(hand_mid.min(axis=0) - hand_r, finger_mid.min(axis=0) - finger_r)
     hi = np.maximum(hand_mid.max(axis=0) + hand_r, finger_mid.max(axis=0) + finger_r)
-    points = obstacles[np.all((obstacles >= lo) & (obstacles <= hi), axis=1)]
+    points = obstacles[in_box(obstacles, lo, hi)]
     if len(points) == 0:
         return counts
     # An unbalanced, uncompacted tree builds in half the time and queries about as fast.

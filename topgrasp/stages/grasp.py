@@ -112,8 +112,9 @@ def reachable_points(scene, clearance: float) -> tuple[np.ndarray, np.ndarray]:
     owner = np.full(len(points), -1)
     for obj in scene.objects:
         owner[obj.index] = obj.id
-    order = np.argsort(points[high, 0], kind="stable")
-    return points[high][order], owner[high][order]
+    rows = np.flatnonzero(high)
+    rows = rows[np.argsort(points[rows, 0], kind="stable")]  # one gather of the points, not two
+    return points[rows], owner[rows]
 
 
 def table_middle(scene) -> tuple[np.ndarray, np.ndarray]:
