@@ -95,7 +95,12 @@ def test_seed_method_grasps_all_three_objects():
         objs = found.get(name, [])
         assert len(objs) == 1, f"{name} found {len(objs)} times\n{describe_objects(scene)}"
         assert len(objs[0].grasps) >= 1, f"{name}: no grasp, status {objs[0].status!r}"
-        assert all(np.isfinite(list(g.metrics.values())).all() for g in objs[0].grasps)
+        for g in objs[0].grasps:  # every metric has a value; friction_score none only
+            # where no friction closes the grasp (the seed's pinch of the bowl's rim)
+            closes = g.metrics["force_closure"]
+            values = {k: v for k, v in g.metrics.items()
+                      if not (k == "friction_score" and v is None and not closes)}
+            assert np.isfinite(list(values.values())).all(), g.metrics
 
 
 def test_default_gripper_grasps_can_and_bowl_and_says_the_cube_is_too_wide():

@@ -27,7 +27,7 @@ def test_mixed_folder_completes_and_lists_the_failures(mixed, tmp_path):
                for f in report["failures"])
     summary = report["summary"]
     assert set(summary["per_category"]) == {"world", "banana"}
-    assert summary["f_measure"] > 0.8  # measured 0.86: low rims and bases stay with the table
+    assert summary["f_measure"] > 0.95  # measured 0.99 (0.86 before the bowls' floors were theirs)
     md = (tmp_path / "report.md").read_text()
     assert "## Failures" in md and "cut.ply" in md and "## Per category" in md
     assert "## Time per stage" in md and "| table | 2 |" in md
@@ -36,7 +36,7 @@ def test_mixed_folder_completes_and_lists_the_failures(mixed, tmp_path):
     # the terminal: a row per category and the total, then what was written
     for category in ("world", "banana"):
         assert re.search(rf"^\s*{category}\s+1\s+\d\.\d{{3}}\s", result.stdout, re.MULTILINE)
-    assert re.search(r"^\s*all\s+2\s+0\.8\d\d\s", result.stdout, re.MULTILINE)  # F first
+    assert re.search(r"^\s*all\s+2\s+0\.9\d\d\s", result.stdout, re.MULTILINE)  # F first
     assert f"wrote {tmp_path / 'report.json'}, report.md, " + ", ".join(figures) in result.stdout
     assert "failed: cut.ply" in result.stderr and "failed:" not in result.stdout
 
