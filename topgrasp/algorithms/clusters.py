@@ -25,7 +25,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from topgrasp.algorithms.columns import column_max, column_min, in_frame
-from topgrasp.algorithms.support import bounds, seen_beneath, table_cells
+from topgrasp.algorithms.support import bounds, hull_cells, seen_beneath, table_cells
 
 
 def euclidean_clusters(points: np.ndarray, tolerance: float, min_points: int,
@@ -404,20 +404,11 @@ def _rim(cell: np.ndarray, shape: tuple[int, int], size: float) -> bool:
     hull it leaves room for a disc of RIM_RADIUS that no point covers (a bowl's hollow, its
     rim lost where the sensor sees it edge-on). Touching tins leave only the cusps between
     them, where no disc of over a quarter of their radius fits."""
-    import shapely
     from scipy import ndimage
-    from scipy.spatial import ConvexHull, QhullError
 
     inside = np.zeros(shape, bool)
     inside[cell[:, 0], cell[:, 1]] = True
-    inside = ndimage.binary_closing(inside)
-    corners = np.unique(cell, axis=0)
-    try:
-        hull = shapely.Polygon(corners[ConvexHull(corners).vertices])
-    except (QhullError, ValueError):
-        return False
-    i, j = np.indices(shape)
-    hollow = shapely.contains_xy(hull, i, j) & ~inside
+    hollow = hull_cells(inside) & ~ndimage.binary_closing(inside)
     return ndimage.distance_transform_edt(hollow).max() * size >= RIM_RADIUS
 
 

@@ -324,6 +324,21 @@ def grow_down(points: np.ndarray, objects: list[np.ndarray], table_heights: np.n
             for k, o in enumerate(objects)]
 
 
+def hull_cells(mask: np.ndarray) -> np.ndarray:
+    """A 2-D grid's cells (bool, `mask`'s shape) inside the convex hull of `mask`'s True
+    cells (boundary excluded); none when they lie on a line (or are fewer than three)."""
+    import shapely
+    from scipy.spatial import ConvexHull, QhullError
+
+    cells = np.argwhere(mask)
+    try:
+        hull = shapely.Polygon(cells[ConvexHull(cells).vertices])
+    except (QhullError, ValueError):
+        return np.zeros(mask.shape, bool)
+    i, j = np.indices(mask.shape)
+    return shapely.contains_xy(hull, i, j)
+
+
 FLOOR_CELL = 0.005  # metres: the grid an object's footprint is drawn on to find its inside
 FLOOR_RISE = 0.001  # metres: a container's floor stands at least this far above the table
 FLOOR_POINTS = 10  # a part of a floor holds at least this many points
@@ -344,9 +359,7 @@ def container_floors(points: np.ndarray, objects: list[np.ndarray], table_height
     errors), in its cells that stand nearer the floor's height than the table's; the table
     does not.
     A point inside two objects (a cup standing in a tray) is the smaller one's."""
-    import shapely
     from scipy import ndimage
-    from scipy.spatial import ConvexHull, QhullError
 
     if not objects or len(table_rows) == 0:
         return objects
@@ -364,14 +377,7 @@ def container_floors(points: np.ndarray, objects: list[np.ndarray], table_height
         wall = np.zeros(shape, bool)
         wall[cell[:, 0], cell[:, 1]] = True
         wall = ndimage.binary_closing(wall)  # the sensor's dropouts are no openings
-        filled = np.argwhere(wall)
-        try:
-            hull = shapely.Polygon(filled[ConvexHull(filled).vertices])
-        except (QhullError, ValueError):  # a footprint on a line encloses nothing
-            continue
-        gx, gy = np.nonzero(~wall)
-        inside = np.zeros(shape, bool)
-        inside[gx, gy] = shapely.contains_xy(hull, gx, gy)
+        inside = hull_cells(wall) & ~wall
         a, b = np.searchsorted(table_cell[:, 0], [lo[0], lo[0] + shape[0]])
         t = table_cell[a:b] - lo
         near = a + np.flatnonzero((t[:, 1] >= 0) & (t[:, 1] < shape[1]))
