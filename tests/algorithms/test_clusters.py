@@ -86,7 +86,7 @@ def split(points, clusters=None):
     from topgrasp.algorithms.clusters import split_at_creases
 
     clusters = [np.arange(len(points))] if clusters is None else clusters
-    no_table = np.zeros(0, np.int64)  # no table seen: nothing floats
+    no_table = np.zeros((0, 2))  # no table seen: nothing floats
     return split_at_creases(points, clusters, TABLE, no_table, tolerance=0.015, radius=0.008,
                             max_angle=25.0, min_points=100, min_share=0.1)
 

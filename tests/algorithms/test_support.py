@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from topgrasp.algorithms import support
+from topgrasp.algorithms.columns import in_frame
 from topgrasp.algorithms.planes import PlaneFit, fit_plane, plane_frame
 
 UP = np.array([0.0, 0.0, 1.0])  # in these hand-made clouds the sensor looks down -z from above
@@ -82,6 +83,11 @@ def _scene_with(*parts):
     return points, clusters, h, rows, support.extent(points, rows, frame)
 
 
+def _xy(points, rows, where):
+    """The table's points (rows) in its extent's frame, x and y."""
+    return in_frame(points[rows], where.frame)
+
+
 def box_points(x0, x1, y0, y1, z0, z1, step=0.004):
     """The top and the four sides of a box (a sensor seeing it from above and all round)."""
     top = sheet(x0, x1, y0, y1, z1, step, noise=0.0)
@@ -100,7 +106,8 @@ def test_a_box_on_the_table_stands_and_a_box_beyond_its_edge_does_not():
     on = box_points(-0.05, 0.05, -0.05, 0.05, 0.0, 0.08)
     beyond = box_points(0.5, 0.6, -0.05, 0.05, 0.0, 0.08)
     points, clusters, h, rows, where = _scene_with(on, beyond)
-    objects, excluded = support.standing_objects(points, clusters, h, rows, where, 0.015)
+    objects, excluded = support.standing_objects(points, clusters, h, _xy(points, rows, where),
+                                                 where, 0.015)
     assert [len(o) for o in objects] == [len(on)]
     assert len(excluded) == 1 and "beyond the table's edge" in excluded[0][1]
 
@@ -108,7 +115,8 @@ def test_a_box_on_the_table_stands_and_a_box_beyond_its_edge_does_not():
 def test_an_arm_hanging_over_the_table_floats_when_the_table_is_seen_beneath_it():
     arm = box_points(-0.2, 0.1, 0.1, 0.18, 0.12, 0.2)
     points, clusters, h, rows, where = _scene_with(arm)  # the table is seen under it
-    objects, excluded = support.standing_objects(points, clusters, h, rows, where, 0.015)
+    objects, excluded = support.standing_objects(points, clusters, h, _xy(points, rows, where),
+                                                 where, 0.015)
     assert objects == [] and "floats above the table" in excluded[0][1]
 
 
@@ -116,7 +124,8 @@ def test_a_loose_wall_within_an_object_s_footprint_is_part_of_it():
     body = box_points(-0.05, 0.05, -0.05, 0.05, 0.0, 0.08)
     wall = box_points(-0.04, 0.04, -0.04, -0.03, 0.04, 0.07)  # nothing of it near the table
     points, clusters, h, rows, where = _scene_with(body, wall)
-    objects, excluded = support.standing_objects(points, clusters, h, rows, where, 0.015)
+    objects, excluded = support.standing_objects(points, clusters, h, _xy(points, rows, where),
+                                                 where, 0.015)
     assert excluded == [] and [len(o) for o in objects] == [len(body) + len(wall)]
 
 
@@ -156,7 +165,8 @@ def _ring_on_table(inside_height):
 
 def test_a_container_s_floor_a_few_millimetres_up_is_the_container_s():
     points, rows, h, frame, wall, floor = _ring_on_table(0.004)
-    [grown] = support.container_floors(points, [wall], h, rows, frame)
+    [grown] = support.container_floors(points, [wall], h, rows,
+                                         in_frame(points[rows], frame), frame)
     gained = np.setdiff1d(grown, wall)
     # Nothing of the table; of the floor, all but its edge in the cells it shares with the
     # wall (a 5 mm ring of a 5 cm disc: up to 19 % of it).
@@ -166,5 +176,6 @@ def test_a_container_s_floor_a_few_millimetres_up_is_the_container_s():
 
 def test_the_table_seen_through_a_ring_stays_the_table_s():
     points, rows, h, frame, wall, _ = _ring_on_table(0.0)
-    [grown] = support.container_floors(points, [wall], h, rows, frame)
+    [grown] = support.container_floors(points, [wall], h, rows,
+                                         in_frame(points[rows], frame), frame)
     assert np.array_equal(grown, wall)

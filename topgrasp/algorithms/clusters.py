@@ -156,10 +156,10 @@ def crease_pieces(points: np.ndarray, normals: np.ndarray, pairs: np.ndarray,
 
 
 def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame: np.ndarray,
-                     table_rows: np.ndarray, tolerance: float, radius: float,
+                     table_xy: np.ndarray, tolerance: float, radius: float,
                      max_angle: float, min_points: int, min_share: float) -> list[np.ndarray]:
     """The objects in Euclidean `clusters` (rows of (N, 3) points standing on the table,
-    `table_frame` 4x4 with z up, `table_rows` its points, found with `tolerance`): each
+    `table_frame` 4x4 with z up, `table_xy` its points in it, found with `tolerance`): each
     cluster, or its pieces.
 
     The creases (`crease_pieces`) are found on a CREASE_SPACING grid, over all clusters at
@@ -197,7 +197,7 @@ def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame
         if piece[:, 2].min() <= HANG_GAP:
             return False
         if cells is None:
-            cells = table_cells(points, table_rows, table_frame, bounds(local[rows, :2]))
+            cells = table_cells(table_xy, bounds(local[rows, :2]))
         return seen_beneath(piece[:, :2], piece[:, 2], cells) >= HANG_SHARE
 
     out = []

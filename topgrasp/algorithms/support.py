@@ -183,12 +183,13 @@ def standing_points(points: np.ndarray, plane: PlaneFit, where: Extent) -> int:
 
 
 def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
-                     table_heights: np.ndarray, table_rows: np.ndarray, where: Extent,
+                     table_heights: np.ndarray, table_xy: np.ndarray, where: Extent,
                      tolerance: float) -> tuple[list[np.ndarray], list[tuple[np.ndarray, str]]]:
     """The clusters (rows of (N, 3) points) that stand on the table, and the others with
     the reason.
 
-    table_heights : (N,) every point's height above the table; table_rows : its inliers;
+    table_heights : (N,) every point's height above the table; table_xy : its inliers in
+    the frame of `where` (x, y);
     where : its extent; tolerance : the clusters' largest gap.
 
     A cluster whose base is not over the table's extent is beyond its edge. One with a point
@@ -215,7 +216,7 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
     if not loose:
         return objects, excluded
     frame = where.frame
-    cells = table_cells(points, table_rows, frame,
+    cells = table_cells(table_xy,
                         bounds(*(in_frame(points[rows], frame) for rows in loose)))
     flat = [in_frame(points[o], frame) for o in objects]
     boxes = np.array([[*xy.min(axis=0), *xy.max(axis=0)] for xy in flat]).reshape(-1, 4)
@@ -252,11 +253,9 @@ class TableCells:
     seen: np.ndarray
 
 
-def table_cells(points: np.ndarray, table_rows: np.ndarray, frame: np.ndarray,
-                within: np.ndarray) -> TableCells:
-    """The FLOAT_CELL grid cells (in the table's `frame`) where the table's points (rows of
-    (N, 3) points) are seen, in the box `within` (xmin, ymin, xmax, ymax in that frame)."""
-    xy = in_frame(points[table_rows], frame)
+def table_cells(xy: np.ndarray, within: np.ndarray) -> TableCells:
+    """The FLOAT_CELL grid cells where the table's points, (T, 2) `xy` in its frame, are
+    seen, in the box `within` (xmin, ymin, xmax, ymax in that frame)."""
     inside = ((xy[:, 0] >= within[0]) & (xy[:, 1] >= within[1]) & (xy[:, 0] <= within[2])
               & (xy[:, 1] <= within[3]))
     origin = np.floor(np.asarray(within[:2]) / FLOAT_CELL).astype(np.int64)
@@ -345,10 +344,12 @@ FLOOR_POINTS = 10  # a part of a floor holds at least this many points
 
 
 def container_floors(points: np.ndarray, objects: list[np.ndarray], table_heights: np.ndarray,
-                     table_rows: np.ndarray, frame: np.ndarray) -> list[np.ndarray]:
-    """Each object (rows of (N, 3) points) with the table's points (`table_rows`) that lie
-    inside it: a bowl's or a tray's floor, a few millimetres above the table, is within the
-    table's inlier distance, and is the container's.
+                     table_rows: np.ndarray, table_xy: np.ndarray, frame: np.ndarray
+                     ) -> list[np.ndarray]:
+    """Each object (rows of (N, 3) points) with the table's points (`table_rows`, and
+    `table_xy` in the table's `frame`) that lie inside it: a bowl's or a tray's floor, a few
+    millimetres above the table, is within the table's inlier distance, and is the
+    container's.
 
     Inside: in the convex hull of the object's top-down footprint (cells of FLOOR_CELL in the
     table's `frame`), off the footprint. The table beneath an object is hidden, so what is
@@ -364,7 +365,7 @@ def container_floors(points: np.ndarray, objects: list[np.ndarray], table_height
     if not objects or len(table_rows) == 0:
         return objects
     # The table's points in cells of one grid, sorted by x: each object takes its box's slice.
-    table_cell = np.floor(in_frame(points[table_rows], frame) / FLOOR_CELL).astype(np.int64)
+    table_cell = np.floor(table_xy / FLOOR_CELL).astype(np.int64)
     by_x = np.argsort(table_cell[:, 0], kind="stable")
     table_rows, table_cell = table_rows[by_x], table_cell[by_x]
     free = np.ones(len(table_rows), bool)

@@ -17,6 +17,7 @@ import numpy as np
 from topgrasp.algorithms import support
 from topgrasp.algorithms.clusters import (euclidean_clusters, split_at_creases,
                                           split_footprints)
+from topgrasp.algorithms.columns import in_frame
 from topgrasp.errors import ConfigError
 from topgrasp.model import Excluded, ObjectCluster
 from topgrasp.options import option
@@ -74,16 +75,19 @@ def run(scene, cfg: Config, ctx):
                                 f"tabletop object (max_height {cfg.max_height:g})"))
         else:
             groups.append(g)
+    # The table's points seen from above, once for each check that looks at the table.
+    looks = cfg.on_table or cfg.floors or cfg.crease_angle is not None
+    table_xy = in_frame(points[table.inliers], table.frame) if looks else None
     if cfg.on_table and groups:
         where = support.extent(points, table.inliers, table.frame)
-        groups, aside = support.standing_objects(points, groups, heights, table.inliers,
-                                                 where, cfg.tolerance)
+        groups, aside = support.standing_objects(points, groups, heights, table_xy, where,
+                                                 cfg.tolerance)
         excluded += aside
     # Footprints first: a stack's footprint is its lowest box's, whatever the creases leave.
     if cfg.footprint_split:
         groups = split_footprints(points, groups, table.frame, cfg.min_points)
     if cfg.crease_angle is not None:
-        groups = split_at_creases(points, groups, table.frame, table.inliers, cfg.tolerance,
+        groups = split_at_creases(points, groups, table.frame, table_xy, cfg.tolerance,
                                   cfg.crease_radius, cfg.crease_angle, cfg.min_points,
                                   cfg.min_share)
     groups.sort(key=lambda g: (-len(g), g[0]))  # ids as euclidean_clusters orders them
@@ -94,7 +98,8 @@ def run(scene, cfg: Config, ctx):
         groups = support.grow_down(points, groups, heights, low, cfg.min_height,
                                    cfg.crease_radius)
     if cfg.floors and groups:
-        groups = support.container_floors(points, groups, heights, table.inliers, table.frame)
+        groups = support.container_floors(points, groups, heights, table.inliers, table_xy,
+                                          table.frame)
     if (cfg.feet or cfg.floors) and groups:
         table = replace(table, inliers=np.setdiff1d(table.inliers, np.concatenate(groups),
                                                     assume_unique=True))
