@@ -8,9 +8,14 @@ threads made them slower, so they stay serial. `map` keeps the objects' order, s
 results are identical to a serial loop.
 
 Processes running scans side by side (`topgrasp eval --workers N`) each get their share of the
-cores (`share_cores`): N processes each running a BLAS and a pool as wide as the machine
+cores for the pool (`share_cores`): N processes each running a pool as wide as the machine
 fight over it (two workers on two cores: 11.8 s of pipeline time instead of 5.1 s over the
 mOSD learn set).
+
+BLAS runs on one thread while stages run (`one_blas_thread`). Our products are thin (N x 3
+points against a few normals): memory-bound, so a second thread gains nothing when idle and
+costs a lot when another process holds the cores (RANSAC's scoring, 4096 points x 1000
+planes: 27 ms on two threads beside a busy process, 7 ms on one).
 """
 
 from __future__ import annotations
@@ -24,17 +29,24 @@ R = TypeVar("R")
 
 _POOL: ThreadPoolExecutor | None = None
 _THREADS = os.cpu_count() or 1
+_BLAS = None  # threadpoolctl's controller: finding the BLAS libraries once takes 1.3 ms
 
 
 def share_cores(processes: int) -> None:
-    """Use this process's share of the cores when `processes` run at once: for the object
-    pool, and for the BLAS and OpenMP libraries numpy and scipy load (via threadpoolctl)."""
+    """Use this process's share of the cores for the object pool when `processes` run at once."""
     global _THREADS
-    import scipy.linalg  # noqa: F401 - loads the BLAS that threadpoolctl then limits
-    from threadpoolctl import threadpool_limits
-
     _THREADS = max(1, (os.cpu_count() or 1) // processes)
-    threadpool_limits(_THREADS)
+
+
+def one_blas_thread():
+    """A context in which numpy's and scipy's BLAS use one thread (threadpoolctl)."""
+    global _BLAS
+    if _BLAS is None:
+        import scipy.linalg  # noqa: F401 - loads scipy's BLAS, so that it is limited too
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS = ThreadpoolController()
+    return _BLAS.limit(limits=1, user_api="blas")
 
 
 def map_objects(fn: Callable[[T], R], items: Iterable[T]) -> list[R]:

@@ -10,6 +10,7 @@ from topgrasp.config import PipelineConfig
 from topgrasp.errors import StageError
 from topgrasp.io.scene_file import raw_scene
 from topgrasp.model import Scene, StageRun
+from topgrasp.parallel import one_blas_thread
 from topgrasp.registry import STAGES, provided, providers
 
 # The whole pipeline, in order; `write` runs only when there is somewhere to write to.
@@ -68,8 +69,9 @@ def run_stages(scene: Scene, names, ctx: Context) -> Scene:
     """`scene` after each stage of `names` in turn (checked first, unless it already failed)."""
     if scene.status == "ok":
         check_order(names, scene.stages_run)
-    for name in names:
-        scene = run_stage(scene, name, ctx)
+    with one_blas_thread():
+        for name in names:
+            scene = run_stage(scene, name, ctx)
     return scene
 
 
