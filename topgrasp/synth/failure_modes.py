@@ -12,7 +12,10 @@ drawn from the seed, so a rule that only fits one layout does not pass them all:
 - touching_boxes : boxes flush side by side, stacked flush and offset, one leaning on another;
 - containers_oblique : bowls and mugs seen 45 to 70 degrees from the vertical;
 - low_flat : a clamp, scissors, a marker, flat boxes: 1 to 3 cm tall;
-- dense_clutter : 20 to 24 objects of every kind, some touching.
+- dense_clutter : 20 to 24 objects of every kind, some touching;
+- printed : boxes and tins with a label band, a label round two thirds of them, logos,
+  stripes or a lid printed on them in another colour (none of which is an object of its
+  own), and two printed boxes flush.
 
 World frame: z up, table top at z = 0, metres (shapes.py).
 """
@@ -207,6 +210,16 @@ def touching_cylinders(seed: int = 0) -> tuple[Cloud, dict]:
                         name=f"touching_cylinders_s{seed}")
 
 
+def _flush_pair(rng, x: float, y: float, yaw: float) -> list[S.Shape]:
+    """Two boxes of one height and depth standing flush side by side: one box's shape."""
+    u = rng.uniform
+    sx, sy, sz = u(0.05, 0.1), u(0.04, 0.07), u(0.04, 0.1)
+    a = S.box(sx, sy, sz).at(x, y, yaw)
+    sx2 = u(0.05, 0.1)
+    d = (sx + sx2) / 2
+    return [a, S.box(sx2, sy, sz).at(x + d * np.cos(yaw), y + d * np.sin(yaw), yaw)]
+
+
 def touching_boxes(seed: int = 0) -> tuple[Cloud, dict]:
     """Two boxes of one height flush side by side, a box stacked flush on another of the
     same footprint, one stacked off-centre on a larger one, and one leaning on a box."""
@@ -219,11 +232,7 @@ def touching_boxes(seed: int = 0) -> tuple[Cloud, dict]:
                    for g in group) and all(abs(g.x) < 0.4 and abs(g.y) < 0.3 for g in group)
 
     def flush_pair(x, y, yaw):
-        sx, sy, sz = u(0.05, 0.1), u(0.04, 0.07), u(0.04, 0.1)
-        a = S.box(sx, sy, sz).at(x, y, yaw)
-        sx2 = u(0.05, 0.1)
-        d = (sx + sx2) / 2
-        return [a, S.box(sx2, sy, sz).at(x + d * np.cos(yaw), y + d * np.sin(yaw), yaw)]
+        return _flush_pair(rng, x, y, yaw)
 
     def flush_stack(x, y, yaw):
         sx, sy = u(0.05, 0.08), u(0.04, 0.07)
@@ -293,6 +302,24 @@ def dense_clutter(seed: int = 0) -> tuple[Cloud, dict]:
                         BENCH_NOISE, seed, name=f"dense_clutter_s{seed}")
 
 
+def printed(seed: int = 0) -> tuple[Cloud, dict]:
+    """Boxes, cans and cylinders apart, each printed with one of the patterns of
+    shapes.PRINTS in a colour of its own, and a pair of printed boxes standing flush."""
+    rng = np.random.default_rng(seed)
+    u = rng.uniform
+    patterns = sorted(S.PRINTS)
+    shapes = [S.box(u(0.05, 0.12), u(0.04, 0.075), u(0.05, 0.12)) for _ in range(3)]
+    shapes += [S.can(), S.cylinder(u(0.025, 0.04), u(0.06, 0.12)),
+               S.cylinder(u(0.025, 0.04), u(0.06, 0.12))]
+    x, y, yaw = u(-0.25, 0.25), u(-0.18, 0.18), u(0, 2 * np.pi)
+    pair = _paint(_flush_pair(rng, x, y, yaw), rng)
+    objects = pair + _scatter(_paint(shapes, rng), rng, (-0.35, 0.35, -0.25, 0.25), pair)
+    objects = [o.printed(patterns[k % len(patterns)], rng.integers(40, 230, 3))
+               for k, o in enumerate(objects)]
+    return render_scene(objects, _aimed(rng, _centre(objects)), BENCH_NOISE, seed,
+                        name=f"printed_s{seed}")
+
+
 KINDS: dict[str, Callable[[int], tuple[Cloud, dict]]] = {
     "flat_support": flat_support,
     "table_edge": table_edge,
@@ -302,4 +329,5 @@ KINDS: dict[str, Callable[[int], tuple[Cloud, dict]]] = {
     "containers_oblique": containers_oblique,
     "low_flat": low_flat,
     "dense_clutter": dense_clutter,
+    "printed": printed,
 }

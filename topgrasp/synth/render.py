@@ -248,9 +248,14 @@ def render_scene(objects: Sequence[Shape], camera: Camera, noise: Noise = Noise(
     d_world = d_cam[valid] @ camera.rotation.T
     cos = np.abs(np.einsum("ij,ij->i", normal, d_world)) / (
         np.linalg.norm(normal, axis=1) * np.linalg.norm(d_world, axis=1))
+    color = part_color[part]
+    world = camera.to_world(d_cam[valid] * depth[valid, None])  # where each ray hit, exactly
+    for k, p in enumerate(parts):
+        if p.print is not None:
+            on = np.flatnonzero(part == k)
+            color[on[p.printed_at(world[on])]] = p.print_color
     colors = np.zeros((n_pix, 3), np.uint8)
-    colors[valid] = np.clip(part_color[part] * (0.35 + 0.65 * cos[:, None]), 0, 255
-                            ).round().astype(np.uint8)
+    colors[valid] = np.clip(color * (0.35 + 0.65 * cos[:, None]), 0, 255).round().astype(np.uint8)
 
     cloud = Cloud(points=points, index=np.arange(n_pix, dtype=np.int64), colors=colors,
                   labels=labels, width=camera.width, height=camera.height)
@@ -316,6 +321,8 @@ def ground_truth(name: str, objects: Sequence[Shape], camera: Camera, noise: Noi
         objs.append({
             "id": k, "label": label, "name": shape.name, "type": shape.type,
             "params": dict(shape.params), "color": list(shape.color),
+            "print": None if shape.print is None else {"pattern": shape.print,
+                                                       "color": list(shape.print_color)},
             "pose": _pose_json(shape),
             "graspable": shape.graspable,
             "top": top,

@@ -74,6 +74,8 @@ class Shape:
     roll: float = 0.0
     pitch: float = 0.0
     graspable: bool = True  # False: no two-finger top grasp can take it (a book, a tray)
+    print: str | None = None  # a pattern printed on it in `print_color` (PRINTS)
+    print_color: tuple[int, int, int] = (255, 255, 255)
 
     def at(self, x: float, y: float, yaw: float = 0.0) -> "Shape":
         """The same shape standing at world (x, y) with `yaw` (radians)."""
@@ -124,6 +126,21 @@ class Shape:
         m[:3, 3] = self.x, self.y, lift
         return m
 
+    def printed(self, pattern: str, color: tuple[int, int, int]) -> "Shape":
+        """The same shape with `pattern` (one of PRINTS) printed on it in `color`."""
+        if pattern not in PRINTS:
+            raise ValueError(f"Shape.printed: no pattern {pattern!r}; one of {sorted(PRINTS)}")
+        return replace(self, print=pattern, print_color=tuple(int(c) for c in color))
+
+    def printed_at(self, world: np.ndarray) -> np.ndarray:
+        """(P,) bool: which (P, 3) world points on the shape's surface carry its print."""
+        if self.print is None:
+            return np.zeros(len(world), bool)
+        m = self.pose
+        local = (np.asarray(world, float) - m[:3, 3]) @ m[:3, :3]
+        lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
+        return PRINTS[self.print](local, lo, hi)
+
     def world_vertices(self) -> np.ndarray:
         """(V, 3) float64 vertices in the world frame."""
         m = self.pose
@@ -142,6 +159,43 @@ class Shape:
             return Polygon(self.to_world_2d(self.footprint_local))
         return _projected_union(self.world_vertices(), self.triangles)
 
+
+# What real boxes and tins carry printed on them, in the object frame (local (P, 3), the
+# mesh's bounds lo, hi): a tin's label band, a label round two thirds of it, a logo on each
+# face, stripes, a lid. None of them is an object of its own: the colour split must leave
+# them whole (algorithms/colours.py).
+def _band(local, lo, hi):
+    z = (local[:, 2] - lo[2]) / (hi[2] - lo[2])
+    return (z > 0.35) & (z < 0.65)
+
+
+def _label(local, lo, hi):
+    centre = (lo + hi) / 2
+    angle = np.arctan2(local[:, 1] - centre[1], local[:, 0] - centre[0])
+    return np.abs(angle) < np.radians(120.0)
+
+
+def _logo(local, lo, hi):
+    centre, size = (lo + hi) / 2, hi - lo
+    r = 0.3 * np.min(size[:2])
+    d = local - centre
+    # a disc seen from above on the top, and from each side on the side faces
+    top = (local[:, 2] > hi[2] - 1e-4) & (d[:, 0] ** 2 + d[:, 1] ** 2 < r ** 2)
+    side_x = (np.abs(d[:, 0]) > size[0] / 2 - 1e-4) & (d[:, 1] ** 2 + d[:, 2] ** 2 < r ** 2)
+    side_y = (np.abs(d[:, 1]) > size[1] / 2 - 1e-4) & (d[:, 0] ** 2 + d[:, 2] ** 2 < r ** 2)
+    return top | side_x | side_y
+
+
+def _stripes(local, lo, hi):
+    width = 0.25 * np.min((hi - lo)[:2])
+    return np.floor((local[:, 0] + local[:, 1] + local[:, 2]) / width).astype(np.int64) % 2 == 1
+
+
+def _lid(local, lo, hi):
+    return local[:, 2] > hi[2] - min(0.012, 0.2 * (hi[2] - lo[2]))
+
+
+PRINTS = {"band": _band, "label": _label, "logo": _logo, "stripes": _stripes, "lid": _lid}
 
 def _projected_union(vertices: np.ndarray, triangles: np.ndarray):
     """shapely Polygon: union of the x, y projections of the downward-facing triangles of a
