@@ -38,6 +38,7 @@ cluster:
   crease_radius: 0.008
   min_share: 0.02
   footprint_split: true
+  colour_split: true
   feet: true
   floors: true
   on_table: true

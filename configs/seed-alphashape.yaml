@@ -6,7 +6,7 @@ denoise: {enabled: false}
 downsample: {enabled: false}
 table: {distance_threshold: 0.01, planes: 1}  # SAC-RANSAC plane, 1 cm: the largest plane
 cluster: {tolerance: 0.02, min_points: 100, max_points: 25000, max_height: null, crease_angle: null,
-          footprint_split: false, feet: false, floors: false,
+          footprint_split: false, colour_split: false, feet: false, floors: false,
           on_table: false}
 top_surface: {threshold: 0.001, band: 0.003, search_depth: null, max_tilt_deg: 90}
 hull: {backend: alphashape, alpha: 0.01} # alphashape(points, 0.01): practically convex

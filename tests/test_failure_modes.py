@@ -42,11 +42,13 @@ BARS = {
     "flat_support": {"table_iou": 0.9, "f_measure": 0.85},  # (0.92, 0.88); was 0.00, 0.34
     "table_edge": {"table_iou": 0.95, "precision": 0.98},  # (0.997, 1.0); was 0.00, 0.40 F
     "robot_arm": {"precision": 0.95, "f_measure": 0.93},  # (1.0, 0.96); was F 0.70
-    "touching_cylinders": {"f_measure": 0.82},  # (0.86); was 0.63
+    "touching_cylinders": {"f_measure": 0.93},  # (0.97); was 0.63, 0.86 before the colour split
     "containers_oblique": {"f_measure": 0.96, "table_iou": 0.99},  # (0.99, 0.996); was 0.94,
     # 0.982 before their floors were theirs
     "low_flat": {"grasp_coverage": 1.0, "f_measure": 0.93},  # (1.0, 0.96); was 0.83, 0.87
-    "dense_clutter": {"f_measure": 0.89, "table_iou": 0.9},  # (0.92, 0.93); was 0.88, 0.90
+    "dense_clutter": {"f_measure": 0.93, "table_iou": 0.9},  # (0.98, 0.98); was 0.88, 0.90
+    "touching_boxes": {"f_measure": 0.95},  # (0.985); was 0.60 before the colour split
+    "printed": {"f_measure": 0.95},  # (0.99)
 }
 
 
@@ -60,6 +62,11 @@ def test_each_failure_mode_scores_above_its_bar(scores, kind):
 
 def test_containers_seen_from_the_side_stay_whole(scores):
     assert scores["containers_oblique"]["scores"]["over_segmented"] == 0
+
+
+def test_what_is_printed_on_an_object_never_cuts_it(scores):
+    assert scores["printed"]["scores"]["over_segmented"] == 0
+    assert scores["printed"]["scores"]["under_segmented"] == 0  # the printed pair came apart
 
 
 def test_the_robot_arm_is_listed_as_excluded_with_its_reason(suite, tmp_path):

@@ -12,8 +12,9 @@ from topgrasp.eval.compare import SCAN_KEYS, compare
 from topgrasp.eval.runner import SCORE_KEYS, run_eval
 
 WORLD, BANANA = "world/seed_world.ply", "banana/seed_world_banana.ply"
-# 10 cm gaps merge the samples' objects (their pinched footprints would part them again)
-MERGING = ["cluster.tolerance=0.1", "cluster.footprint_split=false"]
+# 10 cm gaps merge the samples' objects (their pinched footprints and their colours would
+# part them again)
+MERGING = ["cluster.tolerance=0.1", "cluster.footprint_split=false", "cluster.colour_split=false"]
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +36,8 @@ def test_a_report_against_itself_changes_nothing(mixed_report):
 def test_another_config_shows_its_key_and_the_score_changes(mixed_report, merged_report):
     diff = compare(mixed_report, merged_report)
     assert diff["config"] == {"cluster.tolerance": {"a": 0.015, "b": 0.1},
-                              "cluster.footprint_split": {"a": True, "b": False}}
+                              "cluster.footprint_split": {"a": True, "b": False},
+                              "cluster.colour_split": {"a": True, "b": False}}
     for key in SCORE_KEYS:
         d = diff["overall"][key]
         assert (d["a"], d["b"]) == (mixed_report["summary"][key], merged_report["summary"][key])
@@ -88,7 +90,8 @@ def test_cli_compare_prints_the_changes(report_files):
     assert result.exit_code == 0, result.stderr
     out = result.stdout
     assert f"A = {a}" in out and f"B = {b}" in out
-    assert "configs differ: cluster.footprint_split True → False" in out
+    assert "configs differ: cluster.colour_split True → False" in out
+    assert "cluster.footprint_split True → False" in out
     assert "cluster.tolerance 0.015 → 0.1" in out
     assert "f_measure" in out and "grasp_validity" in out
     assert out.index(WORLD) < out.index("banana/")  # largest change first (paths may wrap)

@@ -17,6 +17,7 @@ import numpy as np
 from topgrasp.algorithms import support
 from topgrasp.algorithms.clusters import (euclidean_clusters, split_at_creases,
                                           split_footprints)
+from topgrasp.algorithms.colours import split_by_colour
 from topgrasp.algorithms.columns import in_frame
 from topgrasp.errors import ConfigError
 from topgrasp.model import Excluded, ObjectCluster
@@ -48,6 +49,10 @@ class Config:
     feet: bool = option(True, "points below min_height that touch an object and stand out of "
                               "the table's noise (3 sigma) are the object's: its foot, all of "
                               "a marker or a clamp; false: the table's (the report)")
+    colour_split: bool = option(True, "split a cluster in two where its points fall into two "
+                                      "colour groups on either side of an upright or level "
+                                      "plane (boxes flush side by side or stacked); false: "
+                                      "never, or when the scan has no colours")
     floors: bool = option(True, "the table's points that an object's walls enclose, seen "
                                 "above the table around it, are the object's: a bowl's or a "
                                 "tray's floor; false: the table's (the report)")
@@ -90,6 +95,9 @@ def run(scene, cfg: Config, ctx):
         groups = split_at_creases(points, groups, table.frame, table_xy, cfg.tolerance,
                                   cfg.crease_radius, cfg.crease_angle, cfg.min_points,
                                   cfg.min_share)
+    if cfg.colour_split and scene.cloud.colors is not None:
+        groups = split_by_colour(points, scene.cloud.colors, groups, table.frame,
+                                 cfg.min_points)
     groups.sort(key=lambda g: (-len(g), g[0]))  # ids as euclidean_clusters orders them
     # Below min_height, what touches an object and stands out of the table's noise is the
     # object's: the table keeps the rest.
