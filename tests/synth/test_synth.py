@@ -141,6 +141,20 @@ def test_noiseless_can_lid_is_exactly_the_analytic_disc():
     assert top["circle"]["center"] == [0.02, -0.01]
 
 
+def test_a_print_colours_where_its_pattern_says_and_the_ground_truth_names_it():
+    box = S.box(0.1, 0.06, 0.08, color=(200, 40, 40)).printed("lid", (20, 200, 20))
+    cloud, gt = render_scene([box.at(0.0, 0.0, 0.3)], Camera.oblique(0.8, 45.0), NO_NOISE)
+    w = _world(cloud, gt)
+    on = cloud.labels == 20
+    green = cloud.colors[:, 1] > cloud.colors[:, 0]
+    assert np.all(w[on & green][:, 2] > 0.08 - 0.012 - 1e-6)  # the lid: the top 12 mm
+    assert np.all(w[on & ~green][:, 2] < 0.08 - 0.012 + 1e-6)
+    assert (on & green).sum() > 100 and (on & ~green).sum() > 100
+    assert gt["objects"][0]["print"] == {"pattern": "lid", "color": [20, 200, 20]}
+    with pytest.raises(ValueError, match="no pattern 'dots'"):
+        box.printed("dots", (0, 0, 0))
+
+
 def test_box_of_known_size_and_yaw_matches_its_outline():
     yaw = np.radians(30)
     cam = Camera.oblique(0.7, 30.0, azimuth_deg=20.0)
