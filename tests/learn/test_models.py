@@ -57,6 +57,22 @@ def test_closed_form_recovers_theta_on_noiseless_linear_data(n):
     np.testing.assert_allclose(fit_linear(X, y), theta, rtol=1e-10, atol=1e-12)
 
 
+def test_fits_work_for_any_number_of_rows():
+    """The sign-free model regresses 6-vectors (the entries of y y^T) with the same fits."""
+    rng = np.random.default_rng(21)
+    X = rng.normal(size=(70, 6, 4))
+    theta = rng.normal(size=4)
+    y = np.einsum("mij,j->mi", X, theta)
+    np.testing.assert_allclose(fit(X, y), theta, rtol=1e-10, atol=1e-12)
+    p = rng.uniform(-0.5, 0.5, (70, 3))
+    got = lwr_predict(X[:50], y[:50], p[:50], X[50:], p[50:], tau=0.3)
+    np.testing.assert_allclose(got, _unit(y[50:]), atol=1e-9)  # noiseless: exact everywhere
+    with pytest.raises(ValueError, match="d and n must agree"):
+        lwr_predict(X[:50], y[:50], p[:50], X[50:, :3], p[50:])
+    with pytest.raises(ValueError, match=r"y must be \(50, 6\)"):
+        fit(X[:50], y[:50, :3])
+
+
 def test_closed_form_signals_singular_and_fit_falls_back_to_descent():
     X, y, _ = _ellipsoid_data(80, seed=2)
     result = fit_linear(X, y)

@@ -12,6 +12,10 @@ b = sum_i w_i X^(i)T y^(i) (n,) (w_i = 1 for plain regression). When A is singul
 ill-conditioned to invert (always for the ellipsoid features, whose 26 columns repeat and
 negate one another), theta comes from the paper's batch gradient descent instead.
 
+Nothing here depends on the 3 rows: X^(i) may be (d, n) and the targets (d,), for any d.
+The sign-free model (`topgrasp.learn.signfree`) uses that to regress the 6 distinct entries
+of y y^T, which do not change when y's sign does, with the same fits.
+
 Gradient descent from theta = 0 with step alpha multiplies the component of the solution
 along an eigenvector of A (eigenvalue s) by 1 - (1 - alpha s)^T after T steps. The descent
 is evaluated that way, in A's eigenbasis (np.linalg.eigh), rather than by looping: it is the
@@ -229,8 +233,9 @@ def lwr_predict(X_train: np.ndarray, y_train: np.ndarray, p_train: np.ndarray,
     gram, rhs = _per_example(X_train, y_train)
     m, n = rhs.shape
     X_query = _features(X_query)
-    if X_query.shape[2] != n:
-        raise ValueError(f"X_query has {X_query.shape[2]} features, X_train {n}")
+    if X_query.shape[1:] != np.shape(X_train)[1:]:
+        raise ValueError(f"X_query is (Q, d, n) = {X_query.shape}, X_train {np.shape(X_train)}: "
+                         f"d and n must agree")
     q = len(X_query)
     p_train, p_query, _ = _points(p_train, p_query)
     if len(p_train) != m or len(p_query) != q:
@@ -361,32 +366,34 @@ def _first(info: dict) -> dict:
 
 def _normal_equations(X, y) -> tuple[np.ndarray, np.ndarray]:
     X = _features(X)
-    y = _labels(y, len(X))
+    y = _labels(y, len(X), X.shape[1])
     return np.einsum("mij,mik->jk", X, X), np.einsum("mij,mi->j", X, y)
 
 
 def _per_example(X, y) -> tuple[np.ndarray, np.ndarray]:
-    """X (m, 3, n), y (m, 3) -> X^T X flattened (m, n * n) and X^T y (m, n), so that one
+    """X (m, d, n), y (m, d) -> X^T X flattened (m, n * n) and X^T y (m, n), so that one
     matrix product with a (Q, m) weight matrix gives every query's A and b."""
     X = _features(X)
-    y = _labels(y, len(X))
+    y = _labels(y, len(X), X.shape[1])
     m, _, n = X.shape
     return np.matmul(X.transpose(0, 2, 1), X).reshape(m, n * n), np.einsum("mij,mi->mj", X, y)
 
 
 def _features(X) -> np.ndarray:
+    # (m, d, n): d = 3 for direction labels; any d >= 1 for other vector targets (the
+    # sign-free model regresses the 6 entries of y y^T; see `topgrasp.learn.signfree`).
     X = np.asarray(X, dtype=float)
-    if X.ndim != 3 or X.shape[1] != 3:
-        raise ValueError(f"X must be (m, 3, n), got shape {X.shape}")
+    if X.ndim != 3 or X.shape[1] < 1:
+        raise ValueError(f"X must be (m, d, n), got shape {X.shape}")
     if not np.all(np.isfinite(X)):
         raise ValueError("X must be finite")
     return X
 
 
-def _labels(y, m: int) -> np.ndarray:
+def _labels(y, m: int, d: int = 3) -> np.ndarray:
     y = np.asarray(y, dtype=float)
-    if y.shape != (m, 3):
-        raise ValueError(f"y must be ({m}, 3), got shape {y.shape}")
+    if y.shape != (m, d):
+        raise ValueError(f"y must be ({m}, {d}), got shape {y.shape}")
     if not np.all(np.isfinite(y)):
         raise ValueError("y must be finite")
     return y
