@@ -209,6 +209,28 @@ def boundary_weights(p_train: np.ndarray, p_query: np.ndarray, k: float = BOUNDA
     return w[0] if single else w
 
 
+def geometry_weights(g_train: np.ndarray, g_query: np.ndarray) -> np.ndarray:
+    """Gaussian weights over descriptors of the local geometry, exp(-|g_i - g_q|^2 / 2).
+
+    g_train : (m, c); g_query : (Q, c); each coordinate already divided by its scale
+        (`topgrasp.learn.signfree.descriptors`), so the bandwidth is 1
+    returns : (Q, m), each row divided by its largest entry: the most similar training
+        example weighs 1
+
+    Not the paper's: its weights compare positions only, which cannot tell a rim from a
+    flat top. The row scaling does not change a weighted fit (theta is the same for w and
+    c w), but keeps a query unlike every training example (far in descriptor space) from
+    underflowing to all-zero weights and no prediction: it then follows its nearest ones.
+    """
+    g_train = np.asarray(g_train, dtype=float)
+    g_query = np.asarray(g_query, dtype=float)
+    if g_train.ndim != 2 or g_query.ndim != 2 or g_train.shape[1] != g_query.shape[1]:
+        raise ValueError(f"descriptors must be (m, c) and (Q, c), got {g_train.shape} and "
+                         f"{g_query.shape}")
+    d2 = cdist(g_query, g_train, "sqeuclidean")
+    return np.exp(-0.5 * (d2 - d2.min(axis=1, keepdims=True, initial=np.inf)))
+
+
 def lwr_predict(X_train: np.ndarray, y_train: np.ndarray, p_train: np.ndarray,
                 X_query: np.ndarray, p_query: np.ndarray, weights="gaussian",
                 tau: float = TAU, k: float = BOUNDARY_K, radius: float = RADIUS,
