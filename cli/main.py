@@ -542,10 +542,12 @@ def learn_cv(
     dataset: Path = DatasetArg,
     features: str = FeaturesOpt,
     model: str = typer.Option("lr", "--model", help="'lr' or 'lwr'."),
-    weights: str = typer.Option("gaussian", "--weights", help="LWR weights: 'gaussian' or "
-                                "'boundary' (the paper's special weights)."),
+    weights: str = typer.Option("gaussian", "--weights", help="LWR weights: 'gaussian', "
+                                "'boundary' (the paper's special weights) or 'geometry' "
+                                "(similar local geometry)."),
     orient: str = typer.Option("none", "--orient", help="'none', 'oracle' (the paper's "
-                               "modified PCA: reads the test labels) or 'label-free'."),
+                               "modified PCA: reads the test labels), 'label-free' or "
+                               "'sign-free' (regresses y y^T; planar only)."),
     folds: int = typer.Option(20, "--folds", help="Cross-validation folds."),
     neighbours: int = NeighboursOpt,
     tau: float = typer.Option(0.8, "--tau", help="Gaussian weights' bandwidth, metres."),
@@ -583,7 +585,8 @@ def learn_table(
     seed: int = typer.Option(0, "--seed", help="Seed of the fold split."),
     debug: bool = DebugOpt,
 ):
-    """The paper's Table I (mean error in degrees), plus label-free rows."""
+    """The paper's Table I (mean error in degrees), plus label-free and sign-free rows and
+    a no-learning baseline."""
     report = Report(debug)
     try:
         from topgrasp.errors import ConfigError
@@ -612,10 +615,10 @@ def learn_train(
     output: Path = typer.Option(..., "--output", "-o", help="The model file (JSON) to write."),
     features: str = FeaturesOpt,
     model: str = typer.Option("lwr", "--model", help="'lr' or 'lwr'."),
-    weights: str = typer.Option("gaussian", "--weights", help="LWR weights: 'gaussian' or "
-                                "'boundary'."),
-    orient: str = typer.Option("label-free", "--orient", help="'label-free' or 'none' (the "
-                               "oracle needs each new grasp's label)."),
+    weights: str = typer.Option("geometry", "--weights", help="LWR weights: 'geometry', "
+                                "'gaussian' or 'boundary'."),
+    orient: str = typer.Option("sign-free", "--orient", help="'sign-free', 'label-free' or "
+                               "'none' (the oracle needs each new grasp's label)."),
     neighbours: int = NeighboursOpt,
     debug: bool = DebugOpt,
 ):
@@ -630,7 +633,7 @@ def learn_train(
         _check_learn_choices(features, model, weights, orient, 20, neighbours)
         if orient == "oracle":
             raise ConfigError("--orient oracle: it reads the label of every grasp it orients, "
-                              "which a new grasp does not have; use label-free or none")
+                              "which a new grasp does not have; use sign-free, label-free or none")
         data = load_dataset(dataset)
         doc = train(data, features, model, weights, orient, neighbours)
         with atomic_output(output) as tmp:
@@ -666,13 +669,15 @@ def learn_generate(
 
 def _check_learn_choices(features, model, weights, orient, folds, neighbours) -> None:
     from topgrasp.errors import ConfigError
-    from topgrasp.learn.experiment import FEATURES, ORIENTATIONS
+    from topgrasp.learn.experiment import FEATURES, ORIENTATIONS, WEIGHTS
 
     for name, value, valid in (("--features", features, FEATURES), ("--model", model,
-                               ("lr", "lwr")), ("--weights", weights, ("gaussian", "boundary")),
+                               ("lr", "lwr")), ("--weights", weights, WEIGHTS),
                                ("--orient", orient, ORIENTATIONS)):
         if value not in valid:
             raise ConfigError(f"{name} {value!r}: expected one of {', '.join(valid)}")
+    if orient == "sign-free" and features != "planar":
+        raise ConfigError(f"--orient sign-free works on planar features, not {features!r}")
     if folds < 2:
         raise ConfigError(f"--folds {folds}: at least 2")
     if neighbours < 3:

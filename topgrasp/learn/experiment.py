@@ -8,7 +8,9 @@ Orientation of the principal components (the paper's section III.D):
   label, so its errors are optimistic and no planner can use it on new data;
 - "label-free": each component flipped to point from the grasp point towards the robot's
   base (or, where a scene gives no base, the sensor at the cloud's origin), for training
-  and test alike: usable on new data, as the paper's future work asks.
+  and test alike: usable on new data, as the paper's future work asks;
+- "sign-free": no signs to choose: the regression targets y y^T in a local frame that the
+  viewpoint and the base orient (`topgrasp.learn.signfree`), planar geometry only.
 
 Positions for the locally weighted regression's weights are the grasp points relative to
 the robot base, so the "special" weights' 0.35 m reach boundary means what the paper meant.
@@ -21,62 +23,83 @@ from dataclasses import dataclass
 import numpy as np
 
 from topgrasp.learn import models
-from topgrasp.learn.crossval import cross_validate
+from topgrasp.learn.crossval import WEIGHTS, cross_validate
 from topgrasp.learn.dataset import Dataset
 from topgrasp.learn.features import (ellipsoid_features, local_geometry, neighbourhood, orient,
                                      planar_features)
+from topgrasp.learn.signfree import (descriptors, edge_frame, outer_targets,
+                                     principal_direction, sign_free_features)
 
 # "ellipsoid-unit": the 26 ellipsoid normals scaled to unit length, directions only: the
 # paper's lengths scale as 1 / eigenvalue (metres^-2), which swamps the regressions.
 FEATURES = ("planar", "ellipsoid", "ellipsoid-unit")
-ORIENTATIONS = ("none", "oracle", "label-free")
+ORIENTATIONS = ("none", "oracle", "label-free", "sign-free")
 NEIGHBOURS = 30  # k: the paper does not give its value
+# Where the sign-free frame's viewpoint is: the cloud frame's origin (clouds are in their
+# sensor's frame, as detect's input and the generated sets are).
+SENSOR = np.zeros(3)
 
 
 @dataclass(frozen=True, eq=False)
 class Examples:
-    """X : (m, 3, n) feature matrices; y : (m, 3) unit labels; positions : (m, 3) metres
-    from the robot base (the LWR weights' positions)."""
+    """X : (m, 3, n) feature matrices ((m, 6, 6) for "sign-free"); y : (m, 3) unit labels;
+    positions : (m, 3) metres from the robot base (the LWR weights' positions);
+    descriptors : (m, 6) of the local geometry (the "geometry" weights compare them)."""
 
     X: np.ndarray
     y: np.ndarray
     positions: np.ndarray
+    descriptors: np.ndarray
 
 
 def feature_matrices(cloud: np.ndarray, points: np.ndarray, base: np.ndarray, features: str,
                      orientation: str, k: int = NEIGHBOURS,
-                     labels: np.ndarray | None = None) -> np.ndarray:
-    """(G, 3, n) feature matrices at (G, 3) grasp points of one (N, 3) cloud.
+                     labels: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Feature matrices and descriptors at (G, 3) grasp points of one (N, 3) cloud.
 
-    base : (3,) the robot base (the label-free orientation's reference); labels : (G, 3),
-    for the oracle orientation only.
+    base : (3,) the robot base (the label-free orientation's reference and the sign-free
+    frame's); labels : (G, 3), for the oracle orientation only.
+    returns : X (G, 3, n), or (G, 6, 6) for "sign-free" (`signfree.sign_free_features`);
+        descriptors (G, 6) (`signfree.descriptors`), whatever the orientation
     """
     if features not in FEATURES:
         raise ValueError(f"features must be one of {FEATURES}; got {features!r}")
     if orientation not in ORIENTATIONS:
         raise ValueError(f"orientation must be one of {ORIENTATIONS}; got {orientation!r}")
+    if orientation == "sign-free" and features != "planar":
+        raise ValueError(f"the sign-free orientation works on the planar (PCA) frame; "
+                         f"got features {features!r}")
+    points = np.asarray(points, dtype=float)
     values, vectors = local_geometry(neighbourhood(cloud, points, min(k, len(cloud))))
+    frames = edge_frame(vectors, SENSOR - points, base - points)
+    described = descriptors(values, frames, points - base)
+    if orientation == "sign-free":
+        return sign_free_features(frames), described
     if orientation == "oracle":
         vectors = orient(vectors, "oracle", labels=labels)
     elif orientation == "label-free":
         vectors = orient(vectors, "sensor", reference=base, points=points)
     if features == "planar":
-        return planar_features(vectors)
-    return ellipsoid_features(values, vectors, unit=features == "ellipsoid-unit")
+        return planar_features(vectors), described
+    return ellipsoid_features(values, vectors, unit=features == "ellipsoid-unit"), described
 
 
 def examples(data: Dataset, features: str = "planar", orientation: str = "none",
              k: int = NEIGHBOURS) -> Examples:
     """The data set's examples, with the features and orientation asked for."""
     bases = np.nan_to_num(data.robot_base, nan=0.0)  # no base given: the sensor, the origin
-    n = 3 if features == "planar" else 26
-    X = np.zeros((len(data), 3, n))
+    d, n = ((6, 6) if orientation == "sign-free" else (3, 3) if features == "planar"
+            else (3, 26))
+    X = np.zeros((len(data), d, n))
+    described = np.zeros((len(data), 6))
     for s, cloud in enumerate(data.clouds):
         rows = np.flatnonzero(data.scene == s)
         if len(rows):
-            X[rows] = feature_matrices(cloud, data.points[rows], bases[s], features,
-                                       orientation, k, data.labels[rows])
-    return Examples(X=X, y=data.labels, positions=data.points - bases[data.scene])
+            X[rows], described[rows] = feature_matrices(cloud, data.points[rows], bases[s],
+                                                        features, orientation, k,
+                                                        data.labels[rows])
+    return Examples(X=X, y=data.labels, positions=data.points - bases[data.scene],
+                    descriptors=described)
 
 
 def cross_validation(data: Dataset, features: str = "planar", model: str = "lr",
@@ -86,7 +109,8 @@ def cross_validation(data: Dataset, features: str = "planar", model: str = "lr",
     """Cross-validated error (degrees) of one setting, with the setting recorded."""
     ex = examples(data, features, orientation, k)
     result = cross_validate(ex.X, ex.y, ex.positions, model=model, weights=weights,
-                            folds=min(folds, len(data)), seed=seed, tau=tau, k=boundary_k)
+                            folds=min(folds, len(data)), seed=seed, tau=tau, k=boundary_k,
+                            sign_free=orientation == "sign-free", descriptors=ex.descriptors)
     setting = {"features": features, "model": model, "orientation": orientation,
                "weights": weights if model == "lwr" else None, "folds": min(folds, len(data)),
                "seed": seed, "neighbours": k, "tau": tau, "boundary_k": boundary_k}
@@ -94,7 +118,24 @@ def cross_validation(data: Dataset, features: str = "planar", model: str = "lr",
             "median_error_deg": result["median_error_deg"], "n": result["n"]}
 
 
-# The paper's Table I rows, then the same with the label-free orientation.
+def no_learning_baseline(data: Dataset, k: int = NEIGHBOURS) -> dict:
+    """The same principal component as the closing direction of every example, the one of
+    the three with the smallest mean error over the whole set: what a learner must beat.
+
+    returns : component (1, 2 or 3, by decreasing eigenvalue), mean_error_deg (its mean
+        sign-free error), per_component_deg (the mean error of each)
+    Nothing is fitted but the choice of one of three, made on the whole set, not
+    cross-validated (it can only flatter the baseline).
+    """
+    ex = examples(data, "planar", "none", k)  # planar features: the components themselves
+    per = [float(models.angle_error_deg(ex.X[:, :, j], ex.y).mean()) for j in range(3)]
+    best = int(np.argmin(per))
+    return {"component": best + 1, "mean_error_deg": per[best], "per_component_deg": per}
+
+
+# The paper's Table I rows, then the same with the label-free orientation, then the
+# sign-free model (planar geometry only) with the paper's weights and with weights over the
+# local geometry.
 TABLE_ROWS = (
     ("LR", "lr", None, "none"),
     ("LR (modified PCA)", "lr", None, "oracle"),
@@ -103,6 +144,10 @@ TABLE_ROWS = (
     ("LR (label-free)", "lr", None, "label-free"),
     ("LWR (label-free, standard weights)", "lwr", "gaussian", "label-free"),
     ("LWR (label-free, special weights)", "lwr", "boundary", "label-free"),
+    ("LR (sign-free)", "lr", None, "sign-free"),
+    ("LWR (sign-free, standard weights)", "lwr", "gaussian", "sign-free"),
+    ("LWR (sign-free, special weights)", "lwr", "boundary", "sign-free"),
+    ("LWR (sign-free, local-geometry weights)", "lwr", "geometry", "sign-free"),
 )
 PAPER = {"LR": (52.8, 56.7), "LR (modified PCA)": (16.3, 43.9),
          "LWR (modified PCA, standard weights)": (15.7, 6.1),
@@ -110,11 +155,19 @@ PAPER = {"LR": (52.8, 56.7), "LR (modified PCA)": (16.3, 43.9),
 
 
 def table(data: Dataset, folds: int = 20, seed: int = 0, k: int = NEIGHBOURS) -> dict:
-    """Table I of the paper on `data` (mean error in degrees), plus label-free rows."""
-    rows = []
+    """Table I of the paper on `data` (mean error in degrees), plus label-free and
+    sign-free rows, after a first row: the no-learning baseline (`no_learning_baseline`,
+    the same in every column: it uses no features). A cell the setting does not have (the
+    sign-free model on ellipsoid features) is None."""
+    base = no_learning_baseline(data, k)
+    rows = [{"row": f"No learning: principal component {base['component']} for every "
+                    f"example", "model": None, "weights": None, "orientation": None,
+             **{f: base["mean_error_deg"] for f in FEATURES}, "paper": None,
+             "reads_test_labels": False, "baseline": base}]
     for name, model, weights, orientation in TABLE_ROWS:
-        cells = {f: cross_validation(data, f, model, weights or "gaussian", orientation, folds,
-                                     seed, k)["mean_error_deg"] for f in FEATURES}
+        cells = {f: (None if orientation == "sign-free" and f != "planar" else
+                     cross_validation(data, f, model, weights or "gaussian", orientation,
+                                      folds, seed, k)["mean_error_deg"]) for f in FEATURES}
         rows.append({"row": name, "model": model, "weights": weights,
                      "orientation": orientation, **cells,
                      "paper": dict(zip(FEATURES, PAPER[name])) if name in PAPER else None,
@@ -131,10 +184,22 @@ def table_markdown(doc: dict) -> str:
              f"(the paper's value in brackets). Rows marked * read the test examples' labels "
              f"(the paper's modified PCA). 'ellipsoid, unit' is not the paper's: its 26 "
              f"normals scaled to unit length.", "",
+             "'No learning' answers the same principal component for every example, the "
+             "best one over the whole set (no features: the same in every column); read "
+             "every row against it. 'sign-free' rows regress y y^T, which has no sign, in a "
+             "local frame that the viewpoint and the robot base orient, and answer its "
+             "principal direction (planar geometry only: - elsewhere); 'local-geometry "
+             "weights' (not the paper's) compare distance from the base, neighbourhood "
+             "shape and the base's direction in that frame.", "",
              "| | planar | ellipsoid | ellipsoid, unit |", "|---|---|---|---|"]
     for r in doc["rows"]:
         paper = r["paper"] or {}
-        cell = lambda f: f"{r[f]:.1f}" + (f" ({paper[f]})" if f in paper else "")  # noqa: E731
+
+        def cell(f):
+            if r[f] is None:
+                return "-"
+            return f"{r[f]:.1f}" + (f" ({paper[f]})" if f in paper else "")
+
         mark = " *" if r["reads_test_labels"] else ""
         lines.append(f"| {r['row']}{mark} | {cell('planar')} | {cell('ellipsoid')} | "
                      f"{cell('ellipsoid-unit')} |")
@@ -147,39 +212,54 @@ MODEL_SCHEMA = "topgrasp.orientation_model"
 
 
 def train(data: Dataset, features: str = "planar", model: str = "lwr",
-          weights: str = "gaussian", orientation: str = "label-free", k: int = NEIGHBOURS,
+          weights: str = "geometry", orientation: str = "sign-free", k: int = NEIGHBOURS,
           tau: float = models.TAU, boundary_k: float = models.BOUNDARY_K) -> dict:
     """A JSON-able model: LR's parameters, or LWR's training examples (it fits per query).
 
+    The default is the label-free setting with the smallest cross-validated error in
+    `table`: sign-free LWR with local-geometry weights (16.3 degrees on the shipped set,
+    14.3 to 17.7 on three generated ones (seeds 1 to 3), against 42 to 46 for the
+    no-learning baseline and 24 to 27 for the planar oracle rows).
     The oracle orientation cannot be trained for use: it needs each new grasp's label.
     """
     if orientation == "oracle":
         raise ValueError("the oracle orientation reads the label of every grasp it orients, "
-                         "which a new grasp does not have; train with 'label-free' or 'none'")
+                         "which a new grasp does not have; train with 'sign-free', 'label-free' "
+                         "or 'none'")
     ex = examples(data, features, orientation, k)
     doc = {"schema": MODEL_SCHEMA, "version": 1, "features": features, "model": model,
            "weights": weights if model == "lwr" else None, "orientation": orientation,
            "neighbours": k, "tau": tau, "boundary_k": boundary_k, "examples": len(data),
            "dataset": str(data.folder)}
+    sign_free = orientation == "sign-free"
     if model == "lr":
-        doc["theta"] = models.fit(ex.X, ex.y).tolist()
+        doc["theta"] = models.fit(ex.X, outer_targets(ex.y) if sign_free else ex.y).tolist()
     else:
         doc["train"] = {"X": ex.X.tolist(), "y": ex.y.tolist(),
                         "positions": ex.positions.tolist()}
+        if weights == "geometry":
+            doc["train"]["descriptors"] = ex.descriptors.tolist()
     return doc
 
 
 def predict_closing(model: dict, cloud: np.ndarray, points: np.ndarray,
                     base: np.ndarray) -> np.ndarray:
     """(G, 3) unit closing directions a trained `model` predicts at (G, 3) grasp points."""
-    X = feature_matrices(cloud, points, base, model["features"], model["orientation"],
-                         model["neighbours"])
+    points = np.asarray(points, dtype=float)
+    X, described = feature_matrices(cloud, points, base, model["features"],
+                                    model["orientation"], model["neighbours"])
+    sign_free = model["orientation"] == "sign-free"
     if model["model"] == "lr":
-        return models.predict(X, np.array(model["theta"]))
-    train = model["train"]
-    return models.lwr_predict(np.array(train["X"]), np.array(train["y"]),
-                              np.array(train["positions"]), X, points - base,
-                              weights=model["weights"], tau=model["tau"], k=model["boundary_k"])
+        pred = models.predict(X, np.array(model["theta"]))
+    else:
+        train = model["train"]
+        y = np.array(train["y"])
+        weights = (models.geometry_weights(np.array(train["descriptors"]), described)
+                   if model["weights"] == "geometry" else model["weights"])
+        pred = models.lwr_predict(np.array(train["X"]), outer_targets(y) if sign_free else y,
+                                  np.array(train["positions"]), X, points - base,
+                                  weights=weights, tau=model["tau"], k=model["boundary_k"])
+    return principal_direction(pred) if sign_free else pred
 
 
 def approach_for(closing: np.ndarray, point: np.ndarray, base: np.ndarray,
@@ -224,6 +304,14 @@ def load_model(path) -> dict:
     missing = [key for key in ("features", "model", "orientation", "neighbours")
                if key not in doc] + [key for key in (["theta"] if doc.get("model") == "lr"
                                                      else ["train", "weights"]) if key not in doc]
+    if (doc.get("weights") == "geometry" and isinstance(doc.get("train"), dict)
+            and "descriptors" not in doc["train"]):
+        missing.append("train.descriptors")
     if missing:
         raise InputError(f"{path}: model file lacks {', '.join(missing)}")
+    for key, valid in (("features", FEATURES), ("model", ("lr", "lwr")),
+                       ("orientation", ORIENTATIONS)):
+        if doc[key] not in valid:
+            raise InputError(f"{path}: {key} {doc[key]!r} is not one of {', '.join(valid)} "
+                             f"(a model from another topgrasp version?)")
     return doc
