@@ -107,8 +107,8 @@ def _rule_set(m, seed, angle_deg, noise_deg=2.0):
     F = edge_frame(vectors, to_sensor, -positions)
     y = _unit(y + np.radians(noise_deg) * rng.normal(size=y.shape) / np.sqrt(3))
     y *= _random_signs(rng, (m, 1))
-    return dict(vectors=vectors, y=y, positions=positions, X=sign_free_features(F),
-                descriptors=descriptors(values, F, positions))
+    return {"vectors": vectors, "y": y, "positions": positions, "X": sign_free_features(F),
+            "descriptors": descriptors(values, F, positions)}
 
 
 def test_a_fixed_rule_is_recovered_and_the_papers_regression_cannot_learn_it():

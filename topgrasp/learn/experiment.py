@@ -184,26 +184,27 @@ def table_markdown(doc: dict) -> str:
              f"(the paper's value in brackets). Rows marked * read the test examples' labels "
              f"(the paper's modified PCA). 'ellipsoid, unit' is not the paper's: its 26 "
              f"normals scaled to unit length.", "",
-             "'No learning' answers the same principal component for every example, the "
-             "best one over the whole set (no features: the same in every column); read "
-             "every row against it. 'sign-free' rows regress y y^T, which has no sign, in a "
-             "local frame that the viewpoint and the robot base orient, and answer its "
-             "principal direction (planar geometry only: - elsewhere); 'local-geometry "
-             "weights' (not the paper's) compare distance from the base, neighbourhood "
-             "shape and the base's direction in that frame.", "",
+             ("'No learning' answers the same principal component for every example, the "
+              "best one over the whole set (no features: the same in every column); read "
+              "every row against it. 'sign-free' rows regress y y^T, which has no sign, in "
+              "a local frame that the viewpoint and the robot base orient, and answer its "
+              "principal direction (planar geometry only: - elsewhere); 'local-geometry "
+              "weights' (not the paper's) compare distance from the base, neighbourhood "
+              "shape and the base's direction in that frame."), "",
              "| | planar | ellipsoid | ellipsoid, unit |", "|---|---|---|---|"]
     for r in doc["rows"]:
-        paper = r["paper"] or {}
-
-        def cell(f):
-            if r[f] is None:
-                return "-"
-            return f"{r[f]:.1f}" + (f" ({paper[f]})" if f in paper else "")
-
         mark = " *" if r["reads_test_labels"] else ""
-        lines.append(f"| {r['row']}{mark} | {cell('planar')} | {cell('ellipsoid')} | "
-                     f"{cell('ellipsoid-unit')} |")
+        lines.append(f"| {r['row']}{mark} | " + " | ".join(_cell(r, f) for f in FEATURES)
+                     + " |")
     return "\n".join(lines) + "\n"
+
+
+def _cell(row: dict, feature: str) -> str:
+    """One table cell: the error, the paper's in brackets where it has one; - for none."""
+    if row[feature] is None:
+        return "-"
+    paper = row["paper"] or {}
+    return f"{row[feature]:.1f}" + (f" ({paper[feature]})" if feature in paper else "")
 
 
 # -- a trained model, for predictions on new grasps (detect's orientation stage) --------
@@ -222,6 +223,8 @@ def train(data: Dataset, features: str = "planar", model: str = "lwr",
     no-learning baseline and 24 to 27 for the planar oracle rows).
     The oracle orientation cannot be trained for use: it needs each new grasp's label.
     """
+    if model == "lwr" and weights not in WEIGHTS:
+        raise ValueError(f"weights must be one of {WEIGHTS}; got {weights!r}")
     if orientation == "oracle":
         raise ValueError("the oracle orientation reads the label of every grasp it orients, "
                          "which a new grasp does not have; train with 'sign-free', 'label-free' "
