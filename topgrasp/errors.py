@@ -25,6 +25,14 @@ class InputError(TopgraspError):
     exit_code = 1
 
 
+class OutputError(TopgraspError):
+    """An output that could not be written: the disk is full, the target is read-only or
+    not a regular file (a FIFO, a device), its directory is missing. Found before the work
+    starts, the CLI reports it as a usage error (exit 2) instead."""
+
+    exit_code = 1
+
+
 class StageError(TopgraspError):
     """A stage could not run on what it was given (e.g. missing earlier results)."""
 

@@ -62,8 +62,8 @@ def test_scans_without_categories_are_one_group(mixed_report, tmp_path):
         assert_picture(path)
 
 
-def test_an_unwritable_folder_is_an_input_error(mixed_report, tmp_path):
-    from topgrasp.errors import InputError
+def test_an_unwritable_folder_is_an_output_error(mixed_report, tmp_path):
+    from topgrasp.errors import OutputError
 
-    with pytest.raises(InputError, match="does not exist"):
+    with pytest.raises(OutputError, match="does not exist"):
         write_figures(mixed_report, tmp_path / "missing")

@@ -12,7 +12,7 @@ import plyfile
 import pytest
 from pypcd4 import Encoding, PointCloud
 
-from topgrasp.errors import InputError
+from topgrasp.errors import InputError, OutputError
 from topgrasp.io.atomic import atomic_output
 from topgrasp.io.clouds import CloudFile, read_cloud, write_cloud, write_pcd
 from topgrasp.model import Cloud
@@ -128,7 +128,7 @@ def test_atomic_output_failure_creates_nothing(tmp_path):
 
 def test_atomic_output_missing_directory_names_it(tmp_path):
     missing = tmp_path / "nope"
-    with pytest.raises(InputError, match="nope") as info:
+    with pytest.raises(OutputError, match="nope") as info:
         with atomic_output(missing / "out.ply"):
             pass
     assert str(missing) in str(info.value) and "does not exist" in str(info.value)
@@ -260,8 +260,8 @@ def test_write_cloud_rejects_wrong_column_length(tmp_path):
         write_cloud(tmp_path / "a.ply", make_cloud(5), columns={"obj": np.zeros(4)})
 
 
-def test_write_cloud_into_missing_directory_is_input_error(tmp_path):
-    with pytest.raises(InputError, match="does not exist"):
+def test_write_cloud_into_missing_directory_is_output_error(tmp_path):
+    with pytest.raises(OutputError, match="does not exist"):
         write_cloud(tmp_path / "no" / "a.ply", make_cloud(5))
 
 
