@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from topgrasp.eval.runner import overall_scores, stage_seconds
-from topgrasp.io.atomic import atomic_output
+from topgrasp.io.atomic import atomic_output, remove_output
 
 #: the scores drawn, with their axis labels (precision and recall are folded into F)
 METRICS = (("f_measure", "F-measure"), ("share_f75", "share F > 0.75"),
@@ -36,8 +36,8 @@ def write_figures(report: dict[str, Any], outdir: str | Path) -> list[Path]:
         drawers.append(("stages.png", _stages))
     if (report.get("stability") or {}).get("n_pairs"):
         drawers.append(("stability.png", _stability))
-    for name in set(FIGURES) - {name for name, _ in drawers}:
-        (Path(outdir) / name).unlink(missing_ok=True)
+    for name in sorted(set(FIGURES) - {name for name, _ in drawers}):
+        remove_output(Path(outdir) / name)
     written = []
     for name, draw in drawers:
         path = Path(outdir) / name

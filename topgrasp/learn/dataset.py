@@ -544,6 +544,18 @@ def _noisy(label: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, flo
     return (v if rng.random() < 0.5 else -v), angle
 
 
+def generated_files(folder: str | Path, n_grasps: int,
+                    objects_per_scene: int = OBJECTS_PER_SCENE) -> list[Path]:
+    """The files `generate` writes into `folder`: each scene's cloud, then labels.json."""
+    n_scenes = len(_scene_sizes(n_grasps, objects_per_scene))
+    return [Path(folder) / f"{scene_name(i)}.ply" for i in range(n_scenes)] + [
+        Path(folder) / LABELS_FILE]
+
+
+def scene_name(index: int) -> str:
+    return f"scene_{index:02d}"
+
+
 def _scene_sizes(n_grasps: int, per_scene: int) -> list[int]:
     n_scenes = max(1, round(n_grasps / per_scene))
     return [n_grasps // n_scenes + (i < n_grasps % n_scenes) for i in range(n_scenes)]
@@ -570,10 +582,11 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
     blocks and plates in turn, half of the grasp points within the 0.35 m reach boundary
     (vertical grasps) and half beyond it (horizontal grasps); labels by the rule of the
     module docstring, with human-like noise. Writes `scene_XX.ply` per scene and
-    labels.json (atomically); existing other files in `folder` are left alone. The same
-    arguments give byte-identical files. Returns a `Generated` with the noiseless labels.
+    labels.json, all replaced together (io/atomic.py's output_set) once every scene is made;
+    existing other files in `folder` are left alone. The same arguments give byte-identical
+    files. Returns a `Generated` with the noiseless labels.
     """
-    from topgrasp.io.atomic import atomic_output
+    from topgrasp.io.atomic import atomic_output, new_folder, output_set
     from topgrasp.io.clouds import write_cloud
     from topgrasp.model import Cloud
     from topgrasp.synth import shapes as S
@@ -582,7 +595,6 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
     if n_grasps < 1:
         raise ValueError(f"n_grasps must be >= 1, got {n_grasps!r}")
     out = Path(folder)
-    out.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
     cam = camera(resolution)
     rot = cam.rotation  # camera -> world
@@ -590,7 +602,7 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
     room = Room(table=S.table(1.4, 1.4))
     noise = Noise()  # the bench sensor: 1.5 mm at 1 m, 0.5 % dropout
 
-    scenes_doc, cloud_paths = [], []
+    scenes_doc, clouds = [], []  # clouds: (path, Cloud, comments), written at the end
     rec: dict[str, list] = {k: [] for k in ("label", "exact", "angle", "vertical", "dist", "kind")}
     g = 0  # global object counter: kind = KINDS[g % 3], vertical = (g // 3) % 2 == 0
     for si, n_obj in enumerate(_scene_sizes(n_grasps, objects_per_scene)):
@@ -615,7 +627,7 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
             objs = [placed[k][0] for k in range(n_obj)]
             render_seed = int(rng.integers(2 ** 31))
             cloud, _ = render_scene(objs, cam, noise, render_seed, room=room,
-                                    name=f"scene_{si:02d}")
+                                    name=scene_name(si))
             pts32 = cloud.points.astype(np.float32).astype(np.float64)  # as written
             world = cam.to_world(pts32)
             chosen: dict[int, tuple] = {}
@@ -647,14 +659,12 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
         keep[is_obj] = True
         keep[table[np.isfinite(near)]] = True
         kept = cloud.take(np.flatnonzero(keep))
-        name = f"scene_{si:02d}"
+        name = scene_name(si)
         ply = out / f"{name}.ply"
-        write_cloud(ply, Cloud(points=kept.points, index=kept.index, colors=None,
-                               labels=kept.labels, width=cloud.width, height=cloud.height),
-                    comments=(f"topgrasp grasp-label scene {name}, seed {seed}",
-                              f"labels: {LABELS_FILE}; label 1 table, 20 + 10 k object k"),
-                    coordinates="float")
-        cloud_paths.append(ply)
+        clouds.append((ply, Cloud(points=kept.points, index=kept.index, colors=None,
+                                  labels=kept.labels, width=cloud.width, height=cloud.height),
+                       (f"topgrasp grasp-label scene {name}, seed {seed}",
+                        f"labels: {LABELS_FILE}; label 1 table, 20 + 10 k object k")))
 
         grasps = []
         for k in range(n_obj):
@@ -695,9 +705,12 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
                                  "topgrasp.learn.dataset for the label rule"},
            "scenes": scenes_doc}
     labels_json = out / LABELS_FILE
-    with atomic_output(labels_json) as tmp:
-        tmp.write_text(_dump(doc), encoding="utf-8")
-    return Generated(labels_json=labels_json, clouds=tuple(cloud_paths),
+    with new_folder(out), output_set():  # the clouds and their labels: one data set
+        for ply, kept, comments in clouds:
+            write_cloud(ply, kept, comments=comments, coordinates="float")
+        with atomic_output(labels_json) as tmp:
+            tmp.write_text(_dump(doc), encoding="utf-8")
+    return Generated(labels_json=labels_json, clouds=tuple(ply for ply, _, _ in clouds),
                      labels=np.array(rec["label"]), exact_labels=np.array(rec["exact"]),
                      noise_deg=np.array(rec["angle"]), vertical=np.array(rec["vertical"]),
                      distances=np.array(rec["dist"]), kinds=tuple(rec["kind"]))

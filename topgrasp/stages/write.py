@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from topgrasp.errors import StageError
-from topgrasp.io.atomic import atomic_output
+from topgrasp.io.atomic import atomic_output, output_set
 from topgrasp.io.graspnet import graspnet_array
 from topgrasp.io.report import markdown
 from topgrasp.io.results import scene_document
@@ -31,15 +31,16 @@ def run(scene, cfg: Config, ctx):
         raise StageError("write", "no output path given")
     output = Path(ctx.output)
     doc = scene_document(scene, ctx.config.as_dict())
-    with atomic_output(output) as tmp:
-        tmp.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
-    if cfg.report:
-        with atomic_output(report_path(output)) as tmp:
-            tmp.write_text(markdown(doc))
-    if cfg.graspnet:
-        with atomic_output(graspnet_path(output)) as tmp:
-            with open(tmp, "wb") as f:  # a file object: np.save would add ".npy" to a path
-                np.save(f, graspnet_array(doc))
+    with output_set():  # the JSON, report and array are one result: replaced together
+        with atomic_output(output) as tmp:
+            tmp.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+        if cfg.report:
+            with atomic_output(report_path(output)) as tmp:
+                tmp.write_text(markdown(doc))
+        if cfg.graspnet:
+            with atomic_output(graspnet_path(output)) as tmp:
+                with open(tmp, "wb") as f:  # a file object: np.save would add ".npy" to a path
+                    np.save(f, graspnet_array(doc))
     return scene
 
 

@@ -120,14 +120,14 @@ def write_failure_modes(outdir, seeds=range(3), kinds=None) -> list[Path]:
 
 def write_scene(out: Path, name: str, cloud: Cloud, gt: dict, seed: int) -> list[Path]:
     """`<name>.ply` and `<name>.gt.json` in `out` (created), written atomically."""
-    from topgrasp.io.atomic import atomic_output
+    from topgrasp.io.atomic import atomic_output, new_folder, output_set
     from topgrasp.io.clouds import write_cloud
 
-    out.mkdir(parents=True, exist_ok=True)
     ply, js = out / f"{name}.ply", out / f"{name}.gt.json"
-    # float coordinates: what a depth camera gives, and half the size of double
-    write_cloud(ply, cloud, comments=(f"topgrasp synthetic scene {name}, seed {seed}",
-                                      f"ground truth: {js.name}"), coordinates="float")
-    with atomic_output(js) as tmp:
-        tmp.write_text(json.dumps(gt, indent=1, sort_keys=True) + "\n")
+    with new_folder(out), output_set():  # a scene and its ground truth: replaced together
+        # float coordinates: what a depth camera gives, and half the size of double
+        write_cloud(ply, cloud, comments=(f"topgrasp synthetic scene {name}, seed {seed}",
+                                          f"ground truth: {js.name}"), coordinates="float")
+        with atomic_output(js) as tmp:
+            tmp.write_text(json.dumps(gt, indent=1, sort_keys=True) + "\n")
     return [ply, js]
