@@ -22,9 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from topgrasp.errors import InputError
 from topgrasp.learn import models
 from topgrasp.learn.crossval import WEIGHTS, cross_validate
-from topgrasp.learn.dataset import Dataset
+from topgrasp.learn.dataset import LABELS_FILE, Dataset
 from topgrasp.learn.features import (ellipsoid_features, local_geometry, neighbourhood, orient,
                                      planar_features)
 from topgrasp.learn.signfree import (descriptors, edge_frame, outer_targets,
@@ -106,7 +107,14 @@ def cross_validation(data: Dataset, features: str = "planar", model: str = "lr",
                      weights: str = "gaussian", orientation: str = "none", folds: int = 20,
                      seed: int = 0, k: int = NEIGHBOURS, tau: float = models.TAU,
                      boundary_k: float = models.BOUNDARY_K) -> dict:
-    """Cross-validated error (degrees) of one setting, with the setting recorded."""
+    """Cross-validated error (degrees) of one setting, with the setting recorded.
+
+    Raises InputError naming the data set's labels.json when it has fewer than 2 grasps:
+    no split leaves one to test and one to train on.
+    """
+    if len(data) < 2:
+        raise InputError(f"{data.folder / LABELS_FILE}: {len(data)} labelled grasp; "
+                         f"cross-validation needs at least 2")
     ex = examples(data, features, orientation, k)
     result = cross_validate(ex.X, ex.y, ex.positions, model=model, weights=weights,
                             folds=min(folds, len(data)), seed=seed, tau=tau, k=boundary_k,
