@@ -7,17 +7,19 @@ shapely, the pipeline) are imported inside the commands so that `topgrasp --help
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 from typing import List, Optional
 
 import typer
-
 # Exit codes (README, "Exit codes"); 2, a usage or config error, is ConfigError.exit_code.
 EXIT_OK = 0  # every input processed, every scene got at least one grasp
-EXIT_FAILED = 1  # an input could not be read or processed (the others still were)
+EXIT_FAILED = 1  # an input could not be read or processed, or an output not written
 EXIT_NO_GRASP = 3  # every input processed, but some scene got no grasp (its status says why)
 EXIT_BELOW_BAR = 4  # eval: a --fail-under bar was not met
+PROG = "topgrasp"
+
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Two-finger grasps on the top surfaces of objects standing on a table.")
@@ -41,7 +43,9 @@ class Report:
     def __init__(self, debug: bool):
         self.debug = debug
 
-    def fail(self, error: Exception) -> int:
+    def fail(self, error: Exception, where: Optional[Path] = None) -> int:
+        """Print `error`; its exit code. `where`: the input it happened on, named in the
+        line of an internal error (a TopgraspError names its file itself)."""
         from topgrasp.errors import TopgraspError
 
         if self.debug:
@@ -49,8 +53,10 @@ class Report:
         if isinstance(error, TopgraspError):
             message, code = str(error), error.exit_code
         else:  # a bug, not the user's fault: still one line, and say how to see more
-            message, code = f"internal error: {type(error).__name__}: {error} (run with --debug)", 1
-        typer.echo("topgrasp: " + " ".join(message.split()), err=True)
+            message = (f"{'' if where is None else f'{where}: '}internal error: "
+                       f"{type(error).__name__}: {error} (run with --debug)")
+            code = EXIT_FAILED
+        typer.echo(f"{PROG}: " + " ".join(message.split()), err=True)
         return code
 
 
@@ -95,14 +101,19 @@ def detect(
 
         if format not in ("json", "graspnet"):
             raise ConfigError(f"--format {format!r}: expected 'json' or 'graspnet'")
+        targets = output_paths(scenes, output)
+        # Before the config, which imports every stage (a second): a wrong -o costs no wait.
+        check_outputs(targets, scenes)
         extra = ["write.graspnet=true"] if format == "graspnet" else []
         if orientation_model is not None:
             extra.append(f"orientation.model={json.dumps(str(orientation_model))}")
         cfg = _config(config, (set_ or []) + extra)
-        targets = output_paths(scenes, output)
-        check_outputs(targets, scenes, cfg["write"])
+        check_outputs(targets, scenes, cfg["write"])  # with the report and array beside
         if viz is not None:
             check_viz(viz, scenes, targets, cfg["write"])
+        from topgrasp.pipeline import check_config
+
+        check_config(cfg)
     except Exception as e:  # noqa: BLE001 - every error becomes one line and an exit code
         raise typer.Exit(report.fail(e))
     from topgrasp.io.results import scene_document
@@ -113,7 +124,7 @@ def detect(
         try:
             scene = run_detect(scene_path, cfg, target)
         except Exception as e:  # noqa: BLE001
-            codes.append(report.fail(e))
+            codes.append(report.fail(e, scene_path))
             continue
         doc = scene_document(scene, cfg.as_dict())
         if not quiet:
@@ -125,7 +136,7 @@ def detect(
 
                 write_picture(viz, doc, read_cloud(scene_path).cloud)
             except Exception as e:  # noqa: BLE001
-                codes.append(report.fail(e))
+                codes.append(report.fail(e, scene_path))
                 continue
             if not quiet:
                 typer.echo(f"wrote {viz}")
@@ -173,26 +184,30 @@ def check_viz(viz: Path, scenes: List[Path], targets: List[Path], write_cfg) -> 
 def check_outputs(targets: List[Path], inputs: List[Path], write_cfg=None,
                   option: str = "--output") -> None:
     """A usage error, before anything runs, for an output that could not be written (its
-    directory is missing, it is a directory) or would replace an input or another output.
-    With `write_cfg`, each target is a grasps JSON and the files written beside it count too.
+    directory is missing or read-only; it is a directory, a FIFO, a device, read-only: see
+    io/atomic.py's output_problem) or would replace an input or another output. With
+    `write_cfg`, each target is a grasps JSON and the files written beside it count too.
     `option` is what the messages call the output."""
     from topgrasp.errors import ConfigError
-    from topgrasp.stages.write import output_paths as written_by
+    from topgrasp.io.atomic import output_problem
 
-    sources = {Path(p).resolve() for p in inputs}
+    # realpath, not Path.resolve: that raises on a symlink loop, which output_problem names
+    sources = {os.path.realpath(p) for p in inputs}
     for target in targets:
-        paths = [target] if write_cfg is None else written_by(target, write_cfg)
+        paths = [target]
+        if write_cfg is not None:
+            from topgrasp.stages.write import output_paths as written_by
+
+            paths = written_by(target, write_cfg)
         if len(set(paths)) < len(paths):
             raise ConfigError(f"{option} {target}: the report (.md) or the graspnet array "
                               f"(.graspnet.npy) would replace it; give the grasps file another "
                               f"name (e.g. .json)")
         for path in paths:
-            if not path.parent.is_dir():
-                what = "is not a directory" if path.parent.exists() else "does not exist"
-                raise ConfigError(f"{option} {path}: directory '{path.parent}' {what}")
-            if path.is_dir():
-                raise ConfigError(f"{option} {path}: is a directory")
-            if path.resolve() in sources:
+            problem = output_problem(path)
+            if problem is not None:
+                raise ConfigError(f"{option} {path}: {problem}")
+            if os.path.realpath(path) in sources:
                 raise ConfigError(f"{option} {path}: is an input file; writing there would "
                                   f"destroy it")
 
@@ -276,17 +291,22 @@ def eval_(
     if compare is not None or dataset is None:
         raise typer.Exit(compare_runs(dataset, compare, report))
     try:
-        from topgrasp.eval.figures import write_figures
+        check_folder(output, "eval writes a folder of reports")  # before the imports
+        from topgrasp.eval.figures import FIGURES, write_figures
         from topgrasp.eval.runner import (check_bars, check_executor, check_noise, markdown,
                                           parse_bars, run_eval)
         from topgrasp.eval.tables import stability_lines, summary_table
-        from topgrasp.io.atomic import atomic_output
+        from topgrasp.io.atomic import atomic_output, new_folder, output_set
+        from topgrasp.pipeline import check_config
 
+        if output.is_dir():
+            check_outputs([output / name for name in ("report.json", "report.md", *FIGURES)],
+                          [])
         cfg = _config(config, set_)
+        check_config(cfg)
         check_executor(workers, executor, scheduler)
         check_noise(noise_seeds, noise_sigma)
         bars = parse_bars(fail_under or [])
-        check_folder(output)
         # on stderr, and only on a terminal: stdout holds only the results, and a script's
         # log gets no bar (nor the blank line a stopped bar leaves)
         progress_console = Console(stderr=True)
@@ -301,12 +321,14 @@ def eval_(
                            executor=executor, scheduler=scheduler,
                            noise_seeds=noise_seeds, noise_sigma=noise_sigma)
         missed = check_bars(doc, bars)
-        output.mkdir(parents=True, exist_ok=True)  # only now: a failed run leaves nothing
-        with atomic_output(output / "report.json") as tmp:
-            tmp.write_text(json.dumps(doc, indent=1) + "\n")
-        figures = [path.name for path in write_figures(doc, output)]
-        with atomic_output(output / "report.md") as tmp:
-            tmp.write_text(markdown(doc, figures))
+        # made only now, so a failed run leaves nothing; the reports and figures of one
+        # run are one set, replaced together
+        with new_folder(output), output_set():
+            with atomic_output(output / "report.json") as tmp:
+                tmp.write_text(json.dumps(doc, indent=1) + "\n")
+            figures = [path.name for path in write_figures(doc, output)]
+            with atomic_output(output / "report.md") as tmp:
+                tmp.write_text(markdown(doc, figures))
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     console = Console(highlight=False)
@@ -321,20 +343,19 @@ def eval_(
     raise typer.Exit(EXIT_BELOW_BAR if missed else EXIT_FAILED if doc["failures"] else EXIT_OK)
 
 
-def check_folder(folder: Path) -> None:
+def check_folder(folder: Path, writes: str, option: str = "--output") -> None:
     """A usage error, before anything runs, for an output folder that could not be made or
-    written to (it is a file, or what would hold it is not a writable directory)."""
-    import os
-
+    written to (it is a file, or what would hold it is not a writable directory). `writes`
+    says what the command puts there, `option` what the messages call it."""
     from topgrasp.errors import ConfigError
 
     if folder.exists() and not folder.is_dir():
-        raise ConfigError(f"--output {folder}: is a file; eval writes a folder of reports")
+        raise ConfigError(f"{option} {folder}: is a file; {writes}")
     parent = next(p for p in [folder, *folder.absolute().parents] if p.exists())
     if not parent.is_dir():
-        raise ConfigError(f"--output {folder}: '{parent}' is a file, not a directory")
+        raise ConfigError(f"{option} {folder}: '{parent}' is a file, not a directory")
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise ConfigError(f"--output {folder}: '{parent}' is not writable")
+        raise ConfigError(f"{option} {folder}: '{parent}' is not writable")
 
 
 def compare_runs(dataset: Optional[Path], reports: Optional[tuple[Path, Path]],
@@ -379,6 +400,7 @@ def stage(
     """
     report = Report(debug)
     try:
+        check_outputs([output], [input])  # before the stages' imports
         from topgrasp.errors import ConfigError
         from topgrasp.registry import STAGES
 
@@ -387,8 +409,9 @@ def stage(
         cfg = _config(config, set_)
         check_outputs([output], [input], cfg["write"] if name == "write" else None)
         from topgrasp.io.scene_file import is_scene_file, load_scene, raw_scene, save_scene
-        from topgrasp.pipeline import Context, run_stages
+        from topgrasp.pipeline import Context, check_config, run_stages
 
+        check_config(cfg, [name])
         if is_scene_file(input):
             scene, names = load_scene(input), [name]
         else:  # a raw scan: it is loaded first
@@ -477,7 +500,9 @@ def config_validate(file: Path = typer.Argument(..., help="A YAML config."),
     """Check a config file: exit 0 when valid, 2 with the first problem otherwise."""
     report = Report(debug)
     try:
-        _config(file, [])
+        from topgrasp.pipeline import check_config
+
+        check_config(_config(file, []))  # and the files it names (the orientation model)
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     typer.echo(f"{file}: valid")
@@ -521,6 +546,7 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
     if seeds < 1:
         raise typer.Exit(report.fail(ConfigError(f"--seeds must be 1 or more; got {seeds}")))
     try:
+        check_folder(output, "synth writes a folder of scenes")
         from topgrasp.synth import write_failure_modes, write_samples
 
         written = (write_samples(output, seed=seed) if suite == "samples" else
@@ -590,20 +616,24 @@ def learn_table(
     report = Report(debug)
     try:
         from topgrasp.errors import ConfigError
-        from topgrasp.io.atomic import atomic_output
-        from topgrasp.learn.dataset import load_dataset
-        from topgrasp.learn.experiment import table, table_markdown
 
         if output is not None and not output.is_dir():
             raise ConfigError(f"--output {output}: not an existing directory")
+        if output is not None:
+            check_outputs([output / "table.json", output / "table.md"], _learn_inputs(dataset))
+        from topgrasp.io.atomic import atomic_output, output_set
+        from topgrasp.learn.dataset import load_dataset
+        from topgrasp.learn.experiment import table, table_markdown
+
         _check_learn_choices("planar", "lr", "gaussian", "none", folds, neighbours)
         doc = table(load_dataset(dataset), folds, seed, neighbours)
         text = table_markdown(doc)
         if output is not None:
-            with atomic_output(output / "table.json") as tmp:
-                tmp.write_text(json.dumps(doc, indent=1) + "\n")
-            with atomic_output(output / "table.md") as tmp:
-                tmp.write_text(text)
+            with output_set():  # the table twice over, as JSON and Markdown: together
+                with atomic_output(output / "table.json") as tmp:
+                    tmp.write_text(json.dumps(doc, indent=1) + "\n")
+                with atomic_output(output / "table.md") as tmp:
+                    tmp.write_text(text)
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     typer.echo(text, nl=False)
@@ -625,6 +655,7 @@ def learn_train(
     """Train a model for `topgrasp detect --orientation-model`."""
     report = Report(debug)
     try:
+        check_outputs([output], _learn_inputs(dataset))  # before the imports and the data
         from topgrasp.errors import ConfigError
         from topgrasp.io.atomic import atomic_output
         from topgrasp.learn.dataset import load_dataset
@@ -649,6 +680,8 @@ def learn_generate(
     output: Path = typer.Argument(..., help="Folder to write (labels.json + scene clouds)."),
     grasps: int = typer.Option(80, "--grasps", help="How many labelled grasps."),
     seed: int = typer.Option(0, "--seed", help="Seed of the scenes and the label noise."),
+    force: bool = typer.Option(False, "--force", help="Replace the labels.json and scene "
+                               "clouds of a set already in OUTPUT (all together)."),
     debug: bool = DebugOpt,
 ):
     """Generate a labelled-grasp set in the second document's setting (as shipped in
@@ -656,15 +689,32 @@ def learn_generate(
     report = Report(debug)
     try:
         from topgrasp.errors import ConfigError
-        from topgrasp.learn.dataset import generate
 
         if grasps < 1:
             raise ConfigError(f"--grasps {grasps}: at least 1")
+        check_folder(output, "generate writes a folder (labels.json and the scenes' clouds)",
+                     option="OUTPUT")
+        from topgrasp.learn.dataset import generate, generated_files
+
+        files = generated_files(output, grasps)
+        if output.is_dir():
+            check_outputs(files, [], option="OUTPUT")
+        there = [p for p in reversed(files) if p.exists()]  # labels.json first
+        if there and not force:
+            raise ConfigError(f"OUTPUT {there[0]}: exists already (a set generated before?); "
+                              f"--force replaces it, or generate into another folder")
         made = generate(output, n_grasps=grasps, seed=seed)
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     typer.echo(f"wrote {made.labels_json}: {len(made.labels)} grasps in {len(made.clouds)} "
                f"scenes")
+
+
+def _learn_inputs(dataset: Path) -> List[Path]:
+    """The files of a labelled-grasp folder that an output must not replace: labels.json
+    and the clouds beside it."""
+    return [dataset / "labels.json", *sorted(dataset.glob("*.ply")),
+            *sorted(dataset.glob("*.pcd"))]
 
 
 def _check_learn_choices(features, model, weights, orient, folds, neighbours) -> None:

@@ -55,6 +55,15 @@ def check_order(names, already=()) -> None:
         done.append(name)
 
 
+def check_config(config: PipelineConfig, names=PIPELINE) -> None:
+    """ConfigError, before any scene is read, for a file the options of stages `names` name
+    that the stage could not use (the orientation model: read only once a scene has grasps,
+    a bad one would otherwise fail after the whole pipeline ran, or never)."""
+    for name in names:
+        if STAGES[name].check is not None:
+            STAGES[name].check(config[name])
+
+
 def run_stage(scene: Scene, name: str, ctx: Context) -> Scene:
     """`scene` after stage `name`; a scene that already failed passes through to `write`."""
     if scene.status != "ok" and name != "write":

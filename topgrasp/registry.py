@@ -14,7 +14,9 @@ class StageInfo:
     """A stage: `run(scene, cfg, ctx) -> Scene`, its Config class and what it needs and gives.
 
     requires / provides name results of the scene ("cloud", "table", "objects", ...); the
-    pipeline checks them before it reads a single point.
+    pipeline checks them before it reads a single point. `check(cfg)`, for a stage that
+    reads files its options name, raises ConfigError for one that would fail it, before any
+    scene is read (None: nothing to check).
     """
 
     name: str
@@ -23,11 +25,12 @@ class StageInfo:
     requires: frozenset[str]
     provides: frozenset[str]
     summary: str
+    check: Callable | None = None
 
 
 def _info(name, module, requires, provides, summary) -> StageInfo:
     return StageInfo(name, module.run, module.Config, frozenset(requires), frozenset(provides),
-                     summary)
+                     summary, getattr(module, "check", None))
 
 
 STAGES: dict[str, StageInfo] = {s.name: s for s in [

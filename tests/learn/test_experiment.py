@@ -169,7 +169,8 @@ def test_oracle_cannot_be_trained_and_bad_models_are_refused(tmp_path):
     scene = LABELS.parents[0] / "seed_world.ply"
     bad = runner.invoke(app, ["detect", str(scene), "-o", str(tmp_path / "g.json"),
                               "--orientation-model", str(tmp_path / "bad.json")])
-    assert bad.exit_code == 1 and "not a topgrasp orientation model" in bad.stderr
+    # read before any scene is, so a usage error (it was exit 1, after the whole pipeline)
+    assert bad.exit_code == 2 and "not a topgrasp orientation model" in bad.stderr
     assert not (tmp_path / "g.json").exists()
 
 

@@ -23,6 +23,21 @@ class Config:
                                      "learned orientation (the stage does nothing)")
 
 
+def check(cfg: Config) -> None:
+    """ConfigError naming the key and the file unless `cfg.model` is None or a model file
+    that loads (run() reads it again: it is small, and the run stays a pure function of
+    the config)."""
+    if cfg.model is None:
+        return
+    from topgrasp.errors import ConfigError, InputError
+    from topgrasp.learn.experiment import load_model
+
+    try:
+        load_model(cfg.model)
+    except InputError as e:
+        raise ConfigError(f"orientation.model: {e}") from None
+
+
 def run(scene, cfg: Config, ctx):
     if cfg.model is None:
         return scene
