@@ -13,6 +13,13 @@ from pathlib import Path
 from typing import List, Optional
 
 import typer
+from typer.core import TyperGroup
+
+try:  # Typer 0.29 carries its own copy of Click, whose exceptions its commands raise
+    from typer._click import exceptions as click_errors
+except ImportError:  # older Typer: Click itself
+    from click import exceptions as click_errors
+
 # Exit codes (README, "Exit codes"); 2, a usage or config error, is ConfigError.exit_code.
 EXIT_OK = 0  # every input processed, every scene got at least one grasp
 EXIT_FAILED = 1  # an input could not be read or processed, or an output not written
@@ -21,7 +28,64 @@ EXIT_BELOW_BAR = 4  # eval: a --fail-under bar was not met
 PROG = "topgrasp"
 
 
+class OneLineErrors(TyperGroup):
+    """The `topgrasp` group, whose usage errors are one line on stderr (Typer draws a box of
+    five lines, the usage and a hint around the message); --help is left as it is."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True,
+             **extra):
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode, **extra)
+        args = list(sys.argv[1:] if args is None else args)
+        try:
+            code = super().main(args, prog_name, complete_var, False, **extra)
+        except click_errors.NoArgsIsHelpError as e:  # the help is printed already
+            code = e.exit_code
+        except click_errors.UsageError as e:
+            typer.echo(f"{PROG}: {usage_line(e, self.command_path(args), args)}", err=True)
+            code = e.exit_code
+        except click_errors.ClickException as e:
+            typer.echo(f"{PROG}: {' '.join(e.format_message().split())}", err=True)
+            code = e.exit_code
+        except typer.Abort:
+            typer.echo(f"{PROG}: aborted", err=True)
+            code = EXIT_FAILED
+        sys.exit(code if isinstance(code, int) else EXIT_OK)
+
+    def command_path(self, args: List[str]) -> List[str]:
+        """The command words `args` start with (['topgrasp', 'learn', 'cv']): Click's own
+        context of an error is sometimes the top group's, or none."""
+        path, group = [PROG], self
+        for arg in args:
+            command = getattr(group, "commands", {}).get(arg)
+            if command is None:
+                break
+            path.append(arg)
+            group = command
+        return path
+
+
+def usage_line(error: click_errors.UsageError, command: List[str], args: List[str]) -> str:
+    """A usage error as one line: Click's message, where to look (the help of `command`),
+    and for an option of `args` that looks like a file name (`detect -dash.ply`) how to
+    pass it."""
+    message = " ".join(error.message.split()).rstrip(".")
+    if isinstance(error, click_errors.BadParameter):
+        message = " ".join(error.format_message().split()).rstrip(".")  # names the option
+    hint = f"see '{' '.join(command)} --help'"
+    if isinstance(error, click_errors.NoSuchOption):
+        possible = getattr(error, "possibilities", None)
+        if possible:
+            message += f"; did you mean {' or '.join(possible)}?"
+        named = [a for a in args if a.startswith(error.option_name) and len(a) > 2]
+        if named and not error.option_name.startswith("--"):
+            hint = (f"a file name that starts with '-' goes after '--': "
+                    f"{' '.join(command)} -- {named[0]}")
+    return f"{message[:1].lower()}{message[1:]} ({hint})"
+
+
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  cls=OneLineErrors,
                   help="Two-finger grasps on the top surfaces of objects standing on a table.")
 stages_app = typer.Typer(no_args_is_help=True, help="The pipeline's stages.")
 config_app = typer.Typer(no_args_is_help=True, help="Pipeline configurations.")
