@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
+import warnings
 from pathlib import Path
 from typing import List, Optional
 
@@ -23,8 +25,22 @@ except ImportError:  # older Typer: Click itself
 # Exit codes (README, "Exit codes"); 2, a usage or config error, is ConfigError.exit_code.
 EXIT_OK = 0  # every input processed, every scene got at least one grasp
 EXIT_FAILED = 1  # an input could not be read or processed, or an output not written
+EXIT_USAGE = 2  # a bad command line, config or output path: refused before anything ran
 EXIT_NO_GRASP = 3  # every input processed, but some scene got no grasp (its status says why)
 EXIT_BELOW_BAR = 4  # eval: a --fail-under bar was not met
+# Stopped by a signal: 128 + its number, as a shell reports a process the signal killed
+# (SIGHUP 129, SIGINT 130, SIGTERM 143); no temporary file is left, no output half-replaced.
+STOP_SIGNALS = (signal.SIGHUP, signal.SIGINT, signal.SIGTERM)
+# The README's table; tests/corpus holds a case for each code.
+EXIT_CODES = {
+    EXIT_OK: "every input processed, and every scene got at least one grasp",
+    EXIT_FAILED: "an input could not be read or processed, or an output not written",
+    EXIT_USAGE: "usage or configuration error, or an output that cannot be written: "
+                "nothing ran",
+    EXIT_NO_GRASP: "every input processed, but some scene got no grasp",
+    EXIT_BELOW_BAR: "eval: a --fail-under bar was not met",
+    **{128 + sig: f"stopped by {sig.name}" for sig in STOP_SIGNALS},
+}
 PROG = "topgrasp"
 
 
@@ -798,10 +814,45 @@ def _check_learn_choices(features, model, weights, orient, folds, neighbours) ->
         raise ConfigError(f"--k {neighbours}: at least 3 neighbours span a plane")
 
 
+class Stopped(BaseException):
+    """A stop signal arrived: unwinds like KeyboardInterrupt, through every cleanup (the
+    temporary files of atomic_output), past the commands' `except Exception`."""
+
+    def __init__(self, number: int):
+        super().__init__(number)
+        self.number = number
+
+
+def _stop(number: int, _frame) -> None:
+    for sig in STOP_SIGNALS:  # once: a second signal must not cut the cleanup short
+        signal.signal(sig, signal.SIG_IGN)
+    raise Stopped(number)
+
+
+def quiet_warnings() -> None:
+    """No Python warning reaches a user's stderr. Numeric ones (overflow, invalid value, as
+    RuntimeWarning) become errors: a result computed through them is not written, and the
+    line names the scan (the fix belongs in the computation). The others (deprecations in
+    the libraries we use) are for developers, whose tests turn every warning into an error
+    (pyproject.toml). PYTHONWARNINGS or -W, when given, decide instead. The filters go into
+    PYTHONWARNINGS too, for eval's worker processes: spawned, they inherit no filters."""
+    if sys.warnoptions or "PYTHONWARNINGS" in os.environ:
+        return
+    os.environ["PYTHONWARNINGS"] = "ignore,error::RuntimeWarning"  # last one wins
+    warnings.simplefilter("ignore")
+    warnings.simplefilter("error", RuntimeWarning)
+
+
 def run() -> None:
     """Console-script entry point."""
+    quiet_warnings()
+    for sig in STOP_SIGNALS:
+        if signal.getsignal(sig) is not signal.SIG_IGN:  # nohup, a background job: as asked
+            signal.signal(sig, _stop)
     try:
-        app()
-    except KeyboardInterrupt:
-        typer.echo("topgrasp: interrupted", err=True)
-        sys.exit(130)
+        app(prog_name=PROG)
+    except (Stopped, KeyboardInterrupt) as e:
+        number = e.number if isinstance(e, Stopped) else signal.SIGINT
+        typer.echo(f"{PROG}: {'interrupted' if number == signal.SIGINT else 'stopped'} "
+                   f"({signal.Signals(number).name})", err=True)
+        sys.exit(128 + number)

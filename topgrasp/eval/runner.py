@@ -250,8 +250,12 @@ def run_eval(folder: str | Path, config, workers: int = 1,
                                  mp_context=multiprocessing.get_context("spawn"),
                                  initializer=share_cores, initargs=(workers,)) as pool:
             futures = [pool.submit(evaluate_scan, p, root, config, **noise) for p in scans]
-            for k, _ in enumerate(as_completed(futures)):
-                progress(k + 1, len(scans))
+            try:
+                for k, _ in enumerate(as_completed(futures)):
+                    progress(k + 1, len(scans))
+            except BaseException:  # a stop signal: the scans not started yet never start
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
             rows = [f.result() for f in futures]
     scored = [{**r["scores"], "category": r["category"]} for r in rows if "scores" in r]
     # a score a scan lacks (boundaries of an unorganized scan) is averaged over those with it
