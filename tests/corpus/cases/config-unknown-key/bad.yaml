@@ -1,0 +1,1 @@
+table: {dist: 1}

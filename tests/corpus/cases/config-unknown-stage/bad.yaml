@@ -1,0 +1,1 @@
+tabel: {distance_threshold: 1}

@@ -1,0 +1,3 @@
+why: 'config show'
+argv: [config, show]
+exit: 0

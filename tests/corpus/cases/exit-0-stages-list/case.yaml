@@ -1,0 +1,3 @@
+why: 'stages list'
+argv: [stages, list]
+exit: 0

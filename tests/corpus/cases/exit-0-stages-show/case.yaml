@@ -1,0 +1,3 @@
+why: 'stages show hull'
+argv: [stages, show, hull]
+exit: 0

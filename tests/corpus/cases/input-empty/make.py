@@ -1,0 +1,1 @@
+open("empty.ply", "wb").close()

@@ -1,0 +1,2 @@
+import socket, sys
+socket.socket(socket.AF_UNIX).bind(f"{sys.argv[1]}/sock")

@@ -1,0 +1,2 @@
+import os, sys
+os.mkfifo(f"{sys.argv[1]}/x.md")

@@ -1,0 +1,2 @@
+import os, sys
+os.mkdir(f"{sys.argv[1]}/model")
