@@ -21,7 +21,8 @@ from pathlib import Path
 import pytest
 
 from tests import command
-from tests.test_cli import (PRECIOUS, SEED_WORLD, SAMPLES, assert_fails, cli, files_in,
+from tests.io.test_atomic import fail_nth_replace
+from tests.test_cli import (PRECIOUS, SAMPLES, SEED_WORLD, assert_fails, cli, files_in,
                             plane_cloud)
 from topgrasp.io.clouds import write_cloud
 
@@ -148,15 +149,7 @@ def test_a_full_disk_is_one_line_and_the_earlier_set_survives(tmp_path, plane, m
 def test_a_rename_refused_during_the_commit_keeps_the_earlier_set(tmp_path, plane,
                                                                     monkeypatch):
     before = previous_set(tmp_path)
-    real, calls = os.replace, []
-
-    def immutable_meanwhile(src, dst):
-        calls.append(dst)
-        if len(calls) == 2:  # out.json is in place already: it is put back
-            raise OSError(errno.EPERM, os.strerror(errno.EPERM))
-        return real(src, dst)
-
-    monkeypatch.setattr(os, "replace", immutable_meanwhile)
+    fail_nth_replace(monkeypatch, 2, errno.EPERM)  # out.json is in place already: put back
     assert_fails(cli("detect", plane, "-o", tmp_path / "out.json"), 1, "out.md",
                  "Operation not permitted")
     assert files_in(tmp_path) == before
@@ -203,7 +196,7 @@ def test_a_stop_signal_while_writing_leaves_no_temporary_file(tmp_path, plane, s
         assert run.poll() is None and time.time() < deadline, run.communicate()
         time.sleep(0.05)
     run.send_signal(sig)
-    out, err = run.communicate(timeout=30)
+    _, err = run.communicate(timeout=30)
     assert run.returncode == code, err
     assert err.splitlines() == [f"topgrasp: {word}"]
     assert files_in(tmp_path) == before
@@ -335,9 +328,9 @@ def test_a_numeric_warning_is_an_error_naming_the_scene(tmp_path, plane):
                            str(tmp_path / "g.json"), "-q"], env=command.env(),
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 1, done.stderr
-    assert done.stderr.splitlines() == [
+    assert done.stderr.splitlines() == [(
         f"topgrasp: {plane}: internal error: RuntimeWarning: overflow encountered in "
-        f"scalar multiply (run with --debug)"]
+        f"scalar multiply (run with --debug)")]
     assert list(tmp_path.iterdir()) == []
 
 

@@ -181,36 +181,33 @@ def test_a_failure_while_writing_a_set_keeps_the_old_set(tmp_path):
     assert contents(tmp_path) == before
 
 
+def fail_nth_replace(monkeypatch, n: int, code: int) -> None:
+    """os.replace fails with errno `code` at its n-th call (a rename refused mid-commit)."""
+    real_replace, calls = os.replace, []
+
+    def replace(src, dst):
+        calls.append(dst)
+        if len(calls) == n:
+            raise OSError(code, os.strerror(code))
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+
+
 @pytest.mark.parametrize("links", [True, False], ids=["hard links", "no hard links"])
 def test_a_rename_refused_half_way_puts_the_old_set_back(tmp_path, monkeypatch, links):
     before = old_set(tmp_path)
     if not links:  # FAT and some network file systems: the old files are renamed aside
         monkeypatch.setattr(os, "link", lambda *a, **k: (_ for _ in ()).throw(
             OSError(errno.EPERM, "Operation not permitted")))
-    real_replace, calls = os.replace, []
-
-    def second_fails(src, dst):
-        calls.append(dst)
-        if len(calls) == 2:
-            raise OSError(errno.EIO, os.strerror(errno.EIO))
-        return real_replace(src, dst)
-
-    monkeypatch.setattr(os, "replace", second_fails)
+    fail_nth_replace(monkeypatch, 2, errno.EIO)
     with pytest.raises(OutputError, match="a.md: cannot write: Input/output error"):
         write_set(tmp_path, "new")
     assert contents(tmp_path) == before  # a.json put back, no temporary or kept file left
 
 
 def test_a_new_set_that_fails_half_way_leaves_nothing(tmp_path, monkeypatch):
-    real_replace, calls = os.replace, []
-
-    def third_fails(src, dst):
-        calls.append(dst)
-        if len(calls) == 3:
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        return real_replace(src, dst)
-
-    monkeypatch.setattr(os, "replace", third_fails)
+    fail_nth_replace(monkeypatch, 3, errno.ENOSPC)
     with pytest.raises(OutputError, match="a.npy"):
         write_set(tmp_path, "new")
     assert names(tmp_path) == []

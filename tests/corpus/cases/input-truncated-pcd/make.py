@@ -1,8 +1,7 @@
-import numpy as np
-from topgrasp.io.clouds import write_cloud, write_pcd
-from topgrasp.model import Cloud
+from pathlib import Path
 
-cloud = Cloud(points=np.random.default_rng(0).random((1000, 3)), index=np.arange(1000))
-write_pcd("cut.pcd", cloud)
-data = open("cut.pcd", "rb").read()
-open("cut.pcd", "wb").write(data[:-3000])
+from tests.test_cli import cut, small_cloud
+from topgrasp.io.clouds import write_pcd
+
+write_pcd("cut.pcd", small_cloud())
+cut(Path("cut.pcd"), 3000)

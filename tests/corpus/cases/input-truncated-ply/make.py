@@ -1,8 +1,7 @@
-import numpy as np
-from topgrasp.io.clouds import write_cloud, write_pcd
-from topgrasp.model import Cloud
+from pathlib import Path
 
-cloud = Cloud(points=np.random.default_rng(0).random((1000, 3)), index=np.arange(1000))
-write_cloud("cut.ply", cloud)
-data = open("cut.ply", "rb").read()
-open("cut.ply", "wb").write(data[:-5000])
+from tests.test_cli import cut, small_cloud
+from topgrasp.io.clouds import write_cloud
+
+write_cloud("cut.ply", small_cloud())
+cut(Path("cut.ply"), 5000)
