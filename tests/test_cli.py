@@ -22,6 +22,7 @@ import yaml
 from typer.testing import CliRunner
 
 from cli.main import app
+from tests.clouds import cut, plane_cloud, small_cloud
 from topgrasp import __version__
 from topgrasp.io.clouds import write_cloud, write_pcd
 from topgrasp.io.results import schema
@@ -67,24 +68,6 @@ def grasps_doc(path: Path) -> dict:
 
 def without_timings(doc: dict) -> dict:
     return {k: v for k, v in doc.items() if k not in ("timings", "total_seconds")}
-
-
-def plane_cloud(n: int = 20000, z: float = 0.8, seed: int = 0) -> Cloud:
-    """A bare table seen from above: a noisy horizontal plane, nothing on it."""
-    rng = np.random.default_rng(seed)
-    xy = rng.uniform(-0.3, 0.3, (n, 2))
-    points = np.c_[xy, z + 0.001 * rng.standard_normal(n)]
-    return Cloud(points=points, index=np.arange(n))
-
-
-def small_cloud(n: int = 1000, seed: int = 0) -> Cloud:
-    return Cloud(points=np.random.default_rng(seed).random((n, 3)), index=np.arange(n))
-
-
-def cut(path: Path, nbytes: int) -> Path:
-    data = path.read_bytes()
-    path.write_bytes(data[:-nbytes])
-    return path
 
 
 def files_in(folder: Path) -> dict[str, bytes]:

@@ -21,9 +21,9 @@ from pathlib import Path
 import pytest
 
 from tests import command
+from tests.clouds import plane_cloud
 from tests.io.test_atomic import fail_nth_replace
-from tests.test_cli import (PRECIOUS, SAMPLES, SEED_WORLD, assert_fails, cli, files_in,
-                            plane_cloud)
+from tests.test_cli import PRECIOUS, SAMPLES, SEED_WORLD, assert_fails, cli, files_in
 from topgrasp.io.clouds import write_cloud
 
 LABELS = SAMPLES / "grasp_labels"

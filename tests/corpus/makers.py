@@ -1,6 +1,6 @@
 """Inputs that several corpus cases make: their make.py calls these, in the case's copy.
 
-(The clouds come from tests/test_cli.py's helpers: plane_cloud, small_cloud, cut.)
+(The clouds come from tests/clouds.py.)
 """
 
 from __future__ import annotations

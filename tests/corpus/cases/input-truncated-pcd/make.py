@@ -1,6 +1,6 @@
 from pathlib import Path
 
-from tests.test_cli import cut, small_cloud
+from tests.clouds import cut, small_cloud
 from topgrasp.io.clouds import write_pcd
 
 write_pcd("cut.pcd", small_cloud())
