@@ -1,5 +1,5 @@
 # The report's alphashape implementation, with its parameter values
-# (docs: ../shared/seeds/top-surface-grasping-pipeline.md, section III.B).
+# (docs/references.md: the report's section III.B).
 seed: 0
 crop: {z_min: 0.0, z_max: 1.0}          # distance filter: keep 0 <= z <= 1 m
 denoise: {enabled: false}

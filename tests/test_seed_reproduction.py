@@ -1,6 +1,6 @@
 """Acceptance: the seed report's method is reproduced on the synthetic replica of its world.
 
-docs: ../shared/docs/grasp-quality.md section 1 (the report's printed metric values).
+docs: docs/grasp-quality.md section 1 (the report's printed metric values).
 Objects are matched to the ground truth by the label most of their points carry
 (cloud.labels[obj.index]; the PLY's label is 1 = table, 20 + 10 k = object k).
 """

@@ -1,6 +1,6 @@
 """Scoring object segmentation as the OSD literature does (UCN, UOIS-Net-3D, UOAIS-Net, ...).
 
-Pure numpy/scipy, no I/O. The recipe (docs/segmentation-metrics.md of the shared docs):
+Pure numpy/scipy, no I/O. The recipe (docs/segmentation-metrics.md):
 
 1. Per scene, integer label maps over the same (original) points, 0 = background (the table
    counts as background); objects are the distinct labels > 0.
