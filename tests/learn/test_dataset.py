@@ -264,7 +264,8 @@ BAD_FIELDS = [
     ("scenes.1.grasps.2.label", [0, 0, 0], "scenes[1].grasps[2].label: must be a finite non-zero"),
     ("scenes.1.grasps.2.label", [1, 0], "scenes[1].grasps[2].label: must be a finite non-zero"),
     ("scenes.1.grasps.2.label", ["1", 0, 0], "scenes[1].grasps[2].label: must be"),
-    ("scenes.1.grasps.2.label", 1e400, "scenes[1].grasps[2].label: must be"),  # inf
+    # too large for a float: refused as it is parsed (naming the file, the number)
+    ("scenes.1.grasps.2.label", 1e400, "not valid JSON: 1e400 is too large for a number"),
     ("scenes.1.grasps.2.label", "DELETE", "scenes[1].grasps[2]: missing required field 'label'"),
     ("scenes.1.grasps.2.point", [0, 0, None], "scenes[1].grasps[2].point: must be a finite"),
     ("scenes.1.grasps.2.point", [0.0, 0.0, 5.0], "scenes[1].grasps[2].point: "),

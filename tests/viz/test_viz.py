@@ -61,21 +61,21 @@ def unorganized(cloud: Cloud) -> Cloud:
 ])
 def test_rows_encode_as_alternating_counts(rows, counts):
     assert encode_rows(np.array(rows, dtype=np.int64)) == counts
-    assert decode_rows(counts).tolist() == rows
+    assert decode_rows(counts, 10**6).tolist() == rows
 
 
 def test_rows_round_trip_any_order():
     rows = np.random.default_rng(0).choice(10_000, 3_000, replace=False)
     counts = encode_rows(rows)
     assert all(isinstance(c, int) for c in counts) and min(counts[1:]) > 0
-    assert np.array_equal(decode_rows(counts), np.sort(rows))
+    assert np.array_equal(decode_rows(counts, 10_000), np.sort(rows))
 
 
 def test_document_rows_are_the_kept_file_rows(seed_world):
     scene, doc, _, _ = seed_world
     assert len(doc["objects"]) == len(scene.objects) >= 3
     for obj, entry in zip(scene.objects, doc["objects"]):
-        rows = decode_rows(entry["rows"])
+        rows = decode_rows(entry["rows"], scene.source.n_points)
         assert np.array_equal(rows, scene.cloud.index[obj.index])
         assert len(rows) == entry["n_points"]
 

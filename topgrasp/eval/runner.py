@@ -122,15 +122,12 @@ def _ground_truth(path: Path) -> dict | None:
     """The scan's ground-truth sidecar `<stem>.gt.json` (topgrasp synth writes one), or None
     when there is none. One that cannot be read is an InputError: scoring without it would
     silently change the grasp scores."""
-    import json
+    from topgrasp.io.jsonfile import read_json
 
     sidecar = path.with_name(path.stem + ".gt.json")
     if not sidecar.is_file():
         return None
-    try:
-        doc = json.loads(sidecar.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise InputError(f"{sidecar}: not a readable ground-truth sidecar ({e})") from None
+    doc = read_json(sidecar)
     return doc if isinstance(doc, dict) else None
 
 

@@ -21,6 +21,8 @@ import numpy as np
 
 from topgrasp import __version__
 from topgrasp.errors import InputError
+from topgrasp.io.jsonfile import read_json
+from topgrasp.io.limits import quote
 from topgrasp.model import Grasp, ObjectCluster, Plane, Scene, Source, StageRun
 
 SCHEMA = "topgrasp.grasps"
@@ -95,8 +97,28 @@ def encode_rows(rows: np.ndarray) -> list[int]:
     return np.diff(bounds.ravel(), prepend=0).tolist()
 
 
-def decode_rows(counts: list[int]) -> np.ndarray:
-    """The sorted (M,) int64 rows that `encode_rows` encoded as `counts`."""
+def rows_count(counts: list[int], n_rows: int) -> int:
+    """How many rows `counts` (as `encode_rows` makes them) encode, checked without decoding
+    them: an even number of non-negative whole counts whose runs end within `n_rows` (the
+    rows of the file they index). ValueError saying what is wrong otherwise; a document's
+    reader turns it into an InputError naming the file."""
+    if not isinstance(counts, list) or len(counts) % 2:
+        raise ValueError(f"rows must be an even number of counts, got {quote(counts)}")
+    if not all(type(c) is int and c >= 0 for c in counts):
+        raise ValueError(f"rows must be counts >= 0, got {quote(counts)}")
+    end = sum(counts)  # Python integers: no overflow, however large a count is
+    if end > n_rows:
+        raise ValueError(f"rows run to row {end - 1}, past the {n_rows} rows of the file")
+    return sum(counts[1::2])
+
+
+def decode_rows(counts: list[int], n_rows: int) -> np.ndarray:
+    """The sorted (M,) int64 rows that `encode_rows` encoded as `counts`, rows of a file of
+    `n_rows` rows; ValueError (see `rows_count`) for counts that are no such rows, so that
+    what is allocated never exceeds the file's rows."""
+    rows_count(counts, n_rows)
+    if not counts:
+        return np.zeros(0, np.int64)
     bounds = np.cumsum(np.asarray(counts, dtype=np.int64)).reshape(-1, 2)
     lengths = bounds[:, 1] - bounds[:, 0]
     # Each run's rows are its start plus 0, 1, ...: one arange over all runs, shifted per run.
@@ -128,38 +150,39 @@ def read_document(path: str | Path, name: str = "grasps") -> dict[str, Any]:
     "eval_report" for `topgrasp eval`'s report.json).
 
     Raises InputError (one line, starting with the path) when the file is missing, is not
-    JSON, is another kind of document or version, or does not follow the schema.
+    JSON (or too large or deep to read, see io/jsonfile.py), is another kind of document or
+    version, or does not follow the schema.
     """
+    # eval writes NaN where a score has no value; a grasps document never holds one
+    doc = read_json(path, allow_nan=name == "eval_report")
+    check_document(doc, str(path), name)
+    return doc
+
+
+def check_document(doc: Any, where: str, name: str = "grasps") -> None:
+    """InputError starting with `where` unless `doc` is a document of the shipped schema
+    `name`, of the version this topgrasp reads."""
     import jsonschema
 
     rules = schema(name)
     kind = rules["properties"]["schema"]["const"]
     version = rules["properties"]["version"]["const"]
-    try:
-        doc = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot read: {e.strerror}") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise InputError(f"{path}: not valid JSON ({e})") from None
     if not isinstance(doc, dict) or doc.get("schema") != kind:
         found = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
-        raise InputError(f"{path}: not a {kind} document (schema: {found!r})")
+        raise InputError(f"{where}: not a {kind} document (schema: {quote(found)})")
     if doc.get("version") != version:
-        raise InputError(f"{path}: {kind} version {doc.get('version')!r}; this topgrasp reads "
-                         f"version {version}")
+        raise InputError(f"{where}: {kind} version {quote(doc.get('version'))}; this topgrasp "
+                         f"reads version {version}")
     error = jsonschema.exceptions.best_match(
         jsonschema.Draft202012Validator(rules).iter_errors(doc))
     if error is not None:
-        where = "/".join(str(p) for p in error.absolute_path) or "the document"
+        where_in = "/".join(str(p)[:40] for p in error.absolute_path) or "the document"
         # A message may quote a whole value (a rows array, a scan's row): the start says
         # what is wrong; a oneOf's says nothing more than that.
         message = ("matches none of the shapes allowed there" if error.validator == "oneOf"
                    else error.message if len(error.message) <= 120
                    else error.message[:117] + "...")
-        raise InputError(f"{path}: not a valid {kind} document: {where}: {message}")
-    return doc
+        raise InputError(f"{where}: not a valid {kind} document: {where_in}: {message}")
 
 
 # -- back from the document (for stage files) ----------------------------------------------

@@ -17,8 +17,11 @@ import numpy as np
 
 from topgrasp.errors import InputError
 from topgrasp.io.clouds import read_cloud, write_cloud
-from topgrasp.io.results import (decode_rows, grasp_from, history_from, plane_from,
-                                 polygon_from, scene_document, source_from)
+from topgrasp.io.jsonfile import parse_json
+from topgrasp.io.limits import quote
+from topgrasp.io.results import (check_document, decode_rows, grasp_from, history_from,
+                                 plane_from, polygon_from, rows_count, scene_document,
+                                 source_from)
 from topgrasp.model import Excluded, ObjectCluster, Scene, Source
 from topgrasp.stages.top_surface import top_surface
 
@@ -59,14 +62,21 @@ def save_scene(path: str | Path, scene: Scene, config: dict) -> None:
 
 
 def load_scene(path: str | Path) -> Scene:
-    """The Scene a stage file holds."""
+    """The Scene a stage file holds; InputError naming the file when its header's document is
+    not a valid grasps document (an edited header: NaN, a count that is a string, rows past
+    the cloud) or does not fit the file's points."""
     loaded = read_cloud(path, allow_empty=True)
     docs = [c[len(MARKER):] for c in loaded.comments if c.startswith(MARKER)]
+    if not docs:
+        raise InputError(f"{path}: not a readable topgrasp stage file (no '{MARKER.strip()}' "
+                         f"header comment)")
+    doc = parse_json(docs[0], f"{path}: its header's document")
+    check_document(doc, f"{path}: its header's document")
     try:
-        doc = json.loads(docs[0])
         return _scene(doc, loaded.cloud, loaded.columns)
     except (IndexError, KeyError, TypeError, ValueError) as e:
-        raise InputError(f"{path}: not a readable topgrasp stage file ({type(e).__name__}: {e})")
+        raise InputError(f"{path}: not a readable topgrasp stage file ({type(e).__name__}: "
+                         f"{quote(str(e), 200)})") from None
 
 
 def _scene(doc, cloud, columns) -> Scene:
@@ -77,10 +87,19 @@ def _scene(doc, cloud, columns) -> Scene:
     objects = None
     if "cluster" in (run.name for run in history):
         objects = tuple(_object(d, cloud, columns, table) for d in doc["objects"])
-    excluded = tuple(Excluded(np.flatnonzero(np.isin(cloud.index, decode_rows(e["rows"]))),
-                              e["reason"]) for e in doc.get("excluded", ()))
+    excluded = tuple(Excluded(_rows_in(cloud, e["rows"]), e["reason"])
+                     for e in doc.get("excluded", ()))
     return Scene(source=source_from(doc), cloud=cloud, table=table, objects=objects,
                  excluded=excluded, status=doc["status"], history=history)
+
+
+def _rows_in(cloud, counts) -> np.ndarray:
+    """The cloud rows of an excluded cluster's file `rows`: some of the cloud's own rows (the
+    cluster was made of them), so never more than the cloud holds; ValueError otherwise."""
+    n_rows = int(cloud.index.max()) + 1 if len(cloud) else 0
+    if rows_count(counts, n_rows) > len(cloud):
+        raise ValueError(f"an excluded cluster's rows are more than the cloud's {len(cloud)}")
+    return np.flatnonzero(np.isin(cloud.index, decode_rows(counts, n_rows)))
 
 
 def _object(d, cloud, columns, table) -> ObjectCluster:

@@ -110,6 +110,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from topgrasp.errors import InputError
+from topgrasp.io.limits import MAX_COORDINATE
+from topgrasp.io.jsonfile import read_json
 
 SCHEMA = "topgrasp.grasp_labels"
 VERSION = 1
@@ -205,12 +207,15 @@ class _Doc:
         return value
 
     def vec3(self, value: Any, field: str, nonzero: bool = False) -> np.ndarray:
+        # within the clouds' coordinate bound: a label of 1e308 has no norm (it overflows)
         what = "a finite non-zero 3-vector" if nonzero else "a finite 3-vector"
         ok = (isinstance(value, list) and len(value) == 3
-              and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in value))
+              and all(isinstance(c, (int, float)) and not isinstance(c, bool)
+                      and abs(c) <= MAX_COORDINATE for c in value))
         v = np.array(value, dtype=float) if ok else None
-        if v is None or not np.isfinite(v).all() or (nonzero and not np.linalg.norm(v) > 1e-12):
-            raise self.fail(field, f"must be {what} [x, y, z], got {_show(value)}")
+        if v is None or (nonzero and not np.linalg.norm(v) > 1e-12):
+            raise self.fail(field, f"must be {what} [x, y, z] within +-{MAX_COORDINATE:.0e}, "
+                                   f"got {_show(value)}")
         return v
 
 
@@ -222,10 +227,6 @@ def _kind(value: Any) -> str:
 def _show(value: Any, limit: int = 60) -> str:
     s = json.dumps(value) if not isinstance(value, float) or math.isfinite(value) else str(value)
     return s if len(s) <= limit else s[:limit - 3] + "..."
-
-
-def _reject_constant(name: str):
-    raise ValueError(f"{name} is not valid JSON")
 
 
 def load_dataset(folder: str | Path) -> Dataset:
@@ -247,17 +248,7 @@ def load_dataset(folder: str | Path) -> Dataset:
     path = folder / LABELS_FILE
     if not path.is_file():
         raise InputError(f"{path}: no such file (a grasp-label folder needs {LABELS_FILE})")
-    try:
-        raw = json.loads(path.read_text(encoding="utf-8"), parse_constant=_reject_constant)
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not UTF-8 text") from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"{path}: not valid JSON: {e.msg} (line {e.lineno} column {e.colno})"
-                         ) from None
-    except ValueError as e:
-        raise InputError(f"{path}: not valid JSON: {e}") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot read: {e.strerror}") from None
+    raw = read_json(path)
 
     doc = _Doc(path)
     top = doc.obj(raw, "", _TOP_FIELDS, ("schema", "version", "frame", "scenes"))

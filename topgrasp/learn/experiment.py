@@ -206,18 +206,14 @@ def approach_for(closing: np.ndarray, point: np.ndarray, base: np.ndarray,
 
 def load_model(path) -> dict:
     """A model file written by `topgrasp learn train`; InputError naming it otherwise."""
-    import json
     from pathlib import Path
 
     from topgrasp.errors import InputError
+    from topgrasp.io.jsonfile import read_json
 
-    p = Path(path)
-    try:
-        doc = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such model file") from None
-    except (OSError, UnicodeDecodeError, ValueError) as e:
-        raise InputError(f"{path}: not a topgrasp orientation model ({e})") from None
+    if not Path(path).exists():
+        raise InputError(f"{path}: no such model file")
+    doc = read_json(path, allow_nan=True)  # `learn train` writes what numpy computed
     if not isinstance(doc, dict) or doc.get("schema") != MODEL_SCHEMA or doc.get("version") != 1:
         raise InputError(f"{path}: not a topgrasp orientation model (schema {MODEL_SCHEMA} "
                          f"version 1; 'topgrasp learn train' writes one)")

@@ -60,7 +60,7 @@ def label_cloud(doc: dict[str, Any], cloud: Cloud) -> LabelledCloud:
 def kept_scene(doc: dict[str, Any], cloud: Cloud, config) -> Scene:
     """The scene of the document on the points the pipeline kept of `cloud` (points in
     metres): its objects (from their rows) and its table (the kept points near its plane)."""
-    from topgrasp.io.results import decode_rows, plane_from, source_from
+    from topgrasp.io.results import decode_rows, plane_from, rows_count, source_from
     from topgrasp.pipeline import PIPELINE, Context, run_stages
 
     loaded = Scene(source=source_from(doc), cloud=cloud, history=(StageRun("load", 0.0),))
@@ -69,9 +69,18 @@ def kept_scene(doc: dict[str, Any], cloud: Cloud, config) -> Scene:
     if len(kept) != doc["n_points"]:
         raise InputError(f"{where}: the document's config keeps {len(kept)} of its points, the "
                          f"document says {doc['n_points']} (made by another topgrasp version?)")
+    # Objects are disjoint sets of kept points: counted before any is decoded, so that a
+    # document repeating an object (or claiming more rows than the file has) costs nothing.
+    try:
+        sizes = [rows_count(d["rows"], len(cloud)) for d in doc["objects"]]
+    except ValueError as e:
+        raise InputError(f"{where}: an object's {e}") from None
+    if sum(sizes) > len(kept):
+        raise InputError(f"{where}: the document's objects hold {sum(sizes)} points, more than "
+                         f"the {len(kept)} its config keeps")
     objects = []
     for d in doc["objects"]:
-        rows = decode_rows(d["rows"])
+        rows = decode_rows(d["rows"], len(cloud))
         at = np.minimum(np.searchsorted(kept.index, rows), max(len(kept) - 1, 0))
         if len(kept) == 0 or not np.array_equal(kept.index[at], rows):
             raise InputError(f"{where}: object {d['id']}'s rows are not points the document's "

@@ -1,0 +1,80 @@
+"""The bounds every reader keeps, so that no input file can exhaust memory or time.
+
+A reader turns bytes into Python objects or arrays. What it allocates must follow from what
+the file really holds (a small multiple of its bytes), never from what a header or a count
+in it promises: such a promise is checked against the file's size before anything is
+allocated for it. Text that is parsed whole into Python objects (JSON, YAML, a PLY header)
+is bounded by size and nesting depth; error messages quote at most `QUOTE` characters of a
+value, so that building a message never costs more than the value's first bytes.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+#: The most bytes of text parsed whole into Python objects: a JSON document, a YAML config,
+#: a PLY header (a stage file's header carries a grasps document). Python objects take up to
+#: ~25 times the bytes of the JSON they come from ("[[],[],...]"), so this bounds a parse at
+#: about 1.6 GB; real documents are far smaller (a 640x480 scan's grasps JSON: ~1 MB).
+MAX_TEXT_BYTES = 64 * 2**20
+
+#: The deepest nesting of lists and mappings read from JSON or YAML. topgrasp's documents
+#: nest 8 deep at most; Python's parsers recurse once per level and would hit the
+#: interpreter's recursion limit (RecursionError) near 1000.
+MAX_DEPTH = 100
+
+#: The largest coordinate magnitude read (clouds, grasp labels). A tabletop scene spans
+#: metres (thousands in mm); the pipeline's grids and histograms over a scene grow with its
+#: extent (a point at 1e9 took 7 GB), and 1e30 overflows its voxel numbers. Non-finite
+#: coordinates are no coordinates: NaN rows stay, as before, and the crop drops them.
+MAX_COORDINATE = 1e6
+
+#: The most characters of a value an error message quotes.
+QUOTE = 60
+
+# A JSON string, escapes included: what the depth scan must not count brackets in.
+_JSON_STRING = re.compile(rb'"(?:[^"\\]|\\.)*"', re.DOTALL)
+_NOT_BRACKETS = bytes(b for b in range(256) if b not in b"[]{}")
+
+
+def json_depth(data: bytes) -> int:
+    """The deepest nesting of [ ] and { } in JSON text, outside strings; without recursion
+    (so it can look at text the parser itself would overflow on) and in O(len(data))."""
+    import numpy as np
+
+    brackets = _JSON_STRING.sub(b'""', data).translate(None, _NOT_BRACKETS)
+    if not brackets:
+        return 0
+    codes = np.frombuffer(brackets, np.uint8)
+    step = np.where((codes == ord("[")) | (codes == ord("{")), 1, -1).astype(np.int32)
+    return int(np.cumsum(step).max())
+
+
+def quote(value: Any, limit: int = QUOTE) -> str:
+    """repr(value), cut to `limit` characters, without building the repr of a value too large
+    to print (a YAML alias bomb's list holds billions of items by reference)."""
+    text = _bounded_repr(value, limit + 1)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _bounded_repr(value: Any, budget: int) -> str:
+    """repr of `value`, its lists, tuples and dicts walked only until about `budget`
+    characters are written (each level costs one, so recursion stops within `budget`)."""
+    brackets = {list: "[]", tuple: "()", dict: "{}"}.get(type(value))
+    if brackets is None:
+        return repr(value[:budget]) if isinstance(value, str) else repr(value)
+    items = value.items() if isinstance(value, dict) else value
+    parts, used = [], 1
+    for item in items:
+        if used >= budget:
+            parts.append("...")
+            break
+        if isinstance(value, dict):
+            text = (f"{_bounded_repr(item[0], budget - used)}: "
+                    f"{_bounded_repr(item[1], budget - used)}")
+        else:
+            text = _bounded_repr(item, budget - used)
+        parts.append(text)
+        used += len(text) + 2
+    return brackets[0] + ", ".join(parts) + brackets[1]
