@@ -36,6 +36,7 @@ import plyfile
 
 from topgrasp.errors import InputError
 from topgrasp.io.atomic import atomic_output
+from topgrasp.io.limits import MAX_COORDINATE, MAX_TEXT_BYTES
 from topgrasp.model import Cloud, Source
 
 SUPPORTED_EXTENSIONS = (".ply", ".pcd")
@@ -178,6 +179,10 @@ def _assemble(name: str, sha: str, f: _Fields, allow_empty: bool) -> CloudFile:
         used.add("label")
 
     width, height = f.grid if f.grid is not None else (n, 1)
+    if width * height > max(n, MAX_GRID_CELLS):
+        # results and pictures spread the rows over the grid (Cloud.filled): 43 bytes a cell
+        raise _Bad(f"grid {width}x{height} of {width * height} cells for {n} points; topgrasp "
+                   f"reads grids of at most {MAX_GRID_CELLS} cells beyond the points")
     if width * height != n and n > 0:
         if f.exact:
             raise _Bad(f"WIDTH*HEIGHT = {width}*{height} = {width * height} but POINTS = {n}")
@@ -187,6 +192,10 @@ def _assemble(name: str, sha: str, f: _Fields, allow_empty: bool) -> CloudFile:
 
     if n > 0 and not _any_finite_row(points):
         raise _Bad(f"no finite points (all {n} have NaN or infinite coordinates)")
+    largest = _largest_coordinate(points)
+    if largest > MAX_COORDINATE:
+        raise _Bad(f"a coordinate of {largest:.3g}; topgrasp reads coordinates within "
+                   f"+-{MAX_COORDINATE:.0e} (a scene in metres or millimetres)")
 
     columns = {k: np.array(v, dtype=v.dtype.newbyteorder("="))
                for k, v in f.arrays.items() if k not in used and k not in _RESERVED}
@@ -195,6 +204,17 @@ def _assemble(name: str, sha: str, f: _Fields, allow_empty: bool) -> CloudFile:
     source = Source(path=name, sha256=sha, format=f.format, n_points=n,
                     width=int(width), height=int(height), fields=f.names)
     return CloudFile(cloud=cloud, source=source, columns=columns, comments=f.comments)
+
+
+#: The most grid cells beyond the rows a file may declare (PLY obj_info with an `index`
+#: column: a cropped organized scan): 4096 x 4096.
+MAX_GRID_CELLS = 2**24
+
+
+def _largest_coordinate(points: np.ndarray) -> float:
+    """The largest magnitude of a finite coordinate of (N, 3) points (0 when there is none)."""
+    return max((float(np.max(np.abs(c), initial=0.0, where=np.isfinite(c)))
+                for c in points.T), default=0.0)
 
 
 def _any_finite_row(points: np.ndarray) -> bool:
@@ -255,25 +275,38 @@ _PLY_ENCODING = {"<": "binary_little_endian", ">": "binary_big_endian"}
 
 
 def _read_ply(path: Path) -> _Fields:
-    """Parse a PLY file with plyfile; binary vertex data is memory-mapped, not looped over."""
+    """Parse a PLY file with plyfile: the header read here (bounded, see `_ply_header`), the
+    elements up to `vertex` by plyfile (binary vertex data memory-mapped, not looped over);
+    elements after it (a mesh's faces) are not read, only checked to fit the file."""
     try:
-        ply = plyfile.PlyData.read(str(path))
+        with open(path, "rb") as f:
+            ply, start = _ply_header(f)
+            _check_ply_size(ply, os.fstat(f.fileno()).st_size - start)
+            f.seek(start)
+            stream = io.TextIOWrapper(f, "ascii") if ply.text else f
+            for element in ply.elements:
+                # plyfile's per-element reader (what PlyData.read calls for each element)
+                element._read(stream, ply.text, ply.byte_order, mmap="c", known_list_len={})
+                if element.name == "vertex":
+                    break
     except plyfile.PlyHeaderParseError as e:
         if e.message == "early end-of-file":
             raise _Bad("truncated PLY header (no end_header line)") from None
         if e.line == 1:
             raise _Bad("not a PLY file (it does not start with 'ply')") from None
-        raise _Bad(f"not a valid PLY file: header line {e.line}: {e.message}") from None
+        raise _Bad(f"not a valid PLY file: header line {e.line}: {e.message[:200]}") from None
     except plyfile.PlyElementParseError as e:
         raise _Bad(_ply_element_problem(path, e)) from None
     except UnicodeDecodeError:
         raise _Bad("not a PLY file (the header or ascii data is not ASCII text)") from None
+    except _Bad:
+        raise
     except Exception as e:  # anything else plyfile or numpy may raise on a bad file
-        raise _Bad(f"not a valid PLY file: {type(e).__name__}: {e}") from None
+        raise _Bad(f"not a valid PLY file: {type(e).__name__}: {str(e)[:200]}") from None
 
     if "vertex" not in ply:
         names = " ".join(el.name for el in ply.elements) or "none"
-        raise _Bad(f"no 'vertex' element (elements: {names})")
+        raise _Bad(f"no 'vertex' element (elements: {names[:200]})")
     vertex = ply["vertex"]
     scalars = [p.name for p in vertex.properties if not isinstance(p, plyfile.PlyListProperty)]
     comments = tuple(ply.comments) + tuple(c for el in ply.elements for c in el.comments)
@@ -282,6 +315,77 @@ def _read_ply(path: Path) -> _Fields:
                    arrays={k: vertex.data[k] for k in scalars},
                    format=f"ply {encoding}",
                    grid=_ply_grid(ply.obj_info), exact=False, comments=comments)
+
+
+#: The most rows with list properties read (the vertex element's, or an element's before
+#: it): plyfile reads such rows one by one, ~10 us and ~140 bytes of Python objects a row
+#: even when its lists are empty (one byte on disk), so 10 s and 140 MB at most.
+MAX_LIST_ROWS = 1_000_000
+
+_PLY_BYTE_ORDER = {"ascii": "=", "binary_little_endian": "<", "binary_big_endian": ">"}
+
+
+def _ply_header(f: BinaryIO) -> tuple[plyfile.PlyData, int]:
+    """The PLY header at the start of `f` (its elements without data) and the offset where
+    the data starts. Read in chunks up to MAX_TEXT_BYTES (plyfile reads a header one byte at
+    a time, with no bound) and parsed by plyfile's own header parser, so the grammar and its
+    errors (PlyHeaderParseError) are plyfile's."""
+    head = bytearray(f.read(65536))
+    if head[:3] != b"ply":
+        raise plyfile.PlyHeaderParseError("expected 'ply'", 1)
+    newline = b"\r\n" if head[3:5] == b"\r\n" else head[3:4]
+    if newline not in (b"\n", b"\r", b"\r\n"):
+        raise plyfile.PlyHeaderParseError("unexpected characters after 'ply'", 1)
+    marker = newline + b"end_header" + newline
+    while (end := head.find(marker)) < 0 and len(head) <= MAX_TEXT_BYTES:
+        chunk = f.read(1 << 20)
+        if not chunk:
+            break
+        head += chunk
+    if end > MAX_TEXT_BYTES or (end < 0 and len(head) > MAX_TEXT_BYTES):
+        raise _Bad(f"PLY header longer than {MAX_TEXT_BYTES} bytes (no end_header line)")
+    start = 3 + len(newline)
+    stop = len(head) if end < 0 else end + len(marker)
+    # without end_header, the complete lines there are: plyfile's parser says what is wrong
+    lines = bytes(head[start:stop]).decode("ascii").split(newline.decode())
+    lines = lines[:-1]  # after the last line break: empty, or a cut line
+    start = stop
+    parser = plyfile._PlyHeaderParser(lines)  # as PlyData.read parses, without its byte loop
+    ply = plyfile.PlyData([plyfile.PlyElement(*e) for e in parser.elements],
+                          parser.format == "ascii", _PLY_BYTE_ORDER[parser.format],
+                          parser.comments, parser.obj_info)
+    return ply, start
+
+
+def _check_ply_size(ply: plyfile.PlyData, size: int) -> None:
+    """Raise unless the `size` bytes of data after the header can hold every element the
+    header declares, each row at its smallest (empty lists; in ascii one character per value
+    and one space or line break after it): plyfile allocates each element's rows before
+    reading them, so a header must not promise more rows than the file has bytes for."""
+    encoding = "ascii" if ply.text else _PLY_ENCODING[ply.byte_order]
+    used, reading = 0, True
+    for el in ply.elements:
+        what = "vertices" if el.name == "vertex" else f"'{el.name}' elements"
+        if el.count < 0:
+            raise _Bad(f"bad PLY header: element '{el.name}' count {el.count}")
+        lists = [p.name for p in el.properties if isinstance(p, plyfile.PlyListProperty)]
+        if ply.text:
+            row = 2 * len(el.properties) or 1
+        else:
+            row = sum(np.dtype(p.len_dtype if isinstance(p, plyfile.PlyListProperty)
+                               else p.val_dtype).itemsize for p in el.properties) or 1
+        room = max(size - used, 0) + (1 if ply.text else 0)  # the last line may lack its \n
+        if el.count * row > room:
+            held = room // row
+            exact = not ply.text and not lists
+            raise _Bad(f"truncated {encoding} PLY: header declares {el.count} {what}, file holds "
+                       f"{held if exact else f'at most {held}'}")
+        if reading and lists and el.count > MAX_LIST_ROWS:
+            raise _Bad(f"{el.count} {what} with list properties ({lists[0][:40]}); topgrasp "
+                       f"reads at most {MAX_LIST_ROWS} rows with lists (plyfile reads them "
+                       f"one by one)")
+        used += el.count * row
+        reading = reading and el.name != "vertex"
 
 
 def _ply_element_problem(path: Path, e: plyfile.PlyElementParseError) -> str:
@@ -348,20 +452,25 @@ def _read_pcd(path: Path) -> _Fields:
         if len(set(lengths)) != 1:
             raise _Bad("bad PCD header: FIELDS, SIZE, TYPE and COUNT have %d, %d, %d and %d "
                        "entries" % lengths)
-        try:
-            dtype = meta.build_dtype()
-        except KeyError as e:
-            raise _Bad(f"bad PCD header: unsupported TYPE/SIZE {e.args[0]}") from None
+        repeated = next((name for i, name in enumerate(raw_names)
+                         if name != "_" and name in raw_names[:i]), None)
+        if repeated is not None:
+            raise _Bad(f"bad PCD header: field {repeated[:40]!r} appears twice in FIELDS")
 
         n, w, h = meta.points, meta.width, meta.height
         if w * h != n:
             raise _Bad(f"WIDTH*HEIGHT = {w}*{h} = {w * h} but POINTS = {n}")
         encoding = "binary_compressed" if meta.data == Encoding.BINARYSCOMPRESSED \
             else meta.data.value
+        # before pypcd4 builds a dtype of sum(COUNT) fields and allocates POINTS rows of it
+        _check_pcd_size(f, encoding, n, meta.size, meta.count)
+        try:
+            dtype = meta.build_dtype()
+        except KeyError as e:
+            raise _Bad(f"bad PCD header: unsupported TYPE/SIZE {e.args[0]}") from None
         if encoding == "ascii":
             table = _pcd_ascii(f.read(), dtype, n)
         else:
-            _check_pcd_size(f, encoding, n, dtype.itemsize)
             f.seek(0)
             try:
                 table = PointCloud.from_fileobj(f).pc_data
@@ -397,14 +506,15 @@ def _pcd_header_lines(f: BinaryIO) -> list[str]:
             raise _Bad("not a PCD file (the header is not ASCII text)") from None
         if not line or line.startswith("#"):
             continue
-        if line.split()[0] not in _PCD_KEYWORDS:
+        keyword = line.split()[0]
+        if keyword not in _PCD_KEYWORDS:
             raise _Bad(f"not a PCD file (unexpected header line {line[:40]!r})")
+        # pypcd4 keeps the last of a repeated line (and reads ten lines at most)
+        if any(seen.split()[0] == keyword for seen in lines):
+            raise _Bad(f"bad PCD header: two {keyword} lines")
         lines.append(line)
-        if line.startswith("DATA"):
+        if keyword == "DATA":
             break
-    # pypcd4 reads at most ten header lines; more means a repeated keyword.
-    if len(lines) > len(_PCD_KEYWORDS):
-        raise _Bad(f"bad PCD header: {len(lines)} lines, a keyword is repeated")
     if not any(line.split()[0] == "FIELDS" for line in lines):
         raise _Bad("bad PCD header: no FIELDS line")
     return lines
@@ -422,16 +532,39 @@ def _validation_summary(e: Exception) -> str:
     return f"{type(e).__name__}: {e}"
 
 
-def _check_pcd_size(f: BinaryIO, encoding: str, n: int, itemsize: int) -> None:
-    """Raise if the binary data after the header (at `f`) is shorter than declared.
+#: The most values a PCD point may have (the sum of COUNT): PCL's largest descriptor,
+#: SHOT1344, has 1353; pypcd4 makes a named numpy field of each.
+MAX_PCD_VALUES = 65536
 
-    pypcd4 would not notice binary data cut at a point boundary (np.frombuffer just
-    returns fewer points), so this is checked before decoding.
+#: How many times its size lzf data can decompress to at most: a back-reference of 3 bytes
+#: copies up to 264 (LZF's format), so 88; this leaves room.
+MAX_LZF_RATIO = 100
+
+
+def _check_pcd_size(f: BinaryIO, encoding: str, n: int, sizes: Sequence[int],
+                    counts: Sequence[int]) -> None:
+    """Raise if the data after the header (at `f`, which is left there) cannot hold the
+    `n` points the header declares, each of sum(counts) values of `sizes` bytes.
+
+    Checked before anything is allocated for them: binary data must hold n rows (pypcd4
+    would not notice data cut at a point boundary: np.frombuffer just returns fewer
+    points), binary_compressed data must decompress to exactly that and can do so only
+    within lzf's ratio, and ascii data needs at least two characters a value.
     """
+    values = sum(counts)
+    if values > MAX_PCD_VALUES:
+        raise _Bad(f"bad PCD header: {values} values a point (sum of COUNT); topgrasp reads "
+                   f"at most {MAX_PCD_VALUES}")
     if n == 0:
         return
+    itemsize = sum(s * c for s, c in zip(sizes, counts))
     start = f.tell()
     size = os.fstat(f.fileno()).st_size - start
+    if encoding == "ascii":
+        if n * values * 2 - 1 > size:
+            raise _Bad(f"truncated ascii PCD: header declares {n} points, file holds at most "
+                       f"{(size + 1) // (2 * values)}")
+        return
     if encoding == "binary":
         if size < n * itemsize:
             raise _Bad(f"truncated binary PCD: header declares {n} points, "
@@ -441,12 +574,16 @@ def _check_pcd_size(f: BinaryIO, encoding: str, n: int, itemsize: int) -> None:
         raise _Bad(f"truncated binary_compressed PCD: header declares {n} points, "
                    f"file ends before the compressed data")
     packed, unpacked = struct.unpack("<II", f.read(8))
+    f.seek(start)
     if size - 8 < packed:
         raise _Bad(f"truncated binary_compressed PCD: header declares {n} points in "
                    f"{packed} compressed bytes, file holds {size - 8}")
     if unpacked != n * itemsize:
         raise _Bad(f"corrupt binary_compressed PCD: data decompresses to {unpacked} bytes, "
                    f"{n} points need {n * itemsize}")
+    if unpacked > MAX_LZF_RATIO * packed:
+        raise _Bad(f"corrupt binary_compressed PCD: {packed} compressed bytes cannot hold the "
+                   f"{unpacked} that {n} points need")
 
 
 def _pcd_ascii(payload: bytes, dtype: np.dtype, n: int) -> np.ndarray:
