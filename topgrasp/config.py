@@ -15,11 +15,13 @@ and options, and bad values, are ConfigErrors naming the file, stage and key.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from topgrasp.algorithms.collision import Gripper
 from topgrasp.errors import ConfigError
+from topgrasp.io.limits import MAX_DEPTH, MAX_TEXT_BYTES, MAX_YAML_VALUES, quote
 from topgrasp.options import Constraint, allowed, as_dict, build, check_value, fields_of
 from topgrasp.registry import STAGES
 
@@ -56,16 +58,17 @@ def resolve(path: str | Path | None = None, overrides: list[str] = ()) -> Pipeli
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    import yaml
-
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"{path}: no such config file")
+    if p.stat().st_size > MAX_TEXT_BYTES:
+        raise ConfigError(f"{path}: {p.stat().st_size} bytes; a config holds at most "
+                          f"{MAX_TEXT_BYTES}")
     try:
-        data = yaml.safe_load(p.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as e:
-        problem = str(e).replace("\n", " ")
-        raise ConfigError(f"{path}: not valid YAML ({problem})")
+        text = p.read_text()
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not valid YAML (not UTF-8 text)") from None
+    data = load_yaml(text, str(path))
     if data is None:
         return {}
     if not isinstance(data, dict):
@@ -74,12 +77,107 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     return data
 
 
+def load_yaml(text: str, where: str) -> Any:
+    """The value of YAML `text` (a config file, or a --set value); ConfigError starting with
+    `where` for text that is not YAML, that repeats a key in a mapping (YAML forbids it;
+    PyYAML keeps the last), that nests deeper than MAX_DEPTH (PyYAML recurses once per
+    level) or whose aliases expand to more than MAX_YAML_VALUES values (a "billion laughs":
+    412 bytes that expand to 10^9 strings)."""
+    import yaml
+
+    try:
+        _check_yaml_events(yaml.parse(text, Loader=yaml.SafeLoader), where)
+        return yaml.load(text, Loader=_loader())
+    except yaml.MarkedYAMLError as e:  # without PyYAML's multi-line snippet of the text
+        mark = e.problem_mark
+        at = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
+        raise ConfigError(f"{where}: not valid YAML ({(e.problem or e.context or '')[:200]}"
+                          f"{at})") from None
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{where}: not valid YAML ({' '.join(str(e).split())[:300]})") from None
+    except ValueError as e:  # an integer of more than 4300 digits
+        raise ConfigError(f"{where}: not valid YAML ({str(e).split(';')[0]})") from None
+
+
+def _check_yaml_events(events, where: str) -> None:
+    """Raise ConfigError for YAML nested too deep or expanding to too many values, from its
+    parse events: PyYAML's parser does not recurse, and an alias is counted as the values
+    its anchor holds without building them."""
+    import yaml
+
+    held: dict[str, int] = {}  # anchor -> the values it holds, its own node included
+    open_nodes: list[list] = [[None, 0]]  # [anchor, values so far] per open collection
+    total = 0
+    for event in events:
+        if isinstance(event, yaml.AliasEvent):
+            count = held.get(event.anchor, 1)  # an unknown alias: the composer says so
+        elif isinstance(event, (yaml.ScalarEvent, yaml.CollectionStartEvent)):
+            count = 1
+        elif isinstance(event, yaml.CollectionEndEvent):
+            anchor, count = open_nodes.pop()
+            if anchor is not None:
+                held[anchor] = count
+            open_nodes[-1][1] += count
+            continue
+        else:
+            continue
+        if isinstance(event, yaml.CollectionStartEvent):
+            open_nodes.append([event.anchor, count])
+            if len(open_nodes) - 1 > MAX_DEPTH:
+                raise ConfigError(f"{where}: YAML nested more than {MAX_DEPTH} deep")
+        else:
+            open_nodes[-1][1] += count
+            if isinstance(event, yaml.ScalarEvent) and event.anchor is not None:
+                held[event.anchor] = 1
+        total += count
+        if total > MAX_YAML_VALUES:
+            raise ConfigError(f"{where}: YAML of more than {MAX_YAML_VALUES} values (its "
+                              f"aliases repeat what they name)")
+
+
+@lru_cache(maxsize=None)
+def _loader() -> type:
+    """PyYAML's safe loader, refusing repeated keys and reading every number a user writes.
+
+    YAML 1.1 (PyYAML) reads 5e-3 and 1E3 as strings: a float needs a dot there. YAML 1.2
+    and JSON read them as numbers, and so does this loader; everything else (1_000, 0x10,
+    .5, +1, .inf, .nan) keeps PyYAML's meaning.
+    """
+    import re
+
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen = set()
+            for key_node, _ in node.value if isinstance(node, yaml.MappingNode) else ():
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue  # `<<: *defaults`: keys given beside it override its keys
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    repeated = key in seen
+                except TypeError:  # unhashable: PyYAML's own error says so below
+                    continue
+                if repeated:
+                    raise yaml.constructor.ConstructorError(
+                        "while constructing a mapping", node.start_mark,
+                        f"found key {quote(key)} twice", key_node.start_mark)
+                seen.add(key)
+            return super().construct_mapping(node, deep)
+
+    Loader.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+        list("-+0123456789."))
+    return Loader
+
+
 def from_mapping(raw: dict[str, Any], where: str | None = None) -> PipelineConfig:
     """A validated config from a mapping; `where` (the file) prefixes every error."""
     lead = "" if where is None else f"{where}: "
     unknown = sorted(set(raw) - set(STAGES) - {"seed", "gripper"}, key=str)
     if unknown:
-        raise ConfigError(f"{lead}unknown stage {unknown[0]!r}; valid: seed, gripper, "
+        raise ConfigError(f"{lead}unknown stage {quote(unknown[0])}; valid: seed, gripper, "
                           + ", ".join(STAGES))
     seed = check_value(f"{lead}config", "seed", raw.get("seed", 0), int, False, SEED)
     gripper = build(Gripper, f"{lead}gripper", _section(raw, "gripper", f"{lead}gripper"))
@@ -92,22 +190,22 @@ def from_mapping(raw: dict[str, Any], where: str | None = None) -> PipelineConfi
 def _section(raw: dict[str, Any], name: str, where: str) -> dict[str, Any]:
     values = raw.get(name) or {}
     if not isinstance(values, dict):
-        raise ConfigError(f"{where} must map option names to values; got {values!r}")
+        raise ConfigError(f"{where} must map option names to values; got {quote(values)}")
     return values
 
 
 def parse_override(item: str) -> tuple[str, str, Any]:
     """'table.distance_threshold=0.005' -> ('table', 'distance_threshold', 0.005)."""
-    import yaml
-
     key, sep, text = item.partition("=")
     stage, dot, option = key.strip().partition(".")
     if not sep or (stage == "seed" and dot) or (stage != "seed" and not (dot and option)):
-        raise ConfigError(f"--set {item!r}: expected stage.option=value (or seed=N)")
+        raise ConfigError(f"--set {quote(item)}: expected stage.option=value (or seed=N)")
     try:
-        value = yaml.safe_load(text) if text.strip() else None
-    except yaml.YAMLError:
-        value = text
+        value = load_yaml(text, f"--set {quote(item)}") if text.strip() else None
+    except ConfigError as e:
+        if "not valid YAML" not in str(e):
+            raise
+        value = text  # a string that YAML cannot read as one (pcl:1), as given
     return stage, option, value
 
 

@@ -80,7 +80,11 @@ def allowed(base: type, optional: bool, c: Constraint) -> str:
 def check_value(where: str, name: str, value: Any, base: type, optional: bool,
                 c: Constraint) -> Any:
     """The validated value, converted to the option's type, or a ConfigError in the one format."""
-    bad = ConfigError(f"{where}: {name!r} must be {allowed(base, optional, c)}; got {value!r}")
+    from topgrasp.io.limits import quote
+
+    # quote: the value may be anything a YAML file holds (a list its aliases make huge)
+    bad = ConfigError(f"{where}: {quote(name)} must be {allowed(base, optional, c)}; "
+                      f"got {quote(value)}")
     if value is None:
         if optional:
             return None
@@ -104,8 +108,11 @@ def check_value(where: str, name: str, value: Any, base: type, optional: bool,
             raise bad
         value = int(value)
     else:
-        value = float(value)
-        if math.isnan(value):
+        try:
+            value = float(value)
+        except OverflowError:  # an integer beyond any float
+            raise bad from None
+        if not math.isfinite(value):  # .nan, .inf, 1e400: no option takes them
             raise bad
     if c.low is not None and (value < c.low or (c.low_open and value == c.low)):
         raise bad
@@ -116,11 +123,13 @@ def check_value(where: str, name: str, value: Any, base: type, optional: bool,
 
 def build(config_cls: type, where: str, values: dict[str, Any]) -> Any:
     """A Config instance from a mapping; unknown keys and bad values are ConfigErrors."""
+    from topgrasp.io.limits import quote
+
     known = {name: (base, opt, c) for name, _, base, opt, c in fields_of(config_cls)}
-    unknown = sorted(set(values) - set(known))
+    unknown = sorted(set(values) - set(known), key=str)
     if unknown:
         valid = ", ".join(known) or "(this stage has no options)"
-        raise ConfigError(f"{where}: unknown option {unknown[0]!r}; valid options: {valid}")
+        raise ConfigError(f"{where}: unknown option {quote(unknown[0])}; valid options: {valid}")
     checked = {k: check_value(where, k, v, *known[k]) for k, v in values.items()}
     try:
         return config_cls(**checked)

@@ -24,6 +24,10 @@ MAX_TEXT_BYTES = 64 * 2**20
 #: interpreter's recursion limit (RecursionError) near 1000.
 MAX_DEPTH = 100
 
+#: The most values a YAML config may expand to, aliases counted as what they repeat (a
+#: config has about 70; a "billion laughs" of 412 bytes expands to 10^9).
+MAX_YAML_VALUES = 100_000
+
 #: The largest coordinate magnitude read (clouds, grasp labels). A tabletop scene spans
 #: metres (thousands in mm); the pipeline's grids and histograms over a scene grow with its
 #: extent (a point at 1e9 took 7 GB), and 1e30 overflows its voxel numbers. Non-finite
