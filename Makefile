@@ -6,7 +6,7 @@ STAMP   = $(VENV)/.installed
 
 PIP     = -m pip install --quiet --disable-pip-version-check
 
-.PHONY: demo test test-latest lock bench samples clean
+.PHONY: demo test test-latest lock bench samples clean fuzz
 
 # The tested versions (constraints.txt), so a fresh machine runs what the tests ran with.
 $(STAMP): pyproject.toml constraints.txt
@@ -41,5 +41,18 @@ bench: $(STAMP)
 samples: $(STAMP)
 	$(VENV)/bin/topgrasp synth -o data/samples
 
+# Coverage-guided fuzzing (atheris) of every reader of a user's file, FUZZ_SECONDS each;
+# `make -j2 fuzz` runs two at a time. Inputs it finds go to fuzz/work/TARGET, crashes (any
+# error but topgrasp's own, a warning, > 2 GB, > 30 s) to fuzz/crashes/ (both git-ignored).
+FUZZ_SECONDS ?= 600
+FUZZ_TARGETS  = ply pcd grasps config stage
+
+fuzz: $(addprefix fuzz-,$(FUZZ_TARGETS))
+
+fuzz-%: $(STAMP)
+	@mkdir -p fuzz/work/$* fuzz/crashes
+	$(PY) fuzz/run.py $* -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -timeout=30 \
+		-artifact_prefix=fuzz/crashes/$*- fuzz/work/$* fuzz/corpus/$*
+
 clean:
-	rm -rf $(VENV) .venv-latest out bench/results
+	rm -rf $(VENV) .venv-latest out bench/results fuzz/work fuzz/crashes

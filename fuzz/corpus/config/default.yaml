@@ -1,0 +1,74 @@
+seed: 0
+gripper:
+  max_opening: 0.085
+  min_opening: 0.0
+  finger_width: 0.01
+  finger_thickness: 0.02
+  finger_length: 0.05
+  hand_depth: 0.06
+  friction: 0.5
+load:
+  scale: 1.0
+crop:
+  z_min: 0.0
+  z_max: 1.5
+  max_distance: null
+denoise:
+  enabled: false
+  neighbors: 20
+  std_ratio: 2.0
+downsample:
+  enabled: true
+  voxel_size: 0.003
+table:
+  distance_threshold: 0.01
+  iterations: 1000
+  min_fraction: 0.05
+  planes: 4
+cluster:
+  tolerance: 0.015
+  min_points: 100
+  max_points: 25000
+  min_height: 0.01
+  max_height: 0.5
+  crease_angle: 25.0
+  crease_radius: 0.008
+  min_share: 0.02
+  footprint_split: true
+  feet: true
+  floors: true
+  on_table: true
+top_surface:
+  threshold: 0.002
+  band: 0.005
+  search_depth: 0.02
+  max_tilt_deg: 30.0
+  iterations: 200
+  min_points: 20
+hull:
+  backend: pcl
+  alpha: 0.006
+  ratio: 0.3
+grasp:
+  method: antipodal
+  top_k: 2
+  min_width: 0.002
+  directions: 36
+  spacing: 0.004
+  smoothing: 0.01
+  depth: 0.02
+  clearance: 0.002
+  nms_distance: 0.01
+  nms_angle_deg: 15.0
+  center: auto
+  centroid: points
+  opposite: ray
+quality:
+  centre_of_mass: points
+  cone_edges: 4
+orientation:
+  model: null
+write:
+  report: true
+  graspnet: false
+  sensor_to_robot: null
