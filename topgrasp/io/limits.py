@@ -15,9 +15,10 @@ from typing import Any
 
 #: The most bytes of text parsed whole into Python objects: a JSON document, a YAML config,
 #: a PLY header (a stage file's header carries a grasps document). Python objects take up to
-#: ~25 times the bytes of the JSON they come from ("[[],[],...]"), so this bounds a parse at
-#: about 1.6 GB; real documents are far smaller (a 640x480 scan's grasps JSON: ~1 MB).
-MAX_TEXT_BYTES = 64 * 2**20
+#: ~25 times the bytes of the JSON they come from ("[[],[],...]"), so a parse stays within
+#: ~400 MB, and checking a grasps document against its schema (jsonschema, ~1.5 s a MB)
+#: within ~25 s. Real documents are far smaller: a 640x480 scan's grasps JSON is < 1 MB.
+MAX_TEXT_BYTES = 16 * 2**20
 
 #: The deepest nesting of lists and mappings read from JSON or YAML. topgrasp's documents
 #: nest 8 deep at most; Python's parsers recurse once per level and would hit the
