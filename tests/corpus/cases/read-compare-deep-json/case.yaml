@@ -1,0 +1,4 @@
+why: 'eval --compare of two 100k-deep JSON files (internal error: RecursionError before)'
+argv: [eval, --compare, '{case}/deep.json', '{case}/deep.json']
+exit: 1
+stderr: 'deep\.json: JSON nested 100000 deep'

@@ -1,0 +1,2 @@
+table:
+  distance_threshold: .inf
