@@ -18,7 +18,7 @@ import numpy as np
 from topgrasp.errors import InputError
 from topgrasp.io.clouds import read_cloud, write_cloud
 from topgrasp.io.jsonfile import parse_json
-from topgrasp.io.limits import quote
+from topgrasp.io.limits import MAX_COORDINATE, quote
 from topgrasp.io.results import (check_document, decode_rows, grasp_from, history_from,
                                  plane_from, polygon_from, rows_count, scene_document,
                                  source_from)
@@ -82,7 +82,7 @@ def load_scene(path: str | Path) -> Scene:
 def _scene(doc, cloud, columns) -> Scene:
     table = None
     if doc["table"] is not None:
-        table = plane_from(doc["table"], np.flatnonzero(columns["table"]))
+        table = plane_from(_plane(doc["table"], "the table"), np.flatnonzero(columns["table"]))
     history = history_from(doc)
     objects = None
     if "cluster" in (run.name for run in history):
@@ -102,14 +102,33 @@ def _rows_in(cloud, counts) -> np.ndarray:
     return np.flatnonzero(np.isin(cloud.index, decode_rows(counts, n_rows)))
 
 
+def _plane(d: dict, what: str) -> dict:
+    """The document's plane `d`, checked to be one that `save_scene` could have written: a
+    unit normal and an offset within the clouds' coordinates (what the surfaces rebuilt
+    from it compute with stays finite). ValueError otherwise."""
+    if not abs(float(np.linalg.norm(d["normal"])) - 1) < 1e-6:
+        raise ValueError(f"{what}'s normal {quote(d['normal'])} is not a unit vector")
+    if not abs(d["offset"]) <= MAX_COORDINATE:
+        raise ValueError(f"{what}'s offset {quote(d['offset'])} is beyond +-{MAX_COORDINATE:.0e}")
+    return d
+
+
 def _object(d, cloud, columns, table) -> ObjectCluster:
     index = np.flatnonzero(columns["object"] == d["id"])
+    if len(index) != d["n_points"]:
+        raise ValueError(f"object {d['id']} has {len(index)} points in the file's 'object' "
+                         f"column, its document says {d['n_points']}")
     obj = ObjectCluster(id=d["id"], index=index, status=d["status"],
                         grasps=tuple(grasp_from(g) for g in d["grasps"]))
     t = d["top_surface"]
     if t is None:
         return obj
     rows = index[columns["top"][index] == 1]
+    if not len(rows) or table is None:
+        raise ValueError(f"object {d['id']}'s top surface has no points in the file's 'top' "
+                         f"column" if table is not None else "objects with a top surface, "
+                         f"but no table")
+    t = _plane(t, f"object {d['id']}'s top surface")
     surface = top_surface(cloud.points[rows], rows, np.array(t["normal"]), t["offset"], table)
     if t["outline"] is not None:
         surface = replace(surface, outline=polygon_from(t["outline"]))
