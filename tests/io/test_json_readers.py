@@ -15,7 +15,7 @@ from tests.test_cli import assert_fails, cli
 from topgrasp.errors import InputError
 from topgrasp.io import jsonfile
 from topgrasp.io.jsonfile import parse_json, read_json
-from topgrasp.io.limits import MAX_DEPTH, json_depth, quote
+from topgrasp.io.limits import MAX_DEPTH, deeper_than, quote
 from topgrasp.io.results import decode_rows, rows_count
 
 SAMPLES = Path(__file__).resolve().parents[2] / "data" / "samples"
@@ -27,8 +27,8 @@ DEEP = "[" * 100_000 + "]" * 100_000
 
 
 @pytest.mark.parametrize("text, words", [
-    (DEEP, ["nested 100000 deep", f"at most {MAX_DEPTH}"]),
-    ('{"a": ' * 101 + "1" + "}" * 101, ["nested 101 deep"]),
+    (DEEP, [f"JSON nested more than {MAX_DEPTH} deep"]),  # a RecursionError in json
+    ('{"a": ' * 101 + "1" + "}" * 101, [f"nested more than {MAX_DEPTH} deep"]),  # parses
     ("[" + "9" * 5000 + "]", ["not valid JSON", "4300 digits"]),
     ('{"x": NaN}', ["not valid JSON: NaN is not a number JSON allows"]),
     ("[-Infinity]", ["not valid JSON: -Infinity"]),
@@ -49,7 +49,17 @@ def test_parse_json_reads_ordinary_documents_and_strings_full_of_brackets():
     text = json.dumps({"a": ["[[[[" * 200, {"b": [1.5, -2, None, True]}], "c": "\\\"]]"})
     assert parse_json(text, "x") == json.loads(text)
     assert parse_json('{"x": NaN}', "x", allow_nan=True)["x"] != 0  # nan
-    assert json_depth(b'["[", {"a": "\\"["}]') == 2
+    assert not deeper_than(json.loads('["[", {"a": ["\\"["]}]'), 3)
+    assert deeper_than(json.loads('["[", {"a": ["\\"["]}]'), 2)
+    assert parse_json('{"a": ' * 100 + "1" + "}" * 100, "x") is not None  # 100 levels: read
+
+
+def test_an_unterminated_string_of_escaped_quotes_is_refused_in_linear_time():
+    # the first depth scan (a regex) retried from every quote: 20 KB of these took 25 s
+    start = time.perf_counter()
+    with pytest.raises(InputError, match="not valid JSON: Unterminated string"):
+        parse_json('["' + '\\"' * 2_000_000, "x.json")
+    assert time.perf_counter() - start < 5
 
 
 def test_read_json_bounds_the_file_size(tmp_path, monkeypatch):
@@ -148,7 +158,7 @@ def test_deep_json_is_one_line_naming_the_file(detected, tmp_path, command, requ
     else:
         deep = stage_file(request.getfixturevalue("table_stage"), tmp_path, lambda t: DEEP)
         args = ["stage", "cluster", deep, "-o", tmp_path / "next.ply"]
-    assert_fails(cli(*args), 1, str(deep), "nested 100000 deep")
+    assert_fails(cli(*args), 1, str(deep), "JSON nested more than 100 deep")
 
 
 @pytest.fixture(scope="module")

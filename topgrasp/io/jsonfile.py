@@ -3,7 +3,7 @@
 Python's `json` trusts its input: it recurses once per nesting level (a RecursionError at
 ~1000), reads files of any size, turns `1e999` into inf and `NaN` into nan, and refuses
 integers of more than 4300 digits with a ValueError. Here each of those is an InputError
-naming the file, before the parse where it can be (size, depth).
+naming the file: the size before reading, the depth (at most MAX_DEPTH) as parsed.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from topgrasp.errors import InputError
-from topgrasp.io.limits import MAX_DEPTH, MAX_TEXT_BYTES, json_depth
+from topgrasp.io.limits import MAX_DEPTH, MAX_TEXT_BYTES, deeper_than
 
 
 def read_json(path: str | Path, *, allow_nan: bool = False) -> Any:
@@ -43,25 +43,25 @@ def parse_json(data: bytes | str, where: str, *, allow_nan: bool = False) -> Any
     if len(raw) > MAX_TEXT_BYTES:
         raise InputError(f"{where}: {len(raw)} bytes of JSON; topgrasp reads at most "
                          f"{MAX_TEXT_BYTES}")
-    depth = json_depth(raw)
-    if depth > MAX_DEPTH:
-        raise InputError(f"{where}: JSON nested {depth} deep; topgrasp reads at most "
-                         f"{MAX_DEPTH} levels")
+    deep = InputError(f"{where}: JSON nested more than {MAX_DEPTH} deep")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise InputError(f"{where}: not UTF-8 text") from None
     hooks = {} if allow_nan else {"parse_constant": _no_constant, "parse_float": _finite}
     try:
-        return json.loads(text, **hooks)
+        value = json.loads(text, **hooks)
     except json.JSONDecodeError as e:
         raise InputError(f"{where}: not valid JSON: {e.msg} (line {e.lineno} column {e.colno})"
                          ) from None
     except ValueError as e:  # _no_constant, _finite, or an integer of over 4300 digits
         problem = str(e).split(";")[0]
         raise InputError(f"{where}: not valid JSON: {problem}") from None
-    except RecursionError:  # not reached below MAX_DEPTH; kept so no input gives a traceback
-        raise InputError(f"{where}: JSON nested too deep") from None
+    except RecursionError:  # json's parser recurses once a level, and stops cleanly here
+        raise deep from None
+    if deeper_than(value, MAX_DEPTH):  # so that no code after this recurses too deep
+        raise deep
+    return value
 
 
 def _no_constant(name: str) -> float:

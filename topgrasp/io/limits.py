@@ -10,7 +10,6 @@ value, so that building a message never costs more than the value's first bytes.
 
 from __future__ import annotations
 
-import re
 from typing import Any
 
 #: The most bytes of text parsed whole into Python objects: a JSON document, a YAML config,
@@ -38,22 +37,18 @@ MAX_COORDINATE = 1e6
 #: The most characters of a value an error message quotes.
 QUOTE = 60
 
-# A JSON string, escapes included: what the depth scan must not count brackets in.
-_JSON_STRING = re.compile(rb'"(?:[^"\\]|\\.)*"', re.DOTALL)
-_NOT_BRACKETS = bytes(b for b in range(256) if b not in b"[]{}")
-
-
-def json_depth(data: bytes) -> int:
-    """The deepest nesting of [ ] and { } in JSON text, outside strings; without recursion
-    (so it can look at text the parser itself would overflow on) and in O(len(data))."""
-    import numpy as np
-
-    brackets = _JSON_STRING.sub(b'""', data).translate(None, _NOT_BRACKETS)
-    if not brackets:
-        return 0
-    codes = np.frombuffer(brackets, np.uint8)
-    step = np.where((codes == ord("[")) | (codes == ord("{")), 1, -1).astype(np.int32)
-    return int(np.cumsum(step).max())
+def deeper_than(value: Any, limit: int) -> bool:
+    """Whether lists and dicts nest in `value` more than `limit` deep; without recursion, so
+    it can look at what recursive code (jsonschema, repr, json.dumps) would overflow on."""
+    stack = [(value, 0)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, (list, dict)):
+            if depth >= limit:
+                return True
+            stack.extend((child, depth + 1)
+                         for child in (item.values() if isinstance(item, dict) else item))
+    return False
 
 
 def quote(value: Any, limit: int = QUOTE) -> str:
