@@ -129,3 +129,9 @@ def test_a_huge_unknown_key_is_quoted_short(tmp_path):
     path = tmp_path / "k.yaml"
     path.write_text("? " + "k" * 100_000 + "\n: 1\n")  # an explicit key: any length
     refused(path, (), f"{path}: unknown stage 'kkkk", "...")
+
+
+def test_a_config_file_is_at_most_a_megabyte(tmp_path):
+    path = tmp_path / "big.yaml"
+    path.write_text("# " + "x" * 2**20 + "\nseed: 1\n")
+    refused(path, (), f"{path}: {path.stat().st_size} bytes; a config holds at most 1048576")

@@ -21,9 +21,13 @@ from typing import Any
 
 from topgrasp.algorithms.collision import Gripper
 from topgrasp.errors import ConfigError
-from topgrasp.io.limits import MAX_DEPTH, MAX_TEXT_BYTES, MAX_YAML_VALUES, quote
+from topgrasp.io.limits import MAX_DEPTH, MAX_YAML_VALUES, quote
 from topgrasp.options import Constraint, allowed, as_dict, build, check_value, fields_of
 from topgrasp.registry import STAGES
+
+#: The largest config file read: configs/default.yaml, every option, is 1.2 KB, and PyYAML
+#: (pure Python) parses about a megabyte a second.
+MAX_CONFIG_BYTES = 2**20
 
 SEED = Constraint("the seed of every random choice: same input + config = same output", low=0)
 
@@ -61,9 +65,9 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"{path}: no such config file")
-    if p.stat().st_size > MAX_TEXT_BYTES:
+    if p.stat().st_size > MAX_CONFIG_BYTES:
         raise ConfigError(f"{path}: {p.stat().st_size} bytes; a config holds at most "
-                          f"{MAX_TEXT_BYTES}")
+                          f"{MAX_CONFIG_BYTES}")
     try:
         text = p.read_text()
     except UnicodeDecodeError:
