@@ -52,7 +52,8 @@ def top(doc):
     (lambda d: top(d).update(offset=1e300), None, "offset 1e+300 is beyond +-1e+06"),
     (lambda d: d["table"].update(normal=[0.0, 2.0, 0.0]), None,
      "the table's normal [0.0, 2.0, 0.0] is not a unit vector"),
-    (lambda d: d.update(table=None), None, "objects with a top surface, but no table"),
+    (lambda d: d["table"].update(normal=[1e308, 1e308, 0.0]), None, "is not a unit vector"),
+    (lambda d: d.update(table=None), None, "object 0 has a top surface, but the scene no table"),
 ])
 def test_inconsistent_stage_files_are_refused(tmp_path, recwarn, doc_edit, columns_edit, words):
     path = edited(tmp_path, doc_edit, columns_edit)

@@ -106,7 +106,9 @@ def _plane(d: dict, what: str) -> dict:
     """The document's plane `d`, checked to be one that `save_scene` could have written: a
     unit normal and an offset within the clouds' coordinates (what the surfaces rebuilt
     from it compute with stays finite). ValueError otherwise."""
-    if not abs(float(np.linalg.norm(d["normal"])) - 1) < 1e-6:
+    normal = np.asarray(d["normal"], dtype=float)
+    # small components first: the norm of [1e308, 1e308, 0] overflows (a RuntimeWarning)
+    if not (np.all(np.abs(normal) <= 1.5) and abs(float(np.linalg.norm(normal)) - 1) < 1e-6):
         raise ValueError(f"{what}'s normal {quote(d['normal'])} is not a unit vector")
     if not abs(d["offset"]) <= MAX_COORDINATE:
         raise ValueError(f"{what}'s offset {quote(d['offset'])} is beyond +-{MAX_COORDINATE:.0e}")
@@ -123,11 +125,12 @@ def _object(d, cloud, columns, table) -> ObjectCluster:
     t = d["top_surface"]
     if t is None:
         return obj
+    if table is None:
+        raise ValueError(f"object {d['id']} has a top surface, but the scene no table")
     rows = index[columns["top"][index] == 1]
-    if not len(rows) or table is None:
+    if not len(rows):
         raise ValueError(f"object {d['id']}'s top surface has no points in the file's 'top' "
-                         f"column" if table is not None else "objects with a top surface, "
-                         f"but no table")
+                         f"column")
     t = _plane(t, f"object {d['id']}'s top surface")
     surface = top_surface(cloud.points[rows], rows, np.array(t["normal"]), t["offset"], table)
     if t["outline"] is not None:
