@@ -49,7 +49,7 @@ def top(doc):
      "points in the file's 'object' column, its document says 5"),
     (lambda d: top(d).update(normal=[0.0, 0.0, 0.0]), None,
      "object 0's top surface's normal [0.0, 0.0, 0.0] is not a unit vector"),
-    (lambda d: top(d).update(offset=1e300), None, "offset 1e+300 is beyond +-1e+06"),
+    (lambda d: top(d).update(offset=1e300), None, "offset or frame is beyond +-1e+06"),
     (lambda d: d["table"].update(normal=[0.0, 2.0, 0.0]), None,
      "the table's normal [0.0, 2.0, 0.0] is not a unit vector"),
     (lambda d: d["table"].update(normal=[1e308, 1e308, 0.0]), None, "is not a unit vector"),

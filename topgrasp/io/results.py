@@ -22,7 +22,7 @@ import numpy as np
 from topgrasp import __version__
 from topgrasp.errors import InputError
 from topgrasp.io.jsonfile import read_json
-from topgrasp.io.limits import quote
+from topgrasp.io.limits import MAX_COORDINATE, quote
 from topgrasp.model import Grasp, ObjectCluster, Plane, Scene, Source, StageRun
 
 SCHEMA = "topgrasp.grasps"
@@ -198,8 +198,17 @@ def history_from(doc: dict[str, Any]) -> tuple[StageRun, ...]:
     return tuple(StageRun(t["stage"], t["seconds"]) for t in doc["timings"])
 
 
-def plane_from(d: dict[str, Any], inliers: np.ndarray) -> Plane:
-    return Plane(np.array(d["normal"]), d["offset"], np.array(d["frame"]), inliers)
+def plane_from(d: dict[str, Any], inliers: np.ndarray, what: str = "the table") -> Plane:
+    """The plane of a document's `d`; ValueError naming it (`what`) unless it is one that
+    topgrasp could have written: a unit normal, an offset and frame within the clouds'
+    coordinates, so that what is computed from it (heights, rebuilt surfaces) stays finite."""
+    normal, frame = np.array(d["normal"], dtype=float), np.array(d["frame"], dtype=float)
+    # small components first: the norm of [1e308, 1e308, 0] overflows (a RuntimeWarning)
+    if not (np.all(np.abs(normal) <= 1.5) and abs(float(np.linalg.norm(normal)) - 1) < 1e-6):
+        raise ValueError(f"{what}'s normal {quote(d['normal'])} is not a unit vector")
+    if not (abs(d["offset"]) <= MAX_COORDINATE and np.all(np.abs(frame) <= MAX_COORDINATE)):
+        raise ValueError(f"{what}'s offset or frame is beyond +-{MAX_COORDINATE:.0e}")
+    return Plane(normal, d["offset"], frame, inliers)
 
 
 def polygon_from(d: dict[str, Any]):

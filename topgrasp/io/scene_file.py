@@ -18,7 +18,7 @@ import numpy as np
 from topgrasp.errors import InputError
 from topgrasp.io.clouds import read_cloud, write_cloud
 from topgrasp.io.jsonfile import parse_json
-from topgrasp.io.limits import MAX_COORDINATE, quote
+from topgrasp.io.limits import quote
 from topgrasp.io.results import (check_document, decode_rows, grasp_from, history_from,
                                  plane_from, polygon_from, rows_count, scene_document,
                                  source_from)
@@ -82,7 +82,7 @@ def load_scene(path: str | Path) -> Scene:
 def _scene(doc, cloud, columns) -> Scene:
     table = None
     if doc["table"] is not None:
-        table = plane_from(_plane(doc["table"], "the table"), np.flatnonzero(columns["table"]))
+        table = plane_from(doc["table"], np.flatnonzero(columns["table"]))
     history = history_from(doc)
     objects = None
     if "cluster" in (run.name for run in history):
@@ -102,19 +102,6 @@ def _rows_in(cloud, counts) -> np.ndarray:
     return np.flatnonzero(np.isin(cloud.index, decode_rows(counts, n_rows)))
 
 
-def _plane(d: dict, what: str) -> dict:
-    """The document's plane `d`, checked to be one that `save_scene` could have written: a
-    unit normal and an offset within the clouds' coordinates (what the surfaces rebuilt
-    from it compute with stays finite). ValueError otherwise."""
-    normal = np.asarray(d["normal"], dtype=float)
-    # small components first: the norm of [1e308, 1e308, 0] overflows (a RuntimeWarning)
-    if not (np.all(np.abs(normal) <= 1.5) and abs(float(np.linalg.norm(normal)) - 1) < 1e-6):
-        raise ValueError(f"{what}'s normal {quote(d['normal'])} is not a unit vector")
-    if not abs(d["offset"]) <= MAX_COORDINATE:
-        raise ValueError(f"{what}'s offset {quote(d['offset'])} is beyond +-{MAX_COORDINATE:.0e}")
-    return d
-
-
 def _object(d, cloud, columns, table) -> ObjectCluster:
     index = np.flatnonzero(columns["object"] == d["id"])
     if len(index) != d["n_points"]:
@@ -131,8 +118,8 @@ def _object(d, cloud, columns, table) -> ObjectCluster:
     if not len(rows):
         raise ValueError(f"object {d['id']}'s top surface has no points in the file's 'top' "
                          f"column")
-    t = _plane(t, f"object {d['id']}'s top surface")
-    surface = top_surface(cloud.points[rows], rows, np.array(t["normal"]), t["offset"], table)
+    plane = plane_from(t, rows, f"object {d['id']}'s top surface")
+    surface = top_surface(cloud.points[rows], rows, plane.normal, plane.offset, table)
     if t["outline"] is not None:
         surface = replace(surface, outline=polygon_from(t["outline"]))
     return replace(obj, top=surface)

@@ -88,7 +88,10 @@ def kept_scene(doc: dict[str, Any], cloud: Cloud, config) -> Scene:
         objects.append(ObjectCluster(id=d["id"], index=at, status=d["status"]))
     table = None
     if doc["table"] is not None:
-        plane = plane_from(doc["table"], np.zeros(0, np.int64))
+        try:
+            plane = plane_from(doc["table"], np.zeros(0, np.int64))
+        except ValueError as e:
+            raise InputError(f"{where}: {e}") from None
         near = np.abs(plane.height(kept.points)) <= config["table"].distance_threshold
         table = replace(plane, inliers=np.flatnonzero(near))
     return Scene(source=loaded.source, cloud=kept, table=table, objects=tuple(objects),
