@@ -101,6 +101,16 @@ def test_pcd_repeated_lines_and_fields_are_refused(tmp_path, head, fragment):
     refused_cheaply(path, "bad PCD header", fragment)
 
 
+def test_pcd_fields_are_checked_as_pypcd4_reads_them(tmp_path):
+    # found by fuzzing: pypcd4's header pattern stops at the NUL, so it sees "x y z rgb rgb"
+    # where split() saw a sixth name "rgb\0A" (a ValueError from numpy, an internal error)
+    path = tmp_path / "nul.pcd"
+    path.write_bytes(b"VERSION 0.7\nFIELDS x y z rgb rgb\x00A label\nSIZE 4 4 4 4 4\n"
+                     b"TYPE F F F U U\nCOUNT 1 1 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\n"
+                     b"DATA ascii\n0 0 0 1 2\n")
+    refused_cheaply(path, "bad PCD header: field 'rgb' appears twice in FIELDS")
+
+
 def test_pcd_padding_fields_may_repeat(tmp_path):
     path = pcd(tmp_path / "pad.pcd", fields="x _ y _ z", size="4 1 4 1 4", type="F U F U F",
                count="1 1 1 1 1", body=b"1 0 2 0 3\n")

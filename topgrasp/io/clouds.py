@@ -447,7 +447,9 @@ def _read_pcd(path: Path) -> _Fields:
             meta = MetaData.parse_header(lines)
         except Exception as e:  # pydantic's ValidationError, or a number that does not parse
             raise _Bad(f"bad PCD header: {_validation_summary(e)}") from None
-        raw_names = next(line.split()[1:] for line in lines if line.split()[0] == "FIELDS")
+        # the names as pypcd4 read them (its header pattern stops at a character it does not
+        # expect, so it may see fewer than split() does), its random names of "_" undone
+        raw_names = ["_" if name.startswith("#$%&~~") else name for name in meta.fields]
         lengths = (len(meta.fields), len(meta.size), len(meta.type), len(meta.count))
         if len(set(lengths)) != 1:
             raise _Bad("bad PCD header: FIELDS, SIZE, TYPE and COUNT have %d, %d, %d and %d "
