@@ -46,6 +46,15 @@ def test_billion_laughs_under_seed_is_refused_at_once(tmp_path):
     refused(None, [f"seed={laughs()}"], "--set", "more than 100000 values")
 
 
+@pytest.mark.parametrize("text", ["write: {sensor_to_robot: &a [*a, *a]}\n", "seed: &a [*a]\n",
+                                  "table: &t {distance_threshold: *t}\n"])
+def test_a_value_that_holds_itself_is_refused(tmp_path, text):
+    # the first spun in numpy (the rigid transform check) until the kernel killed it
+    path = tmp_path / "self.yaml"
+    path.write_text(text)
+    refused(path, (), f"{path}: YAML alias *", "inside what it names")
+
+
 def test_a_few_aliases_are_still_fine(tmp_path):
     path = tmp_path / "alias.yaml"
     path.write_text("table: &t {distance_threshold: 0.02}\ntop_surface: {threshold: 0.003}\n"

@@ -85,8 +85,8 @@ def load_yaml(text: str, where: str) -> Any:
     """The value of YAML `text` (a config file, or a --set value); ConfigError starting with
     `where` for text that is not YAML, that repeats a key in a mapping (YAML forbids it;
     PyYAML keeps the last), that nests deeper than MAX_DEPTH (PyYAML recurses once per
-    level) or whose aliases expand to more than MAX_YAML_VALUES values (a "billion laughs":
-    412 bytes that expand to 10^9 strings)."""
+    level), whose aliases expand to more than MAX_YAML_VALUES values (a "billion laughs": a
+    few hundred bytes that expand to 10^9 strings) or make a value that holds itself."""
     import yaml
 
     try:
@@ -114,6 +114,11 @@ def _check_yaml_events(events, where: str) -> None:
     total = 0
     for event in events:
         if isinstance(event, yaml.AliasEvent):
+            if any(anchor == event.anchor for anchor, _ in open_nodes):
+                # a list or mapping holding itself: numpy spun on one until the kernel
+                # killed it (a rigid transform option)
+                raise ConfigError(f"{where}: YAML alias *{event.anchor[:40]} inside "
+                                  f"what it names (a value that holds itself)")
             count = held.get(event.anchor, 1)  # an unknown alias: the composer says so
         elif isinstance(event, (yaml.ScalarEvent, yaml.CollectionStartEvent)):
             count = 1

@@ -1,0 +1,1 @@
+write: {sensor_to_robot: &a [*a, *a]}
