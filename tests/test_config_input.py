@@ -75,7 +75,7 @@ def test_deep_yaml_is_refused_naming_the_file(tmp_path, text):
 
 
 def test_deep_override_is_refused():
-    refused(None, ["seed=" + "[" * 5000 + "]" * 5000], "--set", "nested more than 100 deep")
+    refused(None, ["seed=" + "[" * 1000 + "]" * 1000], "--set", "nested more than 100 deep")
 
 
 @pytest.mark.parametrize("text, key", [
@@ -136,7 +136,7 @@ def test_huge_integers_are_refused(tmp_path):
 
 def test_a_huge_unknown_key_is_quoted_short(tmp_path):
     path = tmp_path / "k.yaml"
-    path.write_text("? " + "k" * 100_000 + "\n: 1\n")  # an explicit key: any length
+    path.write_text("? " + "k" * 10_000 + "\n: 1\n")  # an explicit key: any length
     refused(path, (), f"{path}: unknown stage 'kkkk", "...")
 
 

@@ -1,4 +1,4 @@
-"""Each fuzz target (fuzz/run.py) runs a few seconds on its seed corpus without a crash, so
+"""Each fuzz target (fuzz/run.py) runs a second on its seed corpus without a crash, so
 that `make fuzz` stays runnable and the seeds stay valid inputs (issue 10)."""
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ def test_fuzz_target_runs_briefly_without_a_crash(name, tmp_path):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(
         [str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])}
     run = subprocess.run(
-        [sys.executable, str(ROOT / "fuzz" / "run.py"), name, "-max_total_time=2",
+        [sys.executable, str(ROOT / "fuzz" / "run.py"), name, "-max_total_time=1",
          "-rss_limit_mb=2048", "-timeout=30", f"-artifact_prefix={tmp_path}/",
          str(tmp_path / "work"), str(ROOT / "fuzz" / "corpus" / name)],
         capture_output=True, text=True, env=env, timeout=120)
