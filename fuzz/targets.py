@@ -8,6 +8,8 @@ hypothesis tests (tests/io/test_readers_property.py) call the same functions.
 
 from __future__ import annotations
 
+import atexit
+import shutil
 import tempfile
 from functools import lru_cache
 from pathlib import Path
@@ -19,7 +21,8 @@ from topgrasp.errors import TopgraspError
 #: What a reader may raise for a bad input.
 EXPECTED = (TopgraspError,)
 
-_FOLDER = Path(tempfile.mkdtemp(prefix="topgrasp-fuzz-"))
+_FOLDER = Path(tempfile.mkdtemp(prefix="topgrasp-fuzz-"))  # one input file a target, reused
+atexit.register(shutil.rmtree, _FOLDER, ignore_errors=True)
 
 
 def _file(data: bytes, name: str) -> Path:
