@@ -66,7 +66,7 @@ def test_the_table_is_its_largest_connected_part():
     cabinet_top = sheet(0.5, 0.9, -0.3, 0.3, 0.0, seed=4)  # as high, beyond a 10 cm gap
     points = np.r_[table, cabinet_top]
     frame = plane_frame(UP, np.zeros(3), np.array([1.0, 0.0, 0.0]))
-    kept = support.connected(points, np.arange(len(points)), frame)
+    kept = support.connected(np.arange(len(points)), in_frame(points, frame))
     assert np.array_equal(kept, np.arange(len(table)))
 
 

@@ -2,10 +2,11 @@
 
 numpy reduces a C-ordered (N, 3) array along axis 0 three values at a time: on a
 305,600-point scan `points.min(axis=0)` takes about 8 ms and `points.mean(axis=0)` 4 ms,
-where the same reductions column by column take 0.3 ms. And `points @ axes` hands a tall,
-thin product to BLAS, whose threads fight other processes for the cores: on a busy machine
-it took 10 times as long as the same sums column by column. The pipeline's large arrays go
-through these.
+where the same reductions column by column take 0.3 ms. It broadcasts a (3,) vector over
+the rows three values at a time too: `points - centre` on 130,000 points takes 1 ms, column
+by column 0.35 ms. And `points @ axes` hands a tall, thin product to BLAS, whose threads
+fight other processes for the cores: on a busy machine it took 10 times as long as the same
+sums column by column. The pipeline's large arrays go through these.
 """
 
 from __future__ import annotations
@@ -23,6 +24,14 @@ def column_max(points: np.ndarray) -> np.ndarray:
 
 def column_mean(points: np.ndarray) -> np.ndarray:
     return np.array([points[:, j].mean() for j in range(points.shape[1])])
+
+
+def column_minus(points: np.ndarray, vector: np.ndarray) -> np.ndarray:
+    """(N, k) points - (k,) vector (the same numbers as numpy's broadcast)."""
+    out = np.empty_like(points)
+    for j in range(points.shape[1]):
+        np.subtract(points[:, j], vector[j], out=out[:, j])
+    return out
 
 
 def in_box(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

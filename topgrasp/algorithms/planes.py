@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from topgrasp.algorithms.columns import column_mean
+from topgrasp.algorithms.columns import column_mean, column_minus
 
 from topgrasp.model import Failed
 
@@ -103,7 +103,7 @@ def least_squares(points: np.ndarray, like: np.ndarray) -> tuple[np.ndarray, flo
     """Total least squares plane through (K, 3) points, normal signed like `like`."""
     centre = column_mean(points)
     # The normal is the eigenvector of the smallest eigenvalue of the scatter matrix.
-    offsets = points - centre
+    offsets = column_minus(points, centre)
     # (the 3 x 3 scatter column by column: `offsets.T @ offsets` goes to BLAS's threads)
     scatter = np.array([[np.einsum("i,i", offsets[:, a], offsets[:, b]) for b in range(3)]
                         for a in range(3)])

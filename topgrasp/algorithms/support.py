@@ -106,7 +106,7 @@ def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, min_poin
         others = np.abs(np.delete(centres, k) - c)
         band = min(threshold, others.min() / 2) if len(others) else threshold
         near = np.flatnonzero(np.abs(h - c) <= band)
-        normal, offset = least_squares(points[near], first.normal)
+        normal, offset = least_squares(np.take(points, near, axis=0), first.normal)
         if (normal @ first.normal < np.cos(np.radians(LEVEL_DEG))
                 or any(abs(offset - p.offset) <= band for p in out)):
             continue
@@ -116,21 +116,24 @@ def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, min_poin
     return out or [first]
 
 
-def connected(points: np.ndarray, inliers: np.ndarray, frame: np.ndarray) -> np.ndarray:
-    """The inliers (rows of (N, 3) points) of the plane's largest connected part: on a grid
-    of TABLE_CELL in its `frame`, cells touching at an edge or a corner. A table is one
-    surface; another as high beyond a gap (a cabinet's top past the table's edge) is not the
-    table."""
+def connected(inliers: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """The inliers (rows of (N, 2) `xy`, the points in the plane's frame) of the plane's
+    largest connected part: on a grid of TABLE_CELL, cells touching at an edge or a corner.
+    A table is one surface; another as high beyond a gap (a cabinet's top past the table's
+    edge) is not the table."""
     from scipy import ndimage
 
-    xy = in_frame(points[inliers], frame)
-    cell = np.floor((xy - column_min(xy)) / TABLE_CELL).astype(np.int64)
-    grid = np.zeros(column_max(cell) + 1, bool)
-    grid[cell[:, 0], cell[:, 1]] = True
-    labels, n = ndimage.label(grid, structure=np.ones((3, 3)))
+    xy = np.take(xy, inliers, axis=0)
+    lo = column_min(xy)
+    i, j = (np.floor((xy[:, k] - lo[k]) / TABLE_CELL).astype(np.intp) for k in range(2))
+    shape = (i.max() + 1, j.max() + 1)
+    cell = i * shape[1] + j  # flat: numpy indexes a grid by two index arrays 6x slower
+    grid = np.zeros(shape[0] * shape[1], bool)
+    grid[cell] = True
+    labels, n = ndimage.label(grid.reshape(shape), structure=np.ones((3, 3)))
     if n < 2:
         return inliers
-    of = labels[cell[:, 0], cell[:, 1]]
+    of = labels.ravel()[cell]
     return inliers[of == np.argmax(np.bincount(of)[1:]) + 1]
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from topgrasp.algorithms.columns import column_mean
+from topgrasp.algorithms.columns import column_mean, in_frame
 from topgrasp.algorithms.planes import PlaneFit, fit_plane, least_squares, plane_frame
 from topgrasp.algorithms.support import (BEHIND_SHARE, behind_share, connected, extent,
                                          floors, heights, level_planes, standing_points)
@@ -69,10 +69,11 @@ def _one_surface(points, fit, frame, threshold) -> PlaneFit:
     """The plane through the largest connected part of `fit`'s inliers, and its inliers in
     that part: a plane that leaned between the table and another surface as high within its
     RANSAC distance (a cabinet's top beyond the table's edge) settles on the table."""
-    rows = connected(points, fit.inliers, frame)
+    xy = in_frame(points, frame)  # once for both parts
+    rows = connected(fit.inliers, xy)
     normal, offset = least_squares(np.take(points, rows, axis=0), fit.normal)
     inliers = np.flatnonzero(np.abs(heights(points, normal, offset)) <= threshold)
-    return PlaneFit(normal, offset, connected(points, inliers, frame))
+    return PlaneFit(normal, offset, connected(inliers, xy))
 
 
 def _frame(points, fit):
