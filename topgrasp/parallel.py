@@ -16,6 +16,13 @@ BLAS runs on one thread while stages run (`one_blas_thread`). Our products are t
 points against a few normals): memory-bound, so a second thread gains nothing when idle and
 costs a lot when another process holds the cores (RANSAC's scoring, 4096 points x 1000
 planes: 27 ms on two threads beside a busy process, 7 ms on one).
+
+The memory numpy frees stays with the process for the next arrays (`keep_freed_memory`).
+glibc hands large freed blocks back to the system (above 128 KiB, or the largest block
+freed so far), and the next array's pages are then faulted in afresh: on a virtual machine
+a fresh page costs microseconds, so touching a new 1 MB temporary took 0.6 ms, 20 times the
+arithmetic on it (concatenating the 135,000 neighbour indices of the crease search: 1.4 ms,
+0.17 ms in memory already held). A scan makes hundreds of such temporaries.
 """
 
 from __future__ import annotations
@@ -47,6 +54,31 @@ def one_blas_thread():
 
         _BLAS = ThreadpoolController()
     return _BLAS.limit(limits=1, user_api="blas")
+
+
+_KEPT = False
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameters
+
+
+def keep_freed_memory() -> None:
+    """Have glibc keep freed memory for reuse, once per process: blocks below 32 MiB come
+    from its heap, which it no longer trims. Nothing where the C library is not glibc."""
+    global _KEPT
+    if _KEPT:
+        return
+    _KEPT = True
+    try:
+        libc = os.confstr("CS_GNU_LIBC_VERSION") or ""
+    except (AttributeError, ValueError, OSError):  # not a glibc system
+        return
+    if not libc.startswith("glibc"):
+        return
+    import ctypes
+
+    mallopt = ctypes.CDLL(None).mallopt
+    # 32 MiB: the largest threshold every 64-bit glibc accepts; one refused stays adaptive
+    if mallopt(M_MMAP_THRESHOLD, 32 << 20):
+        mallopt(M_TRIM_THRESHOLD, 1 << 30)
 
 
 def map_objects(fn: Callable[[T], R], items: Iterable[T]) -> list[R]:

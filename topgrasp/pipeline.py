@@ -10,7 +10,7 @@ from topgrasp.config import PipelineConfig
 from topgrasp.errors import StageError
 from topgrasp.io.scene_file import raw_scene
 from topgrasp.model import Scene, StageRun
-from topgrasp.parallel import one_blas_thread
+from topgrasp.parallel import keep_freed_memory, one_blas_thread
 from topgrasp.registry import STAGES, provided, providers
 
 # The whole pipeline, in order; `write` runs only when there is somewhere to write to.
@@ -69,6 +69,7 @@ def run_stages(scene: Scene, names, ctx: Context) -> Scene:
     """`scene` after each stage of `names` in turn (checked first, unless it already failed)."""
     if scene.status == "ok":
         check_order(names, scene.stages_run)
+    keep_freed_memory()
     with one_blas_thread():
         for name in names:
             scene = run_stage(scene, name, ctx)
