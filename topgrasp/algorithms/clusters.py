@@ -66,8 +66,8 @@ def _join_close_groups(points, labels, tolerance) -> np.ndarray:
     groups = _groups(labels)
     if len(groups) == 1:
         return labels
-    lo = np.array([points[g].min(axis=0) for g in groups])
-    hi = np.array([points[g].max(axis=0) for g in groups])
+    flat = [np.take(points, g, axis=0) for g in groups]
+    lo, hi = np.array([column_min(p) for p in flat]), np.array([column_max(p) for p in flat])
     gap = np.maximum(0.0, np.maximum(lo[:, None] - hi[None], lo[None] - hi[:, None]))
     near = np.triu((gap ** 2).sum(axis=2) <= tolerance ** 2, k=1)
     parent = np.arange(len(groups))
@@ -85,8 +85,8 @@ def _join_close_groups(points, labels, tolerance) -> np.ndarray:
             continue
         big, small = (i, j) if len(groups[i]) >= len(groups[j]) else (j, i)
         if big not in trees:
-            trees[big] = cKDTree(points[groups[big]])
-        distance, _ = trees[big].query(points[groups[small]], distance_upper_bound=tolerance)
+            trees[big] = cKDTree(flat[big])
+        distance, _ = trees[big].query(flat[small], distance_upper_bound=tolerance)
         if np.isfinite(distance).any():
             parent[ri] = rj
     roots = np.array([root(i) for i in range(len(groups))])

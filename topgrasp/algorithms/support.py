@@ -31,6 +31,7 @@ import numpy as np
 
 from topgrasp.algorithms.columns import column_max, column_min, in_frame
 from topgrasp.algorithms.planes import PlaneFit, least_squares
+from topgrasp.algorithms.sorting import stable_argsort
 
 LEVEL_DEG = 10.0  # planes this close to parallel are level with each other
 BEHIND = 5.0  # "just behind" a plane: from its inlier distance to this many times it
@@ -161,7 +162,7 @@ def extent(points: np.ndarray, inliers: np.ndarray, frame: np.ndarray) -> Extent
 
     rows = inliers[np.linspace(0, len(inliers) - 1,
                                min(len(inliers), HULL_SAMPLE)).astype(np.int64)]
-    xy = in_frame(points[rows], frame)
+    xy = in_frame(np.take(points, rows, axis=0), frame)
     try:
         hull = shapely.Polygon(xy[ConvexHull(xy).vertices])
     except (QhullError, ValueError):  # all inliers on a line: no extent
@@ -177,12 +178,12 @@ def standing_points(points: np.ndarray, plane: PlaneFit, where: Extent) -> int:
     above = np.flatnonzero(h > low)
     if len(above) == 0:
         return 0
-    xy = in_frame(points[above], where.frame)
+    xy = in_frame(np.take(points, above, axis=0), where.frame)
     cells = np.floor(xy / COLUMN).astype(np.int64)
     key = cells[:, 0] * 1_000_003 + cells[:, 1]
     tall = np.isin(key, np.unique(key[h[above] > high]))
     object_like = np.flatnonzero(~tall & (h[above] <= high))
-    return int(np.count_nonzero(where.contains(points[above[object_like]])))
+    return int(np.count_nonzero(where.contains(np.take(points, above[object_like], axis=0))))
 
 
 def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
@@ -208,7 +209,7 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
     for rows in clusters:
         h = table_heights[rows]
         base = rows[h <= np.percentile(h, 20)]
-        inside = float(np.mean(where.contains(points[base])))
+        inside = float(np.mean(where.contains(np.take(points, base, axis=0))))
         if inside < INSIDE_SHARE:
             excluded.append((rows, f"beyond the table's edge ({inside:.0%} of its base over "
                                    f"the table)"))
@@ -219,12 +220,11 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
     if not loose:
         return objects, excluded
     frame = where.frame
-    cells = table_cells(table_xy,
-                        bounds(*(in_frame(points[rows], frame) for rows in loose)))
-    flat = [in_frame(points[o], frame) for o in objects]
-    boxes = np.array([[*xy.min(axis=0), *xy.max(axis=0)] for xy in flat]).reshape(-1, 4)
-    for rows in loose:
-        xy = in_frame(points[rows], frame)
+    loose_xy = [in_frame(np.take(points, rows, axis=0), frame) for rows in loose]
+    cells = table_cells(table_xy, bounds(*loose_xy))
+    flat = [in_frame(np.take(points, o, axis=0), frame) for o in objects]
+    boxes = np.array([[*column_min(xy), *column_max(xy)] for xy in flat]).reshape(-1, 4)
+    for rows, xy in zip(loose, loose_xy):
         top = np.percentile(table_heights[rows], 98)
         near = np.flatnonzero((boxes[:, :2] <= xy.max(axis=0) + tolerance).all(axis=1)
                               & (boxes[:, 2:] >= xy.min(axis=0) - tolerance).all(axis=1))
@@ -259,14 +259,14 @@ class TableCells:
 def table_cells(xy: np.ndarray, within: np.ndarray) -> TableCells:
     """The FLOAT_CELL grid cells where the table's points, (T, 2) `xy` in its frame, are
     seen, in the box `within` (xmin, ymin, xmax, ymax in that frame)."""
-    inside = ((xy[:, 0] >= within[0]) & (xy[:, 1] >= within[1]) & (xy[:, 0] <= within[2])
-              & (xy[:, 1] <= within[3]))
+    x, y = xy[:, 0], xy[:, 1]
+    inside = np.flatnonzero((x >= within[0]) & (y >= within[1]) & (x <= within[2])
+                            & (y <= within[3]))
     origin = np.floor(np.asarray(within[:2]) / FLOAT_CELL).astype(np.int64)
-    cell = np.floor(xy[inside] / FLOAT_CELL).astype(np.int64) - origin
-    seen = np.zeros(np.floor(np.asarray(within[2:]) / FLOAT_CELL).astype(np.int64) - origin + 1,
-                    bool)
-    seen[cell[:, 0], cell[:, 1]] = True
-    return TableCells(origin, seen)
+    shape = np.floor(np.asarray(within[2:]) / FLOAT_CELL).astype(np.int64) - origin + 1
+    i, j = (np.floor(np.take(c, inside) / FLOAT_CELL).astype(np.int64) - o
+            for c, o in zip((x, y), origin))
+    return TableCells(origin, grid_of(i * shape[1] + j, shape))
 
 
 def bounds(*xys: np.ndarray) -> np.ndarray:
@@ -318,8 +318,8 @@ def grow_down(points: np.ndarray, objects: list[np.ndarray], table_heights: np.n
     foot = table_heights[rows] <= high + radius  # only an object's lowest points can be near
     if not foot.any():
         return objects
-    distance, nearest = cKDTree(points[rows[foot]]).query(points[band],
-                                                           distance_upper_bound=radius)
+    distance, nearest = cKDTree(np.take(points, rows[foot], axis=0)).query(
+        np.take(points, band, axis=0), distance_upper_bound=radius)
     near = np.isfinite(distance)
     gained = owner[foot][nearest[near]]
     return [np.sort(np.concatenate([o, band[near][gained == k]]))
@@ -330,15 +330,26 @@ def hull_cells(mask: np.ndarray) -> np.ndarray:
     """A 2-D grid's cells (bool, `mask`'s shape) inside the convex hull of `mask`'s True
     cells (boundary excluded); none when they lie on a line (or are fewer than three)."""
     import shapely
-    from scipy.spatial import ConvexHull, QhullError
 
-    cells = np.argwhere(mask)
-    try:
-        hull = shapely.Polygon(cells[ConvexHull(cells).vertices])
-    except (QhullError, ValueError):
+    rows = np.flatnonzero(mask.any(axis=1))
+    first = mask[rows].argmax(axis=1)
+    last = mask.shape[1] - 1 - mask[rows, ::-1].argmax(axis=1)
+    # the hull of each row's first and last cells is the hull of all (GEOS's: Qhull's
+    # set-up alone takes longer on these grids)
+    hull = shapely.convex_hull(shapely.multipoints(np.r_[np.c_[rows, first],
+                                                         np.c_[rows, last]]))
+    if shapely.get_type_id(hull) != shapely.GeometryType.POLYGON:  # a line, a point
         return np.zeros(mask.shape, bool)
     i, j = np.indices(mask.shape)
     return shapely.contains_xy(hull, i, j)
+
+
+def grid_of(cells: np.ndarray, shape) -> np.ndarray:
+    """A bool grid of `shape`, True at the flat indices `cells` (numpy indexes a grid by two
+    index arrays 6x slower than by one)."""
+    grid = np.zeros(shape[0] * shape[1], bool)
+    grid[cells] = True
+    return grid.reshape(shape)
 
 
 FLOOR_CELL = 0.005  # metres: the grid an object's footprint is drawn on to find its inside
@@ -369,33 +380,32 @@ def container_floors(points: np.ndarray, objects: list[np.ndarray], table_height
         return objects
     # The table's points in cells of one grid, sorted by x: each object takes its box's slice.
     table_cell = np.floor(table_xy / FLOOR_CELL).astype(np.int64)
-    by_x = np.argsort(table_cell[:, 0], kind="stable")
-    table_rows, table_cell = table_rows[by_x], table_cell[by_x]
+    by_x = stable_argsort(table_cell[:, 0])
+    table_rows = np.take(table_rows, by_x)
+    table_i, table_j = np.take(table_cell[:, 0], by_x), np.take(table_cell[:, 1], by_x)
     free = np.ones(len(table_rows), bool)
     out = list(objects)
     for k in sorted(range(len(objects)), key=lambda k: len(objects[k])):
-        cell = np.floor(in_frame(points[objects[k]], frame) / FLOOR_CELL).astype(np.int64)
+        cell = np.floor(in_frame(np.take(points, objects[k], axis=0), frame)
+                        / FLOOR_CELL).astype(np.int64)
         lo = column_min(cell) - 2
         shape = column_max(cell) + 3 - lo
         cell -= lo
-        wall = np.zeros(shape, bool)
-        wall[cell[:, 0], cell[:, 1]] = True
-        wall = ndimage.binary_closing(wall)  # the sensor's dropouts are no openings
+        wall = ndimage.binary_closing(grid_of(cell[:, 0] * shape[1] + cell[:, 1], shape))
+        # (the closing: the sensor's dropouts are no openings)
         inside = hull_cells(wall) & ~wall
-        a, b = np.searchsorted(table_cell[:, 0], [lo[0], lo[0] + shape[0]])
-        t = table_cell[a:b] - lo
-        near = a + np.flatnonzero((t[:, 1] >= 0) & (t[:, 1] < shape[1]))
-        t = table_cell[near] - lo
-        seen = np.zeros(shape, bool)
-        seen[t[:, 0], t[:, 1]] = True
+        a, b = np.searchsorted(table_i, [lo[0], lo[0] + shape[0]])
+        column = table_j[a:b] - lo[1]
+        near = a + np.flatnonzero((column >= 0) & (column < shape[1]))
+        t = (table_i[near] - lo[0]) * shape[1] + (table_j[near] - lo[1])  # their flat cells
         # Parts of what is seen: a floor and the table under a bowl's curved foot (seen from
         # the side) lie on either side of cells hidden by the wall.
-        parts, n = ndimage.label(inside & seen)
+        parts, n = ndimage.label(inside & grid_of(t, shape))
         if n == 0:
             continue
-        part = parts[t[:, 0], t[:, 1]]
+        part = parts.ravel()[t]
         around = table_heights[table_rows[near[
-            ~ndimage.binary_dilation(wall | inside)[t[:, 0], t[:, 1]]]]]
+            ~ndimage.binary_dilation(wall | inside).ravel()[t]]]]
         if len(around) == 0:
             continue
         big = np.flatnonzero(np.bincount(part, minlength=n + 1) >= FLOOR_POINTS)
@@ -408,8 +418,7 @@ def container_floors(points: np.ndarray, objects: list[np.ndarray], table_height
             if rise > max(FLOOR_RISE, 3 * error):
                 # Of the part, the cells nearer the floor's height than the table's: where
                 # a floor and the table's hidden edge meet in one part, the floor.
-                key = np.unique(t[np.searchsorted(near, floor)] @ [shape[1], 1],
-                                return_inverse=True)[1]
+                key = np.unique(t[np.searchsorted(near, floor)], return_inverse=True)[1]
                 level = np.bincount(key, h) / np.bincount(key)
                 floor = floor[level[key] > np.median(around) + rise / 2]
                 out[k] = np.sort(np.concatenate([out[k], table_rows[floor]]))

@@ -77,7 +77,7 @@ def run(scene, cfg: Config, ctx):
             groups.append(g)
     # The table's points seen from above, once for each check that looks at the table.
     looks = cfg.on_table or cfg.floors or cfg.crease_angle is not None
-    table_xy = in_frame(points[table.inliers], table.frame) if looks else None
+    table_xy = in_frame(np.take(points, table.inliers, axis=0), table.frame) if looks else None
     if cfg.on_table and groups:
         where = support.extent(points, table.inliers, table.frame)
         groups, aside = support.standing_objects(points, groups, heights, table_xy, where,
