@@ -26,3 +26,13 @@ def stable_argsort(keys: np.ndarray) -> np.ndarray:
         high = (shifted >> 16).astype(np.uint16)
         order = order[np.argsort(high[order], kind="stable")]
     return order
+
+
+def first_rows(keys: np.ndarray) -> np.ndarray:
+    """The row of each distinct key's first occurrence, in key order (as np.unique's
+    return_index): (N,) integers."""
+    order = stable_argsort(keys)
+    ordered = keys[order]
+    first = np.ones(len(keys), bool)
+    np.not_equal(ordered[1:], ordered[:-1], out=first[1:])
+    return order[first]
