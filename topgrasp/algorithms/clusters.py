@@ -309,19 +309,25 @@ def _least_axis(cov: np.ndarray) -> np.ndarray:
     """(N, 3) unit eigenvectors of the smallest eigenvalue of (N, 3, 3) symmetric matrices:
     the eigenvalue by the trigonometric closed form of the characteristic cubic, the vector
     as the longest cross product of two rows of (cov - value I)."""
-    q = np.trace(cov, axis1=1, axis2=2) / 3
+    q = ((cov[:, 0, 0] + cov[:, 1, 1]) + cov[:, 2, 2]) / 3  # the trace (np.trace's sum)
     shifted = cov - q[:, None, None] * np.eye(3)
     p = np.sqrt(np.einsum("nij,nij->n", shifted, shifted) / 6)
     safe = np.where(p > 0, p, 1.0)
     r = np.linalg.det(shifted / safe[:, None, None]) / 2
     phi = np.arccos(np.clip(r, -1.0, 1.0)) / 3
     smallest = q + 2 * p * np.cos(phi + 2 * np.pi / 3)
-    rows = cov - smallest[:, None, None] * np.eye(3)
-    crosses = np.stack([np.cross(rows[:, 0], rows[:, 1]), np.cross(rows[:, 0], rows[:, 2]),
-                        np.cross(rows[:, 1], rows[:, 2])], axis=1)
-    norms = np.linalg.norm(crosses, axis=2)
-    best = crosses[np.arange(len(cov)), norms.argmax(axis=1)]
-    length = norms.max(axis=1)
+    # The rows' cross products entry by entry: numpy's (N, 3) products and norms go three
+    # values at a time (the same sums, in the same order, as np.cross and np.linalg.norm).
+    (a, b, c), (_, d, e), (_, _, f) = (cov[:, i].T for i in range(3))
+    rows = ((a - smallest, b, c), (b, d - smallest, e), (c, e, f - smallest))
+    best, length = np.zeros((len(cov), 3)), np.zeros(len(cov))
+    for (u0, u1, u2), (v0, v1, v2) in ((rows[0], rows[1]), (rows[0], rows[2]),
+                                       (rows[1], rows[2])):
+        cross = np.stack([u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0], axis=1)
+        norm = np.sqrt((cross[:, 0] * cross[:, 0] + cross[:, 1] * cross[:, 1])
+                       + cross[:, 2] * cross[:, 2])
+        longer = norm > length  # of equally long ones, the first
+        best[longer], length[longer] = cross[longer], norm[longer]
     # no plane (a point alone, or all neighbours on a line): no direction; say "up the view"
     return np.where(length[:, None] > 0, best / np.where(length > 0, length, 1.0)[:, None],
                     np.array([0.0, 0.0, -1.0]))
