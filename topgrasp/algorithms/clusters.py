@@ -20,11 +20,12 @@ of a million pairs.
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_array
+from scipy.sparse import coo_array, csr_array
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from topgrasp.algorithms.columns import column_max, column_min, in_frame
+from topgrasp.algorithms.sorting import stable_argsort
 from topgrasp.algorithms.support import bounds, hull_cells, seen_beneath, table_cells
 
 
@@ -50,7 +51,13 @@ def euclidean_clusters(points: np.ndarray, tolerance: float, min_points: int,
 
 
 def _components(n: int, pairs: np.ndarray) -> np.ndarray:
-    graph = coo_array((np.ones(len(pairs), np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    # The graph as CSR, its rows grouped by a radix sort: from COO, scipy sorts each row's
+    # columns first (1.7 of the 4 ms on the crease search's 63,000 pairs), which the labels
+    # (numbered by their lowest node) do not depend on.
+    order = stable_argsort(pairs[:, 0])
+    indptr = np.zeros(n + 1, np.intp)
+    np.cumsum(np.bincount(pairs[:, 0], minlength=n), out=indptr[1:])
+    graph = csr_array((np.ones(len(pairs)), np.take(pairs[:, 1], order), indptr), shape=(n, n))
     return connected_components(graph, directed=False)[1]
 
 
