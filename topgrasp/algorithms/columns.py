@@ -46,9 +46,13 @@ def in_box(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 def in_frame(points: np.ndarray, frame: np.ndarray, axes: int = 2) -> np.ndarray:
     """(N, axes) coordinates of (N, 3) points along the first `axes` axes of a (4, 4) frame
     (local -> input), from its origin."""
+    origin = frame[:3, 3]
+    x, y, z = (points[:, j] - origin[j] for j in range(3))  # once for all the axes
     out = np.empty((len(points), axes))
     for k in range(axes):
-        axis, origin = frame[:3, k], frame[:3, 3]
-        out[:, k] = ((points[:, 0] - origin[0]) * axis[0] + (points[:, 1] - origin[1]) * axis[1]
-                     + (points[:, 2] - origin[2]) * axis[2])
+        axis = frame[:3, k]
+        along = x * axis[0]
+        along += y * axis[1]
+        along += z * axis[2]
+        out[:, k] = along
     return out
