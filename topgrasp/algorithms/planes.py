@@ -63,7 +63,8 @@ SCORE_CHUNK = 128  # hypotheses scored at once: keeps the distance matrix in cac
 
 
 def _ransac(points, threshold, iterations, rng, axis, min_cos) -> tuple[np.ndarray, float] | None:
-    a, b, c = (points[rng.integers(0, len(points), iterations)] for _ in range(3))
+    a, b, c = (np.take(points, rng.integers(0, len(points), iterations), axis=0)
+               for _ in range(3))
     normals = np.cross(b - a, c - a)
     length = np.linalg.norm(normals, axis=1)
     good = length > 1e-12
@@ -73,8 +74,8 @@ def _ransac(points, threshold, iterations, rng, axis, min_cos) -> tuple[np.ndarr
         return None
     normals = normals[good] / length[good, None]
     offsets = -np.einsum("ij,ij->i", normals, a[good])
-    sample = points if len(points) <= SCORE_SAMPLE else points[
-        rng.choice(len(points), SCORE_SAMPLE, replace=False)]
+    sample = points if len(points) <= SCORE_SAMPLE else np.take(
+        points, rng.choice(len(points), SCORE_SAMPLE, replace=False), axis=0)
     scores = np.concatenate([_count_within(sample, normals[k:k + SCORE_CHUNK],
                                            offsets[k:k + SCORE_CHUNK], threshold)
                              for k in range(0, len(normals), SCORE_CHUNK)])

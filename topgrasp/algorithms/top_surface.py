@@ -33,7 +33,7 @@ def find_top_plane(points: np.ndarray, up: np.ndarray, table_offset: float, *,
         rows = rows[heights >= top - search_depth]
     if len(rows) < min_points:
         return Failed(f"only {len(rows)} points near the top, need {min_points}")
-    fit = fit_plane(points[rows], threshold, iterations, seed, axis=up,
+    fit = fit_plane(np.take(points, rows, axis=0), threshold, iterations, seed, axis=up,
                     max_angle_deg=max_tilt_deg)
     if not fit:
         return fit

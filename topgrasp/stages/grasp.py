@@ -114,7 +114,7 @@ def reachable_points(scene, clearance: float) -> tuple[np.ndarray, np.ndarray]:
         owner[obj.index] = obj.id
     rows = np.flatnonzero(high)
     rows = rows[np.argsort(points[rows, 0], kind="stable")]  # one gather of the points, not two
-    return points[rows], owner[rows]
+    return np.take(points, rows, axis=0), owner[rows]
 
 
 def table_middle(scene) -> tuple[np.ndarray, np.ndarray]:
@@ -314,7 +314,7 @@ def _lift(scene, top, contacts2d, level: bool = False) -> np.ndarray:
     """
     frame = top.plane.frame
     normal = frame[:3, 2]
-    band = scene.cloud.points[top.plane.inliers]
+    band = np.take(scene.cloud.points, top.plane.inliers, axis=0)
     flat = contacts2d.reshape(-1, 2)
     lift = local_offsets(top.points2d, (band - frame[:3, 3]) @ normal, flat).reshape(-1, 2)
     if level:
@@ -366,7 +366,7 @@ def _obstacles(obj, reachable, top, gripper) -> np.ndarray:
     first, last = np.searchsorted(points[:, 0], [lo[0], hi[0]], side="left")
     points, owner = points[first:last], owner[first:last]
     near = in_box(points, lo, hi) & (owner != obj.id)
-    return points[near]
+    return np.take(points, np.flatnonzero(near), axis=0)
 
 
 def _grasp(method: str, contacts2d, normals2d, contacts, scene, top, depth: float,

@@ -37,7 +37,7 @@ def run(scene, cfg: Config, ctx):
     def one(obj):
         if not obj.grasps:
             return obj
-        points = scene.cloud.points[obj.index]
+        points = np.take(scene.cloud.points, obj.index, axis=0)
         centre = points.mean(axis=0)
         size = characteristic_length(points - centre)
         com2d = (obj.top.centroid2d if cfg.centre_of_mass == "points"

@@ -32,7 +32,7 @@ def run(scene, cfg: Config, ctx):
     up = table.normal
 
     def one(obj):
-        points = scene.cloud.points[obj.index]
+        points = np.take(scene.cloud.points, obj.index, axis=0)
         fit = find_top_plane(points, up, table.offset, threshold=cfg.threshold,
                              band=cfg.band, search_depth=cfg.search_depth,
                              max_tilt_deg=cfg.max_tilt_deg, iterations=cfg.iterations,
@@ -40,8 +40,8 @@ def run(scene, cfg: Config, ctx):
         if not fit:
             return replace(obj, status=f"no_top_surface: {fit.reason}")
         rows = obj.index[fit.inliers]
-        return replace(obj, top=top_surface(scene.cloud.points[rows], rows, fit.normal,
-                                            fit.offset, table))
+        return replace(obj, top=top_surface(np.take(scene.cloud.points, rows, axis=0), rows,
+                                            fit.normal, fit.offset, table))
 
     return replace(scene, objects=tuple(map(one, scene.objects)))
 
