@@ -90,7 +90,9 @@ def _count_within(points, normals, offsets, threshold) -> np.ndarray:
     d = points @ normals.T
     d += offsets
     np.abs(d, out=d)
-    return np.count_nonzero(d <= threshold, axis=0)
+    # the bools' bytes summed in int32 (at most SCORE_SAMPLE): np.count_nonzero's intp
+    # sums down the columns take twice as long
+    return (d <= threshold).view(np.uint8).sum(axis=0, dtype=np.int32)
 
 
 def _unit(n: np.ndarray, d: float) -> tuple[np.ndarray | None, float]:
