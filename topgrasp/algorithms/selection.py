@@ -64,7 +64,9 @@ def symmetry(points2d: np.ndarray) -> float:
     """How round or square a top is, 0 (elongated) to 1, from its (K, 2) points: see the
     module docstring."""
     points2d = np.asarray(points2d, float)
-    points2d = points2d[np.isfinite(points2d).all(axis=1)]
+    finite = np.isfinite(points2d[:, 0]) & np.isfinite(points2d[:, 1])  # (by columns: faster)
+    if not finite.all():
+        points2d = points2d[finite]
     if len(points2d) < 3:
         return 0.0
     low, high = np.linalg.eigvalsh(np.cov(points2d, rowvar=False))

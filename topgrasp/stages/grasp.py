@@ -24,7 +24,7 @@ import numpy as np
 
 from topgrasp.algorithms.candidates import KINDS, candidates
 from topgrasp.algorithms.collision import collisions, reach_depth
-from topgrasp.algorithms.columns import column_mean, in_box
+from topgrasp.algorithms.columns import column_max, column_mean, column_min, in_box
 from topgrasp.algorithms.grasp_metrics import closure_margin
 from topgrasp.algorithms.planes import from_plane, local_offsets
 from topgrasp.algorithms.support import extent
@@ -341,7 +341,7 @@ def _scorer(top, gripper, reference2d=None):
 
     What depends on the top alone (its radius, and its symmetry, from the covariance of all
     its points) is computed here once, not again for every batch of candidates scored."""
-    lo, hi = top.points2d.min(axis=0), top.points2d.max(axis=0)
+    lo, hi = column_min(top.points2d), column_max(top.points2d)
     radius = float(np.linalg.norm(hi - lo)) / 2
     top_symmetry = symmetry(top.points2d) if reference2d is not None else 0.0
 
