@@ -378,21 +378,25 @@ def container_floors(points: np.ndarray, objects: list[np.ndarray], table_height
 
     if not objects or len(table_rows) == 0:
         return objects
-    # The table's points in cells of one grid, sorted by x: each object takes its box's slice.
-    table_cell = np.floor(table_xy / FLOOR_CELL).astype(np.int64)
-    by_x = stable_argsort(table_cell[:, 0])
-    table_rows = np.take(table_rows, by_x)
-    table_i, table_j = np.take(table_cell[:, 0], by_x), np.take(table_cell[:, 1], by_x)
+    # Each object's footprint cells, and its box of them with a margin of two cells.
+    cells = [np.floor(in_frame(np.take(points, rows, axis=0), frame)
+                      / FLOOR_CELL).astype(np.int64) for rows in objects]
+    lows = [column_min(cell) - 2 for cell in cells]
+    shapes = [column_max(cell) + 3 - lo for cell, lo in zip(cells, lows)]
+    # The table's points in the objects' boxes, in cells of the same grid, sorted by x: each
+    # object takes its box's slice.
+    first, last = np.min(lows, axis=0), np.max([lo + n for lo, n in zip(lows, shapes)], axis=0)
+    cx, cy = (np.floor(table_xy[:, a] / FLOOR_CELL).astype(np.int64) for a in range(2))
+    boxed = np.flatnonzero((cx >= first[0]) & (cx < last[0]) & (cy >= first[1])
+                           & (cy < last[1]))
+    by_x = boxed[stable_argsort(cx[boxed])]
+    table_rows, table_i, table_j = (np.take(a, by_x) for a in (table_rows, cx, cy))
     free = np.ones(len(table_rows), bool)
     out = list(objects)
     for k in sorted(range(len(objects)), key=lambda k: len(objects[k])):
-        cell = np.floor(in_frame(np.take(points, objects[k], axis=0), frame)
-                        / FLOOR_CELL).astype(np.int64)
-        lo = column_min(cell) - 2
-        shape = column_max(cell) + 3 - lo
-        cell -= lo
-        wall = ndimage.binary_closing(grid_of(cell[:, 0] * shape[1] + cell[:, 1], shape))
-        # (the closing: the sensor's dropouts are no openings)
+        cell, lo, shape = cells[k] - lows[k], lows[k], shapes[k]
+        footprint = grid_of(cell[:, 0] * shape[1] + cell[:, 1], shape)
+        wall = ndimage.binary_closing(footprint)  # the sensor's dropouts are no openings
         inside = hull_cells(wall) & ~wall
         a, b = np.searchsorted(table_i, [lo[0], lo[0] + shape[0]])
         column = table_j[a:b] - lo[1]
