@@ -20,11 +20,12 @@ of a million pairs.
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_array
+from scipy.sparse import coo_array, csr_array
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from topgrasp.algorithms.columns import column_max, column_min, in_frame
+from topgrasp.algorithms.sorting import stable_argsort
 from topgrasp.algorithms.support import bounds, hull_cells, seen_beneath, table_cells
 
 
@@ -50,7 +51,13 @@ def euclidean_clusters(points: np.ndarray, tolerance: float, min_points: int,
 
 
 def _components(n: int, pairs: np.ndarray) -> np.ndarray:
-    graph = coo_array((np.ones(len(pairs), np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    # The graph as CSR, its rows grouped by a radix sort: from COO, scipy sorts each row's
+    # columns first (1.7 of the 4 ms on the crease search's 63,000 pairs), which the labels
+    # (numbered by their lowest node) do not depend on.
+    order = stable_argsort(pairs[:, 0])
+    indptr = np.zeros(n + 1, np.intp)
+    np.cumsum(np.bincount(pairs[:, 0], minlength=n), out=indptr[1:])
+    graph = csr_array((np.ones(len(pairs)), np.take(pairs[:, 1], order), indptr), shape=(n, n))
     return connected_components(graph, directed=False)[1]
 
 
@@ -66,8 +73,8 @@ def _join_close_groups(points, labels, tolerance) -> np.ndarray:
     groups = _groups(labels)
     if len(groups) == 1:
         return labels
-    lo = np.array([points[g].min(axis=0) for g in groups])
-    hi = np.array([points[g].max(axis=0) for g in groups])
+    flat = [np.take(points, g, axis=0) for g in groups]
+    lo, hi = np.array([column_min(p) for p in flat]), np.array([column_max(p) for p in flat])
     gap = np.maximum(0.0, np.maximum(lo[:, None] - hi[None], lo[None] - hi[:, None]))
     near = np.triu((gap ** 2).sum(axis=2) <= tolerance ** 2, k=1)
     parent = np.arange(len(groups))
@@ -85,8 +92,8 @@ def _join_close_groups(points, labels, tolerance) -> np.ndarray:
             continue
         big, small = (i, j) if len(groups[i]) >= len(groups[j]) else (j, i)
         if big not in trees:
-            trees[big] = cKDTree(points[groups[big]])
-        distance, _ = trees[big].query(points[groups[small]], distance_upper_bound=tolerance)
+            trees[big] = cKDTree(flat[big])
+        distance, _ = trees[big].query(flat[small], distance_upper_bound=tolerance)
         if np.isfinite(distance).any():
             parent[ri] = rj
     roots = np.array([root(i) for i in range(len(groups))])
@@ -309,19 +316,25 @@ def _least_axis(cov: np.ndarray) -> np.ndarray:
     """(N, 3) unit eigenvectors of the smallest eigenvalue of (N, 3, 3) symmetric matrices:
     the eigenvalue by the trigonometric closed form of the characteristic cubic, the vector
     as the longest cross product of two rows of (cov - value I)."""
-    q = np.trace(cov, axis1=1, axis2=2) / 3
+    q = ((cov[:, 0, 0] + cov[:, 1, 1]) + cov[:, 2, 2]) / 3  # the trace (np.trace's sum)
     shifted = cov - q[:, None, None] * np.eye(3)
     p = np.sqrt(np.einsum("nij,nij->n", shifted, shifted) / 6)
     safe = np.where(p > 0, p, 1.0)
     r = np.linalg.det(shifted / safe[:, None, None]) / 2
     phi = np.arccos(np.clip(r, -1.0, 1.0)) / 3
     smallest = q + 2 * p * np.cos(phi + 2 * np.pi / 3)
-    rows = cov - smallest[:, None, None] * np.eye(3)
-    crosses = np.stack([np.cross(rows[:, 0], rows[:, 1]), np.cross(rows[:, 0], rows[:, 2]),
-                        np.cross(rows[:, 1], rows[:, 2])], axis=1)
-    norms = np.linalg.norm(crosses, axis=2)
-    best = crosses[np.arange(len(cov)), norms.argmax(axis=1)]
-    length = norms.max(axis=1)
+    # The rows' cross products entry by entry: numpy's (N, 3) products and norms go three
+    # values at a time (the same sums, in the same order, as np.cross and np.linalg.norm).
+    (a, b, c), (_, d, e), (_, _, f) = (cov[:, i].T for i in range(3))
+    rows = ((a - smallest, b, c), (b, d - smallest, e), (c, e, f - smallest))
+    best, length = np.zeros((len(cov), 3)), np.zeros(len(cov))
+    for (u0, u1, u2), (v0, v1, v2) in ((rows[0], rows[1]), (rows[0], rows[2]),
+                                       (rows[1], rows[2])):
+        cross = np.stack([u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0], axis=1)
+        norm = np.sqrt((cross[:, 0] * cross[:, 0] + cross[:, 1] * cross[:, 1])
+                       + cross[:, 2] * cross[:, 2])
+        longer = norm > length  # of equally long ones, the first
+        best[longer], length[longer] = cross[longer], norm[longer]
     # no plane (a point alone, or all neighbours on a line): no direction; say "up the view"
     return np.where(length[:, None] > 0, best / np.where(length > 0, length, 1.0)[:, None],
                     np.array([0.0, 0.0, -1.0]))

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from topgrasp.algorithms.columns import column_mean
+from topgrasp.algorithms.columns import column_mean, column_minus
 
 from topgrasp.model import Failed
 
@@ -63,7 +63,8 @@ SCORE_CHUNK = 128  # hypotheses scored at once: keeps the distance matrix in cac
 
 
 def _ransac(points, threshold, iterations, rng, axis, min_cos) -> tuple[np.ndarray, float] | None:
-    a, b, c = (points[rng.integers(0, len(points), iterations)] for _ in range(3))
+    a, b, c = (np.take(points, rng.integers(0, len(points), iterations), axis=0)
+               for _ in range(3))
     normals = np.cross(b - a, c - a)
     length = np.linalg.norm(normals, axis=1)
     good = length > 1e-12
@@ -73,8 +74,8 @@ def _ransac(points, threshold, iterations, rng, axis, min_cos) -> tuple[np.ndarr
         return None
     normals = normals[good] / length[good, None]
     offsets = -np.einsum("ij,ij->i", normals, a[good])
-    sample = points if len(points) <= SCORE_SAMPLE else points[
-        rng.choice(len(points), SCORE_SAMPLE, replace=False)]
+    sample = points if len(points) <= SCORE_SAMPLE else np.take(
+        points, rng.choice(len(points), SCORE_SAMPLE, replace=False), axis=0)
     scores = np.concatenate([_count_within(sample, normals[k:k + SCORE_CHUNK],
                                            offsets[k:k + SCORE_CHUNK], threshold)
                              for k in range(0, len(normals), SCORE_CHUNK)])
@@ -89,7 +90,9 @@ def _count_within(points, normals, offsets, threshold) -> np.ndarray:
     d = points @ normals.T
     d += offsets
     np.abs(d, out=d)
-    return np.count_nonzero(d <= threshold, axis=0)
+    # the bools' bytes summed in int32 (at most SCORE_SAMPLE): np.count_nonzero's intp
+    # sums down the columns take twice as long
+    return (d <= threshold).view(np.uint8).sum(axis=0, dtype=np.int32)
 
 
 def _unit(n: np.ndarray, d: float) -> tuple[np.ndarray | None, float]:
@@ -103,7 +106,7 @@ def least_squares(points: np.ndarray, like: np.ndarray) -> tuple[np.ndarray, flo
     """Total least squares plane through (K, 3) points, normal signed like `like`."""
     centre = column_mean(points)
     # The normal is the eigenvector of the smallest eigenvalue of the scatter matrix.
-    offsets = points - centre
+    offsets = column_minus(points, centre)
     # (the 3 x 3 scatter column by column: `offsets.T @ offsets` goes to BLAS's threads)
     scatter = np.array([[np.einsum("i,i", offsets[:, a], offsets[:, b]) for b in range(3)]
                         for a in range(3)])
