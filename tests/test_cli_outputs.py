@@ -210,7 +210,7 @@ def test_the_orientation_model_is_read_before_any_scene(tmp_path):
     missing = tmp_path / "missing.ply"  # a scene error would be exit 1: the model comes first
     assert_fails(cli("detect", missing, "-o", tmp_path / "g.json", "--orientation-model",
                      tmp_path / "model.json"), 2, "orientation.model", "model.json",
-                 "not a topgrasp orientation model")
+                 "not valid JSON")
     assert_fails(cli("detect", missing, "-o", tmp_path / "g.json", "--orientation-model",
                      tmp_path / "none.json"), 2, "none.json", "no such model file")
     config = tmp_path / "c.yaml"

@@ -158,7 +158,9 @@ def test_deep_json_is_one_line_naming_the_file(detected, tmp_path, command, requ
     else:
         deep = stage_file(request.getfixturevalue("table_stage"), tmp_path, lambda t: DEEP)
         args = ["stage", "cluster", deep, "-o", tmp_path / "next.ply"]
-    assert_fails(cli(*args), 1, str(deep), "JSON nested more than 100 deep")
+    # an orientation model that does not load is a usage error: refused before any scene
+    assert_fails(cli(*args), 2 if command == "model" else 1, str(deep),
+                 "JSON nested more than 100 deep")
 
 
 @pytest.fixture(scope="module")
