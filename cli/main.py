@@ -303,14 +303,15 @@ def print_scene(doc, target: Optional[Path]) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from topgrasp.io.report import fmt, headline_metrics, summary_rows
+    from topgrasp.io.report import fmt, has_learned, headline_metrics, summary_rows
 
     metrics = headline_metrics(doc)
+    learned = ["learned"] if has_learned(doc) else []  # degrees from the geometric closing
     table = Table(title=f"{doc['input']['path']}: {len(doc['objects'])} objects, "
                         f"{doc['total_seconds'] * 1000:.0f} ms, status {doc['status']}",
                   title_justify="left", box=box.SIMPLE_HEAD, pad_edge=False)
     for head in ["obj", "points", "top m", "grasp", "width m", "score"] + [
-            SHORT.get(m, m) for m in metrics]:
+            SHORT.get(m, m) for m in metrics] + learned:
         table.add_column(head, justify="right", no_wrap=True)
     previous, notes = None, []
     for r in summary_rows(doc):
@@ -322,7 +323,8 @@ def print_scene(doc, target: Optional[Path]) -> None:
                                                    fmt(r["height"], 3)]),
                       SHORT.get(r.get("method"), fmt(r.get("method"))), fmt(r.get("width"), 3),
                       fmt(r.get("score"), 2),
-                      *[fmt(r.get("metrics", {}).get(m), 3) for m in metrics])
+                      *[fmt(r.get("metrics", {}).get(m), 3) for m in metrics],
+                      *[fmt(r.get("learned_deg"), 1) for _ in learned])
     console = Console()
     console.print(table)
     for note in notes:

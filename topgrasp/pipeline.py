@@ -61,7 +61,7 @@ def check_config(config: PipelineConfig, names=PIPELINE) -> None:
     a bad one would otherwise fail after the whole pipeline ran, or never)."""
     for name in names:
         if STAGES[name].check is not None:
-            STAGES[name].check(config[name])
+            STAGES[name].check(config[name], config)
 
 
 def run_stage(scene: Scene, name: str, ctx: Context) -> Scene:

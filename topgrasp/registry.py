@@ -14,9 +14,10 @@ class StageInfo:
     """A stage: `run(scene, cfg, ctx) -> Scene`, its Config class and what it needs and gives.
 
     requires / provides name results of the scene ("cloud", "table", "objects", ...); the
-    pipeline checks them before it reads a single point. `check(cfg)`, for a stage that
-    reads files its options name, raises ConfigError for one that would fail it, before any
-    scene is read (None: nothing to check).
+    pipeline checks them before it reads a single point. `check(cfg, config)`, for a
+    stage that reads files its options name, raises ConfigError for one that would fail it
+    (with the whole PipelineConfig `config`, for what other stages' options must give it),
+    before any scene is read (None: nothing to check).
     """
 
     name: str

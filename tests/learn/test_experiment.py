@@ -130,7 +130,28 @@ def test_learn_commands(tmp_path):
     assert len(missing.stderr.strip().splitlines()) == 1
 
 
+def _robot_beside(scene_doc, reach=0.4):
+    """write.sensor_to_robot for a robot placed as the training set's: its base on the table,
+    `reach` metres from the grasps' mean centre towards the sensor (the generated camera looks
+    over the base at the objects), z up along the table's normal."""
+    n = np.array(scene_doc["table"]["normal"])
+    offset = scene_doc["table"]["offset"]
+    centre = np.mean([g["center"] for o in scene_doc["objects"] for g in o["grasps"]], axis=0)
+    centre = centre - (n @ centre + offset) * n
+    away = centre + offset * n  # from the sensor's foot on the table towards the objects
+    away /= np.linalg.norm(away)
+    base = centre - reach * away
+    R = np.stack([np.cross(away, n), away, n])  # rows: the robot's axes in the sensor frame
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, -R @ base
+    return T.tolist(), base
+
+
 def test_train_then_detect_reports_the_learned_orientation(tmp_path):
+    """A robot-base model needs the robot placed (exit 2, one line, before any point is
+    read); placed, within the 0.35 m reach, where its examples are top-down grasps across the
+    rim or edge, the learned closing follows the geometric one (clutter.ply: median 10 degrees;
+    predicted at the grasp centres as before, 31; with the sensor as the base, 56 overall)."""
     import jsonschema
 
     from topgrasp.io.results import schema
@@ -142,21 +163,70 @@ def test_train_then_detect_reports_the_learned_orientation(tmp_path):
     doc = json.loads(model.read_text())
     assert doc["schema"] == "topgrasp.orientation_model" and doc["orientation"] == "sign-free"
     assert doc["model"] == "lwr" and doc["weights"] == "geometry"  # the best label-free row
+    assert doc["base"] == "robot"
+    jsonschema.validate(doc, schema("orientation_model"))
     out = tmp_path / "g.json"
     scene = LABELS.parents[0] / "clutter.ply"
-    detected = runner.invoke(app, ["detect", str(scene), "-o", str(out), "-q",
+    unplaced = runner.invoke(app, ["detect", str(scene), "-o", str(out), "-q",
                                    "--orientation-model", str(model)])
+    assert unplaced.exit_code == 2 and not out.exists()
+    assert unplaced.stderr.count("\n") == 1 and "write.sensor_to_robot" in unplaced.stderr
+    plain = runner.invoke(app, ["detect", str(scene), "-o", str(out), "-q"])
+    assert plain.exit_code == 0, plain.stderr
+    T, base = _robot_beside(json.loads(out.read_text()))
+    detected = runner.invoke(app, ["detect", str(scene), "-o", str(out),
+                                   "--orientation-model", str(model),
+                                   "--set", f"write.sensor_to_robot={json.dumps(T)}"])
     assert detected.exit_code == 0, detected.stderr
+    assert any("learn" in line for line in detected.stdout.splitlines()[:4])  # its column
     grasps = json.loads(out.read_text())
     jsonschema.validate(grasps, schema())
-    learned = [g["learned"] for o in grasps["objects"] for g in o["grasps"]]
+    learned = [(g["learned"], g["center"]) for o in grasps["objects"] for g in o["grasps"]]
     assert learned
-    for entry in learned:
+    near = []
+    for entry, centre in learned:
         closing = np.array(entry["closing"])
         assert abs(np.linalg.norm(closing) - 1) < 1e-9
         if entry["approach"] is not None:  # perpendicular to the closing direction's projection
             assert abs(np.linalg.norm(entry["approach"]) - 1) < 1e-9
         assert 0 <= entry["angle_to_geometric_deg"] <= 90
+        if np.linalg.norm(np.array(centre) - base) < 0.35:
+            near.append(entry["angle_to_geometric_deg"])
+    assert len(near) >= 5 and np.median(near) < 20
+    assert "learned closing (deg)" in out.with_suffix(".md").read_text()
+
+
+def test_a_model_measures_from_the_base_it_was_trained_with(tmp_path, data):
+    """No robot_base in any scene: the sensor is the base, and detect needs no transform;
+    in some scenes only: refused, no one point to measure from."""
+    from dataclasses import replace
+
+    from topgrasp.errors import InputError
+    from topgrasp.learn.experiment import train
+
+    sensor = replace(data, robot_base=np.full_like(data.robot_base, np.nan))
+    doc = train(sensor)
+    assert doc["base"] == "sensor"
+    model = tmp_path / "m.json"
+    model.write_text(json.dumps(doc))
+    out = tmp_path / "g.json"
+    scene = LABELS.parents[0] / "seed_world.ply"
+    detected = CliRunner().invoke(app, ["detect", str(scene), "-o", str(out), "-q",
+                                        "--orientation-model", str(model)])
+    assert detected.exit_code == 0, detected.stderr
+    mixed = data.robot_base.copy()
+    mixed[0] = np.nan
+    with pytest.raises(InputError, match=r"robot_base is given in 9 of 10 scenes"):
+        train(replace(data, robot_base=mixed))
+
+
+def test_the_sign_free_mean_ignores_signs():
+    from topgrasp.stages.orientation import sign_free_mean
+
+    a = np.array([1.0, 0.1, 0]) / np.linalg.norm([1.0, 0.1, 0])
+    b = np.array([1.0, -0.1, 0]) / np.linalg.norm([1.0, -0.1, 0])
+    mean = sign_free_mean(np.array([[a, -b], [a, [np.nan] * 3]]))
+    assert np.allclose(np.abs(mean[0]), [1, 0, 0]) and np.isnan(mean[1]).all()
 
 
 def test_oracle_cannot_be_trained_and_bad_models_are_refused(tmp_path):
@@ -179,9 +249,14 @@ def test_model_files_are_checked(tmp_path, data):
     from topgrasp.learn.experiment import load_model, train
 
     doc = train(data)
-    for change, message in (({"orientation": "upside-down"}, "orientation 'upside-down'"),
+    for change, message in (({"orientation": "upside-down"}, "orientation: 'upside-down' is "
+                                                               "not one of"),
                             ({"train": {k: v for k, v in doc["train"].items()
-                                        if k != "descriptors"}}, "train.descriptors")):
+                                        if k != "descriptors"}}, "'descriptors' is a required"),
+                            ({"base": "table"}, "base: 'table' is not one of"),
+                            ({"neighbours": 2.5}, "neighbours: 2.5 is not of type 'integer'"),
+                            ({"version": 1}, "a version 1 model"),
+                            ({"spare": 1}, "'spare' was unexpected")):
         path = tmp_path / "m.json"
         path.write_text(json.dumps({**doc, **change}))
         with pytest.raises(InputError, match=message):

@@ -16,8 +16,15 @@ def summary_rows(doc: dict[str, Any]) -> list[dict[str, Any]]:
             rows.append({**base, "grasp": None})
         for k, g in enumerate(obj["grasps"]):
             rows.append({**base, "grasp": k, "method": g["method"], "width": g["width"],
-                         "score": g["score"], "center": g["center"], "metrics": g["metrics"]})
+                         "score": g["score"], "center": g["center"], "metrics": g["metrics"],
+                         "learned_deg": (g.get("learned") or {}).get("angle_to_geometric_deg")})
     return rows
+
+
+def has_learned(doc: dict[str, Any]) -> bool:
+    """Whether an orientation model ran: then the tables show the learned closing's angle
+    to the geometric one (`learned_deg`), the one number that says whether they agree."""
+    return any(g.get("learned") for obj in doc["objects"] for g in obj["grasps"])
 
 
 SEED_METRICS = ("seed_msv", "seed_vew", "seed_gii")
@@ -59,14 +66,17 @@ def markdown(doc: dict[str, Any]) -> str:
              + "(" + ", ".join(f"{t['stage']} {t['seconds'] * 1000:.0f}" for t in doc["timings"])
              + ")", "",
              "Frame: input (the file's), metres. Widths and centres of the grasps:", ""]
+    learned = has_learned(doc)
     head = (["object", "points", "top height", "grasp", "method", "width", "score", "center"]
-            + metrics + ["status"])
+            + metrics + (["learned closing (deg)"] if learned else [])
+            + ["status"])
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in summary_rows(doc):
         cells = [r["object"], r["points"], fmt(r["height"]), fmt(r["grasp"]),
                  fmt(r.get("method")), fmt(r.get("width")), fmt(r.get("score"), 3),
                  fmt(r.get("center"))]
-        cells += [fmt(r.get("metrics", {}).get(m), 6) for m in metrics] + [r["status"]]
+        cells += [fmt(r.get("metrics", {}).get(m), 6) for m in metrics]
+        cells += ([fmt(r.get("learned_deg"), 1)] if learned else []) + [r["status"]]
         lines.append("| " + " | ".join(str(c) for c in cells) + " |")
     if doc.get("config", {}).get("grasp", {}).get("method") == "antipodal":
         lines += ["", RANKING]

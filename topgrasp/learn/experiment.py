@@ -218,6 +218,9 @@ def _cell(row: dict, feature: str) -> str:
 # -- a trained model, for predictions on new grasps (detect's orientation stage) --------
 
 MODEL_SCHEMA = "topgrasp.orientation_model"
+# 2: the file says what its positions were measured from (`base`); version 1 did not, and
+# detect applied robot-base models with the sensor as the base (issue 11).
+MODEL_VERSION = 2
 
 
 def train(data: Dataset, features: str = "planar", model: str = "lwr",
@@ -238,10 +241,10 @@ def train(data: Dataset, features: str = "planar", model: str = "lwr",
                          "which a new grasp does not have; train with 'sign-free', 'label-free' "
                          "or 'none'")
     ex = examples(data, features, orientation, k)
-    doc = {"schema": MODEL_SCHEMA, "version": 1, "features": features, "model": model,
-           "weights": weights if model == "lwr" else None, "orientation": orientation,
-           "neighbours": k, "tau": tau, "boundary_k": boundary_k, "examples": len(data),
-           "dataset": str(data.folder)}
+    doc = {"schema": MODEL_SCHEMA, "version": MODEL_VERSION, "features": features,
+           "model": model, "weights": weights if model == "lwr" else None,
+           "orientation": orientation, "neighbours": k, "tau": tau, "boundary_k": boundary_k,
+           "examples": len(data), "dataset": str(data.folder), "base": training_base(data)}
     sign_free = orientation == "sign-free"
     if model == "lr":
         doc["theta"] = models.fit(ex.X, outer_targets(ex.y) if sign_free else ex.y).tolist()
@@ -250,7 +253,42 @@ def train(data: Dataset, features: str = "planar", model: str = "lwr",
                         "positions": ex.positions.tolist()}
         if weights == "geometry":
             doc["train"]["descriptors"] = ex.descriptors.tolist()
+    check_model(doc, "the trained model")
     return doc
+
+
+def training_base(data: Dataset) -> str:
+    """"robot" when every scene gives its robot_base, "sensor" when none does.
+
+    What the model measures from (the distance to the base, the sign-free frame's side, the
+    base's direction) must be the same point at detect time: a model trained with the arm's
+    base 0.2 to 0.6 m from its grasps, applied with the sensor 1 m away as the base, answers
+    from the wrong examples. A set that mixes both has no one such point: InputError.
+    """
+    given = np.isfinite(data.robot_base).all(axis=1)
+    if given.all():
+        return "robot"
+    if not given.any():
+        return "sensor"
+    missing = [data.scene_names[s] for s in np.flatnonzero(~given)]
+    raise InputError(f"{data.folder / LABELS_FILE}: robot_base is given in {int(given.sum())} "
+                     f"of {len(given)} scenes (not in {', '.join(missing[:3])}"
+                     f"{', ...' if len(missing) > 3 else ''}); a model needs it in all or none")
+
+
+def check_model(doc, where: str) -> None:
+    """InputError naming `where` and the first offending field unless `doc` follows
+    topgrasp/schemas/orientation_model.schema.json (train checks what it writes, load_model
+    what it reads)."""
+    import jsonschema
+
+    from topgrasp.io.results import schema
+
+    error = jsonschema.exceptions.best_match(
+        jsonschema.Draft202012Validator(schema("orientation_model")).iter_errors(doc))
+    if error is not None:
+        field = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in error.path)
+        raise InputError(f"{where}: {field.lstrip('.') or 'the document'}: {error.message}")
 
 
 def predict_closing(model: dict, cloud: np.ndarray, points: np.ndarray,
@@ -299,26 +337,17 @@ def load_model(path) -> dict:
     """A model file written by `topgrasp learn train`; InputError naming it otherwise."""
     from pathlib import Path
 
-    from topgrasp.errors import InputError
     from topgrasp.io.jsonfile import read_json
 
     if not Path(path).exists():
         raise InputError(f"{path}: no such model file")
     doc = read_json(path, allow_nan=True)  # `learn train` writes what numpy computed
-    if not isinstance(doc, dict) or doc.get("schema") != MODEL_SCHEMA or doc.get("version") != 1:
+    if not isinstance(doc, dict) or doc.get("schema") != MODEL_SCHEMA:
         raise InputError(f"{path}: not a topgrasp orientation model (schema {MODEL_SCHEMA} "
-                         f"version 1; 'topgrasp learn train' writes one)")
-    missing = [key for key in ("features", "model", "orientation", "neighbours")
-               if key not in doc] + [key for key in (["theta"] if doc.get("model") == "lr"
-                                                     else ["train", "weights"]) if key not in doc]
-    if (doc.get("weights") == "geometry" and isinstance(doc.get("train"), dict)
-            and "descriptors" not in doc["train"]):
-        missing.append("train.descriptors")
-    if missing:
-        raise InputError(f"{path}: model file lacks {', '.join(missing)}")
-    for key, valid in (("features", FEATURES), ("model", ("lr", "lwr")),
-                       ("orientation", ORIENTATIONS)):
-        if doc[key] not in valid:
-            raise InputError(f"{path}: {key} {doc[key]!r} is not one of {', '.join(valid)} "
-                             f"(a model from another topgrasp version?)")
+                         f"version {MODEL_VERSION}; 'topgrasp learn train' writes one)")
+    if doc.get("version") == 1:
+        raise InputError(f"{path}: a version 1 model, which does not say what its positions "
+                         f"were measured from (the robot's base or the sensor); train it again "
+                         f"with 'topgrasp learn train'")
+    check_model(doc, str(path))
     return doc
