@@ -201,3 +201,28 @@ def test_a_bug_on_one_scan_is_recorded_and_the_others_are_scored(mixed, monkeypa
     assert failed["banana/seed_world_banana.ply"].startswith(
         "internal error: ZeroDivisionError: division by zero (topgrasp detect ")
     assert report["n_scored"] == 1 and len(failed) == 3
+
+
+def test_workers_with_another_topgrasp_are_refused():
+    """Before any scan is sent; one line naming the scheduler and the odd workers."""
+    import topgrasp
+    from topgrasp.errors import ConfigError
+    from topgrasp.eval.runner import check_worker_versions
+
+    class Client:
+        def __init__(self, versions):
+            self.versions = versions
+
+        def run(self, probe, on_error):
+            assert on_error == "return"
+            here = probe()  # the probe itself runs, as a worker would run it
+            return {a: here if v is None else v for a, v in self.versions.items()}
+
+    check_worker_versions(Client({"tcp://a:1": None, "tcp://b:1": None}), "tcp://s:1")
+    with pytest.raises(ConfigError) as e:
+        check_worker_versions(Client({"tcp://a:1": None, "tcp://b:1": "0.0.9",
+                                      "tcp://c:1": ImportError("no module")}), "tcp://s:1")
+    message = str(e.value)
+    assert "\n" not in message and message.startswith("--scheduler tcp://s:1: 2 of 3 workers")
+    assert f"not run topgrasp {topgrasp.__version__}" in message
+    assert "tcp://b:1 has 0.0.9" in message and "tcp://c:1 has no topgrasp" in message

@@ -281,12 +281,41 @@ def _on_dask(scans, root, config, scheduler, progress, noise) -> list[dict]:
     except (OSError, TimeoutError) as e:
         raise InputError(f"--scheduler {scheduler}: no dask scheduler there ({e})") from None
     with client:
+        check_worker_versions(client, scheduler)
         # pure=False: two scans with the same path and config still run (never deduplicated)
         futures = client.map(evaluate_scan, scans, root=root, config=config, pure=False,
                              **noise)
         for k, _ in enumerate(completed(futures)):
             progress(k + 1, len(scans))
         return client.gather(futures)
+
+
+def check_worker_versions(client, scheduler: str) -> None:
+    """ConfigError, before any scan is sent, unless every worker imports the topgrasp version
+    this process runs: a worker with another version scores the scans with other stages and
+    defaults, and the report would mix two pipelines without a word.
+
+    Compares topgrasp.__version__ (what `client.get_versions(packages=["topgrasp"])` would
+    not: that reads the installed package's metadata, which a checkout on PYTHONPATH does not
+    change). The probe is defined here, inside the function, so that cloudpickle sends it by
+    value: a worker whose topgrasp lacks this module still runs it.
+    """
+    import topgrasp
+
+    def probe():
+        import topgrasp as worker_topgrasp
+        return worker_topgrasp.__version__
+
+    found = client.run(probe, on_error="return")
+    other = {address: ("no topgrasp" if isinstance(v, ImportError) else
+                       f"error {type(v).__name__}" if isinstance(v, BaseException) else v)
+             for address, v in sorted(found.items()) if v != topgrasp.__version__}
+    if other:
+        shown = ", ".join(f"{a} has {v}" for a, v in list(other.items())[:3])
+        raise ConfigError(f"--scheduler {scheduler}: {len(other)} of {len(found)} workers do "
+                          f"not run topgrasp {topgrasp.__version__} ({shown}"
+                          f"{', ...' if len(other) > 3 else ''}); install the same version "
+                          f"on every worker")
 
 
 def parse_bars(bars: list[str]) -> list[tuple[str, float]]:
