@@ -49,8 +49,14 @@ class PipelineConfig:
 def resolve(path: str | Path | None = None, overrides: list[str] = ()) -> PipelineConfig:
     """Defaults, then the YAML file at `path`, then `--set stage.key=value` overrides."""
     raw = {} if path is None else read_yaml(path)
-    for item in overrides:
-        stage, key, value = parse_override(item)
+    override(raw, [parse_override(item) for item in overrides])
+    return from_mapping(raw, None if path is None else str(path))
+
+
+def override(raw: dict[str, Any], items) -> None:
+    """Set each (stage, option, value) of `items` in the mapping `raw`, in place ("seed"
+    with any option sets the seed)."""
+    for stage, key, value in items:
         if stage == "seed":
             raw["seed"] = value
         else:
@@ -58,7 +64,6 @@ def resolve(path: str | Path | None = None, overrides: list[str] = ()) -> Pipeli
             if not isinstance(section, dict):
                 section = raw[stage] = {}
             section[key] = value
-    return from_mapping(raw, None if path is None else str(path))
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:

@@ -16,7 +16,9 @@ class Config:
 
 def run(scene, cfg: Config, ctx):
     loaded = read_cloud(scene.source.path)
-    cloud = loaded.cloud
-    if cfg.scale != 1.0:
-        cloud = replace(cloud, points=cloud.points * cfg.scale)
-    return replace(scene, source=loaded.source, cloud=cloud)
+    return replace(scene, source=loaded.source, cloud=scaled(loaded.cloud, cfg))
+
+
+def scaled(cloud, cfg: Config):
+    """`cloud` in metres (the Python API's arrays take the same option as files)."""
+    return cloud if cfg.scale == 1.0 else replace(cloud, points=cloud.points * cfg.scale)
