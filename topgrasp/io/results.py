@@ -3,9 +3,12 @@
 The same document is what `topgrasp detect` writes and what a stage file carries in its
 header, so a scene run stage by stage ends in exactly the document `detect` writes.
 
-Each object's `rows` are the rows of the input file its kept points came from, run-length
-encoded as COCO's uncompressed RLE: counts that alternate between rows outside and rows
-inside the object, starting outside ([2, 3, 1, 1] = rows 2, 3, 4 and 6). The voxel grid
+Each object's `rows` are the rows of the input file its kept points came from, as
+run-length counts over the file's row indices (0, 1, 2, ... in file order, one dimension):
+counts that alternate between rows outside and rows inside the object, starting outside at
+row 0 ([2, 3, 1, 1] = rows 2, 3, 4 and 6; the last count ends the last run inside, nothing
+follows it). Not COCO's RLE, which pycocotools cannot read from this: COCO's counts run over
+a 2-D mask in column-major order and come with its size. The voxel grid
 keeps a scattered half of an object's points, so runs are short; pairs of [start, stop]
 made the clutter sample's document 3.5 times as large, these counts 2 times.
 """
