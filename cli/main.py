@@ -208,6 +208,8 @@ def detect(
             continue
         doc = scene_document(scene, cfg.as_dict())
         if not quiet:
+            for warning in doc["warnings"]:  # one line each, as errors are, but exit 0
+                typer.echo(f"topgrasp: warning: {scene_path}: {warning}", err=True)
             print_scene(doc, target)
         if viz is not None:
             try:

@@ -320,3 +320,15 @@ def test_stacked_boxes_are_split_at_the_crease_between_them(name):
     assert split["n_pred"] == split["n_gt"] and split["under_segmented"] == 0, split
     assert split["f_measure"] > 0.95, split
     assert whole["scores"]["under_segmented"] >= 1  # without the creases: merged
+
+
+def test_an_object_scanned_without_a_table_is_warned_about():
+    """GPD's krylon.pcd is one spray can, no table: the seed preset's largest plane is a face
+    of the can, and the rest of it the one object (status ok); the warning says so."""
+    path = str(real_path("gpd", "krylon.pcd"))
+    scene = run(path, "configs/seed-pcl.yaml")
+    assert scene.status == "ok"
+    assert any("smaller than the footprints of what stands on it" in w
+               for w in scene.warnings), scene.warnings
+    assert not any("smaller than the footprints" in w for w in run(
+        str(real_path("pcl", "table_scene_mug_stereo_textured.pcd"))).warnings)

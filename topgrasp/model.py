@@ -212,6 +212,10 @@ class Scene:
 
     status : "ok", or why the pipeline could not find grasps (e.g. "no_table: ...")
     excluded : the clusters above the table the cluster stage did not take as objects
+    warnings : one line each, where the input does not look like what topgrasp is for
+        (algorithms/diagnostics.py); the run goes on
+    beyond : (M, 3) the finite points the crop dropped, for the cluster stage's warning
+        about objects the range cut off; in memory only (stage files do not carry it)
     """
 
     source: Source
@@ -221,6 +225,8 @@ class Scene:
     excluded: tuple[Excluded, ...] = ()
     status: str = "ok"
     history: tuple[StageRun, ...] = ()
+    warnings: tuple[str, ...] = ()
+    beyond: np.ndarray | None = None
 
     @property
     def stages_run(self) -> tuple[str, ...]:

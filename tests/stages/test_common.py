@@ -559,8 +559,13 @@ def test_result_round_trips_through_its_stage_file(chain, tmp_path, name):
     save_scene(path, after, config)
     loaded = load_scene(path)
     assert scene_document(loaded, config) == scene_document(after, config)
-    # Rebuilt with the stages' own functions: bit for bit the same scene.
-    assert fingerprint(loaded) == fingerprint(after)
+    # Rebuilt with the stages' own functions: bit for bit the same scene, but for the points
+    # the crop dropped, which stage files do not carry (the cluster stage's warning about
+    # objects the crop cut off needs them: `detect` gives it, a cluster stage file run alone
+    # cannot) and which the cluster stage lets go.
+    assert loaded.beyond is None and (after.beyond is None) == (name not in PIPELINE[
+        PIPELINE.index("crop"):PIPELINE.index("cluster")])
+    assert fingerprint(loaded) == fingerprint(dataclasses.replace(after, beyond=None))
 
 
 def test_write_output_validates(chain, tmp_path):

@@ -54,6 +54,7 @@ def scene_document(scene: Scene, config: dict[str, Any]) -> dict[str, Any]:
         },
         "config": config,
         "status": scene.status,
+        "warnings": list(scene.warnings),
         "n_points": 0 if scene.cloud is None else len(scene.cloud),
         "table": None if scene.table is None else _plane(scene.table),
         "timings": [{"stage": run.name, "seconds": run.seconds} for run in scene.history],

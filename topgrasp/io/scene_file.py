@@ -90,7 +90,8 @@ def _scene(doc, cloud, columns) -> Scene:
     excluded = tuple(Excluded(_rows_in(cloud, e["rows"]), e["reason"])
                      for e in doc.get("excluded", ()))
     return Scene(source=source_from(doc), cloud=cloud, table=table, objects=objects,
-                 excluded=excluded, status=doc["status"], history=history)
+                 excluded=excluded, status=doc["status"], history=history,
+                 warnings=tuple(doc.get("warnings", ())))
 
 
 def _rows_in(cloud, counts) -> np.ndarray:

@@ -33,8 +33,19 @@ def run(scene, cfg: Config, ctx):
         keep &= (z >= cfg.z_min) & (z <= cfg.z_max)
         if cfg.max_distance is not None:
             keep &= np.einsum("ij,ij->i", p, p) <= cfg.max_distance ** 2
-    scene = replace(scene, cloud=scene.cloud.take(keep))
+    from topgrasp.algorithms.diagnostics import crop_share
+
+    finite = finite[:, 0] & finite[:, 1] & finite[:, 2]
+    share = crop_share(int(finite.sum()), int(keep.sum()), describe(cfg))
+    scene = replace(scene, cloud=scene.cloud.take(keep), beyond=p[finite & ~keep],
+                    warnings=scene.warnings + ((share,) if share else ()))
     if not keep.any():
         return replace(scene, status=f"no_points: no finite point with "
                                      f"{cfg.z_min} <= z <= {cfg.z_max}")
     return scene
+
+
+def describe(cfg: Config) -> str:
+    """The range kept, as the warnings name it."""
+    limit = "" if cfg.max_distance is None else f", within {cfg.max_distance:g} m"
+    return f"{cfg.z_min:g} <= z <= {cfg.z_max:g} m{limit}"
