@@ -67,7 +67,8 @@ def test_the_approach_points_into_the_object(doc):
 
 def test_the_graspnet_object_id_is_the_cluster_id(doc):
     """The 17th column is the JSON object's `id`, the cluster stage's numbering 0, 1, ...
-    of this scene (largest cluster first), not an index into GraspNet's 88 objects."""
+    of this scene (in the order the cluster stage found them, not by size: its feet and
+    floors join later), not an index into GraspNet's 88 objects."""
     d, array = doc
     ids = [obj["id"] for obj in d["objects"] for _ in obj["grasps"]]
     assert array[:, 16].tolist() == ids
