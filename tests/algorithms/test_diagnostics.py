@@ -53,6 +53,10 @@ def test_a_crop_keeping_less_than_half_is_warned_about():
     warning = diagnostics.crop_share(100, 49, "0 <= z <= 1 m")
     assert warning.startswith("the crop (0 <= z <= 1 m) dropped 51 of the 100 finite points")
     assert diagnostics.crop_share(0, 0, "r") is None
+    import topgrasp
+
+    far = topgrasp.detect(np.array([[0.0, 0.0, 5.0], [0.1, 0.0, 5.0]]))
+    assert far["status"].startswith("no_points") and far["warnings"] == []  # said already
 
 
 def test_a_table_smaller_than_what_stands_on_it_is_warned_about():

@@ -36,7 +36,8 @@ def run(scene, cfg: Config, ctx):
     from topgrasp.algorithms.diagnostics import crop_share
 
     finite = finite[:, 0] & finite[:, 1] & finite[:, 2]
-    share = crop_share(int(finite.sum()), int(keep.sum()), describe(cfg))
+    # None when nothing is kept: the no_points status says it already.
+    share = keep.any() and crop_share(int(finite.sum()), int(keep.sum()), describe(cfg))
     scene = replace(scene, cloud=scene.cloud.take(keep), beyond=p[finite & ~keep],
                     warnings=scene.warnings + ((share,) if share else ()))
     if not keep.any():
