@@ -14,6 +14,6 @@ def test_rows_are_one_dimensional_counts_not_cocos_rle():
     for text in (results.__doc__, json.dumps(schema())):
         assert "uncompressed RLE" not in text and "encoded as COCO" not in text
         assert "row indices" in text and "[2, 3, 1, 1] = rows 2, 3, 4 and 6" in text
-    assert decode_rows([2, 3, 1, 1]).tolist() == [2, 3, 4, 6]
+    assert decode_rows([2, 3, 1, 1], 7).tolist() == [2, 3, 4, 6]
     assert encode_rows(np.array([6, 2, 4, 3])) == [2, 3, 1, 1]
     assert encode_rows(np.array([0, 1])) == [0, 2]  # from row 0: the first count may be 0
