@@ -18,6 +18,7 @@ from topgrasp.io.results import decode_rows, encode_rows, scene_document
 from topgrasp.model import Cloud
 from topgrasp.viz.figure import DPI, SIZE, scene_figure
 from topgrasp.viz.geometry import (
+    MISSING_GREY,
     OBJECT_MIX,
     object_colour,
     point_colours,
@@ -178,6 +179,32 @@ def test_png_shows_each_object_in_its_colour_where_the_sensor_saw_it(seed_world,
     table = labelled.table.reshape(cloud.height, cloud.width) & (far > 40)
     v, u = np.argwhere(table)[len(np.argwhere(table)) // 2]
     assert np.abs(png_at(u, v) - base[v * cloud.width + u]).max() < 0.08
+
+
+def test_the_sensor_view_shows_ids_the_closing_line_in_the_legend_and_no_depth_as_missing(
+        seed_world):
+    _, doc, cloud, labelled = seed_world
+    fig = scene_figure(doc, labelled)
+    texts = {t.get_text() for t in fig.axes[0].texts}
+    assert {str(o["id"]) for o in doc["objects"]} <= texts
+    legend = {t.get_text() for t in fig.legends[0].get_texts()}
+    assert {"closing line", "no point, or no depth (sensor view)"} <= legend
+    # a pixel that keeps a colour but has no depth (a stereo scan's invalid pixels) is missing
+    colours = np.full((len(cloud), 3), 0.9)
+    points = cloud.points.copy()
+    points[0] = np.nan
+    image = sensor_image(replace(cloud, points=points), colours, sensor_view(cloud))
+    assert np.allclose(image[0, 0], MISSING_GREY) and np.allclose(image[0, 1], 0.9)
+
+
+def test_a_sparse_unorganized_cloud_spreads_its_points_over_the_empty_pixels(seed_world):
+    _, _, cloud, _ = seed_world
+    flat = unorganized(cloud)
+    sparse = replace(flat, points=flat.points[::40], index=flat.index[::40])
+    camera = sensor_view(sparse)
+    image = sensor_image(sparse, np.full((len(sparse), 3), 0.9), camera)
+    # each point splats up to SPLAT pixels: the picture is mostly filled, not a few dots
+    assert np.mean(np.all(np.isclose(image, 0.9), axis=2)) > 0.8
 
 
 def test_png_of_a_scene_without_table_or_objects(tmp_path):

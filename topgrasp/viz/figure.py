@@ -2,8 +2,8 @@
 
 Left, the scene as the sensor saw it: an organized cloud as its image (its colours, else grey
 by distance), an unorganized one splatted into a camera's at the sensor (geometry.sensor_view),
-each object's pixels tinted with its colour, the top outlines, contacts and finger
-footprints projected into it. Right, from above in the table frame, zoomed to the
+each object's pixels tinted with its colour, the top outlines, contacts, finger
+footprints and object ids projected into it. Right, from above in the table frame, zoomed to the
 objects: the table grey, objects in their colours, outlines, each grasp's contacts, closing
 line, fingers (filled) and hand (dashed), object ids.
 
@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from topgrasp.viz.geometry import (
+    MISSING_GREY,
     footprint,
     grasp_boxes,
     gripper_of,
@@ -67,11 +68,14 @@ def scene_figure(doc: dict[str, Any], labelled: LabelledCloud):
     fig.legend(handles=[Line2D([], [], color="black", label="top outline"),
                         Line2D([], [], ls="", marker="o", color="red", mec="white",
                                label="contact"),
+                        Line2D([], [], color="red", label="closing line"),
                         Patch(**{k: FINGER[k] for k in ("facecolor", "edgecolor")},
                               label="finger"),
                         Patch(**{k: HAND[k] for k in ("facecolor", "edgecolor", "linestyle")},
-                              label="hand (top-down)")],
-               loc="outside lower center", ncols=4, fontsize=9, frameon=False)
+                              label="hand (top-down)"),
+                        Patch(facecolor=(MISSING_GREY,) * 3, edgecolor="0.5",
+                              label="no point, or no depth (sensor view)")],
+               loc="outside lower center", ncols=6, fontsize=9, frameon=False)
     return fig
 
 
@@ -99,6 +103,14 @@ def _sensor_panel(ax, doc, labelled: LabelledCloud) -> None:
                 _polygon(ax, footprint(project(corners)), FINGER)
             u, v = project(grasp["contacts"]).T
             ax.scatter(u, v, **CONTACT)
+    for k, obj in enumerate(doc["objects"]):  # ids just above each object, off its pixels
+        uv = project(cloud.points[labelled.objects == k + 1])
+        uv = uv[np.isfinite(uv).all(axis=1)]
+        if len(uv):
+            ax.text(np.median(uv[:, 0]), uv[:, 1].min(), str(obj["id"]), fontsize=8,
+                    ha="center", va="bottom", zorder=6, clip_on=True,
+                    bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "alpha": 0.8,
+                          "edgecolor": object_colour(k)})
 
 
 def _top_panel(ax, doc, labelled: LabelledCloud) -> None:

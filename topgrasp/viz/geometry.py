@@ -28,6 +28,7 @@ PALETTE = np.array([[int(h[i:i + 2], 16) / 255 for i in (1, 3, 5)] for h in (
 OBJECT_MIX = 0.65
 #: grey of a pixel the sensor saw nothing at
 MISSING_GREY = 0.12
+SPLAT = 2.0  # pixels: how far an unorganized cloud's point spreads into empty pixels
 
 
 def object_colour(k: int) -> np.ndarray:
@@ -38,7 +39,8 @@ def object_colour(k: int) -> np.ndarray:
 def point_colours(cloud: Cloud, objects: np.ndarray) -> np.ndarray:
     """(N, 3) RGB in [0, 1]: each point's own colour (grey by distance to the sensor, near
     is light, when the cloud has none), mixed with its object's colour."""
-    if cloud.colors is not None:
+    # one colour for every point (an object sampled from a mesh, all black) says nothing
+    if cloud.colors is not None and len(cloud.colors) and np.ptp(cloud.colors, axis=0).any():
         base = cloud.colors / 255.0
     else:
         distance = np.linalg.norm(cloud.points, axis=1)
@@ -163,10 +165,15 @@ def sensor_view(cloud: Cloud) -> Pinhole:
 def sensor_image(cloud: Cloud, colours: np.ndarray, camera: Pinhole) -> np.ndarray:
     """(height, width, 3) the camera's picture of (N, 3) per-point colours: an organized
     cloud's grid as it is; otherwise each point in its pixel, the nearest one where several
-    fall in one. Pixels without a point are MISSING_GREY."""
+    fall in one, and spread over the empty pixels up to SPLAT pixels away (a sparse cloud
+    would be a few dots). Pixels without a point, or whose point has no depth (a stereo
+    scan's invalid pixels keep a colour), are MISSING_GREY."""
+    from scipy import ndimage
+
     image = np.full((camera.height * camera.width, 3), MISSING_GREY)
+    seen = np.isfinite(cloud.points).all(axis=1)
     if cloud.organized and (camera.width, camera.height) == (cloud.width, cloud.height):
-        image[cloud.index] = colours
+        image[cloud.index[seen]] = colours[seen]
         return image.reshape(camera.height, camera.width, 3)
     uv = np.rint(camera(cloud.points))
     inside = np.flatnonzero(np.isfinite(uv).all(axis=1) & (uv >= 0).all(axis=1)
@@ -176,7 +183,15 @@ def sensor_image(cloud: Cloud, colours: np.ndarray, camera: Pinhole) -> np.ndarr
     order = np.lexsort((depth, pixel))  # by pixel, nearest first
     first = order[np.diff(pixel[order], prepend=-1) != 0]
     image[pixel[first]] = colours[inside[first]]
-    return image.reshape(camera.height, camera.width, 3)
+    image = image.reshape(camera.height, camera.width, 3)
+    empty = np.ones((camera.height, camera.width), bool)
+    empty.flat[pixel[first]] = False
+    if empty.all():
+        return image
+    distance, (i, j) = ndimage.distance_transform_edt(empty, return_indices=True)
+    near = empty & (distance <= SPLAT)
+    image[near] = image[i[near], j[near]]
+    return image
 
 
 def footprint(corners: np.ndarray) -> np.ndarray:
