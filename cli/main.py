@@ -112,7 +112,9 @@ app.add_typer(config_app, name="config")
 app.add_typer(learn_app, name="learn")
 
 ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config (default: built-in defaults, "
-                                                        "as in configs/default.yaml).")
+                                                        "as in the preset 'default').")
+PresetOpt = typer.Option(None, "--preset", help="A config shipped with topgrasp, by name "
+                         "(instead of -c; 'topgrasp config presets' lists them).")
 SetOpt = typer.Option(None, "--set", help="Override one option: stage.key=value (repeatable).")
 DebugOpt = typer.Option(False, "--debug", help="Show the full traceback of an error.")
 
@@ -140,10 +142,18 @@ class Report:
         return code
 
 
-def _config(config: Optional[Path], overrides: Optional[List[str]]):
+def _config(config: Optional[Path], preset: Optional[str], overrides: Optional[List[str]]):
     from topgrasp.config import resolve
+    from topgrasp.errors import ConfigError
+    from topgrasp.presets import preset_path, presets
 
-    return resolve(config, overrides or [])
+    if config is not None and preset is not None:
+        raise ConfigError(f"--config {config} and --preset {preset}: give one of them")
+    if config is not None and not config.exists() and config.stem in presets():
+        # the README's `-c configs/NAME.yaml` run outside the checkout: the preset installed
+        raise ConfigError(f"{config}: no such config file (the preset shipped with topgrasp: "
+                          f"--preset {config.stem})")
+    return resolve(config if preset is None else preset_path(preset), overrides or [])
 
 
 @app.callback(invoke_without_command=True)
@@ -162,6 +172,7 @@ def detect(
         None, "--output", "-o", help="With one scene: the grasps JSON file (default "
         "<scene>.grasps.json here). With several: a directory (default: here)."),
     config: Optional[Path] = ConfigOpt,
+    preset: Optional[str] = PresetOpt,
     set_: Optional[List[str]] = SetOpt,
     format: str = typer.Option("json", "--format", help="'json', or 'graspnet': also write "
                                "graspnetAPI's grasp array (<output>.graspnet.npy)."),
@@ -187,7 +198,7 @@ def detect(
         extra = ["write.graspnet=true"] if format == "graspnet" else []
         if orientation_model is not None:
             extra.append(f"orientation.model={json.dumps(str(orientation_model))}")
-        cfg = _config(config, (set_ or []) + extra)
+        cfg = _config(config, preset, (set_ or []) + extra)
         check_outputs(targets, scenes, cfg["write"])  # with the report and array beside
         if viz is not None:
             check_viz(viz, scenes, targets, cfg["write"])
@@ -342,6 +353,7 @@ def eval_(
         None, "--compare", metavar="A B", help="Instead of running: print what changed from "
         "report A to report B (two report.json files)."),
     config: Optional[Path] = ConfigOpt,
+    preset: Optional[str] = PresetOpt,
     set_: Optional[List[str]] = SetOpt,
     workers: int = typer.Option(1, "--workers", help="Scans processed in parallel processes."),
     executor: str = typer.Option("process", "--executor", help="'process' (local, --workers) "
@@ -382,7 +394,7 @@ def eval_(
         if output.is_dir():
             check_outputs([output / name for name in ("report.json", "report.md", *FIGURES)],
                           [])
-        cfg = _config(config, set_)
+        cfg = _config(config, preset, set_)
         check_config(cfg)
         check_executor(workers, executor, scheduler)
         check_noise(noise_seeds, noise_sigma)
@@ -470,6 +482,7 @@ def stage(
     output: Path = typer.Option(..., "--output", "-o", help="The stage file to write (for "
                                 "'write': the grasps JSON)."),
     config: Optional[Path] = ConfigOpt,
+    preset: Optional[str] = PresetOpt,
     set_: Optional[List[str]] = SetOpt,
     debug: bool = DebugOpt,
 ):
@@ -486,7 +499,7 @@ def stage(
 
         if name not in STAGES:
             raise ConfigError(f"unknown stage {name!r}; valid: " + ", ".join(STAGES))
-        cfg = _config(config, set_)
+        cfg = _config(config, preset, set_)
         check_outputs([output], [input], cfg["write"] if name == "write" else None)
         from topgrasp.io.scene_file import is_scene_file, load_scene, raw_scene, save_scene
         from topgrasp.pipeline import Context, check_config, run_stages
@@ -582,24 +595,33 @@ def config_validate(file: Path = typer.Argument(..., help="A YAML config."),
     try:
         from topgrasp.pipeline import check_config
 
-        check_config(_config(file, []))  # and the files it names (the orientation model)
+        check_config(_config(file, None, []))  # and the files it names (the orientation model)
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     typer.echo(f"{file}: valid")
 
 
 @config_app.command("show")
-def config_show(config: Optional[Path] = ConfigOpt, set_: Optional[List[str]] = SetOpt,
-                debug: bool = DebugOpt):
+def config_show(config: Optional[Path] = ConfigOpt, preset: Optional[str] = PresetOpt,
+                set_: Optional[List[str]] = SetOpt, debug: bool = DebugOpt):
     """The resolved config (defaults, then the file, then --set), as YAML."""
     report = Report(debug)
     try:
         from topgrasp.config import to_yaml
 
-        text = to_yaml(_config(config, set_))
+        text = to_yaml(_config(config, preset, set_))
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     typer.echo(text, nl=False)
+
+
+@config_app.command("presets")
+def config_presets(debug: bool = DebugOpt):
+    """The configs shipped with topgrasp (for --preset NAME), one per line with what it is."""
+    from topgrasp.presets import presets
+
+    for name, description in presets().items():
+        typer.echo(f"{name}: {description}")
 
 
 SYNTH_SUITES = ("samples", "failure-modes")
