@@ -119,11 +119,28 @@ SetOpt = typer.Option(None, "--set", help="Override one option: stage.key=value 
 DebugOpt = typer.Option(False, "--debug", help="Show the full traceback of an error.")
 
 
-class Report:
-    """Prints errors as one line on stderr; with --debug re-raises them instead."""
+QuietOpt = typer.Option(False, "--quiet", "-q", help="Print only errors (on stderr) and what "
+                        "the command is run to print (config show's YAML, -o -): no tables, "
+                        "summaries or 'wrote' lines. The exit code still says how it went.")
+VerboseOpt = typer.Option(False, "--verbose", "-v", help="Print more: each stage's time "
+                          "(detect, stage) and each scan's (eval).")
 
-    def __init__(self, debug: bool):
-        self.debug = debug
+
+class Report:
+    """What a command prints besides its data: errors as one line on stderr (with --debug
+    re-raised instead), notices unless --quiet, details with --verbose. Notices go to
+    stdout, or to stderr when stdout carries the data (`detect -o -`)."""
+
+    def __init__(self, debug: bool, quiet: bool = False, verbose: bool = False):
+        self.debug, self.quiet, self.verbose = debug, quiet, verbose
+        self.to_stderr = False
+        self.aliases: dict[str, str] = {}  # a path in messages -> what the user gave ('-')
+
+    def check(self) -> None:
+        from topgrasp.errors import ConfigError
+
+        if self.quiet and self.verbose:
+            raise ConfigError("--quiet and --verbose: give one of them")
 
     def fail(self, error: Exception, where: Optional[Path] = None) -> int:
         """Print `error`; its exit code. `where`: the input it happened on, named in the
@@ -138,8 +155,26 @@ class Report:
             message = (f"{'' if where is None else f'{where}: '}internal error: "
                        f"{type(error).__name__}: {error} (run with --debug)")
             code = EXIT_FAILED
+        for path, shown in self.aliases.items():
+            message = message.replace(path, shown)
         typer.echo(f"{PROG}: " + " ".join(message.split()), err=True)
         return code
+
+    def console(self):
+        """A rich Console for tables and notices (stdout, or stderr: see the class)."""
+        from rich.console import Console
+
+        return Console(stderr=self.to_stderr, highlight=False)
+
+    def note(self, text: str) -> None:
+        """A notice ('wrote x'): not with --quiet."""
+        if not self.quiet:
+            typer.echo(text, err=self.to_stderr)
+
+    def detail(self, text: str) -> None:
+        """More detail: only with --verbose."""
+        if self.verbose:
+            typer.echo(text, err=self.to_stderr)
 
 
 def _config(config: Optional[Path], preset: Optional[str], overrides: Optional[List[str]]):
@@ -167,10 +202,14 @@ def _main(version: bool = typer.Option(False, "--version", help="Print the versi
 
 @app.command()
 def detect(
-    scenes: List[Path] = typer.Argument(..., help="PLY or PCD files."),
-    output: Optional[Path] = typer.Option(
-        None, "--output", "-o", help="With one scene: the grasps JSON file (default "
-        "<scene>.grasps.json here). With several: a directory (default: here)."),
+    scenes: List[Path] = typer.Argument(..., help="PLY or PCD files; '-' "
+                                        "reads one from stdin (PLY or PCD, by its header)."),
+    output: Optional[str] = typer.Option(
+        None, "--output", "-o", metavar="PATH", help="With one scene: the grasps JSON file "
+        "(default <scene>.grasps.json here), or a directory if it ends with '/'; '-' writes "
+        "the JSON to stdout and nothing else there (no report or array; the default for a "
+        "scene from stdin). With several: a directory (default: here). Missing folders are "
+        "made."),
     config: Optional[Path] = ConfigOpt,
     preset: Optional[str] = PresetOpt,
     set_: Optional[List[str]] = SetOpt,
@@ -182,70 +221,123 @@ def detect(
     viz: Optional[Path] = typer.Option(
         None, "--viz", help="With one scene: also draw it, as a .png (the sensor's view and a "
         "top-down view) or an interactive 3-D .html."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help="Print no tables."),
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
 ):
-    """Find and score grasps in each scene; write grasps JSON and a Markdown report each."""
-    report = Report(debug)
+    """Find and score grasps in each scene; write grasps JSON and a Markdown report each.
+
+    Each scene's table goes to stdout (to stderr with -o -); a scene without a grasp says
+    why, and exits 3. With --quiet only errors are printed: the exit code and the JSON's
+    status say the rest.
+    """
+    import tempfile
+
+    from topgrasp.io.stream import STDIN
+
+    report = Report(debug, quiet, verbose)
+    to_stdout = output == STDIN or (output is None and [str(s) for s in scenes] == [STDIN])
+    report.to_stderr = to_stdout
     try:
         from topgrasp.errors import ConfigError
 
+        report.check()
         if format not in ("json", "graspnet"):
             raise ConfigError(f"--format {format!r}: expected 'json' or 'graspnet'")
-        targets = output_paths(scenes, output)
+        if STDIN in map(str, scenes) and len(scenes) > 1:
+            raise ConfigError(f"{STDIN}: stdin holds one scene; detect it alone")
+        if to_stdout and (len(scenes) > 1 or format == "graspnet"):
+            raise ConfigError(f"--output {STDIN}: stdout takes one scene's grasps JSON only"
+                              + ("" if len(scenes) > 1 else " (no graspnet array)"))
+        targets = [None] if to_stdout else output_paths(scenes, output)
         # Before the config, which imports every stage (a second): a wrong -o costs no wait.
-        check_outputs(targets, scenes)
+        check_outputs([t for t in targets if t is not None], scenes)
         extra = ["write.graspnet=true"] if format == "graspnet" else []
         if orientation_model is not None:
             extra.append(f"orientation.model={json.dumps(str(orientation_model))}")
         cfg = _config(config, preset, (set_ or []) + extra)
-        check_outputs(targets, scenes, cfg["write"])  # with the report and array beside
+        written = [] if to_stdout else check_outputs(targets, scenes, cfg["write"])
         if viz is not None:
             check_viz(viz, scenes, targets, cfg["write"])
+            written.append(viz)
         from topgrasp.pipeline import check_config
 
         check_config(cfg)
     except Exception as e:  # noqa: BLE001 - every error becomes one line and an exit code
         raise typer.Exit(report.fail(e))
+    from topgrasp.io.atomic import parent_folders
     from topgrasp.io.results import scene_document
-    from topgrasp.pipeline import detect as run_detect
 
     codes = []
-    for scene_path, target in zip(scenes, targets):
-        try:
-            scene = run_detect(scene_path, cfg, target)
-        except Exception as e:  # noqa: BLE001
-            codes.append(report.fail(e, scene_path))
-            continue
-        doc = scene_document(scene, cfg.as_dict())
-        if not quiet:
-            print_scene(doc, target)
-        if viz is not None:
+    with tempfile.TemporaryDirectory(prefix="topgrasp-stdin-") as spool_dir, \
+            parent_folders(written):
+        for scene_path, target in zip(scenes, targets):
             try:
-                from topgrasp.io.clouds import read_cloud
-                from topgrasp.viz import write_picture
+                if str(scene_path) == STDIN:
+                    from topgrasp.io.stream import spool
 
-                write_picture(viz, doc, read_cloud(scene_path).cloud)
+                    scene_path = spool(sys.stdin.buffer, spool_dir)
+                    report.aliases[str(scene_path)] = STDIN
+                scene = detect_one(scene_path, cfg, target, report.aliases.get(str(scene_path)))
             except Exception as e:  # noqa: BLE001
                 codes.append(report.fail(e, scene_path))
                 continue
+            doc = scene_document(scene, cfg.as_dict())
+            if to_stdout:
+                from topgrasp.stages.write import grasps_json
+
+                sys.stdout.write(grasps_json(doc))
+                sys.stdout.flush()
             if not quiet:
-                typer.echo(f"wrote {viz}")
-        got_grasp = any(obj["grasps"] for obj in doc["objects"])
-        codes.append(EXIT_OK if got_grasp else EXIT_NO_GRASP)
+                print_scene(doc, target, report.console())
+            if verbose:
+                report.detail("  ".join(f"{t['stage']} {t['seconds'] * 1000:.0f} ms"
+                                        for t in doc["timings"]))
+            if viz is not None:
+                try:
+                    from topgrasp.io.clouds import read_cloud
+                    from topgrasp.viz import write_picture
+
+                    write_picture(viz, doc, read_cloud(scene_path).cloud)
+                except Exception as e:  # noqa: BLE001
+                    codes.append(report.fail(e, scene_path))
+                    continue
+                report.note(f"wrote {viz}")
+            got_grasp = any(obj["grasps"] for obj in doc["objects"])
+            codes.append(EXIT_OK if got_grasp else EXIT_NO_GRASP)
     raise typer.Exit(EXIT_FAILED if EXIT_FAILED in codes else max(codes, default=EXIT_OK))
 
 
-def output_paths(scenes: List[Path], output: Optional[Path]) -> List[Path]:
-    """Where each scene's grasps JSON goes; a usage error when two would collide."""
+def detect_one(path: Path, cfg, target: Optional[Path], shown: Optional[str]):
+    """The pipeline on the scan at `path`, written to `target` (None: not written); `shown`,
+    when given, is what the results call the input (`-` for a scan spooled from stdin)."""
+    from dataclasses import replace
+
+    from topgrasp.pipeline import PIPELINE, Context, detect as run_detect, run_stages
+    from topgrasp.io.scene_file import raw_scene
+
+    if shown is None:
+        return run_detect(path, cfg, target)
+    scene = run_stages(raw_scene(path), PIPELINE, Context(cfg, None))
+    scene = replace(scene, source=replace(scene.source, path=shown))
+    return scene if target is None else run_stages(scene, ["write"], Context(cfg, target))
+
+
+def output_paths(scenes: List[Path], output: Optional[str]) -> List[Path]:
+    """Where each scene's grasps JSON goes; a usage error when two would collide.
+
+    `output` names a folder when it is one, ends with '/', or there are several scenes (a
+    missing folder is made, as for every output); otherwise the one scene's grasps file."""
     from topgrasp.errors import ConfigError
 
-    if len(scenes) == 1 and output is not None and not output.is_dir():
-        return [output]
-    folder = output or Path(".")
-    if output is not None and not output.is_dir():
-        raise ConfigError(f"--output {output}: with {len(scenes)} scenes, --output must be an "
-                          f"existing directory")
+    is_folder = output is not None and (Path(output).is_dir() or output.endswith(("/", os.sep))
+                                        or len(scenes) > 1)
+    if output is not None and not is_folder:
+        return [Path(output)]
+    folder = Path(output or ".")
+    if len(scenes) > 1 and (folder.is_file() or folder.suffix.lower() == ".json"):
+        raise ConfigError(f"--output {output}: with {len(scenes)} scenes, --output must be a "
+                          f"directory (made if missing)")
     targets = [folder / f"{Path(s).stem}.grasps.json" for s in scenes]
     seen = {}
     for scene, target in zip(scenes, targets):
@@ -273,17 +365,18 @@ def check_viz(viz: Path, scenes: List[Path], targets: List[Path], write_cfg) -> 
 
 
 def check_outputs(targets: List[Path], inputs: List[Path], write_cfg=None,
-                  option: str = "--output") -> None:
+                  option: str = "--output") -> List[Path]:
     """A usage error, before anything runs, for an output that could not be written (its
-    directory is missing or read-only; it is a directory, a FIFO, a device, read-only: see
+    directory is read-only or could not be made; it is a directory, a FIFO, a device, read-only: see
     io/atomic.py's output_problem) or would replace an input or another output. With
     `write_cfg`, each target is a grasps JSON and the files written beside it count too.
-    `option` is what the messages call the output."""
+    `option` is what the messages call the output. Returns every file to be written."""
     from topgrasp.errors import ConfigError
     from topgrasp.io.atomic import output_problem
 
     # realpath, not Path.resolve: that raises on a symlink loop, which output_problem names
     sources = {os.path.realpath(p) for p in inputs}
+    written = []
     for target in targets:
         paths = [target]
         if write_cfg is not None:
@@ -295,12 +388,17 @@ def check_outputs(targets: List[Path], inputs: List[Path], write_cfg=None,
                               f"(.graspnet.npy) would replace it; give the grasps file another "
                               f"name (e.g. .json)")
         for path in paths:
+            if not Path(path).parent.exists():  # made when written: can it be?
+                check_folder(Path(path).parent, "it would hold the output", option)
+                continue
             problem = output_problem(path)
             if problem is not None:
                 raise ConfigError(f"{option} {path}: {problem}")
             if os.path.realpath(path) in sources:
                 raise ConfigError(f"{option} {path}: is an input file; writing there would "
                                   f"destroy it")
+        written += paths
+    return written
 
 
 # Column heads that fit a terminal; the JSON and the Markdown report use the full names.
@@ -308,10 +406,9 @@ SHORT = {"force_closure": "fc", "friction_score": "min mu", "epsilon": "eps",
          "seed_msv": "msv", "seed_vew": "vew", "seed_gii": "gii", "principal_axis": "axis"}
 
 
-def print_scene(doc, target: Optional[Path]) -> None:
+def print_scene(doc, target: Optional[Path], console) -> None:
     """The scene's objects and grasps as a compact table (centres and poses are in the JSON)."""
     from rich import box
-    from rich.console import Console
     from rich.table import Table
 
     from topgrasp.io.report import fmt, headline_metrics, summary_rows
@@ -334,7 +431,6 @@ def print_scene(doc, target: Optional[Path]) -> None:
                       SHORT.get(r.get("method"), fmt(r.get("method"))), fmt(r.get("width"), 3),
                       fmt(r.get("score"), 2),
                       *[fmt(r.get("metrics", {}).get(m), 3) for m in metrics])
-    console = Console()
     console.print(table)
     for note in notes:
         console.print(note, highlight=False)
@@ -500,7 +596,8 @@ def stage(
         if name not in STAGES:
             raise ConfigError(f"unknown stage {name!r}; valid: " + ", ".join(STAGES))
         cfg = _config(config, preset, set_)
-        check_outputs([output], [input], cfg["write"] if name == "write" else None)
+        written = check_outputs([output], [input], cfg["write"] if name == "write" else None)
+        from topgrasp.io.atomic import parent_folders
         from topgrasp.io.scene_file import is_scene_file, load_scene, raw_scene, save_scene
         from topgrasp.pipeline import Context, check_config, run_stages
 
@@ -510,9 +607,10 @@ def stage(
         else:  # a raw scan: it is loaded first
             scene, names = raw_scene(input), (["load"] if name == "load" else ["load", name])
         skipped = scene.status != "ok" and name != "write"
-        scene = run_stages(scene, names, Context(cfg, output if name == "write" else None))
-        if name != "write":
-            save_scene(output, scene, cfg.as_dict())
+        with parent_folders(written):
+            scene = run_stages(scene, names, Context(cfg, output if name == "write" else None))
+            if name != "write":
+                save_scene(output, scene, cfg.as_dict())
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     typer.echo(f"{name}: {'skipped, ' if skipped else ''}{scene.status}; wrote {output}")
@@ -540,8 +638,11 @@ def view(
         target = result.with_suffix(".png") if output is None else output
         check_kind(target, "--output")
         check_outputs([target], [result] + ([] if cloud is None else [cloud]))
+        from topgrasp.io.atomic import parent_folders
+
         doc = read_document(result)
-        write_picture(target, doc, scene_cloud(doc, result, cloud))
+        with parent_folders([target]):
+            write_picture(target, doc, scene_cloud(doc, result, cloud))
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     typer.echo(f"wrote {target}")
@@ -707,7 +808,8 @@ def learn_cv(
 def learn_table(
     dataset: Path = DatasetArg,
     output: Optional[Path] = typer.Option(None, "--output", "-o", help="Directory for "
-                                          "table.json and table.md (default: only print)."),
+                                          "table.json and table.md, made if missing (default: "
+                                          "only print)."),
     folds: int = typer.Option(20, "--folds", help="Cross-validation folds."),
     neighbours: int = NeighboursOpt,
     seed: int = typer.Option(0, "--seed", help="Seed of the fold split."),
@@ -717,13 +819,10 @@ def learn_table(
     a no-learning baseline."""
     report = Report(debug)
     try:
-        from topgrasp.errors import ConfigError
-
-        if output is not None and not output.is_dir():
-            raise ConfigError(f"--output {output}: not an existing directory")
         if output is not None:
+            check_folder(output, "learn table writes table.json and table.md there")
             check_outputs([output / "table.json", output / "table.md"], _learn_inputs(dataset))
-        from topgrasp.io.atomic import atomic_output, output_set
+        from topgrasp.io.atomic import atomic_output, new_folder, output_set
         from topgrasp.learn.dataset import load_dataset
         from topgrasp.learn.experiment import table, table_markdown
 
@@ -731,7 +830,7 @@ def learn_table(
         doc = table(load_dataset(dataset), folds, seed, neighbours)
         text = table_markdown(doc)
         if output is not None:
-            with output_set():  # the table twice over, as JSON and Markdown: together
+            with new_folder(output), output_set():  # the table as JSON and Markdown: together
                 with atomic_output(output / "table.json") as tmp:
                     tmp.write_text(json.dumps(doc, indent=1) + "\n")
                 with atomic_output(output / "table.md") as tmp:
@@ -759,7 +858,7 @@ def learn_train(
     try:
         check_outputs([output], _learn_inputs(dataset))  # before the imports and the data
         from topgrasp.errors import ConfigError
-        from topgrasp.io.atomic import atomic_output
+        from topgrasp.io.atomic import atomic_output, parent_folders
         from topgrasp.learn.dataset import load_dataset
         from topgrasp.learn.experiment import train
 
@@ -769,7 +868,7 @@ def learn_train(
                               "which a new grasp does not have; use sign-free, label-free or none")
         data = load_dataset(dataset)
         doc = train(data, features, model, weights, orient, neighbours)
-        with atomic_output(output) as tmp:
+        with parent_folders([output]), atomic_output(output) as tmp:
             tmp.write_text(json.dumps(doc) + "\n")
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))

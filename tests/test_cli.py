@@ -203,12 +203,12 @@ def test_bad_config_or_option(tmp_path, case, command):
 
 
 @pytest.mark.parametrize("command", ["detect", "stage"])
-def test_output_into_missing_directory(tmp_path, command):
-    out = tmp_path / "nowhere" / ("out.json" if command == "detect" else "out.ply")
+def test_output_under_a_file_is_refused(tmp_path, command):
+    (tmp_path / "file").write_bytes(PRECIOUS)
+    out = tmp_path / "file" / "sub" / ("out.json" if command == "detect" else "out.ply")
     # A usage error found before any point is read (it used to run the whole pipeline first).
-    assert_fails(_invoke(command, SEED_WORLD, out), 2, str(out.parent), "does not exist")
-    assert not out.parent.exists()
-    assert list(tmp_path.iterdir()) == []
+    assert_fails(_invoke(command, SEED_WORLD, out), 2, str(out.parent), "is a file")
+    assert files_in(tmp_path) == {"file": PRECIOUS}
 
 
 @pytest.mark.parametrize("command", ["detect", "stage"])

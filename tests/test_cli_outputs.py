@@ -228,13 +228,14 @@ def test_the_model_is_checked_even_when_no_scene_gets_a_grasp(tmp_path, plane):
                      tmp_path / "model.json"), 2, "model.json")
 
 
-def test_a_missing_output_folder_is_found_before_the_heavy_imports(tmp_path):
+def test_an_output_folder_that_cannot_be_made_is_found_before_the_heavy_imports(tmp_path):
     setup = ("import atexit, sys\natexit.register(lambda: print(sorted(m for m in "
              "('open3d', 'topgrasp.registry', 'numpy') if m in sys.modules)))")
+    (tmp_path / "f").write_text("")
     done = subprocess.run([*command.argv(setup), "detect", str(SEED_WORLD), "-o",
-                           str(tmp_path / "no" / "g.json")], env=command.env(),
+                           str(tmp_path / "f" / "no" / "g.json")], env=command.env(),
                           capture_output=True, text=True, timeout=60)
-    assert done.returncode == 2 and "does not exist" in done.stderr
+    assert done.returncode == 2 and "is a file, not a directory" in done.stderr
     assert done.stdout.strip() == "[]"  # none of them imported
 
 

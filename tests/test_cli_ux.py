@@ -3,9 +3,9 @@ folders made as needed, stdin and stdout, -q/-v, help texts and terminal tables.
 
 from __future__ import annotations
 
+import json
 import subprocess
 import tomllib
-from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
@@ -75,3 +75,118 @@ def test_readme_config_path_outside_the_checkout_names_the_preset(tmp_path):
     assert done.stderr.decode().strip() == (
         "topgrasp: configs/seed-pcl.yaml: no such config file (the preset shipped with "
         "topgrasp: --preset seed-pcl)")
+
+
+# ------------------------------------------------------------- missing output folders (5)
+
+SAMPLES = ROOT / "data" / "samples"
+SEED_WORLD = SAMPLES / "seed_world.ply"
+LABELS = SAMPLES / "grasp_labels"
+
+
+@pytest.mark.parametrize("output, written", [
+    ("seed/pcl.json", ["seed/pcl.json", "seed/pcl.md"]),   # one scene: a file
+    ("out/", ["out/seed_world.grasps.json", "out/seed_world.grasps.md"]),  # '/': a folder
+])
+def test_detect_makes_the_output_folders(tmp_path, monkeypatch, output, written):
+    monkeypatch.chdir(tmp_path)
+    result = cli("detect", SEED_WORLD, "-o", output, "-q")
+    assert result.exit_code == 0, result.output
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file()) \
+        == sorted(written)
+
+
+def test_detect_several_scenes_makes_the_output_folder(tmp_path):
+    scenes = [SEED_WORLD, SAMPLES / "seed_world_banana.ply"]
+    result = cli("detect", *scenes, "-o", tmp_path / "a" / "b", "-q")
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in (tmp_path / "a" / "b").iterdir()) == [
+        "seed_world.grasps.json", "seed_world.grasps.md", "seed_world_banana.grasps.json",
+        "seed_world_banana.grasps.md"]
+
+
+def test_a_failed_run_leaves_no_folder_it_made(tmp_path):
+    bad = tmp_path / "bad.ply"
+    bad.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 5\n")  # cut short
+    result = cli("detect", bad, "-o", tmp_path / "new" / "deeper" / "g.json")
+    assert result.exit_code == 1, result.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.ply"]
+
+
+def test_stage_view_and_learn_make_their_output_folders(tmp_path):
+    assert cli("stage", "load", SEED_WORLD, "-o", tmp_path / "s" / "1.ply").exit_code == 0
+    assert (tmp_path / "s" / "1.ply").is_file()
+    assert cli("detect", SEED_WORLD, "-o", tmp_path / "g.json", "-q").exit_code == 0
+    result = cli("view", tmp_path / "g.json", "-o", tmp_path / "pics" / "g.png")
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "pics" / "g.png").is_file()
+    result = cli("learn", "train", LABELS, "-o", tmp_path / "models" / "m.json", "--model", "lr")
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "models" / "m.json").is_file()
+    result = cli("learn", "table", LABELS, "-o", tmp_path / "tab" / "le", "--folds", "2")
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in (tmp_path / "tab" / "le").iterdir()) == ["table.json",
+                                                                           "table.md"]
+
+
+def test_non_regular_outputs_are_still_refused(tmp_path):
+    result = cli("detect", SEED_WORLD, "-o", "/dev/null")
+    assert result.exit_code == 2 and "character device" in result.stderr
+    (tmp_path / "d").mkdir()
+    result = cli("stage", "load", SEED_WORLD, "-o", tmp_path / "d")
+    assert result.exit_code == 2 and "it is a directory" in result.stderr
+
+
+# ------------------------------------------------------------------- stdin and stdout (9)
+
+
+def test_detect_reads_stdin_and_writes_only_the_json_to_stdout(tmp_path):
+    done = topgrasp("detect", "-", "-o", "-", cwd=tmp_path, stdin=SEED_WORLD.read_bytes())
+    assert done.returncode == 0, done.stderr
+    doc = json.loads(done.stdout)  # nothing but the JSON on stdout
+    assert doc["input"]["path"] == "-" and doc["objects"]
+    assert "3 objects" in done.stderr.decode()  # the table went to stderr
+    assert list(tmp_path.iterdir()) == []  # no sidecars (.md, .npy), no spooled copy
+    # the same grasps as from the file
+    from_file = topgrasp("detect", SEED_WORLD, "-o", "-", "-q", cwd=tmp_path)
+    assert from_file.stderr == b""
+    assert json.loads(from_file.stdout)["objects"] == doc["objects"]
+
+
+def test_detect_stdin_pcd_by_its_header(tmp_path):
+    from topgrasp.io.clouds import read_cloud, write_pcd
+
+    write_pcd(tmp_path / "s.pcd", read_cloud(SEED_WORLD).cloud)
+    done = topgrasp("detect", "-", "-q", cwd=tmp_path, stdin=(tmp_path / "s.pcd").read_bytes())
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["input"]["format"].startswith("pcd")
+    assert done.stderr == b""
+
+
+def test_detect_stdin_into_a_file_names_the_input_dash(tmp_path):
+    done = topgrasp("detect", "-", "-o", "g.json", "-q", cwd=tmp_path,
+                    stdin=SEED_WORLD.read_bytes())
+    assert done.returncode == 0 and done.stdout == b"", done.stderr
+    assert json.loads((tmp_path / "g.json").read_text())["input"]["path"] == "-"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.json", "g.md"]
+
+
+@pytest.mark.parametrize("data, words", [(b"", "standard input is empty"),
+                                         (b"hello\n", "neither a PLY nor a PCD"),
+                                         (b"ply\nformat ascii 1.0\nelement vertex 9\n", "-: ")])
+def test_detect_bad_stdin_is_one_line_naming_it(tmp_path, data, words):
+    done = topgrasp("detect", "-", cwd=tmp_path, stdin=data)
+    assert done.returncode == 1 and done.stdout == b""
+    lines = done.stderr.decode().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("topgrasp: -: ") and words in lines[0]
+    assert "stdin.ply" not in lines[0]  # the spooled copy is not the user's file
+
+
+@pytest.mark.parametrize("args, words", [
+    (["-", str(SEED_WORLD)], "stdin holds one scene"),
+    ([str(SEED_WORLD), str(SEED_WORLD), "-o", "-"], "stdout takes one scene"),
+    ([str(SEED_WORLD), "-o", "-", "--format", "graspnet"], "no graspnet array"),
+])
+def test_detect_stdin_stdout_misuse_is_a_usage_error(args, words):
+    result = cli("detect", *args)
+    assert result.exit_code == 2 and words in result.stderr, result.output

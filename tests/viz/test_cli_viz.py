@@ -139,7 +139,7 @@ def test_view_bad_suffix_exits_2(detected, tmp_path):
 
 @pytest.mark.parametrize("viz, words", [
     ("out.jpg", ["--viz", "out.jpg", ".png", ".html"]),
-    ("missing/out.png", ["--viz", "missing", "does not exist"]),
+    ("/dev/null/out.png", ["--viz", "/dev/null", "not a directory"]),  # cannot be made
     ("out.json", ["--viz", "out.json", ".png"]),
 ])
 def test_detect_bad_viz_exits_2_before_running(tmp_path, viz, words):

@@ -196,6 +196,29 @@ def new_folder(path: str | os.PathLike) -> Iterator[Path]:
         raise
 
 
+@contextmanager
+def parent_folders(paths) -> Iterator[None]:
+    """Create the missing folders that would hold `paths` (output files), for the block that
+    writes them; afterwards (success or failure) remove those of them still empty, so that a
+    run that wrote nothing leaves no folder behind."""
+    created: list[Path] = []
+    for parent in dict.fromkeys(Path(p).parent for p in paths):
+        missing = [q for q in [parent, *parent.parents] if not q.exists()]
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise OutputError(f"{parent}: cannot create the folder: {_reason(e)}") from None
+        created += missing
+    try:
+        yield
+    finally:
+        for folder in sorted(set(created), key=lambda q: len(q.parts), reverse=True):
+            try:
+                folder.rmdir()  # innermost first; one something was written into stays
+            except OSError:
+                pass
+
+
 def _commit(entries: list[_Entry]) -> None:
     """Put every entry in place, all or none; the temporary files are gone afterwards."""
     try:

@@ -33,7 +33,7 @@ def run(scene, cfg: Config, ctx):
     doc = scene_document(scene, ctx.config.as_dict())
     with output_set():  # the JSON, report and array are one result: replaced together
         with atomic_output(output) as tmp:
-            tmp.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n")
+            tmp.write_text(grasps_json(doc))
         if cfg.report:
             with atomic_output(report_path(output)) as tmp:
                 tmp.write_text(markdown(doc))
@@ -42,6 +42,11 @@ def run(scene, cfg: Config, ctx):
                 with open(tmp, "wb") as f:  # a file object: np.save would add ".npy" to a path
                     np.save(f, graspnet_array(doc))
     return scene
+
+
+def grasps_json(doc: dict) -> str:
+    """The text of a grasps JSON (a file, or `detect -o -`'s stdout)."""
+    return json.dumps(doc, indent=1, allow_nan=False) + "\n"
 
 
 def output_paths(output: Path, cfg: Config) -> list[Path]:
