@@ -135,12 +135,10 @@ class Report:
         self.debug, self.quiet, self.verbose = debug, quiet, verbose
         self.to_stderr = False
         self.aliases: dict[str, str] = {}  # a path in messages -> what the user gave ('-')
+        if quiet and verbose:
+            from topgrasp.errors import ConfigError
 
-    def check(self) -> None:
-        from topgrasp.errors import ConfigError
-
-        if self.quiet and self.verbose:
-            raise ConfigError("--quiet and --verbose: give one of them")
+            raise typer.Exit(self.fail(ConfigError("--quiet and --verbose: give one of them")))
 
     def fail(self, error: Exception, where: Optional[Path] = None) -> int:
         """Print `error`; its exit code. `where`: the input it happened on, named in the
@@ -241,7 +239,6 @@ def detect(
     try:
         from topgrasp.errors import ConfigError
 
-        report.check()
         if format not in ("json", "graspnet"):
             raise ConfigError(f"--format {format!r}: expected 'json' or 'graspnet'")
         if STDIN in map(str, scenes) and len(scenes) > 1:
@@ -402,8 +399,11 @@ def check_outputs(targets: List[Path], inputs: List[Path], write_cfg=None,
 
 
 # Column heads that fit a terminal; the JSON and the Markdown report use the full names.
+# The seed method's metrics keep their prefix: the same grasps have msv/vew/gii of their own.
 SHORT = {"force_closure": "fc", "friction_score": "min mu", "epsilon": "eps",
-         "seed_msv": "msv", "seed_vew": "vew", "seed_gii": "gii", "principal_axis": "axis"}
+         "seed_msv": "seed msv", "seed_vew": "seed vew", "seed_gii": "seed gii",
+         "principal_axis": "axis"}
+YES_NO = ("force_closure",)  # 0/1 metrics: a yes or no, not a measure
 
 
 def print_scene(doc, target: Optional[Path], console) -> None:
@@ -413,10 +413,13 @@ def print_scene(doc, target: Optional[Path], console) -> None:
 
     from topgrasp.io.report import fmt, headline_metrics, summary_rows
 
+    n = len(doc["objects"])
+    # the title on a line of its own, never wrapped: a path cut in two cannot be copied
+    console.print(f"{doc['input']['path']}: {n} object{'' if n == 1 else 's'}, "
+                  f"{doc['total_seconds'] * 1000:.0f} ms, status {doc['status']}",
+                  soft_wrap=True, highlight=False, markup=False)
     metrics = headline_metrics(doc)
-    table = Table(title=f"{doc['input']['path']}: {len(doc['objects'])} objects, "
-                        f"{doc['total_seconds'] * 1000:.0f} ms, status {doc['status']}",
-                  title_justify="left", box=box.SIMPLE_HEAD, pad_edge=False)
+    table = Table(box=box.SIMPLE_HEAD, pad_edge=False)
     for head in ["obj", "points", "top m", "grasp", "width m", "score"] + [
             SHORT.get(m, m) for m in metrics]:
         table.add_column(head, justify="right", no_wrap=True)
@@ -426,16 +429,26 @@ def print_scene(doc, target: Optional[Path], console) -> None:
         previous = r["object"]
         if r["status"] != "ok" and not same:  # said in full below: too long for a column
             notes.append(f"object {r['object']}: {r['status']}")
+        values = r.get("metrics", {})
         table.add_row(*(["", "", ""] if same else [str(r["object"]), str(r["points"]),
                                                    fmt(r["height"], 3)]),
                       SHORT.get(r.get("method"), fmt(r.get("method"))), fmt(r.get("width"), 3),
                       fmt(r.get("score"), 2),
-                      *[fmt(r.get("metrics", {}).get(m), 3) for m in metrics])
-    console.print(table)
+                      *[metric_cell(m, values.get(m)) for m in metrics])
+    if n:  # no objects: the title says so, an empty table would say nothing more
+        console.print(table)
     for note in notes:
-        console.print(note, highlight=False)
+        console.print(note, highlight=False, markup=False)
     if target is not None:
-        console.print(f"wrote {target}", style="dim")
+        console.print(f"wrote {target}", style="dim", highlight=False, markup=False)
+
+
+def metric_cell(name: str, value) -> str:
+    from topgrasp.io.report import fmt
+
+    if name in YES_NO and value is not None:
+        return "yes" if value else "no"
+    return fmt(value, 3)
 
 
 @app.command("eval")
@@ -465,6 +478,8 @@ def eval_(
     noise_sigma: float = typer.Option(0.001, "--noise-sigma", metavar="METRES", help="The "
                                       "noise of --noise-seeds: Gaussian, along each point's "
                                       "ray from the sensor."),
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
 ):
     """Run and score the pipeline over a folder of scans, or --compare two runs.
@@ -475,7 +490,7 @@ def eval_(
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TimeRemainingColumn
 
-    report = Report(debug)
+    report = Report(debug, quiet, verbose)
     if compare is not None or dataset is None:
         raise typer.Exit(compare_runs(dataset, compare, report))
     try:
@@ -501,7 +516,7 @@ def eval_(
         with Progress("[progress.description]{task.description}", BarColumn(),
                       "{task.completed}/{task.total}", TimeRemainingColumn(),
                       console=progress_console, transient=True,
-                      disable=not progress_console.is_terminal) as bar:
+                      disable=quiet or not progress_console.is_terminal) as bar:
             task = bar.add_task("scans", total=None)
             doc = run_eval(dataset, cfg, workers,
                            progress=lambda done, total: bar.update(task, completed=done,
@@ -519,13 +534,17 @@ def eval_(
                 tmp.write_text(markdown(doc, figures))
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
-    console = Console(highlight=False)
-    console.print(summary_table(doc))
-    for renderable in stability_lines(doc):
-        console.print(renderable)
+    for row in doc["scans"]:
+        if "seconds" in row:
+            report.detail(f"{row['path']}: {row['seconds'] * 1000:.0f} ms")
+    if not quiet:
+        console = report.console()
+        console.print(summary_table(doc))
+        for renderable in stability_lines(doc):
+            console.print(renderable)
     for failure in doc["failures"]:
         typer.echo(f"failed: {failure['path']}: {failure['error']}", err=True)
-    typer.echo(f"wrote {output / 'report.json'}, " + ", ".join(["report.md", *figures]))
+    report.note(f"wrote {output / 'report.json'}, " + ", ".join(["report.md", *figures]))
     for line in missed:
         typer.echo(f"topgrasp: below the bar: {line}", err=True)
     raise typer.Exit(EXIT_BELOW_BAR if missed else EXIT_FAILED if doc["failures"] else EXIT_OK)
@@ -580,6 +599,8 @@ def stage(
     config: Optional[Path] = ConfigOpt,
     preset: Optional[str] = PresetOpt,
     set_: Optional[List[str]] = SetOpt,
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
 ):
     """Run one stage alone; run them all in turn to get what `detect` gives.
@@ -587,7 +608,7 @@ def stage(
     A scene that has already failed (its status says why) passes through unchanged, as in
     `detect`. Exit codes as for `detect`: `write` exits 3 when no object got a grasp.
     """
-    report = Report(debug)
+    report = Report(debug, quiet, verbose)
     try:
         check_outputs([output], [input])  # before the stages' imports
         from topgrasp.errors import ConfigError
@@ -613,7 +634,9 @@ def stage(
                 save_scene(output, scene, cfg.as_dict())
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
-    typer.echo(f"{name}: {'skipped, ' if skipped else ''}{scene.status}; wrote {output}")
+    report.note(f"{name}: {'skipped, ' if skipped else ''}{scene.status}; wrote {output}")
+    if not skipped:
+        report.detail(f"{name} {scene.history[-1].seconds * 1000:.0f} ms")
     got_grasp = any(obj.grasps for obj in scene.objects or ())
     raise typer.Exit(EXIT_NO_GRASP if name == "write" and not got_grasp else EXIT_OK)
 
@@ -627,10 +650,12 @@ def view(
     cloud: Optional[Path] = typer.Option(
         None, "--cloud", help="The scan the grasps were found in (default: the JSON's "
         "input.path, as given or relative to the JSON's folder); its sha256 must match."),
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
 ):
     """Draw a scene from its grasps JSON and its scan."""
-    report = Report(debug)
+    report = Report(debug, quiet, verbose)
     try:
         from topgrasp.io.results import read_document
         from topgrasp.viz import check_kind, scene_cloud, write_picture
@@ -645,13 +670,15 @@ def view(
             write_picture(target, doc, scene_cloud(doc, result, cloud))
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
-    typer.echo(f"wrote {target}")
+    report.note(f"wrote {target}")
 
 
 @stages_app.command("list")
-def stages_list():
+def stages_list(quiet: bool = QuietOpt, verbose: bool = VerboseOpt, debug: bool = DebugOpt):
     """The stages in pipeline order, one per line."""
     from topgrasp.registry import STAGES
+
+    Report(debug, quiet, verbose)  # the list is the data: printed with --quiet too
 
     for name in STAGES:
         typer.echo(name)
@@ -659,13 +686,15 @@ def stages_list():
 
 @stages_app.command("show")
 def stages_show(name: str = typer.Argument(..., help="A stage name, or 'gripper'."),
+                quiet: bool = QuietOpt,
+                verbose: bool = VerboseOpt,
                 debug: bool = DebugOpt):
     """A stage's summary, inputs, outputs and options with defaults and meaning (or the
     gripper's, which the grasp and quality stages share)."""
     from rich.console import Console
     from rich.table import Table
 
-    report = Report(debug)
+    report = Report(debug, quiet, verbose)
     try:
         from topgrasp.config import describe
         from topgrasp.registry import STAGES
@@ -690,23 +719,26 @@ def stages_show(name: str = typer.Argument(..., help="A stage name, or 'gripper'
 
 @config_app.command("validate")
 def config_validate(file: Path = typer.Argument(..., help="A YAML config."),
+                    quiet: bool = QuietOpt,
+                    verbose: bool = VerboseOpt,
                     debug: bool = DebugOpt):
     """Check a config file: exit 0 when valid, 2 with the first problem otherwise."""
-    report = Report(debug)
+    report = Report(debug, quiet, verbose)
     try:
         from topgrasp.pipeline import check_config
 
         check_config(_config(file, None, []))  # and the files it names (the orientation model)
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
-    typer.echo(f"{file}: valid")
+    report.note(f"{file}: valid")
 
 
 @config_app.command("show")
 def config_show(config: Optional[Path] = ConfigOpt, preset: Optional[str] = PresetOpt,
-                set_: Optional[List[str]] = SetOpt, debug: bool = DebugOpt):
+                set_: Optional[List[str]] = SetOpt, quiet: bool = QuietOpt,
+                verbose: bool = VerboseOpt, debug: bool = DebugOpt):
     """The resolved config (defaults, then the file, then --set), as YAML."""
-    report = Report(debug)
+    report = Report(debug, quiet, verbose)
     try:
         from topgrasp.config import to_yaml
 
@@ -717,9 +749,12 @@ def config_show(config: Optional[Path] = ConfigOpt, preset: Optional[str] = Pres
 
 
 @config_app.command("presets")
-def config_presets(debug: bool = DebugOpt):
+def config_presets(quiet: bool = QuietOpt, verbose: bool = VerboseOpt,
+                   debug: bool = DebugOpt):
     """The configs shipped with topgrasp (for --preset NAME), one per line with what it is."""
     from topgrasp.presets import presets
+
+    Report(debug, quiet, verbose)  # the list is the data: printed with --quiet too
 
     for name, description in presets().items():
         typer.echo(f"{name}: {description}")
@@ -738,11 +773,13 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
                                     "clutter goes wrong, for topgrasp eval)."),
           seeds: int = typer.Option(3, "--seeds", help="Failure modes: layouts of each "
                                     "kind (1 or more)."),
+          quiet: bool = QuietOpt,
+          verbose: bool = VerboseOpt,
           debug: bool = DebugOpt):
     """Write synthetic scenes (PLY) with their ground-truth JSON sidecars."""
     from topgrasp.errors import ConfigError
 
-    report = Report(debug)
+    report = Report(debug, quiet, verbose)
     if suite not in SYNTH_SUITES:
         raise typer.Exit(report.fail(ConfigError(
             f"--suite must be one of {', '.join(SYNTH_SUITES)}; got {suite!r}")))
@@ -757,7 +794,7 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     for path in written:
-        typer.echo(f"wrote {path}")
+        report.note(f"wrote {path}")
 
 
 DatasetArg = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds).")
@@ -783,10 +820,12 @@ def learn_cv(
     boundary_k: float = typer.Option(30.0, "--boundary-k", help="Special weights' steepness "
                                      "about the 0.35 m reach boundary, 1/m."),
     seed: int = typer.Option(0, "--seed", help="Seed of the fold split."),
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
 ):
     """Cross-validated error, in degrees, of one setting."""
-    report = Report(debug)
+    report = Report(debug, quiet, verbose)
     try:
         from topgrasp.errors import ConfigError
         from topgrasp.learn.dataset import load_dataset
@@ -813,11 +852,13 @@ def learn_table(
     folds: int = typer.Option(20, "--folds", help="Cross-validation folds."),
     neighbours: int = NeighboursOpt,
     seed: int = typer.Option(0, "--seed", help="Seed of the fold split."),
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
 ):
     """The paper's Table I (mean error in degrees), plus label-free and sign-free rows and
     a no-learning baseline."""
-    report = Report(debug)
+    report = Report(debug, quiet, verbose)
     try:
         if output is not None:
             check_folder(output, "learn table writes table.json and table.md there")
@@ -837,7 +878,8 @@ def learn_table(
                     tmp.write_text(text)
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
-    typer.echo(text, nl=False)
+    if output is None or not quiet:  # without -o the table is what was asked for
+        typer.echo(text, nl=False)
 
 
 @learn_app.command("train")
@@ -851,10 +893,12 @@ def learn_train(
     orient: str = typer.Option("sign-free", "--orient", help="'sign-free', 'label-free' or "
                                "'none' (the oracle needs each new grasp's label)."),
     neighbours: int = NeighboursOpt,
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
 ):
     """Train a model for `topgrasp detect --orientation-model`."""
-    report = Report(debug)
+    report = Report(debug, quiet, verbose)
     try:
         check_outputs([output], _learn_inputs(dataset))  # before the imports and the data
         from topgrasp.errors import ConfigError
@@ -872,8 +916,8 @@ def learn_train(
             tmp.write_text(json.dumps(doc) + "\n")
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
-    typer.echo(f"wrote {output}: {model} on {features} features, {orient} orientation, "
-               f"{len(data)} examples")
+    report.note(f"wrote {output}: {model} on {features} features, {orient} orientation, "
+                f"{len(data)} examples")
 
 
 @learn_app.command("generate")
@@ -883,11 +927,13 @@ def learn_generate(
     seed: int = typer.Option(0, "--seed", help="Seed of the scenes and the label noise."),
     force: bool = typer.Option(False, "--force", help="Replace the labels.json and scene "
                                "clouds of a set already in OUTPUT (all together)."),
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
 ):
     """Generate a labelled-grasp set in the second document's setting (as shipped in
     data/samples/grasp_labels)."""
-    report = Report(debug)
+    report = Report(debug, quiet, verbose)
     try:
         from topgrasp.errors import ConfigError
 
@@ -907,8 +953,8 @@ def learn_generate(
         made = generate(output, n_grasps=grasps, seed=seed)
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
-    typer.echo(f"wrote {made.labels_json}: {len(made.labels)} grasps in {len(made.clouds)} "
-               f"scenes")
+    report.note(f"wrote {made.labels_json}: {len(made.labels)} grasps in {len(made.clouds)} "
+                f"scenes")
 
 
 def _learn_inputs(dataset: Path) -> List[Path]:

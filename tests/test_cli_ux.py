@@ -4,6 +4,7 @@ folders made as needed, stdin and stdout, -q/-v, help texts and terminal tables.
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import tomllib
 
@@ -190,3 +191,120 @@ def test_detect_bad_stdin_is_one_line_naming_it(tmp_path, data, words):
 def test_detect_stdin_stdout_misuse_is_a_usage_error(args, words):
     result = cli("detect", *args)
     assert result.exit_code == 2 and words in result.stderr, result.output
+
+
+# -------------------------------------------------------------------- --quiet, --verbose (10)
+
+
+def command_paths():
+    from typer.main import get_command
+
+    def walk(group, prefix=()):
+        for name, sub in group.commands.items():
+            if getattr(sub, "commands", None):
+                yield from walk(sub, prefix + (name,))
+            else:
+                yield prefix + (name,), sub
+    return list(walk(get_command(app)))
+
+
+REQUIRED = {("detect",): ["x.ply"], ("stage",): ["load", "x.ply", "-o", "y.ply"],
+            ("view",): ["x.json"], ("stages", "show"): ["hull"], ("config", "validate"): ["x"],
+            ("learn", "cv"): ["x"], ("learn", "table"): ["x"],
+            ("learn", "train"): ["x", "-o", "y"], ("learn", "generate"): ["x"]}
+
+
+@pytest.mark.parametrize("path, command", command_paths(), ids=lambda p: " ".join(p)
+                         if isinstance(p, tuple) else "")
+def test_every_command_takes_quiet_and_verbose(path, command):
+    options = {o for p in command.params for o in p.opts}
+    assert {"--quiet", "-q", "--verbose", "-v"} <= options, path
+    result = cli(*path, *REQUIRED.get(path, []), "-q", "-v")
+    assert result.exit_code == 2 and "--quiet and --verbose" in result.stderr, result.output
+
+
+def test_quiet_prints_only_errors(tmp_path):
+    from tests.clouds import plane_cloud
+    from topgrasp.io.clouds import write_cloud
+
+    result = cli("detect", SEED_WORLD, "-o", tmp_path / "g.json", "-q")
+    assert (result.exit_code, result.stdout, result.stderr) == (0, "", "")
+    write_cloud(tmp_path / "plane.ply", plane_cloud())
+    result = cli("detect", tmp_path / "plane.ply", "-o", tmp_path / "p.json", "-q")
+    # no grasp: the exit code and the JSON's status say it; -q prints nothing
+    assert (result.exit_code, result.stdout, result.stderr) == (3, "", "")
+    for args in (["view", tmp_path / "g.json"], ["stage", "load", SEED_WORLD, "-o",
+                 tmp_path / "1.ply"], ["config", "validate", FOLDER / "seed-pcl.yaml"],
+                 ["learn", "train", LABELS, "-o", tmp_path / "m.json", "--model", "lr"]):
+        result = cli(*args, "-q")
+        assert (result.exit_code, result.stdout, result.stderr) == (0, "", ""), args
+    result = cli("detect", tmp_path / "missing.ply", "-q")  # errors still show
+    assert result.exit_code == 1 and "missing.ply" in result.stderr
+
+
+def test_quiet_keeps_what_the_command_is_run_to_print():
+    assert cli("config", "show", "-q").stdout.startswith("seed: 0")
+    assert cli("stages", "list", "-q").stdout.split()[0] == "load"
+    assert cli("config", "presets", "-q").stdout.startswith("default: ")
+
+
+def test_verbose_prints_each_stage_time(tmp_path):
+    result = cli("detect", SEED_WORLD, "-o", tmp_path / "g.json", "-v")
+    assert result.exit_code == 0
+    timings = result.stdout.splitlines()[-1]
+    assert timings.startswith("load ") and " write " in timings and timings.endswith(" ms")
+    result = cli("stage", "load", SEED_WORLD, "-o", tmp_path / "1.ply", "-v")
+    assert result.exit_code == 0 and re.fullmatch(r"load \d+ ms", result.stdout.splitlines()[-1])
+
+
+# -------------------------------------------------------------------- terminal tables (13)
+
+
+@pytest.fixture(scope="module")
+def seed_world_doc(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tables") / "g.json"
+    assert cli("detect", SEED_WORLD, "-o", out, "-q").exit_code == 0
+    return json.loads(out.read_text())
+
+
+def table_text(doc, width=200) -> str:
+    from io import StringIO
+
+    from rich.console import Console
+
+    from cli.main import print_scene
+
+    buffer = StringIO()
+    print_scene(doc, None, Console(file=buffer, width=width))
+    return buffer.getvalue()
+
+
+def test_force_closure_is_yes_or_no(seed_world_doc):
+    text = table_text(seed_world_doc)
+    fc = [line.split()[-3] for line in text.splitlines() if line.strip().endswith(
+        tuple("0123456789")) and ("axis" in line or "rim" in line or "antipodal" in line)]
+    assert fc and set(fc) <= {"yes", "no"}, text
+    assert "1.000" not in text
+
+
+def test_one_object_is_singular_and_none_prints_a_line(seed_world_doc):
+    one = {**seed_world_doc, "objects": seed_world_doc["objects"][:1]}
+    assert table_text(one).splitlines()[0].endswith(
+        f": 1 object, {one['total_seconds'] * 1000:.0f} ms, status ok")
+    none = {**seed_world_doc, "objects": [], "status": "no_objects: none"}
+    assert table_text(none).strip().splitlines() == [
+        f"{SEED_WORLD}: 0 objects, {none['total_seconds'] * 1000:.0f} ms, "
+        f"status no_objects: none"]  # the line, and no empty table
+
+
+def test_a_long_title_is_not_wrapped_inside_the_path(seed_world_doc):
+    doc = {**seed_world_doc, "input": {**seed_world_doc["input"],
+                                        "path": "/a/very/long/" + "folder/" * 12 + "scene.ply"}}
+    first = table_text(doc, width=60).splitlines()[0]
+    assert first.startswith(doc["input"]["path"] + ": 3 objects")
+
+
+def test_seed_metrics_are_labelled_as_the_seeds(tmp_path):
+    result = cli("detect", SEED_WORLD, "-o", tmp_path / "g.json", "--set", "grasp.method=seed")
+    head = next(line for line in result.stdout.splitlines() if line.lstrip().startswith("obj"))
+    assert head.split()[-6:] == ["seed", "msv", "seed", "vew", "seed", "gii"], head
