@@ -145,3 +145,12 @@ def _is_rigid_transform(value: Any) -> bool:
     r = m[:3, :3]
     return bool(np.allclose(r.T @ r, np.eye(3), atol=1e-6) and np.linalg.det(r) > 0
                 and np.allclose(m[3], [0, 0, 0, 1]))
+
+
+def yaml_value(value: Any) -> str:
+    """`value` as a config file spells it (true, null, [0.0, 1.0], 'text'): what a user
+    reads beside the YAML, not Python's repr (True, None)."""
+    import yaml
+
+    text = yaml.safe_dump(value, default_flow_style=True, width=float("inf"))
+    return text.removesuffix("...\n").strip()

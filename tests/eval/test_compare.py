@@ -84,14 +84,26 @@ def report_files(tmp_path, mixed_report, merged_report):
     return paths
 
 
+def test_cli_compare_spells_config_values_as_yaml(tmp_path, mixed_report):
+    # issue 11: an option left at null printed as Python's None
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    a.write_text(json.dumps(mixed_report))
+    config = {**mixed_report["config"], "write": {**mixed_report["config"]["write"],
+                                                  "sensor_to_robot": [[1, 0], [0, 1]]}}
+    b.write_text(json.dumps({**mixed_report, "config": config}))
+    out = CliRunner().invoke(app, ["eval", "--compare", str(a), str(b)],
+                             env={"COLUMNS": "200"}).stdout
+    assert "write.sensor_to_robot null → [[1, 0], [0, 1]]" in out and "None" not in out
+
+
 def test_cli_compare_prints_the_changes(report_files):
     a, b = report_files
     result = CliRunner().invoke(app, ["eval", "--compare", str(a), str(b)])
     assert result.exit_code == 0, result.stderr
     out = result.stdout
     assert f"A = {a}" in out and f"B = {b}" in out
-    assert "configs differ: cluster.colour_split True → False" in out
-    assert "cluster.footprint_split True → False" in out
+    assert "configs differ: cluster.colour_split true → false" in out
+    assert "cluster.footprint_split true → false" in out
     assert "cluster.tolerance 0.015 → 0.1" in out
     assert "f_measure" in out and "grasp_validity" in out
     assert out.index(WORLD) < out.index("banana/")  # largest change first (paths may wrap)

@@ -14,6 +14,7 @@ from rich.text import Text
 from topgrasp.eval.compare import TOLERANCE
 from topgrasp.eval.runner import overall_scores
 from topgrasp.eval.stability import STABLE_DEG, STABLE_MM
+from topgrasp.options import yaml_value
 
 #: score key -> column header (two lines keep the tables within 80 columns)
 COLUMNS = {"f_measure": "F", "share_f75": "F>0.75", "boundary_f_measure": "bound.\nF",
@@ -106,7 +107,8 @@ def compare_tables(diff: dict[str, Any], name_a: str, name_b: str) -> list:
                         f"B {diff['datasets']['b']}", style="yellow"))
     if diff["config"]:
         out.append(Text("note: the configs differ: " + ", ".join(
-            f"{key} {v['a']!r} → {v['b']!r}" for key, v in diff["config"].items()),
+            f"{key} {yaml_value(v['a'])} → {yaml_value(v['b'])}"
+            for key, v in diff["config"].items()),
             style="yellow"))
     overall = Table(title="overall", box=box.SIMPLE_HEAD)
     for header in ("score", "A", "B", "change"):
