@@ -12,10 +12,10 @@ import signal
 import sys
 import warnings
 from pathlib import Path
-from typing import List, Optional
+from typing import List, Literal, Optional
 
 import typer
-from typer.core import TyperGroup
+from typer.core import TyperCommand, TyperGroup
 
 try:  # Typer 0.29 carries its own copy of Click, whose exceptions its commands raise
     from typer._click import exceptions as click_errors
@@ -44,7 +44,27 @@ EXIT_CODES = {
 PROG = "topgrasp"
 
 
-class OneLineErrors(TyperGroup):
+class FlagsWithoutMetavar:
+    """Help without a `<bool>` after each flag (--quiet takes no value; Typer's help shows
+    one anyway): the metavar of every flag, --help's included, is blanked."""
+
+    def get_params(self, ctx):
+        params = super().get_params(ctx)
+        for param in params:
+            if getattr(param, "is_flag", False) and not param.metavar:
+                param.metavar = ""
+        return params
+
+
+class Command(FlagsWithoutMetavar, TyperCommand):
+    """Every topgrasp command (see FlagsWithoutMetavar)."""
+
+
+class Group(FlagsWithoutMetavar, TyperGroup):
+    """The command groups (stages, config, learn)."""
+
+
+class OneLineErrors(FlagsWithoutMetavar, TyperGroup):
     """The `topgrasp` group, whose usage errors are one line on stderr (Typer draws a box of
     five lines, the usage and a hint around the message); --help is left as it is."""
 
@@ -88,6 +108,7 @@ def usage_line(error: click_errors.UsageError, command: List[str], args: List[st
     message = " ".join(error.message.split()).rstrip(".")
     if isinstance(error, click_errors.BadParameter):
         message = " ".join(error.format_message().split()).rstrip(".")  # names the option
+        message = message.replace(": Value error, ", ": ")  # Typer's wording of a choice
     hint = f"see '{' '.join(command)} --help'"
     if isinstance(error, click_errors.NoSuchOption):
         possible = getattr(error, "possibilities", None)
@@ -103,13 +124,32 @@ def usage_line(error: click_errors.UsageError, command: List[str], args: List[st
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   cls=OneLineErrors,
                   help="Two-finger grasps on the top surfaces of objects standing on a table.")
-stages_app = typer.Typer(no_args_is_help=True, help="The pipeline's stages.")
-config_app = typer.Typer(no_args_is_help=True, help="Pipeline configurations.")
-learn_app = typer.Typer(no_args_is_help=True, help="Learn the closing direction from local "
+stages_app = typer.Typer(no_args_is_help=True, cls=Group, help="The pipeline's stages.")
+config_app = typer.Typer(no_args_is_help=True, cls=Group, help="Pipeline configurations.")
+learn_app = typer.Typer(no_args_is_help=True, cls=Group, help="Learn the closing direction from local "
                                                    "geometry (the second seed document).")
 app.add_typer(stages_app, name="stages")
 app.add_typer(config_app, name="config")
 app.add_typer(learn_app, name="learn")
+
+# The fixed choices, as types, so that --help lists them and Click refuses others (exit 2).
+# Written out (importing them would load numpy for every --help); tests/test_cli_ux.py
+# keeps them equal to the library's own lists, which check its Python callers.
+Formats = Literal["json", "graspnet"]
+Executors = Literal["process", "dask"]  # eval/runner.py EXECUTORS
+Suites = Literal["samples", "failure-modes"]
+Features = Literal["planar", "ellipsoid", "ellipsoid-unit"]  # learn/experiment.py FEATURES
+Models = Literal["lr", "lwr"]
+Weights = Literal["gaussian", "boundary", "geometry"]  # learn/crossval.py WEIGHTS
+Orientations = Literal["none", "oracle", "label-free", "sign-free"]  # ...ORIENTATIONS
+
+
+def choices(kind) -> str:
+    """The metavar of a choice: spaced, so that a narrow help column wraps between the
+    choices (Typer's own, 'a|b|c', is cut inside a word)."""
+    from typing import get_args
+
+    return " | ".join(get_args(kind))
 
 ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config (default: built-in defaults, "
                                                         "as in the preset 'default').")
@@ -198,7 +238,7 @@ def _main(version: bool = typer.Option(False, "--version", help="Print the versi
         raise typer.Exit(EXIT_OK)
 
 
-@app.command()
+@app.command(cls=Command)
 def detect(
     scenes: List[Path] = typer.Argument(..., help="PLY or PCD files; '-' "
                                         "reads one from stdin (PLY or PCD, by its header)."),
@@ -211,8 +251,9 @@ def detect(
     config: Optional[Path] = ConfigOpt,
     preset: Optional[str] = PresetOpt,
     set_: Optional[List[str]] = SetOpt,
-    format: str = typer.Option("json", "--format", help="'json', or 'graspnet': also write "
-                               "graspnetAPI's grasp array (<output>.graspnet.npy)."),
+    format: Formats = typer.Option("json", "--format", metavar=choices(Formats), help="'json', or 'graspnet': also "
+                                   "write graspnetAPI's grasp array beside the JSON "
+                                   "(scene.grasps.graspnet.npy)."),
     orientation_model: Optional[Path] = typer.Option(
         None, "--orientation-model", help="A model from 'topgrasp learn train': each grasp "
         "also gets the closing direction it predicts."),
@@ -239,8 +280,6 @@ def detect(
     try:
         from topgrasp.errors import ConfigError
 
-        if format not in ("json", "graspnet"):
-            raise ConfigError(f"--format {format!r}: expected 'json' or 'graspnet'")
         if STDIN in map(str, scenes) and len(scenes) > 1:
             raise ConfigError(f"{STDIN}: stdin holds one scene; detect it alone")
         if to_stdout and (len(scenes) > 1 or format == "graspnet"):
@@ -451,7 +490,7 @@ def metric_cell(name: str, value) -> str:
     return fmt(value, 3)
 
 
-@app.command("eval")
+@app.command("eval", cls=Command)
 def eval_(
     dataset: Optional[Path] = typer.Argument(None, help="A folder of PLY/PCD scans (searched "
                                              "recursively); not with --compare."),
@@ -465,7 +504,7 @@ def eval_(
     preset: Optional[str] = PresetOpt,
     set_: Optional[List[str]] = SetOpt,
     workers: int = typer.Option(1, "--workers", help="Scans processed in parallel processes."),
-    executor: str = typer.Option("process", "--executor", help="'process' (local, --workers) "
+    executor: Executors = typer.Option("process", "--executor", metavar=choices(Executors), help="'process' (local, --workers) "
                                  "or 'dask': run the scans on the cluster at --scheduler."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", help="The dask.distributed "
                                             "scheduler's address (tcp://host:8786)."),
@@ -590,7 +629,7 @@ def compare_runs(dataset: Optional[Path], reports: Optional[tuple[Path, Path]],
     return EXIT_OK
 
 
-@app.command()
+@app.command(cls=Command)
 def stage(
     name: str = typer.Argument(..., help="The stage (see `topgrasp stages list`)."),
     input: Path = typer.Argument(..., help="A PLY/PCD scan, or what an earlier stage wrote."),
@@ -641,7 +680,7 @@ def stage(
     raise typer.Exit(EXIT_NO_GRASP if name == "write" and not got_grasp else EXIT_OK)
 
 
-@app.command()
+@app.command(cls=Command)
 def view(
     result: Path = typer.Argument(..., help="A grasps JSON that 'topgrasp detect' wrote."),
     output: Optional[Path] = typer.Option(
@@ -673,7 +712,7 @@ def view(
     report.note(f"wrote {target}")
 
 
-@stages_app.command("list")
+@stages_app.command("list", cls=Command)
 def stages_list(quiet: bool = QuietOpt, verbose: bool = VerboseOpt, debug: bool = DebugOpt):
     """The stages in pipeline order, one per line."""
     from topgrasp.registry import STAGES
@@ -684,7 +723,7 @@ def stages_list(quiet: bool = QuietOpt, verbose: bool = VerboseOpt, debug: bool 
         typer.echo(name)
 
 
-@stages_app.command("show")
+@stages_app.command("show", cls=Command)
 def stages_show(name: str = typer.Argument(..., help="A stage name, or 'gripper'."),
                 quiet: bool = QuietOpt,
                 verbose: bool = VerboseOpt,
@@ -711,13 +750,17 @@ def stages_show(name: str = typer.Argument(..., help="A stage name, or 'gripper'
         console.print(f"[bold]{name}[/bold]: {info.summary}")
         console.print(f"needs: {', '.join(sorted(info.requires)) or '-'};  "
                       f"gives: {', '.join(sorted(info.provides)) or '-'}")
+    from topgrasp.options import yaml_value
+
     table = Table("option", "default", "allowed", "meaning")
+    for column in table.columns:  # folded, never cut short with an ellipsis
+        column.overflow = "fold"
     for option, allowed, default, doc in options:
-        table.add_row(option, repr(default), allowed, doc)
+        table.add_row(option, yaml_value(default), allowed, doc)
     console.print(table)
 
 
-@config_app.command("validate")
+@config_app.command("validate", cls=Command)
 def config_validate(file: Path = typer.Argument(..., help="A YAML config."),
                     quiet: bool = QuietOpt,
                     verbose: bool = VerboseOpt,
@@ -733,7 +776,7 @@ def config_validate(file: Path = typer.Argument(..., help="A YAML config."),
     report.note(f"{file}: valid")
 
 
-@config_app.command("show")
+@config_app.command("show", cls=Command)
 def config_show(config: Optional[Path] = ConfigOpt, preset: Optional[str] = PresetOpt,
                 set_: Optional[List[str]] = SetOpt, quiet: bool = QuietOpt,
                 verbose: bool = VerboseOpt, debug: bool = DebugOpt):
@@ -748,7 +791,7 @@ def config_show(config: Optional[Path] = ConfigOpt, preset: Optional[str] = Pres
     typer.echo(text, nl=False)
 
 
-@config_app.command("presets")
+@config_app.command("presets", cls=Command)
 def config_presets(quiet: bool = QuietOpt, verbose: bool = VerboseOpt,
                    debug: bool = DebugOpt):
     """The configs shipped with topgrasp (for --preset NAME), one per line with what it is."""
@@ -760,15 +803,12 @@ def config_presets(quiet: bool = QuietOpt, verbose: bool = VerboseOpt,
         typer.echo(f"{name}: {description}")
 
 
-SYNTH_SUITES = ("samples", "failure-modes")
-
-
-@app.command()
+@app.command(cls=Command)
 def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
                                       help="Directory for the scenes and their ground truth."),
           seed: int = typer.Option(0, "--seed", help="Noise seed (the samples); the first "
                                    "layout seed (the failure modes)."),
-          suite: str = typer.Option("samples", "--suite", help="'samples' (the bundled "
+          suite: Suites = typer.Option("samples", "--suite", metavar=choices(Suites), help="'samples' (the bundled "
                                     "scenes) or 'failure-modes' (one folder per way real "
                                     "clutter goes wrong, for topgrasp eval)."),
           seeds: int = typer.Option(3, "--seeds", help="Failure modes: layouts of each "
@@ -780,9 +820,6 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
     from topgrasp.errors import ConfigError
 
     report = Report(debug, quiet, verbose)
-    if suite not in SYNTH_SUITES:
-        raise typer.Exit(report.fail(ConfigError(
-            f"--suite must be one of {', '.join(SYNTH_SUITES)}; got {suite!r}")))
     if seeds < 1:
         raise typer.Exit(report.fail(ConfigError(f"--seeds must be 1 or more; got {seeds}")))
     try:
@@ -798,20 +835,20 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
 
 
 DatasetArg = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds).")
-FeaturesOpt = typer.Option("planar", "--features", help="'planar', 'ellipsoid' (the paper's "
+FeaturesOpt = typer.Option("planar", "--features", metavar=choices(Features), help="'planar', 'ellipsoid' (the paper's "
                            "26 normals) or 'ellipsoid-unit' (the same, scaled to unit length).")
 NeighboursOpt = typer.Option(30, "--k", help="Neighbours of a grasp point.")
 
 
-@learn_app.command("cv")
+@learn_app.command("cv", cls=Command)
 def learn_cv(
     dataset: Path = DatasetArg,
-    features: str = FeaturesOpt,
-    model: str = typer.Option("lr", "--model", help="'lr' or 'lwr'."),
-    weights: str = typer.Option("gaussian", "--weights", help="LWR weights: 'gaussian', "
+    features: Features = FeaturesOpt,
+    model: Models = typer.Option("lr", "--model", metavar=choices(Models), help="'lr' or 'lwr'."),
+    weights: Weights = typer.Option("gaussian", "--weights", metavar=choices(Weights), help="LWR weights: 'gaussian', "
                                 "'boundary' (the paper's special weights) or 'geometry' "
                                 "(similar local geometry)."),
-    orient: str = typer.Option("none", "--orient", help="'none', 'oracle' (the paper's "
+    orient: Orientations = typer.Option("none", "--orient", metavar=choices(Orientations), help="'none', 'oracle' (the paper's "
                                "modified PCA: reads the test labels), 'label-free' or "
                                "'sign-free' (regresses y y^T; planar only)."),
     folds: int = typer.Option(20, "--folds", help="Cross-validation folds."),
@@ -831,7 +868,7 @@ def learn_cv(
         from topgrasp.learn.dataset import load_dataset
         from topgrasp.learn.experiment import cross_validation
 
-        _check_learn_choices(features, model, weights, orient, folds, neighbours)
+        _check_learn_choices(features, orient, folds, neighbours)
         if not (tau > 0 and boundary_k > 0):
             raise ConfigError(f"--tau {tau} / --boundary-k {boundary_k}: both must be > 0")
         result = cross_validation(load_dataset(dataset), features, model, weights, orient,
@@ -843,7 +880,7 @@ def learn_cv(
                + (" (oracle orientation: reads the test labels)" if orient == "oracle" else ""))
 
 
-@learn_app.command("table")
+@learn_app.command("table", cls=Command)
 def learn_table(
     dataset: Path = DatasetArg,
     output: Optional[Path] = typer.Option(None, "--output", "-o", help="Directory for "
@@ -867,7 +904,7 @@ def learn_table(
         from topgrasp.learn.dataset import load_dataset
         from topgrasp.learn.experiment import table, table_markdown
 
-        _check_learn_choices("planar", "lr", "gaussian", "none", folds, neighbours)
+        _check_learn_choices("planar", "none", folds, neighbours)
         doc = table(load_dataset(dataset), folds, seed, neighbours)
         text = table_markdown(doc)
         if output is not None:
@@ -882,15 +919,15 @@ def learn_table(
         typer.echo(text, nl=False)
 
 
-@learn_app.command("train")
+@learn_app.command("train", cls=Command)
 def learn_train(
     dataset: Path = DatasetArg,
     output: Path = typer.Option(..., "--output", "-o", help="The model file (JSON) to write."),
-    features: str = FeaturesOpt,
-    model: str = typer.Option("lwr", "--model", help="'lr' or 'lwr'."),
-    weights: str = typer.Option("geometry", "--weights", help="LWR weights: 'geometry', "
+    features: Features = FeaturesOpt,
+    model: Models = typer.Option("lwr", "--model", metavar=choices(Models), help="'lr' or 'lwr'."),
+    weights: Weights = typer.Option("geometry", "--weights", metavar=choices(Weights), help="LWR weights: 'geometry', "
                                 "'gaussian' or 'boundary'."),
-    orient: str = typer.Option("sign-free", "--orient", help="'sign-free', 'label-free' or "
+    orient: Orientations = typer.Option("sign-free", "--orient", metavar=choices(Orientations), help="'sign-free', 'label-free' or "
                                "'none' (the oracle needs each new grasp's label)."),
     neighbours: int = NeighboursOpt,
     quiet: bool = QuietOpt,
@@ -906,7 +943,7 @@ def learn_train(
         from topgrasp.learn.dataset import load_dataset
         from topgrasp.learn.experiment import train
 
-        _check_learn_choices(features, model, weights, orient, 20, neighbours)
+        _check_learn_choices(features, orient, 20, neighbours)
         if orient == "oracle":
             raise ConfigError("--orient oracle: it reads the label of every grasp it orients, "
                               "which a new grasp does not have; use sign-free, label-free or none")
@@ -920,7 +957,7 @@ def learn_train(
                 f"{len(data)} examples")
 
 
-@learn_app.command("generate")
+@learn_app.command("generate", cls=Command)
 def learn_generate(
     output: Path = typer.Argument(..., help="Folder to write (labels.json + scene clouds)."),
     grasps: int = typer.Option(80, "--grasps", help="How many labelled grasps."),
@@ -964,15 +1001,10 @@ def _learn_inputs(dataset: Path) -> List[Path]:
             *sorted(dataset.glob("*.pcd"))]
 
 
-def _check_learn_choices(features, model, weights, orient, folds, neighbours) -> None:
+def _check_learn_choices(features, orient, folds, neighbours) -> None:
+    """What the option types cannot say (each choice is one of its Literal's already)."""
     from topgrasp.errors import ConfigError
-    from topgrasp.learn.experiment import FEATURES, ORIENTATIONS, WEIGHTS
 
-    for name, value, valid in (("--features", features, FEATURES), ("--model", model,
-                               ("lr", "lwr")), ("--weights", weights, WEIGHTS),
-                               ("--orient", orient, ORIENTATIONS)):
-        if value not in valid:
-            raise ConfigError(f"{name} {value!r}: expected one of {', '.join(valid)}")
     if orient == "sign-free" and features != "planar":
         raise ConfigError(f"--orient sign-free works on planar features, not {features!r}")
     if folds < 2:

@@ -305,7 +305,7 @@ def test_stages_list_in_pipeline_order():
 
 @pytest.mark.parametrize("name", list(STAGES))
 def test_stages_show_lists_options_with_defaults(name):
-    from topgrasp.options import fields_of
+    from topgrasp.options import fields_of, yaml_value
 
     result = cli("stages", "show", name)
     assert result.exit_code == 0, result.stderr
@@ -314,7 +314,7 @@ def test_stages_show_lists_options_with_defaults(name):
         row = next((line for line in result.stdout.splitlines()
                     if re.match(rf"│ {option}\s+│", line)), None)
         assert row is not None, option
-        assert repr(default) in row, (option, default, row)
+        assert yaml_value(default) in row, (option, default, row)  # as YAML says it
 
 
 def test_stages_show_table_defaults():

@@ -308,3 +308,60 @@ def test_seed_metrics_are_labelled_as_the_seeds(tmp_path):
     result = cli("detect", SEED_WORLD, "-o", tmp_path / "g.json", "--set", "grasp.method=seed")
     head = next(line for line in result.stdout.splitlines() if line.lstrip().startswith("obj"))
     assert head.split()[-6:] == ["seed", "msv", "seed", "vew", "seed", "gii"], head
+
+
+# ------------------------------------------------------------------------------ help (12)
+
+
+def help_text(*path) -> str:
+    result = CliRunner().invoke(app, [*path, "--help"], env={"COLUMNS": "200"})
+    assert result.exit_code == 0
+    return result.stdout
+
+
+@pytest.mark.parametrize("path", [(), ("stages",)] + [p for p, _ in command_paths()],
+                         ids=lambda p: " ".join(p) or "topgrasp")
+def test_help_shows_no_bool_metavar(path):
+    assert "<bool>" not in help_text(*path)
+
+
+@pytest.mark.parametrize("path, option, listed", [
+    (("detect",), "--format", "json | graspnet"),
+    (("eval",), "--executor", "process | dask"),
+    (("synth",), "--suite", "samples | failure-modes"),
+    (("learn", "cv"), "--model", "lr | lwr"),
+    (("learn", "cv"), "--features", "planar | ellipsoid | ellipsoid-unit"),
+    (("learn", "cv"), "--weights", "gaussian | boundary | geometry"),
+    (("learn", "cv"), "--orient", "none | oracle | label-free | sign-free"),
+])
+def test_help_lists_the_choices(path, option, listed):
+    line = next(line for line in help_text(*path).splitlines() if f" {option} " in line)
+    assert listed in line, line
+
+
+def test_the_cli_choices_are_the_librarys():
+    from typing import get_args
+
+    import cli.main as m
+    from topgrasp.eval.runner import EXECUTORS
+    from topgrasp.learn.crossval import WEIGHTS
+    from topgrasp.learn.experiment import FEATURES, ORIENTATIONS
+
+    assert get_args(m.Executors) == EXECUTORS
+    assert set(get_args(m.Weights)) == set(WEIGHTS)
+    assert get_args(m.Features) == FEATURES and get_args(m.Orientations) == ORIENTATIONS
+
+
+def test_a_bad_choice_is_one_line_exit_2():
+    result = cli("detect", "x.ply", "--format", "csv")
+    assert result.exit_code == 2
+    assert result.stderr == ("topgrasp: invalid value for '--format': 'csv' is not one of "
+                             "'json', 'graspnet' (see 'topgrasp detect --help')\n")
+
+
+def test_stages_show_write_names_the_files_and_cuts_nothing():
+    result = CliRunner().invoke(app, ["stages", "show", "write"], env={"COLUMNS": "80"})
+    text = " ".join(result.stdout.replace("│", " ").split())
+    assert "…" not in result.stdout
+    assert "scene.grasps.md" in text and "<output>.md" not in text
+    assert "false" in text.split() and "null" in text.split()  # YAML's spelling, not Python's

@@ -109,7 +109,7 @@ def test_synth_refuses_a_bad_suite_or_seed_count_in_one_line(tmp_path):
 
     from cli.main import app
 
-    for args, words in ((["--suite", "nope"], "--suite must be one of samples, failure-modes"),
+    for args, words in ((["--suite", "nope"], "'nope' is not one of 'samples', 'failure-modes'"),
                         (["--suite", "failure-modes", "--seeds", "0"], "--seeds must be 1")):
         result = CliRunner().invoke(app, ["synth", *args, "-o", str(tmp_path / "out")])
         assert result.exit_code == 2 and words in result.stderr

@@ -81,7 +81,7 @@ def test_executor_options_are_checked_before_anything_runs(mixed, tmp_path, monk
     lone = runner.invoke(app, ["eval", str(mixed), "-o", str(out), "--executor", "dask"])
     assert lone.exit_code == 2 and "--scheduler" in lone.stderr
     odd = runner.invoke(app, ["eval", str(mixed), "-o", str(out), "--executor", "ray"])
-    assert odd.exit_code == 2 and "--executor 'ray'" in odd.stderr
+    assert odd.exit_code == 2 and "'--executor': 'ray' is not one of" in odd.stderr
     nobody = runner.invoke(app, ["eval", str(mixed), "-o", str(out), "--executor", "dask",
                                  "--scheduler", "tcp://127.0.0.1:9"])
     assert nobody.exit_code == 1 and "--scheduler tcp://127.0.0.1:9" in nobody.stderr

@@ -117,7 +117,8 @@ def test_learn_commands(tmp_path):
     assert doc["schema"] == "topgrasp.learn_table" and len(doc["rows"]) == 12
     assert (tmp_path / "table.md").read_text() == out.stdout
     bad = runner.invoke(app, ["learn", "cv", str(LABELS), "--model", "svm"])
-    assert bad.exit_code == 2 and bad.stderr.startswith("topgrasp: --model 'svm'")
+    assert bad.exit_code == 2 and bad.stderr.startswith(
+        "topgrasp: invalid value for '--model': 'svm' is not one of 'lr', 'lwr'")
     sign_free = runner.invoke(app, ["learn", "cv", str(LABELS), "--orient", "sign-free",
                                     "--model", "lwr", "--weights", "geometry"])
     assert sign_free.exit_code == 0 and "80 examples, 20-fold: mean error 16.3 deg" in \

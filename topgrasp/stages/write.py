@@ -18,8 +18,10 @@ from topgrasp.options import option
 
 @dataclass(frozen=True)
 class Config:
-    report: bool = option(True, "also write the Markdown quality report (<output>.md)")
-    graspnet: bool = option(False, "also write graspnetAPI's grasp array (<output>.graspnet.npy; "
+    report: bool = option(True, "also write the Markdown quality report beside the grasps "
+                                "JSON, .md for .json (scene.grasps.md)")
+    graspnet: bool = option(False, "also write graspnetAPI's grasp array beside it, "
+                                   ".graspnet.npy for .json (scene.grasps.graspnet.npy; "
                                    "detect --format graspnet)")
     sensor_to_robot: list | None = option(
         None, "the sensor -> robot transform; when given, every grasp also gets its pose in "

@@ -1,4 +1,4 @@
 why: 'synth --suite of an unknown kind'
 argv: [synth, --suite, everything, -o, '{out}/s']
 exit: 2
-stderr: '--suite must be one of'
+stderr: '^topgrasp: invalid value for ''--suite'': ''everything'' is not one of ''samples'', ''failure-modes'' \(see ''topgrasp synth --help''\)$'
