@@ -121,7 +121,7 @@ def usage_line(error: click_errors.UsageError, command: List[str], args: List[st
     return f"{message[:1].lower()}{message[1:]} ({hint})"
 
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+app = typer.Typer(add_completion=True, no_args_is_help=True, pretty_exceptions_enable=False,
                   cls=OneLineErrors,
                   help="Two-finger grasps on the top surfaces of objects standing on a table.")
 stages_app = typer.Typer(no_args_is_help=True, cls=Group, help="The pipeline's stages.")

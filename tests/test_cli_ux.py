@@ -365,3 +365,20 @@ def test_stages_show_write_names_the_files_and_cuts_nothing():
     assert "…" not in result.stdout
     assert "scene.grasps.md" in text and "<output>.md" not in text
     assert "false" in text.split() and "null" in text.split()  # YAML's spelling, not Python's
+
+
+# ------------------------------------------------------------------------ completion (11)
+
+
+def test_shell_completion_is_offered_and_completes_commands_and_choices(tmp_path):
+    shown = topgrasp("--show-completion", "bash", cwd=tmp_path)
+    assert shown.returncode == 0 and b"_topgrasp_completion" in shown.stdout
+
+    def complete(*words):
+        return subprocess.run(argv() + [], cwd=tmp_path, capture_output=True, timeout=60,
+                              env=env(_TOPGRASP_COMPLETE="complete_bash",
+                                      COMP_WORDS=" ".join(("topgrasp",) + words),
+                                      COMP_CWORD=str(len(words)))).stdout.decode().split()
+
+    assert complete("det") == ["detect"]
+    assert complete("detect", "--format", "") == ["json", "graspnet"]
