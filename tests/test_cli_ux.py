@@ -382,3 +382,16 @@ def test_shell_completion_is_offered_and_completes_commands_and_choices(tmp_path
 
     assert complete("det") == ["detect"]
     assert complete("detect", "--format", "") == ["json", "graspnet"]
+
+
+# --------------------------------------------------------- a missing orientation model (15)
+
+
+@pytest.mark.parametrize("output", ["g.json", "-"])
+def test_a_missing_orientation_model_exits_2_before_the_scene(tmp_path, output):
+    done = topgrasp("detect", SEED_WORLD, "-o", output, "--orientation-model", "missing.json",
+                    cwd=tmp_path)
+    assert done.returncode == 2 and done.stdout == b""
+    assert done.stderr.decode() == ("topgrasp: orientation.model: missing.json: no such model "
+                                    "file\n")
+    assert list(tmp_path.iterdir()) == []
