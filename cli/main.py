@@ -17,6 +17,8 @@ from typing import List, Literal, Optional
 import typer
 from typer.core import TyperCommand, TyperGroup
 
+from topgrasp.presets import presets as shipped_presets  # light: for --preset's help
+
 try:  # Typer 0.29 carries its own copy of Click, whose exceptions its commands raise
     from typer._click import exceptions as click_errors
 except ImportError:  # older Typer: Click itself
@@ -153,7 +155,7 @@ def choices(kind) -> str:
 
 ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config (default: built-in defaults, "
                                                         "as in the preset 'default').")
-PresetOpt = typer.Option(None, "--preset", help="A config shipped with topgrasp, by name "
+PresetOpt = typer.Option(None, "--preset", metavar=" | ".join(shipped_presets()), help="A config shipped with topgrasp, by name "
                          "(instead of -c; 'topgrasp config presets' lists them).")
 SetOpt = typer.Option(None, "--set", help="Override one option: stage.key=value (repeatable).")
 DebugOpt = typer.Option(False, "--debug", help="Show the full traceback of an error.")
@@ -243,7 +245,7 @@ def detect(
     scenes: List[Path] = typer.Argument(..., help="PLY or PCD files; '-' "
                                         "reads one from stdin (PLY or PCD, by its header)."),
     output: Optional[str] = typer.Option(
-        None, "--output", "-o", metavar="PATH", help="With one scene: the grasps JSON file "
+        None, "--output", "-o", metavar="<path>", help="With one scene: the grasps JSON file "
         "(default <scene>.grasps.json here), or a directory if it ends with '/'; '-' writes "
         "the JSON to stdout and nothing else there (no report or array; the default for a "
         "scene from stdin). With several: a directory (default: here). Missing folders are "
@@ -266,9 +268,8 @@ def detect(
 ):
     """Find and score grasps in each scene; write grasps JSON and a Markdown report each.
 
-    Each scene's table goes to stdout (to stderr with -o -); a scene without a grasp says
-    why, and exits 3. With --quiet only errors are printed: the exit code and the JSON's
-    status say the rest.
+    Each scene's table goes to stdout (to stderr with -o -, which leaves stdout to the JSON).
+    A scene without a grasp says why and exits 3; with --quiet, only the exit code does.
     """
     import tempfile
 

@@ -327,6 +327,7 @@ def test_help_shows_no_bool_metavar(path):
 
 @pytest.mark.parametrize("path, option, listed", [
     (("detect",), "--format", "json | graspnet"),
+    (("detect",), "--preset", "default | seed-alphashape | seed-pcl"),
     (("eval",), "--executor", "process | dask"),
     (("synth",), "--suite", "samples | failure-modes"),
     (("learn", "cv"), "--model", "lr | lwr"),
