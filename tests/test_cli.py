@@ -203,12 +203,12 @@ def test_bad_config_or_option(tmp_path, case, command):
 
 
 @pytest.mark.parametrize("command", ["detect", "stage"])
-def test_output_into_missing_directory(tmp_path, command):
-    out = tmp_path / "nowhere" / ("out.json" if command == "detect" else "out.ply")
+def test_output_under_a_file_is_refused(tmp_path, command):
+    (tmp_path / "file").write_bytes(PRECIOUS)
+    out = tmp_path / "file" / "sub" / ("out.json" if command == "detect" else "out.ply")
     # A usage error found before any point is read (it used to run the whole pipeline first).
-    assert_fails(_invoke(command, SEED_WORLD, out), 2, str(out.parent), "does not exist")
-    assert not out.parent.exists()
-    assert list(tmp_path.iterdir()) == []
+    assert_fails(_invoke(command, SEED_WORLD, out), 2, str(out.parent), "is a file")
+    assert files_in(tmp_path) == {"file": PRECIOUS}
 
 
 @pytest.mark.parametrize("command", ["detect", "stage"])
@@ -305,7 +305,7 @@ def test_stages_list_in_pipeline_order():
 
 @pytest.mark.parametrize("name", list(STAGES))
 def test_stages_show_lists_options_with_defaults(name):
-    from topgrasp.options import fields_of
+    from topgrasp.options import fields_of, yaml_value
 
     result = cli("stages", "show", name)
     assert result.exit_code == 0, result.stderr
@@ -314,7 +314,7 @@ def test_stages_show_lists_options_with_defaults(name):
         row = next((line for line in result.stdout.splitlines()
                     if re.match(rf"│ {option}\s+│", line)), None)
         assert row is not None, option
-        assert repr(default) in row, (option, default, row)
+        assert yaml_value(default) in row, (option, default, row)  # as YAML says it
 
 
 def test_stages_show_table_defaults():
