@@ -27,3 +27,27 @@ def cut(path: Path, nbytes: int) -> Path:
     data = path.read_bytes()
     path.write_bytes(data[:-nbytes])
     return path
+
+
+def table_stage_file(path: Path, edit) -> Path:
+    """The stage file `stage table` writes for a bare table (`plane_cloud`), its header
+    document replaced by `edit(header)` (a stage file someone edited by hand)."""
+    from topgrasp.config import resolve
+    from topgrasp.io.clouds import write_cloud
+    from topgrasp.io.scene_file import save_scene
+    from topgrasp.model import Scene, Source
+    from topgrasp.pipeline import Context, run_stages
+
+    plane = path.with_name("plane.ply")
+    write_cloud(plane, plane_cloud(4000))
+    cfg = resolve()
+    scene = run_stages(Scene(source=Source(path=str(plane))),
+                       ["load", "crop", "denoise", "downsample", "table"], Context(cfg))
+    save_scene(path, scene, cfg.as_dict())
+    head, body = path.read_bytes().split(b"end_header\n", 1)
+    marker = b"comment topgrasp-scene "
+    before, rest = head.split(marker, 1)
+    text, after = rest.split(b"\n", 1) if b"\n" in rest else (rest, b"")
+    path.write_bytes(before + marker + edit(text.decode()).encode() + b"\n" + after
+                     + b"end_header\n" + body)
+    return path
