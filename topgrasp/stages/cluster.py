@@ -49,10 +49,10 @@ class Config:
     feet: bool = option(True, "points below min_height that touch an object and stand out of "
                               "the table's noise (3 sigma) are the object's: its foot, all of "
                               "a marker or a clamp; false: the table's (the report)")
-    colour_split: bool = option(True, "split a cluster in two where its points fall into two "
-                                      "colour groups on either side of an upright or level "
-                                      "plane (boxes flush side by side or stacked); false: "
-                                      "never, or when the scan has no colours")
+    colour_split: bool = option(True, "cut a cluster by a level or upright plane whose two "
+                                      "sides share (almost) no colour (boxes flush side by "
+                                      "side or stacked; a print leaves its object's colour on "
+                                      "both sides); false: never. Needs a scan with colours")
     floors: bool = option(True, "the table's points that an object's walls enclose, seen "
                                 "above the table around it, are the object's: a bowl's or a "
                                 "tray's floor; false: the table's (the report)")
