@@ -187,6 +187,9 @@ class Report:
         line of an internal error (a TopgraspError names its file itself)."""
         from topgrasp.errors import TopgraspError
 
+        stop = stop_behind(error)
+        if stop is not None:  # run() reports it
+            raise stop
         if self.debug:
             raise error
         if isinstance(error, TopgraspError):
@@ -1026,6 +1029,17 @@ class Stopped(BaseException):
     def __init__(self, number: int):
         super().__init__(number)
         self.number = number
+
+
+def stop_behind(error: BaseException) -> Optional[BaseException]:
+    """The stop signal behind `error`, if one caused it. A signal arriving while a C
+    extension initializes comes back wrapped: pybind11 (open3d) turns it into
+    "ImportError: initialization failed", raised from the Stopped."""
+    while error is not None:
+        if isinstance(error, (Stopped, KeyboardInterrupt)):
+            return error
+        error = error.__cause__ or error.__context__
+    return None
 
 
 def _stop(number: int, _frame) -> None:

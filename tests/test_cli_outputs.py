@@ -202,6 +202,29 @@ def test_a_stop_signal_while_writing_leaves_no_temporary_file(tmp_path, plane, s
     assert files_in(tmp_path) == before
 
 
+WRAPPED_STOP = """
+import os, signal, time
+import topgrasp.stages.write as write
+def interrupted_import(doc):  # as pybind11 reports a signal arriving in a module's init
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(30)
+    except BaseException as stop:
+        raise ImportError("initialization failed") from stop
+write.markdown = interrupted_import
+"""
+
+
+def test_a_stop_signal_wrapped_by_an_extension_import_is_still_a_stop(tmp_path, plane):
+    before = previous_set(tmp_path)
+    done = subprocess.run([*command.argv(WRAPPED_STOP), "detect", str(plane), "-o",
+                           str(tmp_path / "out.json"), "-q"], env=command.env(),
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 130, done.stderr
+    assert done.stderr.splitlines() == ["topgrasp: interrupted (SIGINT)"]
+    assert files_in(tmp_path) == before
+
+
 # ----------------------------------------------------------------------------- before the work
 
 
