@@ -12,10 +12,10 @@ import signal
 import sys
 import warnings
 from pathlib import Path
-from typing import List, Literal, Optional
+from typing import List, Literal, Optional, get_args
 
 import typer
-from typer.core import TyperCommand, TyperGroup
+from typer.core import TyperArgument, TyperCommand, TyperGroup
 
 from topgrasp.presets import presets as shipped_presets  # light: for --preset's help
 
@@ -48,13 +48,19 @@ PROG = "topgrasp"
 
 class FlagsWithoutMetavar:
     """Help without a `<bool>` after each flag (--quiet takes no value; Typer's help shows
-    one anyway): the metavar of every flag, --help's included, is blanked."""
+    one anyway): the metavar of every flag, --help's included, is blanked. An argument
+    taking several paths shows `<path>`, not Python's `<list[Path]>` (the `...` after its
+    name says "several")."""
 
     def get_params(self, ctx):
         params = super().get_params(ctx)
         for param in params:
             if getattr(param, "is_flag", False) and not param.metavar:
                 param.metavar = ""
+            elif isinstance(param, TyperArgument) and param.type_descriptor.is_list:
+                (element,) = get_args(param.type_descriptor.annotation)
+                shown = "<path>" if element is Path else f"<{element.__name__}>"
+                param.display_type_rich = lambda ctx, shown=shown: shown
         return params
 
 
@@ -157,7 +163,7 @@ ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config (default: bui
                                                         "as in the preset 'default').")
 PresetOpt = typer.Option(None, "--preset", metavar=" | ".join(shipped_presets()), help="A config shipped with topgrasp, by name "
                          "(instead of -c; 'topgrasp config presets' lists them).")
-SetOpt = typer.Option(None, "--set", help="Override one option: stage.key=value (repeatable).")
+SetOpt = typer.Option(None, "--set", metavar="<stage.key=value>", help="Override one option: stage.key=value (repeatable).")
 DebugOpt = typer.Option(False, "--debug", help="Show the full traceback of an error.")
 
 
@@ -453,8 +459,11 @@ YES_NO = ("force_closure",)  # 0/1 metrics: a yes or no, not a measure
 
 
 def print_scene(doc, target: Optional[Path], console) -> None:
-    """The scene's objects and grasps as a compact table (centres and poses are in the JSON)."""
+    """The scene's objects and grasps as a compact table (centres and poses are in the JSON).
+    A terminal too narrow for every column loses the last ones, which a line names, rather
+    than every value cut to '…'."""
     from rich import box
+    from rich.measure import Measurement
     from rich.table import Table
 
     from topgrasp.io.report import fmt, has_learned, headline_metrics, summary_rows
@@ -466,25 +475,35 @@ def print_scene(doc, target: Optional[Path], console) -> None:
                   soft_wrap=True, highlight=False, markup=False)
     metrics = headline_metrics(doc)
     learned = ["learned"] if has_learned(doc) else []  # degrees from the geometric closing
-    table = Table(box=box.SIMPLE_HEAD, pad_edge=False)
-    for head in ["obj", "points", "top m", "grasp", "width m", "score"] + [
-            SHORT.get(m, m) for m in metrics] + learned:
-        table.add_column(head, justify="right", no_wrap=True)
-    previous, notes = None, []
+    heads = ["obj", "points", "top m", "grasp", "width m", "score"] + [
+        SHORT.get(m, m) for m in metrics] + learned
+    rows, previous, notes = [], None, []
     for r in summary_rows(doc):
         same = r["object"] == previous  # later grasps of an object: only the grasp columns
         previous = r["object"]
         if r["status"] != "ok" and not same:  # said in full below: too long for a column
             notes.append(f"object {r['object']}: {r['status']}")
         values = r.get("metrics", {})
-        table.add_row(*(["", "", ""] if same else [str(r["object"]), str(r["points"]),
-                                                   fmt(r["height"], 3)]),
-                      SHORT.get(r.get("method"), fmt(r.get("method"))), fmt(r.get("width"), 3),
-                      fmt(r.get("score"), 2),
-                      *[metric_cell(m, values.get(m)) for m in metrics],
-                      *[fmt(r.get("learned_deg"), 1) for _ in learned])
+        rows.append([*(["", "", ""] if same else [str(r["object"]), str(r["points"]),
+                                                  fmt(r["height"], 3)]),
+                     SHORT.get(r.get("method"), fmt(r.get("method"))), fmt(r.get("width"), 3),
+                     fmt(r.get("score"), 2),
+                     *[metric_cell(m, values.get(m)) for m in metrics],
+                     *[fmt(r.get("learned_deg"), 1) for _ in learned]])
+    for shown in range(len(heads), 5, -1):  # the six first columns stay
+        table = Table(box=box.SIMPLE_HEAD, pad_edge=False)
+        for head in heads[:shown]:
+            table.add_column(head, justify="right", no_wrap=True)
+        for row in rows:
+            table.add_row(*row[:shown])
+        wide = console.options.update_width(10**4)  # measured uncut, not squeezed to fit
+        if Measurement.get(console, wide, table).maximum <= console.width:
+            break
     if n:  # no objects: the title says so, an empty table would say nothing more
         console.print(table)
+        if shown < len(heads):
+            notes.insert(0, f"({', '.join(heads[shown:])}: no room in this terminal; "
+                            "the JSON has them)")
     for note in notes:
         console.print(note, highlight=False, markup=False)
     if target is not None:
@@ -515,10 +534,10 @@ def eval_(
     workers: int = typer.Option(1, "--workers", help="Scans processed in parallel processes."),
     executor: Executors = typer.Option("process", "--executor", metavar=choices(Executors), help="'process' (local, --workers) "
                                  "or 'dask': run the scans on the cluster at --scheduler."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="The dask.distributed "
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="<address>", help="The dask.distributed "
                                             "scheduler's address (tcp://host:8786)."),
     fail_under: Optional[List[str]] = typer.Option(
-        None, "--fail-under", help="METRIC=VALUE: exit 4 when the overall score is below "
+        None, "--fail-under", metavar="<metric=value>", help="Exit 4 when the overall score is below "
         "(repeatable; e.g. f_measure=0.8)."),
     noise_seeds: int = typer.Option(0, "--noise-seeds", metavar="K", help="Also run each "
                                     "scan on K copies with depth noise and report how far "

@@ -304,6 +304,14 @@ def test_a_long_title_is_not_wrapped_inside_the_path(seed_world_doc):
     assert first.startswith(doc["input"]["path"] + ": 3 objects")
 
 
+def test_a_narrow_terminal_loses_the_last_columns_and_no_value_is_cut(seed_world_doc):
+    lines = table_text(seed_world_doc, width=62).splitlines()
+    assert "…" not in "\n".join(lines) and max(map(len, lines[1:])) <= 62, lines
+    assert lines[2].split()[-2:] == ["score", "fc"], lines
+    assert "(min mu, eps: no room in this terminal; the JSON has them)" in lines
+    assert table_text(seed_world_doc, width=200).splitlines()[2].split()[-2:] == ["mu", "eps"]
+
+
 def test_seed_metrics_are_labelled_as_the_seeds(tmp_path):
     result = cli("detect", SEED_WORLD, "-o", tmp_path / "g.json", "--set", "grasp.method=seed")
     head = next(line for line in result.stdout.splitlines() if line.lstrip().startswith("obj"))
@@ -321,8 +329,9 @@ def help_text(*path) -> str:
 
 @pytest.mark.parametrize("path", [(), ("stages",)] + [p for p, _ in command_paths()],
                          ids=lambda p: " ".join(p) or "topgrasp")
-def test_help_shows_no_bool_metavar(path):
-    assert "<bool>" not in help_text(*path)
+def test_help_shows_no_python_type_names(path):
+    text = help_text(*path)
+    assert "<bool>" not in text and "list[" not in text
 
 
 @pytest.mark.parametrize("path, option, listed", [

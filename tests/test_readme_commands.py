@@ -1,21 +1,25 @@
 """Every `topgrasp` command in the README's shell blocks runs as written.
 
 They run in the README's order (later ones read what earlier ones wrote, as a reader typing
-them would) in a folder of a user's own outside the checkout: the files the README calls
-`scene.ply`, `scans/`, `my.yaml`, `dataset/` ... are made there first, and `data/samples`
-and `configs/` are copies (so that `topgrasp synth -o data/samples` never writes into the
-checkout). `make` lines are what CI runs; a command reading `../shared` is skipped without it.
+them would), twice: in a folder of a user's own outside the checkout, with copies of
+`data/samples` and `configs/`, and inside a copy of the checkout (its tracked files: so that
+`topgrasp synth -o data/samples` never writes into this one). The files the README calls
+`scene.ply`, `scans/`, `my.yaml`, `dataset/` ... are made there first. `make` lines are
+what CI runs; a command reading `../shared` is skipped without it.
 """
 
 from __future__ import annotations
 
 import glob
+import os
 import re
 import shlex
 import shutil
+import subprocess
 from pathlib import Path
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from cli.main import app
@@ -40,12 +44,29 @@ def readme_commands() -> list[str]:
     return lines
 
 
-def users_folder(root: Path) -> None:
-    """The files the README's commands name, as a user would have them."""
+def checkout_copy(root: Path) -> None:
+    """The checkout's tracked files (a symlink stays a symlink, as a clone has it)."""
+    tracked = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True,
+                             check=True).stdout.decode().split("\0")
+    for name in filter(None, tracked):
+        source, target = ROOT / name, root / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if source.is_symlink():
+            target.symlink_to(os.readlink(source))
+        elif source.is_file():  # not deleted in the working tree
+            shutil.copy2(source, target)
+
+
+def users_folder(root: Path, inside: bool) -> None:
+    """The files the README's commands name, as a user would have them, in a copy of the
+    checkout (`inside`) or in a folder of the user's own."""
     import open3d as o3d
 
-    shutil.copytree(ROOT / "data", root / "data")
-    shutil.copytree(ROOT / "configs", root / "configs", symlinks=False)
+    if inside:
+        checkout_copy(root)
+    else:
+        shutil.copytree(ROOT / "data", root / "data")
+        shutil.copytree(ROOT / "configs", root / "configs", symlinks=False)
     scene = ROOT / "data" / "samples" / "seed_world.ply"
     shutil.copy(scene, root / "scene.ply")
     cloud = read_cloud(scene).cloud
@@ -72,12 +93,13 @@ def test_the_readme_has_the_commands_it_shows():
     assert any(c.startswith("topgrasp detect") for c in commands)
 
 
-def test_every_readme_command_runs_as_written(tmp_path, monkeypatch):
+@pytest.mark.parametrize("where", ["outside the checkout", "inside the checkout"])
+def test_every_readme_command_runs_as_written(tmp_path, monkeypatch, where):
     home = tmp_path / "work"  # with the shared data beside it, as the checkout has it
     home.mkdir()
     if SHARED.exists():
         (tmp_path / "shared").symlink_to(SHARED)
-    users_folder(home)
+    users_folder(home, inside=where.startswith("inside"))
     monkeypatch.chdir(home)
     runner = CliRunner()
     for line in readme_commands():

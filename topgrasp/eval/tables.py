@@ -35,12 +35,12 @@ def summary_table(report: dict[str, Any]) -> Table:
     stability = report.get("stability")
     table = Table(title=f"{report['n_scans']} scans, {report['n_scored']} scored, "
                         f"{len(report['failures'])} failed", box=box.SIMPLE_HEAD)
-    table.add_column("category")
-    table.add_column("scans", justify="right")
+    table.add_column("category", overflow="fold")  # a narrow terminal folds names, never
+    table.add_column("scans", justify="right", no_wrap=True)  # cuts a name or a number
     for key in HEADLINE_KEYS:
-        table.add_column(COLUMNS[key], justify="right")
+        table.add_column(COLUMNS[key], justify="right", no_wrap=True)
     if stability:
-        table.add_column(STABLE_COLUMN, justify="right")
+        table.add_column(STABLE_COLUMN, justify="right", no_wrap=True)
 
     def stable(part):
         return (_number(part.get("share")),) if stability else ()
@@ -112,7 +112,8 @@ def compare_tables(diff: dict[str, Any], name_a: str, name_b: str) -> list:
             style="yellow"))
     overall = Table(title="overall", box=box.SIMPLE_HEAD)
     for header in ("score", "A", "B", "change"):
-        overall.add_column(header, justify="left" if header == "score" else "right")
+        overall.add_column(header, justify="left" if header == "score" else "right",
+                           overflow="fold", no_wrap=header != "score")
     for key, d in diff["overall"].items():
         if key != "n_scenes":
             overall.add_row(key, _number(d["a"]), _number(d["b"]), _delta(d["delta"]))
@@ -148,10 +149,10 @@ def compare_tables(diff: dict[str, Any], name_a: str, name_b: str) -> list:
 
 def _category_table(per_category: dict) -> Table:
     table = Table(title="per category, change B - A", box=box.SIMPLE_HEAD)
-    table.add_column("category")
-    table.add_column("scans", justify="right")
+    table.add_column("category", overflow="fold")  # a narrow terminal folds names, never
+    table.add_column("scans", justify="right", no_wrap=True)  # cuts a name or a number
     for key in HEADLINE_KEYS:
-        table.add_column(COLUMNS[key], justify="right")
+        table.add_column(COLUMNS[key], justify="right", no_wrap=True)
     for name, d in per_category.items():
         scans = f"{d['n_scenes']['a'] or 0} → {d['n_scenes']['b'] or 0}"
         table.add_row(name or "(top)", scans, *(_delta(d[key]["delta"]) for key in HEADLINE_KEYS))
