@@ -29,6 +29,8 @@ import time
 from importlib import metadata
 from pathlib import Path
 
+import frame_rate
+
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT.parent / "shared" / "data" / "bench"
 MOSD_LEARN = ROOT.parent / "shared" / "data" / "real" / "mosd" / "learn"
@@ -358,6 +360,10 @@ def main(argv=None) -> int:
             print(f"bench: PCL anchor unavailable, reporting our numbers only: {e}")
             doc["pcl"] = {"available": False, "reason": str(e)}
 
+    # The frame-rate targets' scenes: the bench's and five mOSD Kinect scans (one PCD for both).
+    frame = {**scenes, **(frame_rate.mosd_scenes(MOSD_LEARN) if MOSD_LEARN.is_dir() else {})}
+    doc["frame_rate_scenes"] = list(frame)
+
     # 1 + 3: in-process, default config, interleaved with the anchor so both see the same
     # machine load (other people's tests, builds): ours, PCL, ours, PCL, ...
     default = resolve()
@@ -366,28 +372,39 @@ def main(argv=None) -> int:
     plain = resolve(None, ["cluster.crease_angle=null"])
     doc["configs"] = {"default": default.as_dict(), "no-creases": plain.as_dict()}
     doc["in_process"], doc["pcl"]["scenes"] = {}, {}
-    for name, (ply, pcd) in scenes.items():
+    for name, (ply, pcd) in frame.items():
         print(f"bench: {name}, default config{' vs PCL' if anchor else ''} ...", flush=True)
-        run_ours(ply, default)  # warm-up: first-use imports (scipy, shapely), page cache
-        run_ours(ply, plain)
-        ours, pcl, without = [], [], []
-        for _ in range(args.runs):
-            ours.append(run_ours(ply, default))
-            without.append(run_ours(ply, plain))
-            if anchor is not None:
-                try:
-                    pcl.append(run_pcl(anchor, pcd))
-                except AnchorError as e:
-                    print(f"bench: PCL anchor failed, dropping it: {e}")
-                    anchor, pcl = None, []
-                    doc["pcl"].update(available=False, reason=str(e))
+        configs = [default] + ([plain] if name in scenes else [])
+        ours, pcl, anchor = interleaved(ply, pcd, configs, anchor, args.runs, doc)
         doc["in_process"][f"default/{name}"] = {"config": "default", "scene": name,
-                                               **summarize_runs(ours)}
-        doc["in_process"][f"no-creases/{name}"] = {"config": "no-creases", "scene": name,
-                                                  **summarize_runs(without)}
+                                               **summarize_runs(ours[0])}
+        if name in scenes:
+            doc["in_process"][f"no-creases/{name}"] = {"config": "no-creases", "scene": name,
+                                                      **summarize_runs(ours[1])}
         if pcl:
             doc["pcl"]["scenes"][name] = summarize_runs(pcl)
-            doc["pcl"]["scenes"][name]["side_by_side_ms"] = side_by_side(ours, pcl)
+            doc["pcl"]["scenes"][name]["side_by_side_ms"] = side_by_side(ours[0], pcl)
+
+    # The same while every core is kept busy, as on a robot's computer.
+    print("bench: again with every core loaded ...", flush=True)
+    calibration = {"idle_s": frame_rate.calibrate()}
+    loaded = {"ours": {}, "pcl": {}}
+    with frame_rate.Load() as load:
+        calibration["loaded_s"] = frame_rate.calibrate()
+        for name, (ply, pcd) in frame.items():
+            print(f"bench: {name}, loaded ...", flush=True)
+            ours, pcl, anchor = interleaved(ply, pcd, [default], anchor, args.runs, doc)
+            loaded["ours"][name] = {**summarize_runs(ours[0]),
+                                    "stages_median_ms": frame_rate.stage_medians(ours[0])}
+            if pcl:
+                loaded["pcl"][name] = summarize_runs(pcl)
+    calibration["factor"] = round(calibration["loaded_s"] / calibration["idle_s"], 3)
+    doc["loaded"] = {"processes": load.n, "calibration": calibration, **loaded}
+
+    print("bench: clutter at 640x480 and 1280x960 ...", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        doc["scaling"] = bench_scaling(frame_rate.scaled_scenes(Path(tmp)), default,
+                                       args.runs)
 
     # The report's PCL parameters, for reference (no downsampling, so much slower).
     seed_pcl_path = ROOT / "configs" / "seed-pcl.yaml"
@@ -427,6 +444,7 @@ def main(argv=None) -> int:
                 args.cmd_runs, ok_codes=(0, 3))
     print("bench: topgrasp --help ...", flush=True)
     doc["command"]["help"] = bench_command([str(TOPGRASP), "--help"], args.help_runs)
+    doc["startup"] = bench_startup(doc, scenes, anchor, args.help_runs, args.cmd_runs)
 
     print("bench: learn, 20-fold cross-validation of LWR ...", flush=True)
     doc["learn"] = bench_learn(runs=3)
@@ -438,7 +456,7 @@ def main(argv=None) -> int:
     else:
         print(f"bench: skipping eval throughput: {MOSD_LEARN} not found")
 
-    doc["targets"] = targets(doc)
+    doc["targets"] = targets(doc) + frame_rate.targets(doc)
     doc["loadavg_end"] = [round(x, 2) for x in os.getloadavg()]
     doc["bench_seconds"] = round(time.perf_counter() - started, 1)
 
@@ -456,16 +474,93 @@ def main(argv=None) -> int:
     return 1 if failed else 0
 
 
+def interleaved(ours_input: Path, pcd: Path, configs: list, anchor, runs: int, doc: dict):
+    """`runs` rounds of one in-process run per config, then one anchor run, after a warm-up
+    of each config (first-use imports, page cache): per config its runs, the anchor's runs,
+    and the anchor (None once it failed, which `doc` records)."""
+    for config in configs:
+        run_ours(ours_input, config)
+    ours, pcl = [[] for _ in configs], []
+    for _ in range(runs):
+        for runs_of, config in zip(ours, configs):
+            runs_of.append(run_ours(ours_input, config))
+        if anchor is not None:
+            try:
+                pcl.append(run_pcl(anchor, pcd))
+            except AnchorError as e:
+                print(f"bench: PCL anchor failed, dropping it: {e}")
+                anchor, pcl = None, []
+                doc["pcl"].update(available=False, reason=str(e))
+    return ours, pcl, anchor
+
+
+def bench_scaling(paths: dict[int, Path], config, runs: int) -> dict:
+    """Each stage's median ms on the same scene at two resolutions, and their ratios (stages
+    taking at least frame_rate.MIN_STAGE_MS on the smaller one, and the total)."""
+    small, large = sorted(paths)
+    medians = {}
+    for pixels in (small, large):
+        run_ours(paths[pixels], config)
+        done = [run_ours(paths[pixels], config) for _ in range(runs)]
+        medians[pixels] = {**frame_rate.stage_medians(done),
+                           "total": statistics.median(r["total"] for r in done)}
+    ratios = {name: round(medians[large][name] / ms, 3)
+              for name, ms in medians[small].items()
+              if ms >= frame_rate.MIN_STAGE_MS and name in medians[large]}
+    return {"points_ratio": large / small, "stages": list(medians[small]),
+            "median_ms": {str(k): {n: round(v, 3) for n, v in m.items()}
+                          for k, m in medians.items()}, "ratios": ratios}
+
+
+def bench_startup(doc: dict, scenes: dict, anchor, help_runs: int, cmd_runs: int) -> dict:
+    """`topgrasp --help` against a bare interpreter; a detect that fails on its input against
+    --help; a whole detect process against a whole anchor process doing one pipeline run
+    (its process with --repeat 1, less the one timed run it reports: start-up, reading and
+    one run, as ours); whether the grasps JSON times the write stage."""
+    python = bench_command([sys.executable, "-c", "pass"], help_runs)
+    help_s = doc["command"]["help"]["wall_s"]["median"]
+    with tempfile.TemporaryDirectory() as tmp:
+        failing = bench_command([str(TOPGRASP), "detect", f"{tmp}/missing.ply", "-o",
+                                 f"{tmp}/out.json", "-q"], help_runs, ok_codes=(1,))
+        out = {"python_s": python["wall_s"]["median"], "help_s": help_s,
+               "help_ratio": round(help_s / python["wall_s"]["median"], 3),
+               "failing_s": failing["wall_s"]["median"],
+               "failing_ratio": round(failing["wall_s"]["median"] / help_s, 3),
+               "detect_vs_pcl": {}}
+        first = next(iter(scenes.values()))[0] if scenes else None
+        if first is not None:
+            run_command([str(TOPGRASP), "detect", str(first), "-o", f"{tmp}/g.json", "-q"])
+            timed = json.loads(Path(f"{tmp}/g.json").read_text())["timings"]
+            out["write_timed"] = any(t["stage"] == "write" for t in timed)
+        for name, (ply, pcd) in scenes.items():
+            ours = doc["command"][f"detect/{name}"]["wall_s"]["median"]
+            if anchor is None:
+                continue
+            walls = []
+            for _ in range(cmd_runs):
+                whole = run_command([str(anchor), str(pcd), "--voxel", "--repeat", "1"])
+                one_run = json.loads(whole["last_output"][len("RESULT "):])["median_ms"]
+                walls.append(whole["wall"] - one_run["total"] / 1e3)
+            pcl = statistics.median(walls)
+            out["detect_vs_pcl"][name] = {"ours_s": ours, "pcl_s": round(pcl, 3),
+                                          "ratio": round(ours / pcl, 3)}
+    return out
+
+
 EVAL_WORKERS = (1, 2)
 
 
 def bench_eval(folder: Path, config, runs: int) -> dict:
     """`run_eval` over the folder, as `topgrasp eval` calls it, with 1 and 2 workers taking
     turns (1, 2, 1, 2, ...: both see the same machine load). Wall seconds per whole run
-    (worker start-up included: users pay it), scans per second from the median, and whether
-    every run gave the same scores."""
-    from topgrasp.eval.runner import SCORE_KEYS, run_eval
+    (worker start-up included: users pay it), scans per second from the median, whether
+    every run gave the same scores, and one worker's wall time over the scans' in-process
+    detect() times summed."""
+    from topgrasp.eval.runner import SCORE_KEYS, find_scans, run_eval
 
+    # What the scans cost as in-process detect() calls, one after the other: eval's own
+    # cost per scan (reading, scoring, workers) is what one worker takes beyond this.
+    in_process = sum(run_ours(scan, config)["total"] for scan in find_scans(folder)) / 1e3
     times = {w: [] for w in EVAL_WORKERS}
     reports = []
     for _ in range(runs):
@@ -480,11 +575,13 @@ def bench_eval(folder: Path, config, runs: int) -> dict:
     out = {"dataset": str(folder), "n_scans": reports[0]["n_scans"],
            "n_scored": reports[0]["n_scored"], "n_failed": len(reports[0]["failures"]),
            "same_scores": all(u == untimed[0] for u in untimed),
-           "scores": {k: reports[0]["summary"].get(k) for k in SCORE_KEYS}}
+           "scores": {k: reports[0]["summary"].get(k) for k in SCORE_KEYS},
+           "in_process_s": round(in_process, 3)}
     for w in EVAL_WORKERS:
         wall = summary(times[w])
         out[f"workers/{w}"] = {"seconds": wall,
                                "scans_per_s": round(out["n_scans"] / wall["median"], 2)}
+    out["per_scan_vs_in_process"] = round(out["workers/1"]["seconds"]["median"] / in_process, 3)
     return out
 
 
@@ -648,6 +745,7 @@ def print_tables(doc: dict) -> None:
     if not pcl["available"]:
         console.print(f"PCL anchor: {pcl['reason']}")
 
+    console.print(frame_rate.table(doc))
     grasps = {n: g for n, g in doc.get("grasp_per_object", {}).items() if g.get("objects")}
     if grasps:
         t = Table(title=f"Candidate scoring per object (grasp, 'antipodal'), median of "
