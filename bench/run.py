@@ -98,7 +98,7 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
 
     The scene is run up to 'hull' (PIPELINE[:8]) once. Then, `runs` times after one discarded
     warm-up round: the per-scene `reachable` points built as `grasp.run()` builds them (timed
-    as `setup_ms`, apart), `grasp._antipodal()` for each object with an outline (what
+    as `setup_ms`, apart), `antipodal_grasps()` for each object with an outline (what
     `grasp.run()` does per object with method 'antipodal'), the whole `grasp` stage, and
     `quality.run()` on the scene after it. Objects take turns within a round, so a burst of
     load from elsewhere spreads over all of them. gc.collect() runs before each round.
@@ -108,6 +108,7 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
 
     from topgrasp.io.scene_file import raw_scene
     from topgrasp.pipeline import PIPELINE, Context, run_stages
+    from topgrasp.algorithms.grasps import antipodal_grasps, reachable_points, table_middle
     from topgrasp.stages import grasp, quality
 
     ctx = Context(config)
@@ -115,7 +116,7 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
     scene = run_stages(raw_scene(path), PIPELINE[:8], ctx)
     if scene.status != "ok":
         return {"status": scene.status, "objects": []}
-
+    points, options = scene.cloud.points, grasp.antipodal_options(grasp_cfg)
 
     objects = [o for o in scene.objects if o.top is not None and o.top.outline is not None]
     times = {o.id: [] for o in objects}
@@ -124,12 +125,13 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
     for round_ in range(runs + 1):  # round 0: warm-up, discarded
         gc.collect()
         start = time.perf_counter()
-        context = (grasp.reachable_points(scene, grasp_cfg.clearance),
-                   grasp.table_middle(scene))
+        reachable = reachable_points(points, scene.table, scene.objects, grasp_cfg.clearance)
+        middle = table_middle(points, scene.table)
         setup_ms = (time.perf_counter() - start) * 1e3
         for obj in objects:
             start = time.perf_counter()
-            found[obj.id] = grasp._antipodal(scene, obj, grasp_cfg, gripper, context)
+            found[obj.id] = antipodal_grasps(points, scene.table, obj, reachable, middle,
+                                             gripper, **options)
             elapsed = (time.perf_counter() - start) * 1e3
             if round_:
                 times[obj.id].append(elapsed)
@@ -652,7 +654,7 @@ def print_tables(doc: dict) -> None:
     if grasps:
         t = Table(title=f"Candidate scoring per object (grasp, 'antipodal'), median of "
                         f"{doc['grasp_runs']} rounds (ms)", title_justify="left",
-                  caption="time of grasp._antipodal() for one object; `reachable` built once "
+                  caption="time of antipodal_grasps() for one object; `reachable` built once "
                           "per scene, outside the clock (setup)", caption_justify="left")
         for head in ("scene", "object", "points", "outline pts", "median", "min-max",
                      "grasps"):

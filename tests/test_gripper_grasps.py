@@ -232,7 +232,7 @@ LOW_OBJECTS = {"marker 1.5 cm": (lambda: S.marker(0.0075).at(0.0, 0.0, 0.4), 0.0
 @pytest.mark.parametrize("camera", LOW_CAMERAS, ids=str)
 @pytest.mark.parametrize("name", LOW_OBJECTS, ids=str)
 def test_low_flat_object_gets_a_grasp_that_holds_no_table_point(tmp_path, name, camera):
-    from topgrasp.stages.grasp import MIN_DEPTH, TABLE_CLEARANCE
+    from topgrasp.algorithms.grasps import MIN_DEPTH, TABLE_CLEARANCE
 
     shape, across = LOW_OBJECTS[name]
     scene, cloud, gt, _ = run_scene(tmp_path, [shape()], LOW_CAMERAS[camera])

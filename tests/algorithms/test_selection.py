@@ -85,17 +85,17 @@ def test_the_score_is_the_one_the_shown_closure_margin_gives():
     # issue 11: a rim pinch scored 0.98 while its closure_margin_deg was 0.4
     from topgrasp.config import resolve
     from topgrasp.pipeline import detect
-    from topgrasp.stages.grasp import _scorer, reference_direction, table_middle
+    from topgrasp.algorithms.grasps import reference_direction, scorer, table_middle
 
     cfg = resolve()
     scene = detect(ROOT / "data" / "samples" / "clutter.ply", cfg)
-    middle = table_middle(scene)
+    middle = table_middle(scene.cloud.points, scene.table)
     checked = 0
     for obj in scene.objects:
-        reference = reference_direction(scene, obj.top, middle) if obj.top else None
+        reference = reference_direction(scene.table.normal, obj.top, middle) if obj.top else None
         for g in obj.grasps:
             margin = np.radians(g.metrics["closure_margin_deg"])
-            again = _scorer(obj.top, cfg.gripper, reference)(
+            again = scorer(obj.top, cfg.gripper, reference)(
                 g.contacts2d[None], g.normals2d[None], margins=np.array([margin]))[0]
             assert again == pytest.approx(g.score, abs=1e-6), (obj.id, g.method)
             checked += 1

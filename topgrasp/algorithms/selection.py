@@ -30,7 +30,7 @@ sensor's noise does not change:
 - heading = 1 - min(turn, w) / w, turn the angle (sign-free, 0 to 90 degrees) between the
             closing axis and the object's reference direction: in the table's plane, from
             the object's centre towards the middle of the table (the area centroid of the
-            convex hull of the table's points, stages/grasp.py's `table_middle`; the hull's
+            convex hull of the table's points, algorithms/grasps.py's `table_middle`; the hull's
             major axis for an object within REFERENCE_MIN of it). Fixed by the
             scene, not by the noise, and carried along when the whole scene moves. w grows
             from 15 degrees (elongated tops: only near-ties move) to 90 (round and square
