@@ -44,7 +44,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from topgrasp.algorithms.seed_grasp import _check_outline
+from topgrasp.algorithms.seed_grasp import check_outline
 
 KINDS = ("antipodal", "principal_axis", "rim")
 ANTIPODAL, PRINCIPAL_AXIS, RIM = range(len(KINDS))
@@ -138,7 +138,7 @@ def candidates(outline, *, directions: int = 36, spacing: float = 0.004,
             raise ValueError(f"points2d must be (N, 2), got shape {pts.shape}")
         pts = pts[np.isfinite(pts).all(axis=1)]
 
-    if _check_outline(outline) is not None:
+    if check_outline(outline) is not None:
         return empty_candidates()
     table = _RingTable.of(outline)
     if table is None:

@@ -67,7 +67,7 @@ def grasp_center(outline: Polygon, centroid2d: np.ndarray, mode: str,
     """
     if mode not in CENTER_MODES:
         raise ValueError(f"unknown centre mode {mode!r}; valid: {', '.join(CENTER_MODES)}")
-    problem = _check_outline(outline)
+    problem = check_outline(outline)
     if problem is not None:
         return problem
     c = _as_point(centroid2d)
@@ -96,7 +96,7 @@ def seed_grasp(outline: Polygon, center: np.ndarray, opposite: str) -> SeedConta
     """
     if opposite not in OPPOSITE_MODES:
         raise ValueError(f"unknown opposite mode {opposite!r}; valid: {', '.join(OPPOSITE_MODES)}")
-    problem = _check_outline(outline)
+    problem = check_outline(outline)
     if problem is not None:
         return problem
     c = _as_point(center)
@@ -215,7 +215,9 @@ def _clean_ring(ring_coords) -> np.ndarray:
     return ring
 
 
-def _check_outline(outline) -> Failed | None:
+def check_outline(outline) -> Failed | None:
+    """None for an outline grasps can be found on (a non-empty valid Polygon with area),
+    else a Failed saying what it lacks: the seed method's and the candidates' one test."""
     if not isinstance(outline, Polygon) or outline.is_empty:
         return Failed("the outline is not a non-empty Polygon")
     if not outline.area > 0:
