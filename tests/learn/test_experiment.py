@@ -222,7 +222,7 @@ def test_a_model_measures_from_the_base_it_was_trained_with(tmp_path, data):
 
 
 def test_the_sign_free_mean_ignores_signs():
-    from topgrasp.stages.orientation import sign_free_mean
+    from topgrasp.algorithms.orientation import sign_free_mean
 
     a = np.array([1.0, 0.1, 0]) / np.linalg.norm([1.0, 0.1, 0])
     b = np.array([1.0, -0.1, 0]) / np.linalg.norm([1.0, -0.1, 0])

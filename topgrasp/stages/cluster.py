@@ -1,24 +1,17 @@
-"""cluster: Euclidean clusters of the points above the table, split where objects touch.
+"""cluster: the objects on the table, Euclidean clusters of the points above it, split where
+objects touch (algorithms/objects.py).
 
-Not everything above the table plane stands on the table: a cluster taller than any
-tabletop object, one beyond the table's edge, or one the table is seen beneath (a robot's
-arm hanging over it) is listed in the scene's `excluded`, with the reason
-(algorithms/support.py). Euclidean clustering joins objects that touch (stacked boxes, tins
-side by side); each cluster is then cut along its sharp concave creases
-(algorithms.clusters.split_at_creases).
+A cluster that does not stand on the table (taller than any tabletop object, beyond the
+table's edge, the table seen beneath it) is listed in the scene's `excluded`, with the reason.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from topgrasp.algorithms import support
-from topgrasp.algorithms.clusters import (euclidean_clusters, split_at_creases,
-                                          split_footprints)
-from topgrasp.algorithms.colours import split_by_colour
-from topgrasp.algorithms.columns import in_frame
+from topgrasp.algorithms.objects import table_objects
 from topgrasp.errors import ConfigError
 from topgrasp.model import Excluded, ObjectCluster
 from topgrasp.options import option
@@ -67,50 +60,9 @@ class Config:
 
 
 def run(scene, cfg: Config, ctx):
-    points, table = scene.cloud.points, scene.table
-    heights = support.heights(points, table.normal, table.offset)
-    above = np.flatnonzero(heights > cfg.min_height)
-    candidates = np.take(points, above, axis=0)
-    groups, excluded = [], []
-    for g in euclidean_clusters(candidates, cfg.tolerance, cfg.min_points, cfg.max_points):
-        g = above[g]
-        top = heights[g].max()
-        if cfg.max_height is not None and top > cfg.max_height:
-            excluded.append((g, f"reaches {top:.2f} m above the table, higher than a "
-                                f"tabletop object (max_height {cfg.max_height:g})"))
-        else:
-            groups.append(g)
-    # The table's points seen from above, once for each check that looks at the table.
-    looks = cfg.on_table or cfg.floors or cfg.crease_angle is not None
-    table_xy = in_frame(np.take(points, table.inliers, axis=0), table.frame) if looks else None
-    if cfg.on_table and groups:
-        where = support.extent(points, table.inliers, table.frame)
-        groups, aside = support.standing_objects(points, groups, heights, table_xy, where,
-                                                 cfg.tolerance)
-        excluded += aside
-    # Footprints first: a stack's footprint is its lowest box's, whatever the creases leave.
-    if cfg.footprint_split:
-        groups = split_footprints(points, groups, table.frame, cfg.min_points)
-    if cfg.crease_angle is not None:
-        groups = split_at_creases(points, groups, table.frame, table_xy, cfg.tolerance,
-                                  cfg.crease_radius, cfg.crease_angle, cfg.min_points,
-                                  cfg.min_share)
-    if cfg.colour_split and scene.cloud.colors is not None:
-        groups = split_by_colour(points, scene.cloud.colors, groups, table.frame,
-                                 cfg.min_points)
-    groups.sort(key=lambda g: (-len(g), g[0]))  # ids as euclidean_clusters orders them
-    # Below min_height, what touches an object and stands out of the table's noise is the
-    # object's: the table keeps the rest.
-    low = support.NOISE_SIGMAS * support.table_noise(heights, table.inliers)
-    if cfg.feet and groups and low < cfg.min_height:
-        groups = support.grow_down(points, groups, heights, low, cfg.min_height,
-                                   cfg.crease_radius)
-    if cfg.floors and groups:
-        groups = support.container_floors(points, groups, heights, table.inliers, table_xy,
-                                          table.frame)
-    if (cfg.feet or cfg.floors) and groups:
-        table = replace(table, inliers=np.setdiff1d(table.inliers, np.concatenate(groups),
-                                                    assume_unique=True))
+    points = scene.cloud.points
+    table, groups, excluded = table_objects(points, scene.cloud.colors, scene.table,
+                                            **asdict(cfg))
     objects = tuple(ObjectCluster(id=i, index=np.sort(g)) for i, g in enumerate(groups))
     warnings = _warnings(scene, points, table, groups, cfg, ctx)
     status = scene.status if objects else (

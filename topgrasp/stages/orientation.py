@@ -21,6 +21,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from topgrasp.algorithms.orientation import robot_base, sign_free_mean
 from topgrasp.options import option
 
 
@@ -56,7 +57,7 @@ def run(scene, cfg: Config, ctx):
     from topgrasp.learn.models import angle_error_deg
 
     model = load_model(cfg.model)
-    base = (_robot_base(ctx.config["write"].sensor_to_robot) if model["base"] == "robot"
+    base = (robot_base(ctx.config["write"].sensor_to_robot) if model["base"] == "robot"
             else np.zeros(3))  # the sensor: the cloud frame's origin
     up = scene.table.normal
     objects = []
@@ -82,20 +83,3 @@ def run(scene, cfg: Config, ctx):
                 "model": str(cfg.model)}))
         objects.append(replace(obj, grasps=tuple(grasps)))
     return replace(scene, objects=tuple(objects))
-
-
-def sign_free_mean(directions: np.ndarray) -> np.ndarray:
-    """(G, K, 3) directions, each up to sign -> (G, 3) unit principal eigenvector of the sum
-    of their outer products (v and -v count alike); NaN where any of a row's is NaN."""
-    d = np.asarray(directions, dtype=float)
-    out = np.full(d.shape[:1] + (3,), np.nan)
-    ok = np.isfinite(d).all(axis=(1, 2))
-    if ok.any():
-        out[ok] = np.linalg.eigh(np.einsum("gki,gkj->gij", d[ok], d[ok]))[1][:, :, -1]
-    return out
-
-
-def _robot_base(sensor_to_robot) -> np.ndarray:
-    """(3,) the robot frame's origin in the sensor (input) frame."""
-    T = np.array(sensor_to_robot)
-    return -T[:3, :3].T @ T[:3, 3]
