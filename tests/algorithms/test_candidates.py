@@ -7,13 +7,8 @@ from scipy.spatial import cKDTree
 from shapely.geometry import LineString, MultiPolygon, Point, Polygon, box
 from shapely.geometry.polygon import orient
 
-from topgrasp.algorithms.candidates import (
-    KINDS,
-    SMOOTHING,
-    Candidates,
-    candidates,
-    outline_normals,
-)
+from topgrasp.algorithms.candidates import KINDS, Candidates, candidates
+from topgrasp.algorithms.rings import SMOOTHING, outline_normals
 from topgrasp.algorithms.hull import outline
 from topgrasp.model import Failed
 
