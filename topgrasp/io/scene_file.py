@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from topgrasp.algorithms.top_surface import top_surface
 from topgrasp.errors import InputError
 from topgrasp.io.clouds import read_cloud, write_cloud
 from topgrasp.io.jsonfile import parse_json
@@ -23,7 +24,6 @@ from topgrasp.io.results import (check_document, decode_rows, grasp_from, histor
                                  plane_from, polygon_from, rows_count, scene_document,
                                  source_from)
 from topgrasp.model import Excluded, ObjectCluster, Scene, Source
-from topgrasp.stages.top_surface import top_surface
 
 MARKER = "topgrasp-scene "
 

@@ -6,9 +6,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from topgrasp.algorithms.planes import plane_frame, to_plane
-from topgrasp.algorithms.top_surface import find_top_plane
-from topgrasp.model import Plane, TopSurface
+from topgrasp.algorithms.top_surface import find_top_plane, top_surface
 from topgrasp.options import option
 
 
@@ -44,27 +42,3 @@ def run(scene, cfg: Config, ctx):
                                             fit.normal, fit.offset, table))
 
     return replace(scene, objects=tuple(map(one, scene.objects)))
-
-
-def top_surface(band_points, rows, normal, offset, table) -> TopSurface:
-    """The TopSurface of (K, 3) band points on the plane (normal, offset).
-
-    Its frame's x axis is the surface's own major axis (signed by the skew of the points
-    along it), not a camera axis, so grasps found in it move with the object when the
-    scene is rotated.
-    """
-    centre = band_points.mean(axis=0)
-    origin = centre - (centre @ normal + offset) * normal
-    frame = plane_frame(normal, origin, x_hint=_major_axis(band_points - centre, normal))
-    points2d = to_plane(band_points, frame)
-    return TopSurface(plane=Plane(normal, offset, frame, rows), points2d=points2d,
-                      centroid2d=points2d.mean(axis=0),
-                      height=float(table.height(origin[None])[0]))
-
-
-def _major_axis(offsets: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    """(3,) the in-plane direction of largest spread of (K, 3) centred points."""
-    flat = offsets - np.outer(offsets @ normal, normal)
-    _, vectors = np.linalg.eigh(flat.T @ flat)
-    axis = vectors[:, 2]
-    return axis if np.sum((flat @ axis) ** 3) >= 0 else -axis
