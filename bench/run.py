@@ -414,7 +414,7 @@ def main(argv=None) -> int:
         if res.get("mismatched_objects"):
             print(f"bench: {name}: objects {res['mismatched_objects']}: the timed per-object "
                   f"calls gave other grasps than the grasp stage (bench_grasp is out of step "
-                  f"with topgrasp/stages/grasp.py)")
+                  f"with topgrasp/algorithms/grasps.py)")
 
     # 2: the whole command, as a user runs it (interpreter start, imports, writing outputs).
     # What the launcher alone weighs: peak RSS figures near this floor mean nothing.

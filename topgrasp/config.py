@@ -19,8 +19,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from topgrasp.algorithms.collision import Gripper
 from topgrasp.errors import ConfigError
+from topgrasp.gripper import Gripper
 from topgrasp.io.limits import MAX_DEPTH, MAX_YAML_VALUES, quote
 from topgrasp.options import Constraint, allowed, as_dict, build, check_value, fields_of
 from topgrasp.registry import STAGES

@@ -133,7 +133,7 @@ def build(config_cls: type, where: str, values: dict[str, Any]) -> Any:
     checked = {k: check_value(where, k, v, *known[k]) for k, v in values.items()}
     try:
         return config_cls(**checked)
-    except (ConfigError, ValueError) as e:  # a check across options, from __post_init__
+    except ConfigError as e:  # a check across options, from __post_init__
         raise ConfigError(f"{where}: {e}") from None
 
 

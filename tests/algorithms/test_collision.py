@@ -11,13 +11,14 @@ from scipy.spatial.transform import Rotation
 
 from topgrasp.algorithms.collision import (
     FACE_TOLERANCE,
-    Gripper,
     collisions,
     gripper_boxes,
     opening_ok,
     reach_depth,
     to_grasp_frame,
 )
+from topgrasp.errors import ConfigError
+from topgrasp.gripper import Gripper
 
 G = Gripper()
 L, H, F, T, M = (G.finger_length, G.hand_depth, G.finger_width, G.finger_thickness,
@@ -332,7 +333,7 @@ def test_reach_depth_per_grasp():
 
 
 def test_gripper_refuses_impossible_sizes():
-    with pytest.raises(ValueError):
+    with pytest.raises(ConfigError):
         Gripper(finger_width=0.0)
-    with pytest.raises(ValueError):
+    with pytest.raises(ConfigError):
         Gripper(min_opening=0.1, max_opening=0.085)

@@ -30,13 +30,12 @@ The hand keeps its full width however far the fingers close.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from topgrasp.algorithms.columns import in_box
-from topgrasp.options import option
 
 # Points within this distance (m) of a finger's inner face, on the object's side, are the
 # object's own: the contacts sit exactly on those faces, and the rounding of a frame change
@@ -47,33 +46,16 @@ FACE_TOLERANCE = 1e-9
 _AXIS_TOLERANCE = 1e-6
 
 
-@dataclass(frozen=True)
-class Gripper:
-    """A parallel-jaw gripper (metres; the defaults are GPD's), and its friction.
+class Gripper(Protocol):
+    """A parallel-jaw gripper's sizes (metres), as the config's `gripper` section gives them
+    (topgrasp/gripper.py documents each)."""
 
-    The config's `gripper` section: the grasp and quality stages share it.
-    """
-
-    max_opening: float = option(0.085, "widest the fingers open", low=0.0, low_open=True)
-    min_opening: float = option(0.0, "narrowest they close", low=0.0)
-    finger_width: float = option(0.01, "extent of a finger along the closing axis (GPD: "
-                                       "finger_width)", low=0.0, low_open=True)
-    finger_thickness: float = option(0.02, "extent of a finger, and of the hand, along the third "
-                                           "axis (GPD: hand_height)", low=0.0, low_open=True)
-    finger_length: float = option(0.05, "how far the fingers reach below the hand",
-                                  low=0.0, low_open=True)
-    hand_depth: float = option(0.06, "the hand's body above the fingers, along the approach",
-                               low=0.0, low_open=True)
-    friction: float = option(0.5, "friction coefficient between fingers and objects (Dex-Net: "
-                                  "0.5)", low=0.0, low_open=True)
-
-    def __post_init__(self):
-        sizes = (self.finger_width, self.finger_thickness, self.finger_length, self.hand_depth)
-        if min(sizes) <= 0:
-            raise ValueError(f"gripper sizes must be positive: {self}")
-        if not 0 <= self.min_opening <= self.max_opening:
-            raise ValueError(f"'min_opening' must not exceed 'max_opening'; got "
-                             f"{self.min_opening} > {self.max_opening}")
+    max_opening: float
+    min_opening: float
+    finger_width: float
+    finger_thickness: float
+    finger_length: float
+    hand_depth: float
 
 
 def gripper_boxes(gripper: Gripper, width: float, depth: float) -> np.ndarray:

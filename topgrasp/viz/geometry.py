@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from topgrasp.algorithms.collision import Gripper, gripper_boxes
+from topgrasp.algorithms.collision import gripper_boxes
+from topgrasp.gripper import Gripper
 from topgrasp.model import Cloud
 
 # Distinct object colours: matplotlib's tab20, its ten strong colours first, then their
