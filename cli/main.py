@@ -345,9 +345,11 @@ def detect(
             if viz is not None:
                 try:
                     from topgrasp.io.clouds import read_cloud
+                    from topgrasp.pipeline import document_scene
                     from topgrasp.viz import write_picture
 
-                    write_picture(viz, doc, read_cloud(scene_path).cloud)
+                    original = read_cloud(scene_path).cloud
+                    write_picture(viz, doc, *document_scene(doc, original))
                 except Exception as e:  # noqa: BLE001
                     codes.append(report.fail(e, scene_path))
                     continue
@@ -725,6 +727,7 @@ def view(
     report = Report(debug, quiet, verbose)
     try:
         from topgrasp.io.results import read_document
+        from topgrasp.pipeline import document_scene
         from topgrasp.viz import check_kind, scene_cloud, write_picture
 
         target = result.with_suffix(".png") if output is None else output
@@ -734,7 +737,7 @@ def view(
 
         doc = read_document(result)
         with parent_folders([target]):
-            write_picture(target, doc, scene_cloud(doc, result, cloud))
+            write_picture(target, doc, *document_scene(doc, scene_cloud(doc, result, cloud)))
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     report.note(f"wrote {target}")

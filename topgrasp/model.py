@@ -216,6 +216,9 @@ class Scene:
         (algorithms/diagnostics.py); the run goes on
     beyond : (M, 3) the finite points the crop dropped, for the cluster stage's warning
         about objects the range cut off; in memory only (stage files do not carry it)
+    voxel_size : the downsample stage's voxel edge (metres), None when no voxel grid thinned
+        the cloud: how far a dropped point may lie from the kept point that stands for it
+        (mapping results back to every original point); in memory only, as `beyond`
     """
 
     source: Source
@@ -227,6 +230,7 @@ class Scene:
     history: tuple[StageRun, ...] = ()
     warnings: tuple[str, ...] = ()
     beyond: np.ndarray | None = None
+    voxel_size: float | None = None
 
     @property
     def stages_run(self) -> tuple[str, ...]:

@@ -11,10 +11,10 @@ from topgrasp.eval.segmentation import (
     boundary_scores,
     dataset_scores,
     gt_objects,
-    on_original_points,
     segmentation_scores,
     table_iou,
 )
+from topgrasp.io.original_points import on_original_points
 from topgrasp.model import Cloud, ObjectCluster, Plane, Scene, Source
 
 

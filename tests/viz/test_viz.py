@@ -12,10 +12,11 @@ from scipy.ndimage import distance_transform_edt
 from tests.helpers import SAMPLES, run
 from topgrasp.config import resolve
 from topgrasp.errors import InputError
-from topgrasp.eval.segmentation import on_original_points
 from topgrasp.io.clouds import read_cloud, write_cloud
+from topgrasp.io.original_points import on_original_points
 from topgrasp.io.results import decode_rows, encode_rows, scene_document
 from topgrasp.model import Cloud
+from topgrasp.pipeline import document_scene
 from topgrasp.viz.figure import DPI, SIZE, scene_figure
 from topgrasp.viz.geometry import (
     MISSING_GREY,
@@ -42,7 +43,7 @@ def document(path: str, config: str | None = None, overrides: tuple[str, ...] = 
 @pytest.fixture(scope="module")
 def seed_world():
     scene, doc, cloud = document(SEED_WORLD)
-    return scene, doc, cloud, label_cloud(doc, cloud)
+    return scene, doc, cloud, label_cloud(*document_scene(doc, cloud))
 
 
 def unorganized(cloud: Cloud) -> Cloud:
@@ -88,7 +89,7 @@ def test_document_rows_are_the_kept_file_rows(seed_world):
                          ids=["default (3 mm voxels)", "seed-pcl (no downsampling)"])
 def test_labels_from_the_document_are_evaluations(config, voxel):
     scene, doc, cloud = document(SEED_WORLD, config)
-    labelled = label_cloud(doc, cloud)
+    labelled = label_cloud(*document_scene(doc, cloud))
     expected = on_original_points(cloud.points, scene, voxel)[0]
     assert np.array_equal(labelled.objects, expected)
     # The voxel grid's dropped points are filled in; without it there are none to fill.
@@ -102,7 +103,7 @@ def test_labels_refuse_a_cloud_the_document_was_not_made_from(seed_world):
     _, doc, _, _ = seed_world
     other = read_cloud(SAMPLES / "seed_world_banana.ply").cloud
     with pytest.raises(InputError, match="another topgrasp version"):
-        label_cloud(doc, other)
+        label_cloud(*document_scene(doc, other))
 
 
 # ----------------------------------------------------------------------------- projection
@@ -214,7 +215,7 @@ def test_png_of_a_scene_without_table_or_objects(tmp_path):
     write_cloud(path, Cloud(points=points, index=np.arange(3000)))
     _, doc, cloud = document(str(path), None, ("table.min_fraction=0.5",))
     assert doc["table"] is None and doc["objects"] == [] and doc["status"].startswith("no_table")
-    labelled = label_cloud(doc, cloud)
+    labelled = label_cloud(*document_scene(doc, cloud))
     assert not labelled.objects.any() and not labelled.table.any()
     scene_figure(doc, labelled).savefig(tmp_path / "scatter.png", format="png")
     assert (tmp_path / "scatter.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

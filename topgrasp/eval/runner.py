@@ -73,7 +73,7 @@ def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
 
             row["stability"] = noise_stability(
                 loaded, scene, lambda noisy: run_stages(noisy, PIPELINE[1:], Context(config)),
-                noise_sigma, noise_seeds, _voxel(config))
+                noise_sigma, noise_seeds, scene.voxel_size)
         return row
     except TopgraspError as e:
         error = str(e)
@@ -83,21 +83,14 @@ def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
     return {"path": row["path"], "category": row["category"], "error": " ".join(error.split())}
 
 
-def _voxel(config) -> float | None:
-    """The downsample stage's voxel edge (None when it is off)."""
-    downsample = config["downsample"]
-    return downsample.voxel_size if downsample.enabled else None
-
-
 def _scores(scene, original, config) -> dict[str, Any]:
     """The scan's scores against its labels (and its ground-truth sidecar, if any)."""
     from topgrasp.eval.segmentation import (boundary_scores, gt_objects, gt_physical_objects,
-                                            on_original_points, segmentation_scores,
-                                            table_iou)
+                                            segmentation_scores, table_iou)
+    from topgrasp.io.original_points import on_original_points
 
-    voxel = _voxel(config)
     gt = gt_objects(original.labels)
-    pred, table = on_original_points(original.points, scene, voxel=voxel)
+    pred, table = on_original_points(original.points, scene, voxel=scene.voxel_size)
     seg = segmentation_scores(gt, pred)
     gt_table = (original.labels >= 1) & (original.labels <= 9)
     scores = {k: seg[k] for k in ("precision", "recall", "f_measure", "share_f75", "n_gt",

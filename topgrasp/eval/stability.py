@@ -70,7 +70,7 @@ def top_grasps(scene) -> list[tuple[np.ndarray, np.ndarray] | None]:
 def object_labels(points_original: np.ndarray, scene, voxel: float | None) -> np.ndarray:
     """(n,) the scene's objects on every original point (0 none, object k -> k + 1); points
     the voxel grid dropped take their nearest kept point's object (`voxel`, metres)."""
-    from topgrasp.eval.segmentation import on_original_points
+    from topgrasp.io.original_points import on_original_points
 
     return on_original_points(points_original, scene, voxel=voxel)[0]
 

@@ -19,7 +19,10 @@ class Config:
 
 
 def run(scene, cfg: Config, ctx):
-    if not cfg.enabled or len(scene.cloud) == 0:
+    if not cfg.enabled:
         return scene
-    return replace(scene, cloud=scene.cloud.take(voxel_representatives(scene.cloud.points,
-                                                                       cfg.voxel_size)))
+    if len(scene.cloud) == 0:
+        return replace(scene, voxel_size=cfg.voxel_size)
+    return replace(scene, voxel_size=cfg.voxel_size,
+                   cloud=scene.cloud.take(voxel_representatives(scene.cloud.points,
+                                                                cfg.voxel_size)))

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from topgrasp.errors import ConfigError, InputError
-from topgrasp.model import Cloud
+from topgrasp.model import Cloud, Scene
 
 #: the suffix of a picture file -> what it holds
 KINDS = {".png": "the sensor's view and a top-down view", ".html": "an interactive 3-D view"}
@@ -54,15 +54,17 @@ def scene_cloud(doc: dict[str, Any], doc_path: str | Path,
     return loaded.cloud
 
 
-def write_picture(path: str | Path, doc: dict[str, Any], cloud: Cloud) -> None:
+def write_picture(path: str | Path, doc: dict[str, Any], cloud: Cloud,
+                  scene: Scene) -> None:
     """Draw the scene of `doc` into `path`, a .png or an .html file, all or nothing.
 
-    cloud : the file the document was made from, as `read_cloud` reads it
+    cloud, scene : the file the document was made from and the document's scene on the
+                   points the pipeline kept of it, as pipeline.document_scene gives them
     """
     from topgrasp.io.atomic import atomic_output
     from topgrasp.viz.labels import label_cloud
 
-    labelled = label_cloud(doc, cloud)
+    labelled = label_cloud(cloud, scene)
     with atomic_output(path) as tmp:
         if Path(path).suffix.lower() == ".png":
             from topgrasp.viz.figure import scene_figure
