@@ -755,12 +755,12 @@ def stages_list(quiet: bool = QuietOpt, verbose: bool = VerboseOpt, debug: bool 
 
 
 @stages_app.command("show", cls=Command)
-def stages_show(name: str = typer.Argument(..., help="A stage name, or 'gripper'."),
+def stages_show(name: str = typer.Argument(..., help="A stage name, 'gripper' or 'robot'."),
                 quiet: bool = QuietOpt,
                 verbose: bool = VerboseOpt,
                 debug: bool = DebugOpt):
     """A stage's summary, inputs, outputs and options with defaults and meaning (or the
-    gripper's, which the grasp and quality stages share)."""
+    gripper's, which the grasp and quality stages share, or the robot's)."""
     from rich.console import Console
     from rich.table import Table
 
@@ -776,6 +776,9 @@ def stages_show(name: str = typer.Argument(..., help="A stage name, or 'gripper'
     if name == "gripper":
         console.print("[bold]gripper[/bold]: the parallel-jaw gripper (metres) and its friction, "
                       "shared by the grasp and quality stages")
+    elif name == "robot":
+        console.print("[bold]robot[/bold]: where the robot stands, for grasp poses in its frame "
+                      "(write) and models trained with its base (orientation)")
     else:
         info = STAGES[name]
         console.print(f"[bold]{name}[/bold]: {info.summary}")

@@ -47,10 +47,11 @@ def grasps(data: bytes) -> None:
     """What `view` does with a grasps JSON, short of drawing it: read and check it, then
     label every point of its cloud (here a small fixed one) from its objects' rows."""
     from topgrasp.io.results import read_document
+    from topgrasp.pipeline import document_scene
     from topgrasp.viz.labels import label_cloud
 
     doc = read_document(_file(data, "input.grasps.json"))
-    label_cloud(doc, tiny_cloud())
+    label_cloud(*document_scene(doc, tiny_cloud()))
 
 
 def config(data: bytes) -> None:

@@ -138,7 +138,7 @@ BAD_USAGE = {
     "unknown_key": (lambda d: ["-c", _yaml(d, "table: {dist: 1}\n")],
                     ["bad.yaml", "stage 'table'", "unknown option 'dist'", "distance_threshold"]),
     "unknown_stage_in_config": (lambda d: ["-c", _yaml(d, "tabel: {distance_threshold: 1}\n")],
-                                ["bad.yaml", "unknown stage 'tabel'", "valid: seed, gripper, load"]),
+                                ["bad.yaml", "unknown stage 'tabel'", "valid: seed, gripper, robot, load"]),
     "out_of_range_set": (lambda d: ["--set", "table.distance_threshold=-0.01"],
                          ["stage 'table': 'distance_threshold' must be a float in (0, inf); "
                           "got -0.01"]),
@@ -348,7 +348,7 @@ def test_config_show_with_set():
     assert result.exit_code == 0
     shown = yaml.safe_load(result.stdout)
     assert shown["table"]["distance_threshold"] == 0.02
-    assert list(shown) == ["seed", "gripper", *STAGES]
+    assert list(shown) == ["seed", "gripper", "robot", *STAGES]
 
 
 def test_config_show_bad_set():

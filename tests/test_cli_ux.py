@@ -374,7 +374,9 @@ def test_stages_show_write_names_the_files_and_cuts_nothing():
     text = " ".join(result.stdout.replace("│", " ").split())
     assert "…" not in result.stdout
     assert "scene.grasps.md" in text and "<output>.md" not in text
-    assert "false" in text.split() and "null" in text.split()  # YAML's spelling, not Python's
+    assert "false" in text.split()  # YAML's spelling, not Python's
+    robot = CliRunner().invoke(app, ["stages", "show", "robot"], env={"COLUMNS": "80"})
+    assert "null" in robot.stdout.split() and "None" not in robot.stdout
 
 
 # ------------------------------------------------------------------------ completion (11)

@@ -43,7 +43,7 @@ def test_round_trip_through_show():
 
 
 @pytest.mark.parametrize("raw, words", [
-    ({"tabel": {}}, ["unknown stage 'tabel'", "valid: seed, gripper, load"]),
+    ({"tabel": {}}, ["unknown stage 'tabel'", "valid: seed, gripper, robot, load"]),
     ({"table": {"dist": 1}}, ["stage 'table'", "unknown option 'dist'", "distance_threshold"]),
     ({"table": {"distance_threshold": -0.01}},
      ["stage 'table': 'distance_threshold' must be a float in (0, inf); got -0.01"]),

@@ -46,7 +46,7 @@ def test_billion_laughs_under_seed_is_refused_at_once(tmp_path):
     refused(None, [f"seed={laughs()}"], "--set", "more than 100000 values")
 
 
-@pytest.mark.parametrize("text", ["write: {sensor_to_robot: &a [*a, *a]}\n", "seed: &a [*a]\n",
+@pytest.mark.parametrize("text", ["robot: {sensor_to_robot: &a [*a, *a]}\n", "seed: &a [*a]\n",
                                   "table: &t {distance_threshold: *t}\n"])
 def test_a_value_that_holds_itself_is_refused(tmp_path, text):
     # the first spun in numpy (the rigid transform check) until the kernel killed it

@@ -151,7 +151,7 @@ def test_graspnet_export_and_robot_frame(tmp_path):
     out = tmp_path / "g.json"
     result = CliRunner().invoke(app, ["detect", str(ROOT / "data" / "samples" / "clutter.ply"),
                                       "-o", str(out), "-q", "--format", "graspnet", "--set",
-                                      f"write.sensor_to_robot={json.dumps(robot)}"])
+                                      f"robot.sensor_to_robot={json.dumps(robot)}"])
     assert result.exit_code == 0, result.stderr
     doc = json.loads(out.read_text())
     array = np.load(out.with_suffix(".graspnet.npy"))
@@ -174,7 +174,7 @@ def test_bad_robot_transform_is_a_usage_error(tmp_path):
     scaled = [[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
     result = CliRunner().invoke(app, ["detect", str(ROOT / "data" / "samples" / "clutter.ply"),
                                       "-o", str(tmp_path / "g.json"), "--set",
-                                      f"write.sensor_to_robot={json.dumps(scaled)}"])
+                                      f"robot.sensor_to_robot={json.dumps(scaled)}"])
     assert result.exit_code == 2
     assert "'sensor_to_robot' must be a 4x4 rigid transform" in result.stderr
     assert not (tmp_path / "g.json").exists()

@@ -80,7 +80,7 @@ def users_folder(root: Path, inside: bool) -> None:
     shutil.copy(root / "scene.pcd", root / "moved" / "scene.pcd")
     (root / "my.yaml").write_text("table: {planes: 2}\n")
     # the robot's base where the sensor is (a real one comes from the robot's calibration)
-    (root / "robot.yaml").write_text("write: {sensor_to_robot: [[1, 0, 0, 0], [0, 1, 0, 0], "
+    (root / "robot.yaml").write_text("robot: {sensor_to_robot: [[1, 0, 0, 0], [0, 1, 0, 0], "
                                      "[0, 0, 1, 0], [0, 0, 0, 1]]}\n")
     (root / "dataset").mkdir()
     for suffix in (".ply", ".gt.json"):

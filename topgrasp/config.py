@@ -1,10 +1,12 @@
 """The pipeline configuration: YAML -> validated, typed, per-stage Config objects.
 
-A config file maps stage names to their options, plus the pipeline's `seed` and the
-`gripper` the grasp and quality stages share:
+A config file maps stage names to their options, plus the pipeline's `seed`, the
+`gripper` the grasp and quality stages share and the `robot` the write and orientation
+stages place grasps for:
 
     seed: 0
     gripper: {max_opening: 0.085, friction: 0.5}
+    robot: {sensor_to_robot: null}
     table: {distance_threshold: 0.01}
     hull: {backend: pcl, alpha: 0.1}
 
@@ -24,10 +26,14 @@ from topgrasp.gripper import Gripper
 from topgrasp.io.limits import MAX_DEPTH, MAX_YAML_VALUES, quote
 from topgrasp.options import Constraint, allowed, as_dict, build, check_value, fields_of
 from topgrasp.registry import STAGES
+from topgrasp.robot import Robot
 
 #: The largest config file read: configs/default.yaml, every option, is 1.2 KB, and PyYAML
 #: (pure Python) parses about a megabyte a second.
 MAX_CONFIG_BYTES = 2**20
+
+#: The sections that are not a stage's, besides `seed`.
+SECTIONS: dict[str, type] = {"gripper": Gripper, "robot": Robot}
 
 SEED = Constraint("the seed of every random choice: same input + config = same output", low=0)
 
@@ -36,6 +42,7 @@ SEED = Constraint("the seed of every random choice: same input + config = same o
 class PipelineConfig:
     seed: int = 0
     gripper: Gripper = Gripper()
+    robot: Robot = Robot()
     stages: dict[str, Any] = field(default_factory=dict)
 
     def __getitem__(self, stage: str) -> Any:
@@ -43,6 +50,7 @@ class PipelineConfig:
 
     def as_dict(self) -> dict[str, Any]:
         return {"seed": self.seed, "gripper": as_dict(self.gripper),
+                "robot": as_dict(self.robot),
                 **{name: as_dict(cfg) for name, cfg in self.stages.items()}}
 
 
@@ -189,16 +197,21 @@ def _loader() -> type:
 def from_mapping(raw: dict[str, Any], where: str | None = None) -> PipelineConfig:
     """A validated config from a mapping; `where` (the file) prefixes every error."""
     lead = "" if where is None else f"{where}: "
-    unknown = sorted(set(raw) - set(STAGES) - {"seed", "gripper"}, key=str)
+    unknown = sorted(set(raw) - set(STAGES) - {"seed", *SECTIONS}, key=str)
     if unknown:
-        raise ConfigError(f"{lead}unknown stage {quote(unknown[0])}; valid: seed, gripper, "
-                          + ", ".join(STAGES))
+        raise ConfigError(f"{lead}unknown stage {quote(unknown[0])}; valid: seed, "
+                          + ", ".join([*SECTIONS, *STAGES]))
+    write = raw.get("write")
+    if isinstance(write, dict) and "sensor_to_robot" in write:
+        raise ConfigError(f"{lead}stage 'write': 'sensor_to_robot' has moved to a section of "
+                          f"its own: robot: {{sensor_to_robot: ...}}")
     seed = check_value(f"{lead}config", "seed", raw.get("seed", 0), int, False, SEED)
-    gripper = build(Gripper, f"{lead}gripper", _section(raw, "gripper", f"{lead}gripper"))
+    gripper, robot = (build(cls, f"{lead}{name}", _section(raw, name, f"{lead}{name}"))
+                      for name, cls in SECTIONS.items())
     stages = {name: build(info.Config, f"{lead}stage {name!r}",
                           _section(raw, name, f"{lead}stage {name!r}"))
               for name, info in STAGES.items()}
-    return PipelineConfig(seed=seed, gripper=gripper, stages=stages)
+    return PipelineConfig(seed=seed, gripper=gripper, robot=robot, stages=stages)
 
 
 def _section(raw: dict[str, Any], name: str, where: str) -> dict[str, Any]:
@@ -224,10 +237,12 @@ def parse_override(item: str) -> tuple[str, str, Any]:
 
 
 def describe(section: str) -> list[tuple[str, str, Any, str]]:
-    """(option, allowed values, default, meaning) for each option of a stage or 'gripper'."""
-    if section != "gripper" and section not in STAGES:
-        raise ConfigError(f"unknown stage {section!r}; valid: gripper, " + ", ".join(STAGES))
-    cls = Gripper if section == "gripper" else STAGES[section].Config
+    """(option, allowed values, default, meaning) for each option of a stage, 'gripper' or
+    'robot'."""
+    if section not in SECTIONS and section not in STAGES:
+        raise ConfigError(f"unknown stage {section!r}; valid: "
+                          + ", ".join([*SECTIONS, *STAGES]))
+    cls = SECTIONS[section] if section in SECTIONS else STAGES[section].Config
     return [(name, allowed(base, opt, c), default, c.doc)
             for name, default, base, opt, c in fields_of(cls)]
 

@@ -88,12 +88,12 @@ def test_cli_compare_spells_config_values_as_yaml(tmp_path, mixed_report):
     # issue 11: an option left at null printed as Python's None
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     a.write_text(json.dumps(mixed_report))
-    config = {**mixed_report["config"], "write": {**mixed_report["config"]["write"],
+    config = {**mixed_report["config"], "robot": {**mixed_report["config"]["robot"],
                                                   "sensor_to_robot": [[1, 0], [0, 1]]}}
     b.write_text(json.dumps({**mixed_report, "config": config}))
     out = CliRunner().invoke(app, ["eval", "--compare", str(a), str(b)],
                              env={"COLUMNS": "200"}).stdout
-    assert "write.sensor_to_robot null → [[1, 0], [0, 1]]" in out and "None" not in out
+    assert "robot.sensor_to_robot null → [[1, 0], [0, 1]]" in out and "None" not in out
 
 
 def test_cli_compare_prints_the_changes(report_files):

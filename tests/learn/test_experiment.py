@@ -132,7 +132,7 @@ def test_learn_commands(tmp_path):
 
 
 def _robot_beside(scene_doc, reach=0.4):
-    """write.sensor_to_robot for a robot placed as the training set's: its base on the table,
+    """robot.sensor_to_robot for a robot placed as the training set's: its base on the table,
     `reach` metres from the grasps' mean centre towards the sensor (the generated camera looks
     over the base at the objects), z up along the table's normal."""
     n = np.array(scene_doc["table"]["normal"])
@@ -171,13 +171,13 @@ def test_train_then_detect_reports_the_learned_orientation(tmp_path):
     unplaced = runner.invoke(app, ["detect", str(scene), "-o", str(out), "-q",
                                    "--orientation-model", str(model)])
     assert unplaced.exit_code == 2 and not out.exists()
-    assert unplaced.stderr.count("\n") == 1 and "write.sensor_to_robot" in unplaced.stderr
+    assert unplaced.stderr.count("\n") == 1 and "robot.sensor_to_robot" in unplaced.stderr
     plain = runner.invoke(app, ["detect", str(scene), "-o", str(out), "-q"])
     assert plain.exit_code == 0, plain.stderr
     T, base = _robot_beside(json.loads(out.read_text()))
     detected = runner.invoke(app, ["detect", str(scene), "-o", str(out),
                                    "--orientation-model", str(model),
-                                   "--set", f"write.sensor_to_robot={json.dumps(T)}"])
+                                   "--set", f"robot.sensor_to_robot={json.dumps(T)}"])
     assert detected.exit_code == 0, detected.stderr
     assert any("learn" in line for line in detected.stdout.splitlines()[:4])  # its column
     grasps = json.loads(out.read_text())

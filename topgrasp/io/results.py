@@ -68,8 +68,8 @@ def scene_document(scene: Scene, config: dict[str, Any]) -> dict[str, Any]:
 
 
 def _robot(config: dict[str, Any]) -> np.ndarray | None:
-    """The sensor -> robot transform the write stage was given, if any."""
-    matrix = config.get("write", {}).get("sensor_to_robot")
+    """The sensor -> robot transform of the config's robot section, if any."""
+    matrix = config.get("robot", {}).get("sensor_to_robot")
     return None if matrix is None else np.array(matrix, dtype=float)
 
 

@@ -10,6 +10,8 @@ gripper:
   finger_length: 0.05
   hand_depth: 0.06
   friction: 0.5
+robot:
+  sensor_to_robot: null
 load:
   scale: 1.0
 crop:
@@ -75,4 +77,3 @@ orientation:
 write:
   report: true
   graspnet: false
-  sensor_to_robot: null

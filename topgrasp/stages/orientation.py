@@ -7,7 +7,7 @@ section III.A derives from it (in the vertical plane through the robot's base an
 grasp), and the angle between
 the prediction and the geometric grasp's closing axis, reported beside the geometric grasp.
 The model measures from the point it was trained with (its `base`): the robot's base, the
-origin of `write.sensor_to_robot`, or the sensor. A robot-base model without that transform
+origin of `robot.sensor_to_robot`, or the sensor. A robot-base model without that transform
 is refused before any scene is read: with the sensor standing in for the base, every grasp
 lies about 1 m from it, beyond the 0.2 to 0.6 m its examples span, and the answers were
 mostly the far examples' vertical pinches (issue 11). The sign-free model is otherwise the
@@ -44,10 +44,10 @@ def check(cfg: Config, config) -> None:
         model = load_model(cfg.model)
     except InputError as e:
         raise ConfigError(f"orientation.model: {e}") from None
-    if model["base"] == "robot" and config["write"].sensor_to_robot is None:
+    if model["base"] == "robot" and config.robot.sensor_to_robot is None:
         raise ConfigError(f"orientation.model: {cfg.model} was trained with each scene's robot "
                           f"base and predicts from the distance and direction to it; give "
-                          f"write.sensor_to_robot (the sensor -> robot transform) to place it")
+                          f"robot.sensor_to_robot (the sensor -> robot transform) to place it")
 
 
 def run(scene, cfg: Config, ctx):
@@ -57,7 +57,7 @@ def run(scene, cfg: Config, ctx):
     from topgrasp.learn.models import angle_error_deg
 
     model = load_model(cfg.model)
-    base = (robot_base(ctx.config["write"].sensor_to_robot) if model["base"] == "robot"
+    base = (robot_base(ctx.config.robot.sensor_to_robot) if model["base"] == "robot"
             else np.zeros(3))  # the sensor: the cloud frame's origin
     up = scene.table.normal
     objects = []

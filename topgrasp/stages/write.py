@@ -23,9 +23,6 @@ class Config:
     graspnet: bool = option(False, "also write graspnetAPI's grasp array beside it, "
                                    ".graspnet.npy for .json (scene.grasps.graspnet.npy; "
                                    "detect --format graspnet)")
-    sensor_to_robot: list | None = option(
-        None, "the sensor -> robot transform; when given, every grasp also gets its pose in "
-              "the robot frame (pose_robot)")
 
 
 def run(scene, cfg: Config, ctx):

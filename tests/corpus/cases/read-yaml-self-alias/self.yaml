@@ -1,1 +1,1 @@
-write: {sensor_to_robot: &a [*a, *a]}
+robot: {sensor_to_robot: &a [*a, *a]}
