@@ -218,7 +218,7 @@ class Scene:
         about objects the range cut off; in memory only (stage files do not carry it)
     voxel_size : the downsample stage's voxel edge (metres), None when no voxel grid thinned
         the cloud: how far a dropped point may lie from the kept point that stands for it
-        (mapping results back to every original point); in memory only, as `beyond`
+        (mapping results back to every original point)
     """
 
     source: Source

@@ -91,7 +91,15 @@ def _scene(doc, cloud, columns) -> Scene:
                      for e in doc.get("excluded", ()))
     return Scene(source=source_from(doc), cloud=cloud, table=table, objects=objects,
                  excluded=excluded, status=doc["status"], history=history,
-                 warnings=tuple(doc.get("warnings", ())))
+                 warnings=tuple(doc.get("warnings", ())), voxel_size=_voxel_size(doc, history))
+
+
+def _voxel_size(doc, history) -> float | None:
+    """The scene's voxel_size: the document keeps it only in the config it ran with."""
+    if "downsample" not in (run.name for run in history):
+        return None
+    down = doc["config"]["downsample"]
+    return float(down["voxel_size"]) if down["enabled"] is True else None
 
 
 def _rows_in(cloud, counts) -> np.ndarray:
