@@ -96,7 +96,7 @@ def run_ours(path: Path, config) -> dict:
 def bench_grasp(path: Path, config, runs: int) -> dict:
     """Candidate scoring for one object, timed object by object, and `quality` per grasp.
 
-    The scene is run up to 'hull' (PIPELINE[:8]) once. Then, `runs` times after one discarded
+    The scene is run through 'hull' (stages_through) once. Then, `runs` times after one discarded
     warm-up round: the per-scene `reachable` points built as `grasp.run()` builds them (timed
     as `setup_ms`, apart), `antipodal_grasps()` for each object with an outline (what
     `grasp.run()` does per object with method 'antipodal'), the whole `grasp` stage, and
@@ -107,13 +107,13 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
     import shapely
 
     from topgrasp.io.scene_file import raw_scene
-    from topgrasp.pipeline import PIPELINE, Context, run_stages
+    from topgrasp.pipeline import Context, run_stages, stages_through
     from topgrasp.algorithms.grasps import antipodal_grasps, reachable_points, table_middle
     from topgrasp.stages import grasp, quality
 
     ctx = Context(config)
     grasp_cfg, quality_cfg, gripper = config["grasp"], config["quality"], config.gripper
-    scene = run_stages(raw_scene(path), PIPELINE[:8], ctx)
+    scene = run_stages(raw_scene(path), stages_through("hull"), ctx)
     if scene.status != "ok":
         return {"status": scene.status, "objects": []}
     points, options = scene.cloud.points, grasp.antipodal_options(grasp_cfg)

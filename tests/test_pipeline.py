@@ -22,7 +22,7 @@ from topgrasp.errors import InputError, StageError
 from topgrasp.io.clouds import read_cloud, write_cloud
 from topgrasp.io.scene_file import raw_scene
 from topgrasp.model import Cloud
-from topgrasp.pipeline import PIPELINE, Context, run_stages
+from topgrasp.pipeline import PIPELINE, Context, run_stages, stages_after
 
 ROOT = Path(__file__).resolve().parents[1]
 SEED_WORLD = ROOT / "data" / "samples" / "seed_world.ply"
@@ -213,7 +213,7 @@ def test_pipeline_does_not_mutate_its_input_scene():
     ctx = Context(resolve())
     loaded = run_stages(raw_scene(SEED_WORLD), ["load"], ctx)
     before = _fingerprint(loaded)
-    done = run_stages(loaded, PIPELINE[1:], ctx)
+    done = run_stages(loaded, stages_after("load"), ctx)
     assert _fingerprint(loaded) == before
     assert done.status == "ok" and done is not loaded
     assert loaded.table is None and loaded.objects is None and loaded.stages_run == ("load",)

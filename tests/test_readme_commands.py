@@ -124,9 +124,9 @@ def test_every_readme_command_runs_as_written(tmp_path, monkeypatch, where):
 def _run_stages_up_to(runner, stage: str, wanted: str) -> None:
     """`wanted`, the stage file the README's elided stages (`...`) would have written: the
     stages before `stage`, run on scene.ply."""
-    from topgrasp.pipeline import PIPELINE
+    from topgrasp.pipeline import stages_before
 
-    names = PIPELINE[:PIPELINE.index(stage)]
+    names = stages_before(stage)
     path = "scene.ply"
     for name in names:
         out = wanted if name == names[-1] else f"before-{stage}-{name}.ply"

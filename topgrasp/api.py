@@ -38,7 +38,7 @@ def detect(source, config=None, *, overrides=None, colors=None) -> dict[str, Any
     returns : the document as `topgrasp detect` writes it (dicts, lists, floats, str)
     """
     from topgrasp.io.results import scene_document
-    from topgrasp.pipeline import PIPELINE, Context, check_config, run_stages
+    from topgrasp.pipeline import PIPELINE, Context, check_config, run_stages, stages_after
 
     cfg = _config(config, overrides)
     check_config(cfg)  # the orientation model, before the scene, as the CLI does
@@ -49,7 +49,7 @@ def detect(source, config=None, *, overrides=None, colors=None) -> dict[str, Any
 
         scene, names = raw_scene(source), PIPELINE
     else:
-        scene, names = _array_scene(source, colors, cfg), PIPELINE[1:]
+        scene, names = _array_scene(source, colors, cfg), stages_after("load")
     scene = run_stages(scene, names, Context(cfg))
     # Through JSON, as the CLI writes it: the same types and the same rounding (floats are
     # written with repr, which round-trips), and NaN refused as the write stage refuses it.

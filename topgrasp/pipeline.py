@@ -21,6 +21,22 @@ from topgrasp.registry import STAGES, provided, providers
 PIPELINE = tuple(name for name in STAGES if name != "write")
 
 
+def stages_through(name: str) -> tuple[str, ...]:
+    """The pipeline's stages up to and including `name`."""
+    return PIPELINE[:PIPELINE.index(name) + 1]
+
+
+def stages_before(name: str) -> tuple[str, ...]:
+    """The pipeline's stages before `name`."""
+    return PIPELINE[:PIPELINE.index(name)]
+
+
+def stages_after(name: str, before: str | None = None) -> tuple[str, ...]:
+    """The pipeline's stages after `name` (and before `before`, when given)."""
+    end = len(PIPELINE) if before is None else PIPELINE.index(before)
+    return PIPELINE[PIPELINE.index(name) + 1:end]
+
+
 @dataclass(frozen=True)
 class Context:
     """What every stage may read besides the scene: the config and where outputs go."""
@@ -119,7 +135,7 @@ def _kept_scene(doc: dict[str, Any], cloud: Cloud, config: PipelineConfig) -> Sc
     """The scene of the document on the points the pipeline kept of `cloud` (points in
     metres): its objects (from their rows) and its table (the kept points near its plane)."""
     loaded = Scene(source=source_from(doc), cloud=cloud, history=(StageRun("load", 0.0),))
-    ran = run_stages(loaded, PIPELINE[1:PIPELINE.index("table")], Context(config))
+    ran = run_stages(loaded, stages_after("load", before="table"), Context(config))
     kept = ran.cloud
     where = doc["input"]["path"]
     if len(kept) != doc["n_points"]:

@@ -30,7 +30,7 @@ from topgrasp.io.results import scene_document, schema
 from topgrasp.io.scene_file import load_scene, raw_scene, save_scene
 from topgrasp.model import Cloud, Scene
 from topgrasp.options import build, fields_of
-from topgrasp.pipeline import PIPELINE, Context, run_stages
+from topgrasp.pipeline import PIPELINE, Context, run_stages, stages_after
 from topgrasp.registry import STAGES
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -544,7 +544,7 @@ def test_deterministic_under_the_seed(chain, first_runs, name, label):
 
 @pytest.mark.parametrize("name", list(PIPELINE))
 def test_stage_returns_a_new_scene_with_its_result(chain, name):
-    after = chain[PIPELINE[PIPELINE.index(name) + 1] if name != PIPELINE[-1] else "write"]
+    after = chain[(stages_after(name) + ("write",))[0]]  # the scene the next stage is given
     assert after is not chain[name]
     assert after.stages_run == chain[name].stages_run + (name,)
     have = frozenset().union(*(STAGES[s].provides for s in after.stages_run))
@@ -553,7 +553,7 @@ def test_stage_returns_a_new_scene_with_its_result(chain, name):
 
 @pytest.mark.parametrize("name", list(PIPELINE))
 def test_result_round_trips_through_its_stage_file(chain, tmp_path, name):
-    after = chain[PIPELINE[PIPELINE.index(name) + 1] if name != PIPELINE[-1] else "write"]
+    after = chain[(stages_after(name) + ("write",))[0]]  # the scene the next stage is given
     config = resolve().as_dict()
     path = tmp_path / f"{name}.ply"
     save_scene(path, after, config)
@@ -563,8 +563,8 @@ def test_result_round_trips_through_its_stage_file(chain, tmp_path, name):
     # the crop dropped, which stage files do not carry (the cluster stage's warning about
     # objects the crop cut off needs them: `detect` gives it, a cluster stage file run alone
     # cannot) and which the cluster stage lets go.
-    assert loaded.beyond is None and (after.beyond is None) == (name not in PIPELINE[
-        PIPELINE.index("crop"):PIPELINE.index("cluster")])
+    assert loaded.beyond is None and (after.beyond is None) == (
+        name not in stages_after("load", before="cluster"))
     assert fingerprint(loaded) == fingerprint(dataclasses.replace(after, beyond=None))
 
 

@@ -72,10 +72,10 @@ def table_middle(points: np.ndarray, table) -> tuple[np.ndarray, np.ndarray]:
 
     The area centroid and the major principal axis of the table's extent (the convex hull of
     its points seen from above): they come from the scene itself, so they move with it, and
-    they do not depend on how densely the points lie (the voxel grid keeps 12 % more of a table's points
-    once 1 mm of noise is added, most of them where it is seen obliquely, which moved the
-    points' plain mean by 13 mm), only on the table's outline, which a millimetre of noise
-    hardly moves.
+    they do not depend on how densely the points lie (the voxel grid keeps 12 % more of a
+    table's points once 1 mm of noise is added, most of them where it is seen obliquely,
+    which moved the points' plain mean by 13 mm), only on the table's outline, which a
+    millimetre of noise hardly moves.
     """
     frame = table.frame
     hull = extent(points, table.inliers, frame).hull

@@ -51,7 +51,7 @@ def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
     `noise_seeds` > 0 how far each object's top grasp moves under `noise_sigma` metres of
     depth noise (eval/stability.py)."""
     from topgrasp.io.scene_file import raw_scene
-    from topgrasp.pipeline import PIPELINE, Context, run_stages
+    from topgrasp.pipeline import Context, run_stages, stages_after
 
     row: dict[str, Any] = {"path": str(path.relative_to(root)),
                            "category": category_of(path, root)}
@@ -59,8 +59,8 @@ def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
         ctx = Context(config)
         # The load stage's cloud is the scan every result refers to (in metres): the ground
         # truth, one point per original row.
-        loaded = run_stages(raw_scene(path), PIPELINE[:1], ctx)
-        scene = run_stages(loaded, PIPELINE[1:], ctx)
+        loaded = run_stages(raw_scene(path), ["load"], ctx)
+        scene = run_stages(loaded, stages_after("load"), ctx)
         original = loaded.cloud.filled()
         row.update(status=scene.status, n_objects=len(scene.objects or ()),
                    n_grasps=sum(len(o.grasps) for o in scene.objects or ()),
@@ -72,7 +72,8 @@ def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
             from topgrasp.eval.stability import noise_stability
 
             row["stability"] = noise_stability(
-                loaded, scene, lambda noisy: run_stages(noisy, PIPELINE[1:], Context(config)),
+                loaded, scene,
+                lambda noisy: run_stages(noisy, stages_after("load"), Context(config)),
                 noise_sigma, noise_seeds, scene.voxel_size)
         return row
     except TopgraspError as e:
