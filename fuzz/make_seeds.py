@@ -81,7 +81,7 @@ def main() -> None:
     (CORPUS / "config" / "aliases.yaml").write_text(
         "seed: 3\ngripper: &g {max_opening: 0.08, friction: 5e-1}\n"
         "table: {<<: {iterations: 50}, distance_threshold: 1E-2}\n"
-        "crop: {z_min: -2, z_max: .5}\nhull: {backend: pcl, alpha: 0.01}\n")
+        "crop: {z_min: -2, z_max: .5}\nhull: {backend: pcl, radius: 0.01}\n")
     (CORPUS / "config" / "set.txt").write_text("--set 5e-3\n")
     for path in sorted(CORPUS.rglob("*.*")):  # what to commit
         print(f"{path.relative_to(ROOT)}: {path.stat().st_size} bytes")

@@ -8,7 +8,7 @@ stages place grasps for:
     gripper: {max_opening: 0.085, friction: 0.5}
     robot: {sensor_to_robot: null}
     table: {distance_threshold: 0.01}
-    hull: {backend: pcl, alpha: 0.1}
+    hull: {backend: pcl, radius: 0.1}
 
 Options not given keep their defaults (configs/default.yaml lists them all). Unknown stages
 and options, and bad values, are ConfigErrors naming the file, stage and key.

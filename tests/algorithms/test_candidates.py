@@ -98,7 +98,7 @@ L_SHAPE = shapely.union(box(0, 0, 0.1, 0.02), box(0, 0, 0.02, 0.1))
 def test_noisy_box_is_grasped_across_its_narrow_side(yaw):
     centre = np.array([0.31, -0.12])
     pts, long_axis, short_axis = noisy_box_points(0.06, 0.1, yaw, centre, noise=6e-4, seed=3)
-    poly = outline(pts, "pcl", alpha=0.006)
+    poly = outline(pts, "pcl", radius=0.006)
     assert isinstance(poly, Polygon)
     c = candidates(poly, points2d=pts)
     assert_well_formed(poly, c)
@@ -143,7 +143,7 @@ def test_noisy_box_normals_are_jagged_unsmoothed():
     # The test above is not easy: raw edge normals of the same outline are far off.
     pts, long_axis, short_axis = noisy_box_points(0.06, 0.1, 23.0, np.zeros(2), noise=6e-4,
                                                   seed=3)
-    poly = outline(pts, "pcl", alpha=0.006)
+    poly = outline(pts, "pcl", radius=0.006)
     raw = candidates(poly, smoothing=0.0, max_angle_deg=90.0)
     smooth = candidates(poly, max_angle_deg=90.0)
 

@@ -43,9 +43,9 @@ def l_shape(seed=0):
                 | ((p[:, 0] <= 0.02) & (p[:, 1] <= 0.1)), 0.0, 0.1, seed)
 
 
-# Parameters that follow concavities and holes; the defaults (the report's alphas, the
+# Parameters that follow concavities and holes; the defaults (the report's radius and alpha, the
 # module's ratio) suit the convex square and disk.
-CONCAVE = {"pcl": {"alpha": 0.01}, "concave": {}}
+CONCAVE = {"pcl": {"radius": 0.01}, "concave": {}}
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -68,7 +68,7 @@ def test_disk_area(backend, seed):
 
 @pytest.mark.parametrize("backend", ["pcl", "concave"])
 def test_small_concave_alpha_matches_square_and_disk(backend):
-    kw = {"alpha": 0.006} if backend == "pcl" else {}
+    kw = {"radius": 0.006} if backend == "pcl" else {}
     assert outline(square(3), backend, **kw).area == pytest.approx(0.01, rel=0.03)
     assert outline(disk(3), backend, **kw).area == pytest.approx(np.pi * 0.05 ** 2, rel=0.05)
 
@@ -84,15 +84,15 @@ def test_annulus_keeps_its_hole(backend):
     assert shape.area == pytest.approx(np.pi * (0.09 ** 2 - 0.06 ** 2), rel=0.06)
 
 
-def test_thin_bowl_rim_keeps_its_hole_with_a_small_pcl_alpha():
-    # A 1 cm rim of 9.8 cm outer radius, like the report's bowl, at the stage default alpha.
+def test_thin_bowl_rim_keeps_its_hole_with_a_small_pcl_radius():
+    # A 1 cm rim of 9.8 cm outer radius, like the report's bowl, at the stage default radius.
     rim = annulus(4, 0.088, 0.098)
-    shape = outline(rim, "pcl", alpha=0.006)
+    shape = outline(rim, "pcl", radius=0.006)
     assert len(shape.interiors) == 1
     # Up to half a spacing is lost on each side of a 1 cm band: about 15% of its area.
     assert shape.area == pytest.approx(np.pi * (0.098 ** 2 - 0.088 ** 2), rel=0.15)
-    # The report's alpha of 0.1 m exceeds the hollow's radius: the bowl becomes a disk.
-    assert not outline(rim, "pcl", alpha=0.1).interiors
+    # The report's radius (PCL's alpha) of 0.1 m exceeds the hollow's radius: the bowl becomes a disk.
+    assert not outline(rim, "pcl", radius=0.1).interiors
 
 
 @pytest.mark.parametrize("backend,kw", [("convex", {}), ("alphashape", {"alpha": 0.01}),
@@ -138,7 +138,7 @@ def test_degenerate_inputs_fail(backend):
 def test_three_points_make_a_triangle():
     tri = np.array([[0.0, 0.0], [0.01, 0.0], [0.0, 0.01]])
     for backend in BACKENDS:
-        shape = outline(tri, backend, **({"alpha": 1.0} if backend == "pcl" else {}))
+        shape = outline(tri, backend, **({"radius": 1.0} if backend == "pcl" else {}))
         assert shape.area == pytest.approx(5e-5), backend
 
 
@@ -146,29 +146,29 @@ def test_bad_arguments_raise():
     with pytest.raises(ValueError):
         outline(square(), "nope")
     with pytest.raises(ValueError):
-        outline(square(), "pcl", alpha=0.0)
+        outline(square(), "pcl", radius=0.0)
     with pytest.raises(ValueError):
         outline(square(), "concave", ratio=1.5)
     with pytest.raises(ValueError):
         outline(np.zeros((5, 3)), "convex")
 
 
-def test_pcl_alpha_too_small_fails():
-    result = outline(square(), "pcl", alpha=1e-4)
-    assert isinstance(result, Failed) and "alpha" in result.reason
+def test_pcl_radius_too_small_fails():
+    result = outline(square(), "pcl", radius=1e-4)
+    assert isinstance(result, Failed) and "radius" in result.reason
 
 
 def test_several_pieces_keep_the_largest():
     # (shapely's concave_hull always returns one connected polygon, so only pcl splits.)
     big = disk(0, 0.04)
     small = disk(1, 0.015) + [0.1, 0.0]
-    shape = outline(np.r_[big, small], "pcl", alpha=0.006)
+    shape = outline(np.r_[big, small], "pcl", radius=0.006)
     assert isinstance(shape, Polygon)
     assert shape.area == pytest.approx(np.pi * 0.04 ** 2, rel=0.06)
     assert not shape.covers(Point(0.1, 0.0))
 
 
-def kept_triangles_union(pts, alpha):
+def kept_triangles_union(pts, radius):
     """Reference for the pcl backend: the plain union of the kept Delaunay triangles."""
     tri = Delaunay(pts)
     corners = pts[tri.simplices]
@@ -177,16 +177,16 @@ def kept_triangles_union(pts, alpha):
     area2 = np.abs(ab[:, 0] * ac[:, 1] - ab[:, 1] * ac[:, 0])
     r = (np.linalg.norm(b - c, axis=1) * np.linalg.norm(c - a, axis=1)
          * np.linalg.norm(a - b, axis=1) / (2 * area2))
-    return shapely.union_all(shapely.polygons(corners[r <= alpha]))
+    return shapely.union_all(shapely.polygons(corners[r <= radius]))
 
 
 @pytest.mark.parametrize("seed", range(12))
 def test_pcl_equals_the_union_of_kept_triangles(seed):
     rng = np.random.default_rng(seed)
     pts = rng.uniform(0, 0.1, (rng.integers(30, 300), 2))
-    alpha = rng.uniform(0.004, 0.03)
-    shape = outline(pts, "pcl", alpha=alpha)
-    ref = kept_triangles_union(pts, alpha)
+    radius = rng.uniform(0.004, 0.03)
+    shape = outline(pts, "pcl", radius=radius)
+    ref = kept_triangles_union(pts, radius)
     if isinstance(shape, Failed):
         assert ref.is_empty
         return
@@ -202,7 +202,7 @@ def test_results_are_always_valid_polygons(seed):
     base = [square, disk, annulus, l_shape][seed % 4](seed)
     outliers = rng.uniform(base.min(0) - 0.02, base.max(0) + 0.02, (20, 2))
     pts = np.r_[base, outliers]
-    for backend, kw in [("pcl", {"alpha": 0.006}), ("pcl", {}), ("concave", {}),
+    for backend, kw in [("pcl", {"radius": 0.006}), ("pcl", {}), ("concave", {}),
                         ("concave", {"ratio": 0.05}), ("convex", {})]:
         shape = outline(pts, backend, **kw)
         assert isinstance(shape, Polygon), (backend, kw, shape)

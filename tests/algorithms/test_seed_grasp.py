@@ -76,7 +76,7 @@ def test_disk_from_a_noisy_point_cloud(opposite):
     pts = np.c_[x.ravel(), y.ravel()]
     pts = pts[np.hypot(pts[:, 0], pts[:, 1]) <= 0.0265]
     pts = pts + rng.normal(0, 3e-4, pts.shape)
-    poly = outline(pts, "pcl", alpha=0.1)
+    poly = outline(pts, "pcl", radius=0.1)
     center = grasp_center(poly, pts.mean(axis=0), "centroid")
     g = seed_grasp(poly, center, opposite)
     assert_valid_grasp(poly, center, g)

@@ -8,8 +8,8 @@ Four backends, all taking the top surface's points projected into its own plane:
   100 m circumradius: in practice a convex hull. It also fills every hole (it unions all the
   faces `polygonize` finds, and a hole is one of them), and it loops over the triangles in
   Python, so it is slow (about 0.3 s for 3,000 points); it is kept as the faithful backend.
-- ``"pcl"``: PCL ConcaveHull semantics: alpha is the largest circumradius (metres) of a kept
-  Delaunay triangle; the outline is the union of the kept triangles. The report used 0.1 m,
+- ``"pcl"``: PCL ConcaveHull semantics: `radius` (what PCL calls alpha) is the largest
+  circumradius (metres) of a kept Delaunay triangle; the outline is the union of the kept triangles. The report used 0.1 m,
   which fills a bowl's hollow (its radius is below 0.1 m); a few times the point spacing
   (e.g. 0.006 m) follows concavities and keeps holes.
 - ``"concave"``: ``shapely.concave_hull(..., ratio, allow_holes=True)``. Its ratio is relative
@@ -36,8 +36,10 @@ from topgrasp.model import Failed
 
 BACKENDS = ("alphashape", "pcl", "concave", "convex")
 
-# The values the report used, taken when the caller passes alpha=None.
-REPORT_ALPHA = {"alphashape": 0.01, "pcl": 0.1}
+# The values the report used, taken when the caller passes None: alphashape's alpha (1/m)
+# and PCL's largest circumradius (m).
+REPORT_ALPHA = 0.01
+REPORT_RADIUS = 0.1
 
 DEFAULT_RATIO = 0.3
 
@@ -45,27 +47,32 @@ DEFAULT_RATIO = 0.3
 _DEGENERATE_AREA = 1e-9
 
 
-def outline(points2d: np.ndarray, backend: str, alpha: float | None = None,
-            ratio: float = DEFAULT_RATIO) -> Polygon | Failed:
+def outline(points2d: np.ndarray, backend: str, *, radius: float | None = None,
+            alpha: float | None = None, ratio: float = DEFAULT_RATIO) -> Polygon | Failed:
     """The outline of a top surface.
 
     points2d : (K, 2) float64, the surface's points in its plane (metres)
     backend  : one of BACKENDS
-    alpha    : "alphashape": the library's alpha (1/m); "pcl": the largest kept circumradius
-               (m); None takes the report's value (REPORT_ALPHA); ignored by the others
+    radius   : "pcl": the largest circumradius of a kept triangle (m); None takes the
+               report's REPORT_RADIUS; ignored by the others
+    alpha    : "alphashape": the library's alpha (1/m); None takes the report's
+               REPORT_ALPHA; ignored by the others
     ratio    : "concave": shapely's ratio, 0 (most concave) .. 1 (convex hull)
     Returns one valid Polygon (exterior counter-clockwise, holes kept, the largest piece when
     the backend gives several), or Failed for fewer than 3 points, non-finite coordinates,
     collinear or coincident points, or an empty result.
-    Raises ValueError for an unknown backend, a non-positive alpha, or a ratio outside [0, 1]
+    Raises ValueError for an unknown backend, a non-positive radius or alpha (for the backend
+    that reads it), or a ratio outside [0, 1]
     (these are configuration mistakes, not estimation failures).
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown hull backend {backend!r}; valid: {', '.join(BACKENDS)}")
-    if alpha is None:
-        alpha = REPORT_ALPHA.get(backend)
-    if backend in REPORT_ALPHA and not alpha > 0:
-        raise ValueError(f"alpha must be > 0 for the {backend!r} backend, got {alpha!r}")
+    radius = REPORT_RADIUS if radius is None else radius
+    alpha = REPORT_ALPHA if alpha is None else alpha
+    if backend == "pcl" and not radius > 0:
+        raise ValueError(f"radius must be > 0 for the 'pcl' backend, got {radius!r}")
+    if backend == "alphashape" and not alpha > 0:
+        raise ValueError(f"alpha must be > 0 for the 'alphashape' backend, got {alpha!r}")
     if backend == "concave" and not 0.0 <= ratio <= 1.0:
         raise ValueError(f"ratio must be in [0, 1], got {ratio!r}")
 
@@ -91,7 +98,7 @@ def outline(points2d: np.ndarray, backend: str, alpha: float | None = None,
     elif backend == "concave":
         shape = shapely.concave_hull(shapely.multipoints(pts), ratio=ratio, allow_holes=True)
     elif backend == "pcl":
-        shape = _pcl_concave_hull(pts, float(alpha))
+        shape = _pcl_concave_hull(pts, float(radius))
         if isinstance(shape, Failed):
             return shape
     else:
@@ -109,8 +116,9 @@ def outline(points2d: np.ndarray, backend: str, alpha: float | None = None,
     return _largest_polygon(shape)
 
 
-def _pcl_concave_hull(pts: np.ndarray, alpha: float):
-    """Union of the Delaunay triangles of circumradius <= alpha, as PCL's ConcaveHull keeps.
+def _pcl_concave_hull(pts: np.ndarray, radius: float):
+    """Union of the Delaunay triangles of circumradius <= radius, as PCL's ConcaveHull (with
+    alpha = radius) keeps.
 
     Built from the kept triangles' boundary edges (used by exactly one kept triangle) with
     `polygonize`, several times faster than unioning thousands of triangles. Polygonize
@@ -136,9 +144,9 @@ def _pcl_concave_hull(pts: np.ndarray, alpha: float):
                     * np.sqrt(abx * abx + aby * aby))
     with np.errstate(divide="ignore", invalid="ignore"):
         circumradius = edge_product / (2.0 * np.abs(cross))  # R = abc / (4 * area)
-    keep = (cross != 0) & (circumradius <= alpha)
+    keep = (cross != 0) & (circumradius <= radius)
     if not keep.any():
-        return Failed(f"no Delaunay triangle has a circumradius <= alpha = {alpha:g} m")
+        return Failed(f"no Delaunay triangle has a circumradius <= radius = {radius:g} m")
 
     rows = np.flatnonzero(keep)
     kept, across = simplices[rows], tri.neighbors[rows]  # neighbour k is opposite vertex k

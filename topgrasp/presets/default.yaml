@@ -53,6 +53,7 @@ top_surface:
   min_points: 20
 hull:
   backend: pcl
+  radius: 0.006
   alpha: 0.006
   ratio: 0.3
 grasp:

@@ -9,6 +9,6 @@ cluster: {tolerance: 0.02, min_points: 100, max_points: 25000, max_height: null,
           footprint_split: false, colour_split: false, feet: false, floors: false,
           on_table: false}
 top_surface: {threshold: 0.001, band: 0.003, search_depth: null, max_tilt_deg: 90}
-hull: {backend: pcl, alpha: 0.1}        # PCL ConcaveHull, alpha = max circumradius 0.1 m
+hull: {backend: pcl, radius: 0.1}       # PCL ConcaveHull, alpha = max circumradius 0.1 m
 grasp: {method: seed, center: centroid, centroid: points, opposite: nearest_vertex}
 quality: {centre_of_mass: points}

@@ -14,10 +14,11 @@ class Config:
     backend: str = option("pcl", "'alphashape' (the library, as the report used it), 'pcl' "
                                  "(PCL's ConcaveHull), 'concave' (shapely's concave_hull) or "
                                  "'convex'", choices=BACKENDS)
-    alpha: float = option(0.006, "for 'pcl': the largest circumradius of a kept triangle, metres "
-                                 "(the report: 0.1); for 'alphashape': the library's alpha, 1/m, "
-                                 "where 0.01 is practically convex (the report: 0.01)",
-                          low=0.0, low_open=True)
+    radius: float = option(0.006, "for 'pcl': the largest circumradius of a kept triangle "
+                                  "(PCL's alpha), metres (the report: 0.1)",
+                           low=0.0, low_open=True)
+    alpha: float = option(0.006, "for 'alphashape': the library's alpha, 1/m, where 0.01 is "
+                                 "practically convex (the report: 0.01)", low=0.0, low_open=True)
     ratio: float = option(0.3, "for 'concave': shapely's ratio (0 = most concave, 1 = convex)",
                           low=0.0, high=1.0)
 
@@ -26,7 +27,8 @@ def run(scene, cfg: Config, ctx):
     def one(obj):
         if obj.top is None:
             return obj
-        shape = outline(obj.top.points2d, cfg.backend, alpha=cfg.alpha, ratio=cfg.ratio)
+        shape = outline(obj.top.points2d, cfg.backend, radius=cfg.radius, alpha=cfg.alpha,
+                        ratio=cfg.ratio)
         if not shape:
             return replace(obj, status=f"no_outline: {shape.reason}")
         return replace(obj, top=replace(obj.top, outline=shape))
