@@ -31,6 +31,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from topgrasp.algorithms.columns import column_max, column_min
+
 FRICTION_LEVELS = (0.2, 0.4, 0.6, 0.8, 1.0, 1.2)  # graspnetAPI's sweep
 DEFAULT_EDGES = 8            # friction-cone edges per contact (customary)
 CONTACT_RADIUS = 0.005       # m, effective torsional-friction radius of a finger pad
@@ -382,3 +384,10 @@ def _torque_scale(torque_scale) -> float:
     if not np.isfinite(value) or value <= 0:
         raise ValueError(f"torque_scale must be finite and > 0, got {torque_scale!r}")
     return value
+
+
+def characteristic_length(offsets: np.ndarray) -> float:
+    """The median extent of (M, 3) centred points along their principal axes, metres."""
+    _, axes = np.linalg.eigh(offsets.T @ offsets)
+    along = offsets @ axes
+    return float(np.median(column_max(along) - column_min(along)))  # exact, column by column

@@ -11,10 +11,12 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from topgrasp.algorithms import diagnostics
 from topgrasp.algorithms.objects import table_objects
 from topgrasp.errors import ConfigError
 from topgrasp.model import Excluded, ObjectCluster
 from topgrasp.options import option
+from topgrasp.stages.crop import describe
 
 
 @dataclass(frozen=True)
@@ -64,26 +66,18 @@ def run(scene, cfg: Config, ctx):
     table, groups, excluded = table_objects(points, scene.cloud.colors, scene.table,
                                             **asdict(cfg))
     objects = tuple(ObjectCluster(id=i, index=np.sort(g)) for i, g in enumerate(groups))
-    warnings = _warnings(scene, points, table, groups, cfg, ctx)
+    # What the scene holds that topgrasp is not for: a table smaller than what stands on it,
+    # and objects the crop cut off.
+    warnings = [diagnostics.small_table(points, table.inliers, groups, table.frame)]
+    if scene.beyond is not None:
+        warnings.append(diagnostics.cropped_objects(
+            scene.beyond, table.normal, table.offset, tolerance=cfg.tolerance,
+            min_height=cfg.min_height, max_height=cfg.max_height, min_points=cfg.min_points,
+            where=describe(ctx.config["crop"])))
     status = scene.status if objects else (
         f"no_objects: no cluster of {cfg.min_points} to {cfg.max_points} points "
         f"stands on the table")
     return replace(scene, table=table, objects=objects,
                    excluded=tuple(Excluded(np.sort(g), why) for g, why in excluded),
-                   status=status, warnings=scene.warnings + warnings,
+                   status=status, warnings=scene.warnings + tuple(w for w in warnings if w),
                    beyond=None)  # used: later stages and stage files need it no more
-
-
-def _warnings(scene, points, table, groups, cfg: Config, ctx) -> tuple[str, ...]:
-    """What the scene holds that topgrasp is not for (algorithms/diagnostics.py): objects the
-    crop cut off, and a table smaller than what stands on it."""
-    from topgrasp.algorithms import diagnostics
-    from topgrasp.stages.crop import describe
-
-    found = [diagnostics.small_table(points, table.inliers, groups, table.frame)]
-    if scene.beyond is not None:
-        found.append(diagnostics.cropped_objects(
-            scene.beyond, table.normal, table.offset, tolerance=cfg.tolerance,
-            min_height=cfg.min_height, max_height=cfg.max_height, min_points=cfg.min_points,
-            where=describe(ctx.config["crop"])))
-    return tuple(w for w in found if w)

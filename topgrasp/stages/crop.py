@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-import numpy as np
-
+from topgrasp.algorithms.diagnostics import crop_share
+from topgrasp.algorithms.working_range import in_working_range
 from topgrasp.errors import ConfigError
 from topgrasp.options import option
 
@@ -26,16 +26,7 @@ class Config:
 
 def run(scene, cfg: Config, ctx):
     p = scene.cloud.points
-    finite = np.isfinite(p)
-    keep = finite[:, 0] & finite[:, 1] & finite[:, 2]  # 5x faster than .all(axis=1)
-    z = np.where(keep, p[:, 2], np.nan)
-    with np.errstate(invalid="ignore"):
-        keep &= (z >= cfg.z_min) & (z <= cfg.z_max)
-        if cfg.max_distance is not None:
-            keep &= np.einsum("ij,ij->i", p, p) <= cfg.max_distance ** 2
-    from topgrasp.algorithms.diagnostics import crop_share
-
-    finite = finite[:, 0] & finite[:, 1] & finite[:, 2]
+    finite, keep = in_working_range(p, cfg.z_min, cfg.z_max, cfg.max_distance)
     # None when nothing is kept: the no_points status says it already.
     share = keep.any() and crop_share(int(finite.sum()), int(keep.sum()), describe(cfg))
     scene = replace(scene, cloud=scene.cloud.take(keep), beyond=p[finite & ~keep],

@@ -14,8 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from topgrasp.algorithms.columns import column_max, column_min
-from topgrasp.algorithms.grasp_metrics import grasp_metrics
+from topgrasp.algorithms.grasp_metrics import characteristic_length, grasp_metrics
 from topgrasp.algorithms.seed_metrics import seed_metrics
 from topgrasp.options import option
 from topgrasp.parallel import map_objects
@@ -48,10 +47,3 @@ def run(scene, cfg: Config, ctx):
                             edges=cfg.cone_edges)}) for g in obj.grasps))
 
     return replace(scene, objects=tuple(map_objects(one, scene.objects)))
-
-
-def characteristic_length(offsets: np.ndarray) -> float:
-    """The median extent of (M, 3) centred points along their principal axes, metres."""
-    _, axes = np.linalg.eigh(offsets.T @ offsets)
-    along = offsets @ axes
-    return float(np.median(column_max(along) - column_min(along)))  # exact, column by column
