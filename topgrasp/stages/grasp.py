@@ -4,8 +4,8 @@ method 'antipodal' (the default): contact pairs over many closing directions, ke
 they fit the gripper's opening, are in force closure at its friction and leave fingers and
 hand clear of other points; then the documented score, non-maximum suppression and the best
 `top_k`. method 'seed': the report's grasp points, contact 1 the mirror of the outline point
-nearest the centre. algorithms/grasps.py has both; an object where neither finds a grasp
-gets a status saying why.
+nearest the centre. algorithms/grasps.py has both; an object on which the method finds no
+grasp gets a status saying why.
 """
 
 from __future__ import annotations
