@@ -46,7 +46,7 @@ FACE_TOLERANCE = 1e-9
 _AXIS_TOLERANCE = 1e-6
 
 
-class Gripper(Protocol):
+class GripperSizes(Protocol):
     """A parallel-jaw gripper's sizes (metres), as the config's `gripper` section gives them
     (topgrasp/gripper.py documents each)."""
 
@@ -58,7 +58,7 @@ class Gripper(Protocol):
     hand_depth: float
 
 
-def gripper_boxes(gripper: Gripper, width: float, depth: float) -> np.ndarray:
+def gripper_boxes(gripper: GripperSizes, width: float, depth: float) -> np.ndarray:
     """The gripper's three boxes in the grasp frame, exactly as in the module's table.
 
     width : the opening (m), the distance between the fingers' inner faces
@@ -93,7 +93,7 @@ def to_grasp_frame(points: np.ndarray, center: np.ndarray, approach: np.ndarray,
 
 def collisions(obstacles: np.ndarray, centers: np.ndarray, approaches: np.ndarray,
                closings: np.ndarray, widths: np.ndarray, depths: np.ndarray,
-               gripper: Gripper, clearance: float = 0.002) -> np.ndarray:
+               gripper: GripperSizes, clearance: float = 0.002) -> np.ndarray:
     """How many obstacle points each grasp's gripper would hit.
 
     obstacles  : (N, 3) points, input frame (the scene, the table included; the grasped
@@ -224,7 +224,7 @@ def collisions(obstacles: np.ndarray, centers: np.ndarray, approaches: np.ndarra
     return counts
 
 
-def opening_ok(widths: np.ndarray, gripper: Gripper) -> np.ndarray:
+def opening_ok(widths: np.ndarray, gripper: GripperSizes) -> np.ndarray:
     """(K,) bool: min_opening <= width <= max_opening for each of the (K,) widths (m).
 
     NaN widths are rejected.
@@ -233,7 +233,7 @@ def opening_ok(widths: np.ndarray, gripper: Gripper) -> np.ndarray:
     return (widths >= gripper.min_opening) & (widths <= gripper.max_opening)
 
 
-def reach_depth(top_height, gripper: Gripper, desired: float,
+def reach_depth(top_height, gripper: GripperSizes, desired: float,
                 table_clearance: float = 0.005):
     """How far (m) the fingertips may go below a grasp's contacts.
 
