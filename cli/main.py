@@ -345,9 +345,11 @@ def detect(
             if viz is not None:
                 try:
                     from topgrasp.io.clouds import read_cloud
+                    from topgrasp.pipeline import document_scene
                     from topgrasp.viz import write_picture
 
-                    write_picture(viz, doc, read_cloud(scene_path).cloud)
+                    original = read_cloud(scene_path).cloud
+                    write_picture(viz, doc, *document_scene(doc, original))
                 except Exception as e:  # noqa: BLE001
                     codes.append(report.fail(e, scene_path))
                     continue
@@ -725,6 +727,7 @@ def view(
     report = Report(debug, quiet, verbose)
     try:
         from topgrasp.io.results import read_document
+        from topgrasp.pipeline import document_scene
         from topgrasp.viz import check_kind, scene_cloud, write_picture
 
         target = result.with_suffix(".png") if output is None else output
@@ -734,7 +737,7 @@ def view(
 
         doc = read_document(result)
         with parent_folders([target]):
-            write_picture(target, doc, scene_cloud(doc, result, cloud))
+            write_picture(target, doc, *document_scene(doc, scene_cloud(doc, result, cloud)))
     except Exception as e:  # noqa: BLE001
         raise typer.Exit(report.fail(e))
     report.note(f"wrote {target}")
@@ -752,12 +755,12 @@ def stages_list(quiet: bool = QuietOpt, verbose: bool = VerboseOpt, debug: bool 
 
 
 @stages_app.command("show", cls=Command)
-def stages_show(name: str = typer.Argument(..., help="A stage name, or 'gripper'."),
+def stages_show(name: str = typer.Argument(..., help="A stage name, 'gripper' or 'robot'."),
                 quiet: bool = QuietOpt,
                 verbose: bool = VerboseOpt,
                 debug: bool = DebugOpt):
     """A stage's summary, inputs, outputs and options with defaults and meaning (or the
-    gripper's, which the grasp and quality stages share)."""
+    gripper's, which the grasp and quality stages share, or the robot's)."""
     from rich.console import Console
     from rich.table import Table
 
@@ -773,6 +776,9 @@ def stages_show(name: str = typer.Argument(..., help="A stage name, or 'gripper'
     if name == "gripper":
         console.print("[bold]gripper[/bold]: the parallel-jaw gripper (metres) and its friction, "
                       "shared by the grasp and quality stages")
+    elif name == "robot":
+        console.print("[bold]robot[/bold]: where the robot stands, for grasp poses in its frame "
+                      "(write) and models trained with its base (orientation)")
     else:
         info = STAGES[name]
         console.print(f"[bold]{name}[/bold]: {info.summary}")

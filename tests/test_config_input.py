@@ -46,7 +46,7 @@ def test_billion_laughs_under_seed_is_refused_at_once(tmp_path):
     refused(None, [f"seed={laughs()}"], "--set", "more than 100000 values")
 
 
-@pytest.mark.parametrize("text", ["write: {sensor_to_robot: &a [*a, *a]}\n", "seed: &a [*a]\n",
+@pytest.mark.parametrize("text", ["robot: {sensor_to_robot: &a [*a, *a]}\n", "seed: &a [*a]\n",
                                   "table: &t {distance_threshold: *t}\n"])
 def test_a_value_that_holds_itself_is_refused(tmp_path, text):
     # the first spun in numpy (the rigid transform check) until the kernel killed it
@@ -58,7 +58,7 @@ def test_a_value_that_holds_itself_is_refused(tmp_path, text):
 def test_a_few_aliases_are_still_fine(tmp_path):
     path = tmp_path / "alias.yaml"
     path.write_text("table: &t {distance_threshold: 0.02}\ntop_surface: {threshold: 0.003}\n"
-                    f"seed: 3\nhull: {{backend: pcl, alpha: 0.01}}\n")
+                    f"seed: 3\nhull: {{backend: pcl, radius: 0.01}}\n")
     assert resolve(path)["table"].distance_threshold == 0.02
     # a short list of aliases as a value: refused for its type, the message cut short
     message = refused(None, [f"seed={laughs(4)}"], "'seed' must be an integer", "...")

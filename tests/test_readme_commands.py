@@ -80,7 +80,7 @@ def users_folder(root: Path, inside: bool) -> None:
     shutil.copy(root / "scene.pcd", root / "moved" / "scene.pcd")
     (root / "my.yaml").write_text("table: {planes: 2}\n")
     # the robot's base where the sensor is (a real one comes from the robot's calibration)
-    (root / "robot.yaml").write_text("write: {sensor_to_robot: [[1, 0, 0, 0], [0, 1, 0, 0], "
+    (root / "robot.yaml").write_text("robot: {sensor_to_robot: [[1, 0, 0, 0], [0, 1, 0, 0], "
                                      "[0, 0, 1, 0], [0, 0, 0, 1]]}\n")
     (root / "dataset").mkdir()
     for suffix in (".ply", ".gt.json"):
@@ -124,9 +124,9 @@ def test_every_readme_command_runs_as_written(tmp_path, monkeypatch, where):
 def _run_stages_up_to(runner, stage: str, wanted: str) -> None:
     """`wanted`, the stage file the README's elided stages (`...`) would have written: the
     stages before `stage`, run on scene.ply."""
-    from topgrasp.pipeline import PIPELINE
+    from topgrasp.pipeline import stages_before
 
-    names = PIPELINE[:PIPELINE.index(stage)]
+    names = stages_before(stage)
     path = "scene.ply"
     for name in names:
         out = wanted if name == names[-1] else f"before-{stage}-{name}.ply"

@@ -51,7 +51,7 @@ def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
     `noise_seeds` > 0 how far each object's top grasp moves under `noise_sigma` metres of
     depth noise (eval/stability.py)."""
     from topgrasp.io.scene_file import raw_scene
-    from topgrasp.pipeline import PIPELINE, Context, run_stages
+    from topgrasp.pipeline import Context, run_stages, stages_after
 
     row: dict[str, Any] = {"path": str(path.relative_to(root)),
                            "category": category_of(path, root)}
@@ -59,8 +59,8 @@ def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
         ctx = Context(config)
         # The load stage's cloud is the scan every result refers to (in metres): the ground
         # truth, one point per original row.
-        loaded = run_stages(raw_scene(path), PIPELINE[:1], ctx)
-        scene = run_stages(loaded, PIPELINE[1:], ctx)
+        loaded = run_stages(raw_scene(path), ["load"], ctx)
+        scene = run_stages(loaded, stages_after("load"), ctx)
         original = loaded.cloud.filled()
         row.update(status=scene.status, n_objects=len(scene.objects or ()),
                    n_grasps=sum(len(o.grasps) for o in scene.objects or ()),
@@ -72,8 +72,9 @@ def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
             from topgrasp.eval.stability import noise_stability
 
             row["stability"] = noise_stability(
-                loaded, scene, lambda noisy: run_stages(noisy, PIPELINE[1:], Context(config)),
-                noise_sigma, noise_seeds, _voxel(config))
+                loaded, scene,
+                lambda noisy: run_stages(noisy, stages_after("load"), Context(config)),
+                noise_sigma, noise_seeds, scene.voxel_size)
         return row
     except TopgraspError as e:
         error = str(e)
@@ -83,21 +84,14 @@ def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
     return {"path": row["path"], "category": row["category"], "error": " ".join(error.split())}
 
 
-def _voxel(config) -> float | None:
-    """The downsample stage's voxel edge (None when it is off)."""
-    downsample = config["downsample"]
-    return downsample.voxel_size if downsample.enabled else None
-
-
 def _scores(scene, original, config) -> dict[str, Any]:
     """The scan's scores against its labels (and its ground-truth sidecar, if any)."""
     from topgrasp.eval.segmentation import (boundary_scores, gt_objects, gt_physical_objects,
-                                            on_original_points, segmentation_scores,
-                                            table_iou)
+                                            segmentation_scores, table_iou)
+    from topgrasp.io.original_points import on_original_points
 
-    voxel = _voxel(config)
     gt = gt_objects(original.labels)
-    pred, table = on_original_points(original.points, scene, voxel=voxel)
+    pred, table = on_original_points(original.points, scene, voxel=scene.voxel_size)
     seg = segmentation_scores(gt, pred)
     gt_table = (original.labels >= 1) & (original.labels <= 9)
     scores = {k: seg[k] for k in ("precision", "recall", "f_measure", "share_f75", "n_gt",

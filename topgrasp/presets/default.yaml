@@ -10,6 +10,8 @@ gripper:
   finger_length: 0.05
   hand_depth: 0.06
   friction: 0.5
+robot:
+  sensor_to_robot: null
 load:
   scale: 1.0
 crop:
@@ -51,6 +53,7 @@ top_surface:
   min_points: 20
 hull:
   backend: pcl
+  radius: 0.006
   alpha: 0.006
   ratio: 0.3
 grasp:
@@ -75,4 +78,3 @@ orientation:
 write:
   report: true
   graspnet: false
-  sensor_to_robot: null
