@@ -51,6 +51,8 @@ def test_round_trip_through_show():
     ({"hull": {"backend": "qhull"}}, ["'backend' must be one of 'alphashape'", "got 'qhull'"]),
     ({"downsample": {"enabled": "yes"}}, ["'enabled' must be a boolean"]),
     ({"crop": {"z_min": 2.0, "z_max": 1.0}}, ["stage 'crop'", "'z_min' must be below 'z_max'"]),
+    # hull.alpha was pcl's radius before hull.radius: set for pcl it would change nothing
+    ({"hull": {"backend": "pcl", "alpha": 0.05}}, ["stage 'hull'", "circumradius is 'radius'"]),
     ({"seed": -1}, ["'seed' must be an integer in [0, inf)"]),
     ({"table": [1, 2]}, ["stage 'table' must map option names to values"]),
 ])

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 from topgrasp.algorithms.hull import BACKENDS, outline
+from topgrasp.errors import ConfigError
 from topgrasp.options import option
 from topgrasp.parallel import map_objects
 
@@ -21,6 +22,14 @@ class Config:
                                  "practically convex (the report: 0.01)", low=0.0, low_open=True)
     ratio: float = option(0.3, "for 'concave': shapely's ratio (0 = most concave, 1 = convex)",
                           low=0.0, high=1.0)
+
+    def __post_init__(self):
+        # `alpha` was the pcl backend's radius until it got a key of its own: a config that
+        # still sets it for pcl would otherwise change nothing, without a word.
+        default = next(f.default for f in fields(self) if f.name == "alpha")
+        if self.backend == "pcl" and self.alpha != default:
+            raise ConfigError(f"'alpha' is the alphashape backend's (1/m); the pcl backend's "
+                              f"circumradius is 'radius' (got alpha {self.alpha!r})")
 
 
 def run(scene, cfg: Config, ctx):
