@@ -58,8 +58,8 @@ def test_config_and_overrides(from_file):
     assert as_mapping["config"]["gripper"]["max_opening"] == 0.2
     assert as_mapping["config"]["seed"] == 3 and wide == {"gripper": {"max_opening": 0.2}}
     as_dict = topgrasp.detect(SEED_WORLD, config=ROOT / "configs" / "seed-pcl.yaml",
-                              overrides={"hull.alpha": 0.05})
-    assert as_dict["config"]["hull"]["alpha"] == 0.05
+                              overrides={"hull.radius": 0.05})
+    assert as_dict["config"]["hull"]["radius"] == 0.05
     assert as_dict["config"]["grasp"]["method"] == "seed"
     with pytest.raises(ConfigError, match="stage 'hull': 'alpha'"):
         topgrasp.detect(SEED_WORLD, overrides={"hull.alpha": -1})
