@@ -272,7 +272,7 @@ def table_text(doc, width=200) -> str:
 
     from rich.console import Console
 
-    from cli.main import print_scene
+    from cli.detect import print_scene
 
     buffer = StringIO()
     print_scene(doc, None, Console(file=buffer, width=width))
@@ -352,12 +352,13 @@ def test_help_lists_the_choices(path, option, listed):
 def test_the_cli_choices_are_the_librarys():
     from typing import get_args
 
-    import cli.main as m
+    import cli.eval
+    import cli.learn as m
     from topgrasp.eval.runner import EXECUTORS
     from topgrasp.learn.crossval import WEIGHTS
     from topgrasp.learn.experiment import FEATURES, ORIENTATIONS
 
-    assert get_args(m.Executors) == EXECUTORS
+    assert get_args(cli.eval.Executors) == EXECUTORS
     assert set(get_args(m.Weights)) == set(WEIGHTS)
     assert get_args(m.Features) == FEATURES and get_args(m.Orientations) == ORIENTATIONS
 

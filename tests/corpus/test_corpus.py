@@ -243,7 +243,7 @@ def test_case(name, outcomes, request):
 
 
 def test_the_corpus_has_every_exit_code_of_the_table():
-    from cli.main import EXIT_CODES
+    from cli.app import EXIT_CODES
 
     expected = {load_case(name)["exit"] for name in case_names()
                 if not load_case(name).get("xfail")}
