@@ -499,7 +499,7 @@ def bench_learn(runs: int) -> dict:
     import numpy as np
 
     from topgrasp.learn.crossval import cross_validate
-    from topgrasp.learn.dataset import load_dataset
+    from topgrasp.learn.labels import load_dataset
     from topgrasp.learn.experiment import cross_validation, examples
 
     data = load_dataset(ROOT / "data" / "samples" / "grasp_labels")

@@ -49,7 +49,7 @@ def learn_cv(
     report = Report(debug, quiet, verbose)
     with report.guard():
         from topgrasp.errors import ConfigError
-        from topgrasp.learn.dataset import load_dataset
+        from topgrasp.learn.labels import load_dataset
         from topgrasp.learn.experiment import cross_validation
 
         _check_learn_choices(features, orient, folds, neighbours)
@@ -83,7 +83,7 @@ def learn_table(
             check_folder(output, "learn table writes table.json and table.md there")
             check_outputs([output / "table.json", output / "table.md"], _learn_inputs(dataset))
         from topgrasp.io.atomic import atomic_output, new_folder, output_set
-        from topgrasp.learn.dataset import load_dataset
+        from topgrasp.learn.labels import load_dataset
         from topgrasp.learn.experiment import table, table_markdown
 
         _check_learn_choices("planar", "none", folds, neighbours)
@@ -120,7 +120,7 @@ def learn_train(
         check_outputs([output], _learn_inputs(dataset))  # before the imports and the data
         from topgrasp.errors import ConfigError
         from topgrasp.io.atomic import atomic_output, parent_folders
-        from topgrasp.learn.dataset import load_dataset
+        from topgrasp.learn.labels import load_dataset
         from topgrasp.learn.experiment import train
 
         _check_learn_choices(features, orient, 20, neighbours)
@@ -156,7 +156,7 @@ def learn_generate(
             raise ConfigError(f"--grasps {grasps}: at least 1")
         check_folder(output, "generate writes a folder (labels.json and the scenes' clouds)",
                      option="OUTPUT")
-        from topgrasp.learn.dataset import generate, generated_files
+        from topgrasp.learn.generate import generate, generated_files
 
         files = generated_files(output, grasps)
         if output.is_dir():

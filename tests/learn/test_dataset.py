@@ -13,8 +13,9 @@ from scipy.spatial import cKDTree
 
 from topgrasp.errors import InputError
 from topgrasp.io.clouds import read_cloud, write_pcd
-from topgrasp.learn import dataset as D
-from topgrasp.learn.dataset import LABELS_FILE, generate, load_dataset
+from topgrasp.learn import generate as G
+from topgrasp.learn.generate import generate
+from topgrasp.learn.labels import LABELS_FILE, Dataset, load_dataset
 from topgrasp.model import Cloud
 from topgrasp.synth.render import object_label
 
@@ -45,9 +46,9 @@ def loaded(made):
     return load_dataset(made[0])
 
 
-def _world(ds: D.Dataset) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _world(ds: Dataset) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Grasp points, exact labels and labels in the generator's world frame (z up)."""
-    cam = D.camera()
+    cam = G.camera()
     rot = cam.rotation
     return cam.to_world(ds.points), ds.exact_labels @ rot.T, ds.labels @ rot.T
 
@@ -83,8 +84,8 @@ def test_grasp_points_lie_on_their_objects_in_the_clouds(loaded):
 
 
 def test_robot_base_and_up_are_recorded(loaded):
-    cam = D.camera()
-    expected = cam.to_camera(np.array([D.ROBOT_BASE]))[0]
+    cam = G.camera()
+    expected = cam.to_camera(np.array([G.ROBOT_BASE]))[0]
     np.testing.assert_allclose(loaded.robot_base, np.tile(expected, (3, 1)), atol=1e-8)
     np.testing.assert_allclose(loaded.up, np.tile(cam.rotation.T @ [0, 0, 1], (3, 1)),
                                atol=1e-8)
@@ -94,9 +95,9 @@ def test_distances_span_both_sides_of_the_reach_boundary(made, loaded):
     d = loaded.distances()
     assert np.isfinite(d).all() and d.min() >= 0.2 and d.max() <= 0.6
     np.testing.assert_allclose(d, made[1].distances, atol=1e-6)
-    near = d < D.REACH_BOUNDARY
+    near = d < G.REACH_BOUNDARY
     assert np.array_equal(near, made[1].vertical)
-    assert np.abs(d - D.REACH_BOUNDARY).min() >= 0.015  # each side unambiguous
+    assert np.abs(d - G.REACH_BOUNDARY).min() >= 0.015  # each side unambiguous
     kinds = np.array(loaded.kinds)
     for kind in ("cup", "plate", "block"):
         assert near[kinds == kind].any() and (~near[kinds == kind]).any(), kind
@@ -120,15 +121,15 @@ def test_labels_follow_the_arm_constraint_and_the_geometry(made, loaded):
     assert np.abs(exact[far_other, 2]).max() < 1e-6
     # The rule on its own: a cup rim point 0.3 m out (vertical) and 0.45 m out (horizontal).
     r = np.array([np.cos(0.3), np.sin(0.3), 0.0])
-    label, approach, is_vertical = D.exact_label([0.0, 0.3, 0.08], r, r)
+    label, approach, is_vertical = G.exact_label([0.0, 0.3, 0.08], r, r)
     assert is_vertical and np.allclose(label, r) and np.allclose(approach, [0, 0, -1])
-    label, approach, is_vertical = D.exact_label([0.0, 0.45, 0.08], r, r)
+    label, approach, is_vertical = G.exact_label([0.0, 0.45, 0.08], r, r)
     assert not is_vertical and np.allclose(approach, [0, 1, 0])
     assert np.allclose(np.abs(label), [1, 0, 0])
     # A plate's edge: horizontal pinch within reach, vertical beyond.
-    label, _, _ = D.exact_label([0.0, 0.3, 0.015], [0, 0, 1], [0, -1, 0])
+    label, _, _ = G.exact_label([0.0, 0.3, 0.015], [0, 0, 1], [0, -1, 0])
     assert np.allclose(np.abs(label), [0, 1, 0])
-    label, _, _ = D.exact_label([0.0, 0.45, 0.015], [0, 0, 1], [0, -1, 0])
+    label, _, _ = G.exact_label([0.0, 0.45, 0.015], [0, 0, 1], [0, -1, 0])
     assert np.allclose(np.abs(label), [0, 0, 1])
 
 
@@ -137,7 +138,7 @@ def test_label_noise_is_present_and_bounded(made, loaded):
     angles = _angles_deg(loaded.labels, loaded.exact_labels)
     np.testing.assert_allclose(angles, g.noise_deg, atol=1e-4)
     assert angles.min() >= 0.9 and angles.max() < 20.0
-    assert angles.max() <= D.NOISE_MAX_DEG + 1e-6
+    assert angles.max() <= G.NOISE_MAX_DEG + 1e-6
     assert 2.0 < angles.mean() < 10.0  # human-like: a few degrees, sometimes more
     signs = np.sign(np.sum(loaded.labels * loaded.exact_labels, axis=1))
     assert (signs > 0).any() and (signs < 0).any()  # sign-free: both signs occur
@@ -176,7 +177,7 @@ def test_shipped_set_loads_and_follows_the_schema():
     assert ds.exact_labels is not None
     d = ds.distances()
     assert d.min() >= 0.2 and d.max() <= 0.6
-    assert 30 <= np.count_nonzero(d < D.REACH_BOUNDARY) <= 50
+    assert 30 <= np.count_nonzero(d < G.REACH_BOUNDARY) <= 50
     assert Counter(ds.kinds).keys() == {"cup", "plate", "block"}
     assert min(Counter(ds.kinds).values()) >= 25
     assert _angles_deg(ds.labels, ds.exact_labels).max() < 20.0

@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from cli.main import app
-from topgrasp.learn.dataset import load_dataset
+from topgrasp.learn.labels import load_dataset
 from topgrasp.learn.experiment import FEATURES, examples, table, table_markdown
 
 LABELS = Path(__file__).resolve().parents[2] / "data" / "samples" / "grasp_labels"

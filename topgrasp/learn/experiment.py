@@ -25,7 +25,7 @@ import numpy as np
 from topgrasp.errors import InputError
 from topgrasp.learn import models
 from topgrasp.learn.crossval import WEIGHTS, cross_validate
-from topgrasp.learn.dataset import LABELS_FILE, Dataset
+from topgrasp.learn.labels import LABELS_FILE, Dataset
 from topgrasp.learn.features import (ellipsoid_features, local_geometry, neighbourhood, orient,
                                      planar_features)
 from topgrasp.learn.signfree import (descriptors, edge_frame, outer_targets,
