@@ -166,8 +166,10 @@ class Report:
     re-raised instead), notices unless --quiet, details with --verbose. Notices go to
     stdout, or to stderr when stdout carries the data (`detect -o -`)."""
 
-    def __init__(self, debug: bool, quiet: bool = False, verbose: bool = False):
+    def __init__(self, debug: bool, quiet: bool = False, verbose: bool = False,
+                 flags: Optional[dict[str, str]] = None):
         self.debug, self.quiet, self.verbose = debug, quiet, verbose
+        self.flags = flags or {}  # a library setting -> the flag that sets it, for messages
         self.to_stderr = False
         self.aliases: dict[str, str] = {}  # a path in messages -> what the user gave ('-')
         if quiet and verbose:
@@ -186,7 +188,7 @@ class Report:
         if self.debug:
             raise error
         if isinstance(error, TopgraspError):
-            message, code = str(error), error.exit_code
+            message, code = str(error.named(self.flags)), error.exit_code
         else:  # a bug, not the user's fault: still one line, and say how to see more
             message = (f"{'' if where is None else f'{where}: '}internal error: "
                        f"{type(error).__name__}: {error} (run with --debug)")

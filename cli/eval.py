@@ -16,6 +16,9 @@ from cli.outputs import check_folder, check_outputs
 # Written out, not imported: eval/runner.py loads numpy, which --help must not wait for;
 # tests/test_cli_ux.py keeps it equal to the runner's EXECUTORS.
 Executors = Literal["process", "dask"]
+# what eval/runner.py's messages call the settings these flags set
+FLAGS = {"workers": "--workers", "executor": "--executor", "scheduler": "--scheduler",
+         "noise_seeds": "--noise-seeds", "noise_sigma": "--noise-sigma", "bars": "--fail-under"}
 
 
 @app.command("eval", cls=Command)
@@ -57,7 +60,7 @@ def eval_(
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TimeRemainingColumn
 
-    report = Report(debug, quiet, verbose)
+    report = Report(debug, quiet, verbose, flags=FLAGS)
     if compare is not None or dataset is None:
         compare_runs(dataset, compare, report)
         return

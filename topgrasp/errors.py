@@ -6,11 +6,35 @@ can print it as one line. Each class carries the exit code the CLI uses for it.
 
 from __future__ import annotations
 
+from typing import Callable, Mapping
+
 
 class TopgraspError(Exception):
-    """Base class; `exit_code` is what the command line exits with."""
+    """Base class; `exit_code` is what the command line exits with.
+
+    An error about the caller's own settings (a function's parameters, a settings field) is
+    made from `naming`, which writes the message given how to call each setting: the library
+    says the settings' own names ("workers 0: at least 1"), a front end its own (`named`: the
+    CLI says "--workers 0: at least 1", the flag the user typed).
+    """
 
     exit_code = 1
+
+    def __init__(self, message: str = "", *,
+                 naming: Callable[[Callable[[str], str]], str] | None = None):
+        super().__init__(message if naming is None else naming(str))
+        self.naming = naming
+
+    def named(self, names: Mapping[str, str]) -> TopgraspError:
+        """This error with each setting it names called as `names` says (the others keep
+        their names); itself when it was not made from `naming`."""
+        if self.naming is None:
+            return self
+        naming = self.naming
+        return type(self)(naming=lambda name: naming(lambda key: names.get(key, name(key))))
+
+    def __reduce__(self):  # `naming` is a function, which pickle cannot carry to a process
+        return (type(self), (str(self),)) if self.naming is not None else super().__reduce__()
 
 
 class ConfigError(TopgraspError):

@@ -222,7 +222,8 @@ def test_workers_with_another_topgrasp_are_refused():
     with pytest.raises(ConfigError) as e:
         check_worker_versions(Client({"tcp://a:1": None, "tcp://b:1": "0.0.9",
                                       "tcp://c:1": ImportError("no module")}), "tcp://s:1")
-    message = str(e.value)
-    assert "\n" not in message and message.startswith("--scheduler tcp://s:1: 2 of 3 workers")
+    message = str(e.value)  # the library names its parameter; the CLI, its flag
+    assert "\n" not in message and message.startswith("scheduler tcp://s:1: 2 of 3 workers")
+    assert str(e.value.named({"scheduler": "--scheduler"})).startswith("--scheduler tcp://s:1:")
     assert f"not run topgrasp {topgrasp.__version__}" in message
     assert "tcp://b:1 has 0.0.9" in message and "tcp://c:1 has no topgrasp" in message

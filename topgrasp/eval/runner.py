@@ -194,20 +194,22 @@ EXECUTORS = ("process", "dask")
 def check_executor(workers: int, executor: str, scheduler: str | None) -> None:
     """ConfigError for `run_eval` arguments that cannot run (the CLI calls it up front)."""
     if workers < 1:
-        raise ConfigError(f"--workers {workers}: at least 1")
+        raise ConfigError(naming=lambda n: f"{n('workers')} {workers}: at least 1")
     if executor not in EXECUTORS:
-        raise ConfigError(f"--executor {executor!r}: expected one of {', '.join(EXECUTORS)}")
+        raise ConfigError(naming=lambda n: f"{n('executor')} {executor!r}: expected one of "
+                                           f"{', '.join(EXECUTORS)}")
     if (executor == "dask") != (scheduler is not None):
-        raise ConfigError("--scheduler goes with --executor dask, and --executor dask "
-                          "needs --scheduler ADDRESS")
+        raise ConfigError(naming=lambda n: f"{n('scheduler')} goes with {n('executor')} dask, "
+                                           f"and {n('executor')} dask needs {n('scheduler')} "
+                                           f"ADDRESS")
 
 
 def check_noise(seeds: int, sigma: float) -> None:
     """ConfigError for noise-stability arguments that cannot run."""
     if seeds < 0:
-        raise ConfigError(f"--noise-seeds {seeds}: 0 (off) or more")
+        raise ConfigError(naming=lambda n: f"{n('noise_seeds')} {seeds}: 0 (off) or more")
     if not (np.isfinite(sigma) and sigma >= 0):
-        raise ConfigError(f"--noise-sigma {sigma}: metres, 0 or more")
+        raise ConfigError(naming=lambda n: f"{n('noise_sigma')} {sigma}: metres, 0 or more")
 
 
 def run_eval(folder: str | Path, config, workers: int = 1,
@@ -274,12 +276,13 @@ def _on_dask(scans, root, config, scheduler, progress, noise) -> list[dict]:
     try:
         from distributed import Client, as_completed as completed
     except ImportError:
-        raise ConfigError("--executor dask needs dask.distributed: "
-                          "pip install 'topgrasp[dask]'") from None
+        raise ConfigError(naming=lambda n: f"{n('executor')} dask needs dask.distributed: "
+                                           f"pip install 'topgrasp[dask]'") from None
     try:
         client = Client(scheduler, timeout=DASK_CONNECT_SECONDS)
     except (OSError, TimeoutError) as e:
-        raise InputError(f"--scheduler {scheduler}: no dask scheduler there ({e})") from None
+        raise InputError(naming=lambda n, e=e: f"{n('scheduler')} {scheduler}: no dask "
+                                               f"scheduler there ({e})") from None
     with client:
         check_worker_versions(client, scheduler)
         # pure=False: two scans with the same path and config still run (never deduplicated)
@@ -312,24 +315,27 @@ def check_worker_versions(client, scheduler: str) -> None:
              for address, v in sorted(found.items()) if v != topgrasp.__version__}
     if other:
         shown = ", ".join(f"{a} has {v}" for a, v in list(other.items())[:3])
-        raise ConfigError(f"--scheduler {scheduler}: {len(other)} of {len(found)} workers do "
-                          f"not run topgrasp {topgrasp.__version__} ({shown}"
-                          f"{', ...' if len(other) > 3 else ''}); install the same version "
-                          f"on every worker")
+        raise ConfigError(naming=lambda n: f"{n('scheduler')} {scheduler}: {len(other)} of "
+                                           f"{len(found)} workers do not run topgrasp "
+                                           f"{topgrasp.__version__} ({shown}"
+                                           f"{', ...' if len(other) > 3 else ''}); install "
+                                           f"the same version on every worker")
 
 
 def parse_bars(bars: list[str]) -> list[tuple[str, float]]:
-    """`--fail-under METRIC=VALUE` bars, validated before anything runs."""
+    """`bars` ("METRIC=VALUE": the CLI's --fail-under) as (metric, value), validated before
+    anything runs."""
     parsed = []
     for bar in bars:
         name, sep, value = bar.partition("=")
         if not sep or name not in SCORE_KEYS:
-            raise ConfigError(f"--fail-under {bar!r}: expected METRIC=VALUE with METRIC one "
-                              f"of {', '.join(SCORE_KEYS)}")
+            raise ConfigError(naming=lambda n: f"{n('bars')} {bar!r}: expected METRIC=VALUE "
+                                               f"with METRIC one of {', '.join(SCORE_KEYS)}")
         try:
             parsed.append((name, float(value)))
         except ValueError:
-            raise ConfigError(f"--fail-under {bar!r}: {value!r} is not a number") from None
+            raise ConfigError(naming=lambda n: f"{n('bars')} {bar!r}: {value!r} is not a "
+                                               f"number") from None
     return parsed
 
 
