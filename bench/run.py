@@ -501,6 +501,7 @@ def bench_learn(runs: int) -> dict:
     from topgrasp.learn.crossval import cross_validate
     from topgrasp.learn.labels import load_dataset
     from topgrasp.learn.experiment import cross_validation, examples
+    from topgrasp.learn.settings import LearnSettings
 
     data = load_dataset(ROOT / "data" / "samples" / "grasp_labels")
     out = {}
@@ -508,7 +509,7 @@ def bench_learn(runs: int) -> dict:
         times = []
         for _ in range(runs):
             start = time.perf_counter()
-            cross_validation(data, features, "lwr", "gaussian", "oracle")
+            cross_validation(data, LearnSettings(features, "lwr", "gaussian", "oracle"))
             times.append(time.perf_counter() - start)
         out[f"{features}/80"] = {"n": len(data), "seconds": summary(times)}
         ex = examples(data, features, "oracle")

@@ -11,55 +11,63 @@ import typer
 
 from cli.app import Command, DebugOpt, QuietOpt, Report, VerboseOpt, choices, learn_app
 from cli.outputs import check_folder, check_outputs
+from topgrasp.learn.settings import (FEATURES, MODELS, ORIENTATIONS, TRAINING, WEIGHTS,
+                                     LearnSettings)
+from topgrasp.options import fields_of
 
-Features = Literal["planar", "ellipsoid", "ellipsoid-unit"]  # learn/experiment.py FEATURES
-Models = Literal["lr", "lwr"]
-Weights = Literal["gaussian", "boundary", "geometry"]  # learn/crossval.py WEIGHTS
-Orientations = Literal["none", "oracle", "label-free", "sign-free"]  # ...ORIENTATIONS
+# The choices as types, so that --help lists them and Click refuses others (exit 2).
+Features = Literal[FEATURES]
+Models = Literal[MODELS]
+Weights = Literal[WEIGHTS]
+Orientations = Literal[ORIENTATIONS]
+# The flag of each setting the library's messages name (LearnSettings', generate's).
+FLAGS = {"features": "--features", "model": "--model", "weights": "--weights",
+         "orientation": "--orient", "folds": "--folds", "neighbours": "--k", "tau": "--tau",
+         "boundary_k": "--boundary-k", "seed": "--seed", "n_grasps": "--grasps"}
+DECLARED = {name: constraint for name, _, _, _, constraint in fields_of(LearnSettings)}
+
+
+def flag(setting: str, defaults: LearnSettings = LearnSettings()):
+    """The option setting LearnSettings' `setting`: its default (`defaults`'), help and
+    choices are the setting's own."""
+    declared = DECLARED[setting]
+    shown = choices(Literal[declared.choices]) if declared.choices else None
+    return typer.Option(getattr(defaults, setting), FLAGS[setting], metavar=shown,
+                        help=declared.doc)
 
 
 DatasetArg = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds).")
-FeaturesOpt = typer.Option("planar", "--features", metavar=choices(Features), help="'planar', 'ellipsoid' (the paper's "
-                           "26 normals) or 'ellipsoid-unit' (the same, scaled to unit length).")
-NeighboursOpt = typer.Option(30, "--k", help="Neighbours of a grasp point.")
 
 
 @learn_app.command("cv", cls=Command)
 def learn_cv(
     dataset: Path = DatasetArg,
-    features: Features = FeaturesOpt,
-    model: Models = typer.Option("lr", "--model", metavar=choices(Models), help="'lr' or 'lwr'."),
-    weights: Weights = typer.Option("gaussian", "--weights", metavar=choices(Weights), help="LWR weights: 'gaussian', "
-                                "'boundary' (the paper's special weights) or 'geometry' "
-                                "(similar local geometry)."),
-    orient: Orientations = typer.Option("none", "--orient", metavar=choices(Orientations), help="'none', 'oracle' (the paper's "
-                               "modified PCA: reads the test labels), 'label-free' or "
-                               "'sign-free' (regresses y y^T; planar only)."),
-    folds: int = typer.Option(20, "--folds", help="Cross-validation folds."),
-    neighbours: int = NeighboursOpt,
-    tau: float = typer.Option(0.8, "--tau", help="Gaussian weights' bandwidth, metres."),
-    boundary_k: float = typer.Option(30.0, "--boundary-k", help="Special weights' steepness "
-                                     "about the 0.35 m reach boundary, 1/m."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the fold split."),
+    features: Features = flag("features"),
+    model: Models = flag("model"),
+    weights: Weights = flag("weights"),
+    orientation: Orientations = flag("orientation"),
+    folds: int = flag("folds"),
+    neighbours: int = flag("neighbours"),
+    tau: float = flag("tau"),
+    boundary_k: float = flag("boundary_k"),
+    seed: int = flag("seed"),
     quiet: bool = QuietOpt,
     verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
 ):
     """Cross-validated error, in degrees, of one setting."""
-    report = Report(debug, quiet, verbose)
+    report = Report(debug, quiet, verbose, flags=FLAGS)
     with report.guard():
-        from topgrasp.errors import ConfigError
-        from topgrasp.learn.labels import load_dataset
+        settings = LearnSettings(features, model, weights, orientation, folds, neighbours, tau,
+                                 boundary_k, seed)  # checked before the data is read
         from topgrasp.learn.experiment import cross_validation
+        from topgrasp.learn.labels import load_dataset
 
-        _check_learn_choices(features, orient, folds, neighbours)
-        if not (tau > 0 and boundary_k > 0):
-            raise ConfigError(f"--tau {tau} / --boundary-k {boundary_k}: both must be > 0")
-        result = cross_validation(load_dataset(dataset), features, model, weights, orient,
-                                  folds, seed, neighbours, tau, boundary_k)
+        result = cross_validation(load_dataset(dataset), settings)
     typer.echo(f"{result['n']} examples, {result['setting']['folds']}-fold: mean error "
                f"{result['mean_error_deg']:.1f} deg, median {result['median_error_deg']:.1f} deg"
-               + (" (oracle orientation: reads the test labels)" if orient == "oracle" else ""))
+               + (" (oracle orientation: reads the test labels)" if orientation == "oracle"
+                  else ""))
 
 
 @learn_app.command("table", cls=Command)
@@ -68,26 +76,26 @@ def learn_table(
     output: Optional[Path] = typer.Option(None, "--output", "-o", help="Directory for "
                                           "table.json and table.md, made if missing (default: "
                                           "only print)."),
-    folds: int = typer.Option(20, "--folds", help="Cross-validation folds."),
-    neighbours: int = NeighboursOpt,
-    seed: int = typer.Option(0, "--seed", help="Seed of the fold split."),
+    folds: int = flag("folds"),
+    neighbours: int = flag("neighbours"),
+    seed: int = flag("seed"),
     quiet: bool = QuietOpt,
     verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
 ):
     """The paper's Table I (mean error in degrees), plus label-free and sign-free rows and
     a no-learning baseline."""
-    report = Report(debug, quiet, verbose)
+    report = Report(debug, quiet, verbose, flags=FLAGS)
     with report.guard():
         if output is not None:
             check_folder(output, "learn table writes table.json and table.md there")
             check_outputs([output / "table.json", output / "table.md"], _learn_inputs(dataset))
+        settings = LearnSettings(folds=folds, neighbours=neighbours, seed=seed)
         from topgrasp.io.atomic import atomic_output, new_folder, output_set
-        from topgrasp.learn.labels import load_dataset
         from topgrasp.learn.experiment import table, table_markdown
+        from topgrasp.learn.labels import load_dataset
 
-        _check_learn_choices("planar", "none", folds, neighbours)
-        doc = table(load_dataset(dataset), folds, seed, neighbours)
+        doc = table(load_dataset(dataset), settings)
         text = table_markdown(doc)
         if output is not None:
             with new_folder(output), output_set():  # the table as JSON and Markdown: together
@@ -103,35 +111,29 @@ def learn_table(
 def learn_train(
     dataset: Path = DatasetArg,
     output: Path = typer.Option(..., "--output", "-o", help="The model file (JSON) to write."),
-    features: Features = FeaturesOpt,
-    model: Models = typer.Option("lwr", "--model", metavar=choices(Models), help="'lr' or 'lwr'."),
-    weights: Weights = typer.Option("geometry", "--weights", metavar=choices(Weights), help="LWR weights: 'geometry', "
-                                "'gaussian' or 'boundary'."),
-    orient: Orientations = typer.Option("sign-free", "--orient", metavar=choices(Orientations), help="'sign-free', 'label-free' or "
-                               "'none' (the oracle needs each new grasp's label)."),
-    neighbours: int = NeighboursOpt,
+    features: Features = flag("features", TRAINING),
+    model: Models = flag("model", TRAINING),
+    weights: Weights = flag("weights", TRAINING),
+    orientation: Orientations = flag("orientation", TRAINING),
+    neighbours: int = flag("neighbours", TRAINING),
     quiet: bool = QuietOpt,
     verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
 ):
     """Train a model for `topgrasp detect --orientation-model`."""
-    report = Report(debug, quiet, verbose)
+    report = Report(debug, quiet, verbose, flags=FLAGS)
     with report.guard():
         check_outputs([output], _learn_inputs(dataset))  # before the imports and the data
-        from topgrasp.errors import ConfigError
+        settings = LearnSettings(features, model, weights, orientation, neighbours=neighbours)
         from topgrasp.io.atomic import atomic_output, parent_folders
-        from topgrasp.learn.labels import load_dataset
         from topgrasp.learn.experiment import train
+        from topgrasp.learn.labels import load_dataset
 
-        _check_learn_choices(features, orient, 20, neighbours)
-        if orient == "oracle":
-            raise ConfigError("--orient oracle: it reads the label of every grasp it orients, "
-                              "which a new grasp does not have; use sign-free, label-free or none")
         data = load_dataset(dataset)
-        doc = train(data, features, model, weights, orient, neighbours)
+        doc = train(data, settings)
         with parent_folders([output]), atomic_output(output) as tmp:
             tmp.write_text(json.dumps(doc) + "\n")
-    report.note(f"wrote {output}: {model} on {features} features, {orient} orientation, "
+    report.note(f"wrote {output}: {model} on {features} features, {orientation} orientation, "
                 f"{len(data)} examples")
 
 
@@ -148,12 +150,10 @@ def learn_generate(
 ):
     """Generate a labelled-grasp set in the second document's setting (as shipped in
     data/samples/grasp_labels)."""
-    report = Report(debug, quiet, verbose)
+    report = Report(debug, quiet, verbose, flags=FLAGS)
     with report.guard():
         from topgrasp.errors import ConfigError
 
-        if grasps < 1:
-            raise ConfigError(f"--grasps {grasps}: at least 1")
         check_folder(output, "generate writes a folder (labels.json and the scenes' clouds)",
                      option="OUTPUT")
         from topgrasp.learn.generate import generate, generated_files
@@ -175,15 +175,3 @@ def _learn_inputs(dataset: Path) -> List[Path]:
     and the clouds beside it."""
     return [dataset / "labels.json", *sorted(dataset.glob("*.ply")),
             *sorted(dataset.glob("*.pcd"))]
-
-
-def _check_learn_choices(features, orient, folds, neighbours) -> None:
-    """What the option types cannot say (each choice is one of its Literal's already)."""
-    from topgrasp.errors import ConfigError
-
-    if orient == "sign-free" and features != "planar":
-        raise ConfigError(f"--orient sign-free works on planar features, not {features!r}")
-    if folds < 2:
-        raise ConfigError(f"--folds {folds}: at least 2")
-    if neighbours < 3:
-        raise ConfigError(f"--k {neighbours}: at least 3 neighbours span a plane")

@@ -350,17 +350,14 @@ def test_help_lists_the_choices(path, option, listed):
 
 
 def test_the_cli_choices_are_the_librarys():
+    """eval's, written out in cli/ (the runner loads numpy); learn's come from
+    topgrasp.learn.settings itself."""
     from typing import get_args
 
-    import cli.eval
-    import cli.learn as m
+    from cli.eval import Executors
     from topgrasp.eval.runner import EXECUTORS
-    from topgrasp.learn.crossval import WEIGHTS
-    from topgrasp.learn.experiment import FEATURES, ORIENTATIONS
 
-    assert get_args(cli.eval.Executors) == EXECUTORS
-    assert set(get_args(m.Weights)) == set(WEIGHTS)
-    assert get_args(m.Features) == FEATURES and get_args(m.Orientations) == ORIENTATIONS
+    assert get_args(Executors) == EXECUTORS
 
 
 def test_a_bad_choice_is_one_line_exit_2():

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from topgrasp.errors import ConfigError
 from topgrasp.learn.crossval import cross_validate, kfold
 from topgrasp.learn.features import ellipsoid_features, orient
 from topgrasp.learn.models import angle_error_deg, fit, predict
@@ -31,7 +32,7 @@ def test_kfold_is_deterministic_under_its_seed():
     a, b, c = kfold(50, 10, seed=7), kfold(50, 10, seed=7), kfold(50, 10, seed=8)
     assert all(np.array_equal(x[1], y[1]) for x, y in zip(a, b))
     assert not all(np.array_equal(x[1], y[1]) for x, y in zip(a, c))
-    with pytest.raises(ValueError, match="folds"):
+    with pytest.raises(ConfigError, match="folds"):
         kfold(5, 6)
 
 
@@ -83,9 +84,9 @@ def test_cross_validation_is_deterministic(kind, model, weights):
 
 def test_cross_validate_rejects_bad_requests():
     X, y, p = _data(30, 3)
-    with pytest.raises(ValueError, match="model must be one of"):
+    with pytest.raises(ConfigError, match="model must be one of"):
         cross_validate(X, y, p, model="svm")
-    with pytest.raises(ValueError, match="weights must be one of"):
+    with pytest.raises(ConfigError, match="weights must be one of"):
         cross_validate(X, y, p, model="lwr", weights="uniform")
     with pytest.raises(ValueError, match="points"):
         cross_validate(X, y, p[:10])

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from topgrasp.errors import ConfigError
 from topgrasp.learn.features import (EIGENVALUE_FLOOR, ELLIPSOID_GRID, N_ELLIPSOID,
                                      ellipsoid_features, local_geometry, neighbourhood,
                                      orient, planar_features)
@@ -33,7 +34,7 @@ def test_neighbourhood_is_the_k_nearest_points():
         expected = cloud[np.argsort(np.linalg.norm(cloud - g, axis=1))[:12]]
         np.testing.assert_array_equal(rows, expected)
     assert neighbourhood(cloud, grasps, 1).shape == (7, 1, 3)
-    with pytest.raises(ValueError, match="k must be"):
+    with pytest.raises(ConfigError, match="k must be"):
         neighbourhood(cloud, grasps, 501)
 
 
@@ -191,7 +192,7 @@ def test_label_free_orientations():
 
 def test_orient_rejects_bad_requests():
     feats = _random_frames(3, 14)
-    with pytest.raises(ValueError, match="how must be one of"):
+    with pytest.raises(ConfigError, match="how must be one of"):
         orient(feats, "label")
     with pytest.raises(ValueError, match="needs labels"):
         orient(feats, "oracle")

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from topgrasp.errors import ConfigError
 from topgrasp.learn import models
 from topgrasp.learn.features import ellipsoid_features, orient
 from topgrasp.learn.models import (PAPER_ALPHA, angle_error_deg, boundary_weights, fit,
@@ -134,7 +135,7 @@ def test_descent_on_singular_equations_reaches_the_minimum_norm_solution():
 
 def test_a_diverging_step_is_refused():
     X, _, y = _linear_data(seed=10)
-    with pytest.raises(ValueError, match="diverge"):
+    with pytest.raises(ConfigError, match="diverge"):
         fit_gradient_descent(X, y, alpha=1.0)
 
 

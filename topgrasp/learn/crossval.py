@@ -10,12 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from topgrasp.errors import ConfigError
 from topgrasp.learn import models
+from topgrasp.learn.settings import MODELS, WEIGHTS
 from topgrasp.learn.signfree import outer_targets, principal_direction
-
-MODELS = ("lr", "lwr")
-# The paper's two, and "geometry": Gaussian over descriptors of the local geometry.
-WEIGHTS = models.WEIGHTS + ("geometry",)
 
 
 def kfold(n: int, folds: int = 20, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -26,7 +24,7 @@ def kfold(n: int, folds: int = 20, seed: int = 0) -> list[tuple[np.ndarray, np.n
         is the complement of its test set. Same (n, folds, seed) = same split.
     """
     if not (isinstance(folds, (int, np.integer)) and 2 <= folds <= n):
-        raise ValueError(f"folds must be an integer in [2, n = {n}], got {folds!r}")
+        raise ConfigError(f"folds must be an integer in [2, n = {n}], got {folds!r}")
     order = np.random.default_rng(seed).permutation(n)
     split = []
     for test in np.array_split(order, folds):
@@ -66,10 +64,10 @@ def cross_validate(features: np.ndarray, y: np.ndarray, points: np.ndarray,
         n_undefined : examples with no predicted direction (zero prediction)
     """
     if model not in MODELS:
-        raise ValueError(f"model must be one of {', '.join(map(repr, MODELS))}; got {model!r}")
+        raise ConfigError(f"model must be one of {', '.join(map(repr, MODELS))}; got {model!r}")
     if model == "lwr" and weights not in WEIGHTS:
-        raise ValueError(f"weights must be one of {', '.join(map(repr, WEIGHTS))}; "
-                         f"got {weights!r}")
+        raise ConfigError(f"weights must be one of {', '.join(map(repr, WEIGHTS))}; "
+                          f"got {weights!r}")
     features = np.asarray(features, dtype=float)
     y = np.asarray(y, dtype=float)
     points = np.asarray(points, dtype=float)

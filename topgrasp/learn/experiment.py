@@ -18,24 +18,20 @@ the robot base, so the "special" weights' 0.35 m reach boundary means what the p
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
 from topgrasp.errors import InputError
 from topgrasp.learn import models
-from topgrasp.learn.crossval import WEIGHTS, cross_validate
-from topgrasp.learn.labels import LABELS_FILE, Dataset
+from topgrasp.learn.crossval import cross_validate
 from topgrasp.learn.features import (ellipsoid_features, local_geometry, neighbourhood, orient,
                                      planar_features)
+from topgrasp.learn.labels import LABELS_FILE, Dataset
+from topgrasp.learn.settings import FEATURES, NEIGHBOURS, TRAINING, LearnSettings, check
 from topgrasp.learn.signfree import (descriptors, edge_frame, outer_targets,
                                      principal_direction, sign_free_features)
 
-# "ellipsoid-unit": the 26 ellipsoid normals scaled to unit length, directions only: the
-# paper's lengths scale as 1 / eigenvalue (metres^-2), which swamps the regressions.
-FEATURES = ("planar", "ellipsoid", "ellipsoid-unit")
-ORIENTATIONS = ("none", "oracle", "label-free", "sign-free")
-NEIGHBOURS = 30  # k: the paper does not give its value
 # Where the sign-free frame's viewpoint is: the cloud frame's origin (clouds are in their
 # sensor's frame, as detect's input and the generated sets are).
 SENSOR = np.zeros(3)
@@ -63,13 +59,7 @@ def feature_matrices(cloud: np.ndarray, points: np.ndarray, base: np.ndarray, fe
     returns : X (G, 3, n), or (G, 6, 6) for "sign-free" (`signfree.sign_free_features`);
         descriptors (G, 6) (`signfree.descriptors`), whatever the orientation
     """
-    if features not in FEATURES:
-        raise ValueError(f"features must be one of {FEATURES}; got {features!r}")
-    if orientation not in ORIENTATIONS:
-        raise ValueError(f"orientation must be one of {ORIENTATIONS}; got {orientation!r}")
-    if orientation == "sign-free" and features != "planar":
-        raise ValueError(f"the sign-free orientation works on the planar (PCA) frame; "
-                         f"got features {features!r}")
+    check({"features": features, "orientation": orientation})
     points = np.asarray(points, dtype=float)
     values, vectors = local_geometry(neighbourhood(cloud, points, min(k, len(cloud))))
     frames = edge_frame(vectors, SENSOR - points, base - points)
@@ -103,10 +93,7 @@ def examples(data: Dataset, features: str = "planar", orientation: str = "none",
                     descriptors=described)
 
 
-def cross_validation(data: Dataset, features: str = "planar", model: str = "lr",
-                     weights: str = "gaussian", orientation: str = "none", folds: int = 20,
-                     seed: int = 0, k: int = NEIGHBOURS, tau: float = models.TAU,
-                     boundary_k: float = models.BOUNDARY_K) -> dict:
+def cross_validation(data: Dataset, settings: LearnSettings = LearnSettings()) -> dict:
     """Cross-validated error (degrees) of one setting, with the setting recorded.
 
     Raises InputError naming the data set's labels.json when it has fewer than 2 grasps:
@@ -115,13 +102,16 @@ def cross_validation(data: Dataset, features: str = "planar", model: str = "lr",
     if len(data) < 2:
         raise InputError(f"{data.folder / LABELS_FILE}: {len(data)} labelled grasp; "
                          f"cross-validation needs at least 2")
-    ex = examples(data, features, orientation, k)
-    result = cross_validate(ex.X, ex.y, ex.positions, model=model, weights=weights,
-                            folds=min(folds, len(data)), seed=seed, tau=tau, k=boundary_k,
-                            sign_free=orientation == "sign-free", descriptors=ex.descriptors)
-    setting = {"features": features, "model": model, "orientation": orientation,
-               "weights": weights if model == "lwr" else None, "folds": min(folds, len(data)),
-               "seed": seed, "neighbours": k, "tau": tau, "boundary_k": boundary_k}
+    s = settings
+    folds = min(s.folds, len(data))
+    ex = examples(data, s.features, s.orientation, s.neighbours)
+    result = cross_validate(ex.X, ex.y, ex.positions, model=s.model, weights=s.weights,
+                            folds=folds, seed=s.seed, tau=s.tau, k=s.boundary_k,
+                            sign_free=s.orientation == "sign-free", descriptors=ex.descriptors)
+    setting = {"features": s.features, "model": s.model, "orientation": s.orientation,
+               "weights": s.weights if s.model == "lwr" else None, "folds": folds,
+               "seed": s.seed, "neighbours": s.neighbours, "tau": s.tau,
+               "boundary_k": s.boundary_k}
     return {"setting": setting, "mean_error_deg": result["mean_error_deg"],
             "median_error_deg": result["median_error_deg"], "n": result["n"]}
 
@@ -162,27 +152,32 @@ PAPER = {"LR": (52.8, 56.7), "LR (modified PCA)": (16.3, 43.9),
          "LWR (modified PCA, special weights)": (16.3, 6.1)}
 
 
-def table(data: Dataset, folds: int = 20, seed: int = 0, k: int = NEIGHBOURS) -> dict:
+def table(data: Dataset, settings: LearnSettings = LearnSettings()) -> dict:
     """Table I of the paper on `data` (mean error in degrees), plus label-free and
     sign-free rows, after a first row: the no-learning baseline (`no_learning_baseline`,
-    the same in every column: it uses no features). A cell the setting does not have (the
-    sign-free model on ellipsoid features) is None."""
-    base = no_learning_baseline(data, k)
+    the same in every column: it uses no features). Each row sets the features, model,
+    weights and orientation; the rest of `settings` (folds, seed, neighbours, the weights'
+    parameters) is every row's. A cell the setting does not have (the sign-free model on
+    ellipsoid features) is None."""
+    base = no_learning_baseline(data, settings.neighbours)
     rows = [{"row": f"No learning: principal component {base['component']} for every "
                     f"example", "model": None, "weights": None, "orientation": None,
              **{f: base["mean_error_deg"] for f in FEATURES}, "paper": None,
              "reads_test_labels": False, "baseline": base}]
     for name, model, weights, orientation in TABLE_ROWS:
         cells = {f: (None if orientation == "sign-free" and f != "planar" else
-                     cross_validation(data, f, model, weights or "gaussian", orientation,
-                                      folds, seed, k)["mean_error_deg"]) for f in FEATURES}
+                     cross_validation(data, replace(settings, features=f, model=model,
+                                                    weights=weights or "gaussian",
+                                                    orientation=orientation)
+                                      )["mean_error_deg"]) for f in FEATURES}
         rows.append({"row": name, "model": model, "weights": weights,
                      "orientation": orientation, **cells,
                      "paper": dict(zip(FEATURES, PAPER[name])) if name in PAPER else None,
                      "reads_test_labels": orientation == "oracle"})
-    return {"schema": "topgrasp.learn_table", "version": 1, "folds": min(folds, len(data)),
-            "seed": seed, "neighbours": k, "examples": len(data), "dataset": str(data.folder),
-            "rows": rows}
+    return {"schema": "topgrasp.learn_table", "version": 1,
+            "folds": min(settings.folds, len(data)), "seed": settings.seed,
+            "neighbours": settings.neighbours, "examples": len(data),
+            "dataset": str(data.folder), "rows": rows}
 
 
 def table_markdown(doc: dict) -> str:
@@ -223,10 +218,9 @@ MODEL_SCHEMA = "topgrasp.orientation_model"
 MODEL_VERSION = 2
 
 
-def train(data: Dataset, features: str = "planar", model: str = "lwr",
-          weights: str = "geometry", orientation: str = "sign-free", k: int = NEIGHBOURS,
-          tau: float = models.TAU, boundary_k: float = models.BOUNDARY_K) -> dict:
-    """A JSON-able model: LR's parameters, or LWR's training examples (it fits per query).
+def train(data: Dataset, settings: LearnSettings = TRAINING) -> dict:
+    """A JSON-able model: LR's parameters, or LWR's training examples (it fits per query);
+    of `settings`, the folds and seed (the cross-validation's) are not used.
 
     The default is the label-free setting with the smallest cross-validated error in
     `table`: sign-free LWR with local-geometry weights (16.3 degrees on the shipped set,
@@ -234,24 +228,21 @@ def train(data: Dataset, features: str = "planar", model: str = "lwr",
     no-learning baseline and 24 to 27 for the planar oracle rows).
     The oracle orientation cannot be trained for use: it needs each new grasp's label.
     """
-    if model == "lwr" and weights not in WEIGHTS:
-        raise ValueError(f"weights must be one of {WEIGHTS}; got {weights!r}")
-    if orientation == "oracle":
-        raise ValueError("the oracle orientation reads the label of every grasp it orients, "
-                         "which a new grasp does not have; train with 'sign-free', 'label-free' "
-                         "or 'none'")
-    ex = examples(data, features, orientation, k)
-    doc = {"schema": MODEL_SCHEMA, "version": MODEL_VERSION, "features": features,
-           "model": model, "weights": weights if model == "lwr" else None,
-           "orientation": orientation, "neighbours": k, "tau": tau, "boundary_k": boundary_k,
-           "examples": len(data), "dataset": str(data.folder), "base": training_base(data)}
-    sign_free = orientation == "sign-free"
-    if model == "lr":
+    check(asdict(settings), training=True)
+    s = settings
+    ex = examples(data, s.features, s.orientation, s.neighbours)
+    doc = {"schema": MODEL_SCHEMA, "version": MODEL_VERSION, "features": s.features,
+           "model": s.model, "weights": s.weights if s.model == "lwr" else None,
+           "orientation": s.orientation, "neighbours": s.neighbours, "tau": s.tau,
+           "boundary_k": s.boundary_k, "examples": len(data), "dataset": str(data.folder),
+           "base": training_base(data)}
+    sign_free = s.orientation == "sign-free"
+    if s.model == "lr":
         doc["theta"] = models.fit(ex.X, outer_targets(ex.y) if sign_free else ex.y).tolist()
     else:
         doc["train"] = {"X": ex.X.tolist(), "y": ex.y.tolist(),
                         "positions": ex.positions.tolist()}
-        if weights == "geometry":
+        if s.weights == "geometry":
             doc["train"]["descriptors"] = ex.descriptors.tolist()
     check_model(doc, "the trained model")
     return doc

@@ -18,7 +18,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-ORIENTATIONS = ("none", "oracle", "sensor", "up")
+from topgrasp.errors import ConfigError
+
+# How `orient` picks each component's sign (its `how`).
+SIGN_RULES = ("none", "oracle", "sensor", "up")
 
 # Where the 24 regular ellipsoid normals are taken, paper Sec. III-B: theta every pi/4 over
 # [0, 2 pi), phi every pi/4 over the open (-pi/2, pi/2), i.e. {-pi/4, 0, pi/4}. theta-major.
@@ -52,7 +55,7 @@ def neighbourhood(cloud_points: np.ndarray, grasp_points: np.ndarray, k: int) ->
     if cloud.ndim != 2 or cloud.shape[1] != 3 or grasps.ndim != 2 or grasps.shape[1] != 3:
         raise ValueError(f"points must be (N, 3) and (G, 3), got {cloud.shape} and {grasps.shape}")
     if not 1 <= k <= len(cloud):
-        raise ValueError(f"k must be in [1, {len(cloud)}] (the cloud's size), got {k!r}")
+        raise ConfigError(f"k must be in [1, {len(cloud)}] (the cloud's size), got {k!r}")
     _, index = cKDTree(cloud).query(grasps, k=k)
     # cKDTree drops the neighbour axis when k == 1.
     return cloud[np.reshape(index, (len(grasps), k))]
@@ -171,7 +174,7 @@ def orient(features: np.ndarray, how: str, *, labels: np.ndarray | None = None,
     """Choose the sign of every feature column (PCA leaves it arbitrary; paper Sec. III-D).
 
     features : (G, 3, n) columns = vectors, world frame (principal components, or any)
-    how : one of ORIENTATIONS
+    how : one of SIGN_RULES
       "none"   : unchanged (a copy).
       "oracle" : the paper's "modified PCA": each column is flipped to within 90 deg of its
                  example's label. It READS THE LABEL, and the paper did this for the held-out
@@ -207,7 +210,7 @@ def orient(features: np.ndarray, how: str, *, labels: np.ndarray | None = None,
     elif how == "up":
         target = np.broadcast_to(_vector(reference, "reference", how), (len(feats), 3))
     else:
-        raise ValueError(f"how must be one of {', '.join(map(repr, ORIENTATIONS))}; got {how!r}")
+        raise ConfigError(f"how must be one of {', '.join(map(repr, SIGN_RULES))}; got {how!r}")
     dots = np.einsum("gin,gi->gn", feats, target)
     return feats * np.where(dots < 0, -1.0, 1.0)[:, None, :]
 

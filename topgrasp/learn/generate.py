@@ -72,6 +72,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from topgrasp.errors import ConfigError
 from topgrasp.learn.labels import LABELS_FILE, SCHEMA, VERSION
 
 #: The paper's reach boundary: vertical grasps within it, horizontal ones beyond (metres).
@@ -277,6 +278,9 @@ def scene_name(index: int) -> str:
 
 
 def _scene_sizes(n_grasps: int, per_scene: int) -> list[int]:
+    """How many grasps (objects) each scene gets; ConfigError for fewer than one grasp."""
+    if n_grasps < 1:
+        raise ConfigError(naming=lambda n: f"{n('n_grasps')} {n_grasps}: at least 1")
     n_scenes = max(1, round(n_grasps / per_scene))
     return [n_grasps // n_scenes + (i < n_grasps % n_scenes) for i in range(n_scenes)]
 
@@ -312,8 +316,6 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
     from topgrasp.synth import shapes as S
     from topgrasp.synth.render import Noise, Room, object_label, render_scene
 
-    if n_grasps < 1:
-        raise ValueError(f"n_grasps must be >= 1, got {n_grasps!r}")
     out = Path(folder)
     rng = np.random.default_rng(seed)
     cam = camera(resolution)

@@ -33,6 +33,8 @@ import numpy as np
 from scipy.spatial.distance import cdist
 from scipy.special import expit
 
+from topgrasp.errors import ConfigError
+from topgrasp.learn.settings import BOUNDARY_K, TAU
 from topgrasp.model import Failed
 
 # A closed-form solve is trusted up to this condition number of A: its relative error is
@@ -49,12 +51,9 @@ PAPER_ALPHA = 1e-5
 # it keeps round-off-sized eigenvalues just above the null-space cut from being amplified.
 ITERATIONS = 100_000_000
 TOL = 1e-12
-TAU = 0.8  # m, the paper's Gaussian bandwidth
 RADIUS = 0.35  # m, the paper's workspace boundary for the "special" weights
-# The paper does not give its k for the "special" weights: 30 per metre makes a training point
-# 10 cm across the boundary weigh 1 / (1 + e^3) = 0.05 (0.95 on the query's side).
-BOUNDARY_K = 30.0
-WEIGHTS = ("gaussian", "boundary")
+# The weights `lwr_predict` computes from a name (any others come as an array).
+NAMED_WEIGHTS = ("gaussian", "boundary")
 # Bounds the (queries x training examples) weight matrix `lwr_predict` holds at once: 32 MB.
 _CHUNK_ENTRIES = 1 << 22
 
@@ -181,7 +180,7 @@ def gaussian_weights(p_train: np.ndarray, p_query: np.ndarray, tau: float = TAU)
     minus sign, so that is what is used.
     """
     if not tau > 0:
-        raise ValueError(f"tau must be > 0, got {tau!r}")
+        raise ConfigError(f"tau must be > 0, got {tau!r}")
     train, query, single = _points(p_train, p_query)
     w = np.exp(-cdist(query, train, "sqeuclidean") / (2.0 * tau * tau))
     return w[0] if single else w
@@ -201,7 +200,7 @@ def boundary_weights(p_train: np.ndarray, p_query: np.ndarray, k: float = BOUNDA
         boundary (sign 0)
     """
     if not k >= 0:
-        raise ValueError(f"k must be >= 0, got {k!r}")
+        raise ConfigError(f"k must be >= 0, got {k!r}")
     train, query, single = _points(p_train, p_query)
     side = np.sign(radius - np.linalg.norm(query, axis=1))
     # expit(-z) = 1 / (1 + exp(z)) without overflow far from the boundary.
@@ -264,9 +263,9 @@ def lwr_predict(X_train: np.ndarray, y_train: np.ndarray, p_train: np.ndarray,
         raise ValueError(f"p_train must be ({m}, 3) and p_query ({q}, 3), got "
                          f"{p_train.shape} and {p_query.shape}")
     if isinstance(weights, str):
-        if weights not in WEIGHTS:
-            raise ValueError(f"weights must be one of {', '.join(map(repr, WEIGHTS))} or a "
-                             f"(Q, m) array; got {weights!r}")
+        if weights not in NAMED_WEIGHTS:
+            raise ConfigError(f"weights must be one of {', '.join(map(repr, NAMED_WEIGHTS))} "
+                              f"or a (Q, m) array; got {weights!r}")
         weigh = ((lambda pq: gaussian_weights(p_train, pq, tau)) if weights == "gaussian"
                  else (lambda pq: boundary_weights(p_train, pq, k, radius)))
     else:
@@ -330,9 +329,9 @@ def _descend(s, V, b, alpha, iterations, tol):
     returns : theta (Q, n), steps run (Q,), converged (Q,)
     """
     if not (isinstance(iterations, (int, np.integer)) and iterations >= 0):
-        raise ValueError(f"iterations must be an integer >= 0, got {iterations!r}")
+        raise ConfigError(f"iterations must be an integer >= 0, got {iterations!r}")
     if not tol >= 0:
-        raise ValueError(f"tol must be >= 0, got {tol!r}")
+        raise ConfigError(f"tol must be >= 0, got {tol!r}")
     n = s.shape[1]
     largest = s[:, -1:]
     # Eigenvalues at round-off level are A's null space: b has no component there in exact
@@ -342,12 +341,12 @@ def _descend(s, V, b, alpha, iterations, tol):
         step = np.where(largest > 0, 1.0 / np.where(largest > 0, largest, 1.0), 0.0)
     else:
         if not alpha > 0:
-            raise ValueError(f"alpha must be > 0, got {alpha!r}")
+            raise ConfigError(f"alpha must be > 0, got {alpha!r}")
         if np.any(alpha * largest >= 2.0):
-            raise ValueError(f"alpha = {alpha:g} makes gradient descent diverge: it must be "
-                             f"below 2 / L = {2.0 / largest.max():.3g} (L, the largest "
-                             f"eigenvalue of sum X^T X, is {largest.max():.3g}); "
-                             f"use alpha=None for 1 / L")
+            raise ConfigError(f"alpha = {alpha:g} makes gradient descent diverge: it must be "
+                              f"below 2 / L = {2.0 / largest.max():.3g} (L, the largest "
+                              f"eigenvalue of sum X^T X, is {largest.max():.3g}); "
+                              f"use alpha=None for 1 / L")
         step = np.full_like(largest, alpha)
     c = np.einsum("qji,qj->qi", V, b)  # b in the eigenbasis
     d = np.where(live, step * s, 0.0)  # alpha s in (0, 2) on live components
