@@ -17,7 +17,7 @@ from topgrasp.io.clouds import write_cloud
 from topgrasp.io.results import schema
 from topgrasp.model import Cloud
 from topgrasp.pipeline import detect
-from topgrasp.synth.failure_modes import KINDS
+from topgrasp.synth.failure_modes import FAILURE_MODES
 from topgrasp.synth.scenes import write_failure_modes
 
 
@@ -33,7 +33,7 @@ def scores(suite):
     """kind -> the eval row of its seed-0 scene."""
     config = resolve()
     return {kind: evaluate_scan(suite / kind / f"{kind}_s0.ply", suite, config)
-            for kind in KINDS}
+            for kind in FAILURE_MODES}
 
 
 # Each kind's bar, below what this commit measured (in brackets), above what the pipeline
@@ -81,7 +81,7 @@ def test_the_robot_arm_is_listed_as_excluded_with_its_reason(suite, tmp_path):
 
 
 def test_every_kind_renders_its_objects_and_ground_truth(suite):
-    for kind in KINDS:
+    for kind in FAILURE_MODES:
         gt = json.loads((suite / kind / f"{kind}_s0.gt.json").read_text())
         assert gt["objects"] and all(o["n_points"] > 0 for o in gt["objects"]), kind
         assert all(d["label"] == 0 for d in gt["distractors"])
@@ -91,8 +91,8 @@ def test_every_kind_renders_its_objects_and_ground_truth(suite):
 
 
 def test_layouts_change_with_the_seed():
-    _, a = KINDS["touching_boxes"](0)
-    _, b = KINDS["touching_boxes"](1)
+    _, a = FAILURE_MODES["touching_boxes"](0)
+    _, b = FAILURE_MODES["touching_boxes"](1)
     assert [o["pose"]["x"] for o in a["objects"]] != [o["pose"]["x"] for o in b["objects"]]
 
 

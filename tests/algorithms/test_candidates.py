@@ -8,7 +8,7 @@ from shapely.geometry import LineString, MultiPolygon, Point, Polygon, box
 from shapely.geometry.polygon import orient
 
 from topgrasp.algorithms.candidates import (
-    KINDS,
+    CANDIDATE_KINDS,
     SMOOTHING,
     Candidates,
     candidates,
@@ -18,7 +18,7 @@ from topgrasp.algorithms.hull import outline
 from topgrasp.model import Failed
 
 ON = 1e-9  # metres: a contact this close to the boundary is on it
-ANTIPODAL, PRINCIPAL_AXIS, RIM = (KINDS.index(k) for k in ("antipodal", "principal_axis", "rim"))
+ANTIPODAL, PRINCIPAL_AXIS, RIM = (CANDIDATE_KINDS.index(k) for k in ("antipodal", "principal_axis", "rim"))
 
 
 def angle_deg(a, b):
@@ -39,7 +39,7 @@ def assert_well_formed(poly, c: Candidates, **kw):
     k = len(c)
     assert c.contacts.shape == c.normals.shape == (k, 2, 2)
     assert c.kind.shape == (k,) and np.issubdtype(c.kind.dtype, np.integer)
-    assert set(c.kind.tolist()) <= set(range(len(KINDS)))
+    assert set(c.kind.tolist()) <= set(range(len(CANDIDATE_KINDS)))
     assert np.allclose(np.linalg.norm(c.normals, axis=2), 1.0)
     widths = c.widths
     assert np.all(widths >= kw.get("min_width", 0.0))

@@ -1,6 +1,6 @@
 """Two-finger grasp candidates on a top surface's outline, from many closing directions.
 
-Three kinds (`KINDS`), all pairs of points on the outline's boundary:
+Three kinds (`CANDIDATE_KINDS`), all pairs of points on the outline's boundary:
 
 - ``"antipodal"``: the outline is cut by parallel lines, `spacing` apart, for `directions`
   closing directions evenly spread over [0, pi). On each line the outermost pair, where the
@@ -46,8 +46,8 @@ from shapely.geometry import Polygon
 
 from topgrasp.algorithms.seed_grasp import _check_outline
 
-KINDS = ("antipodal", "principal_axis", "rim")
-ANTIPODAL, PRINCIPAL_AXIS, RIM = range(len(KINDS))
+CANDIDATE_KINDS = ("antipodal", "principal_axis", "rim")
+ANTIPODAL, PRINCIPAL_AXIS, RIM = range(len(CANDIDATE_KINDS))
 
 # Candidates whose contacts (midpoint and span, see `_first_of_duplicates`) fall in the same
 # cell of this size (metres) are the same candidate.
@@ -72,7 +72,7 @@ class Candidates:
     contacts : (K, 2, 2) float64, contact 0 and contact 1 of each candidate, in the outline's
                plane; contact 1 - contact 0 is the closing direction
     normals  : (K, 2, 2) float64, unit outward normals of the outline at the contacts, smoothed
-    kind     : (K,) int64, index into KINDS
+    kind     : (K,) int64, index into CANDIDATE_KINDS
     """
 
     contacts: np.ndarray

@@ -95,7 +95,7 @@ SNAP = 0.004  # a grasp point is a rendered point at most this far from the anal
 TABLE_MARGIN = 0.015  # table points kept around the objects, metres
 NOISE_SIGMA_DEG, NOISE_MIN_DEG, NOISE_MAX_DEG = 6.0, 1.0, 15.0
 OBJECTS_PER_SCENE = 8
-KINDS = ("cup", "block", "plate")
+OBJECT_KINDS = ("cup", "block", "plate")
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -326,11 +326,11 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
 
     scenes_doc, clouds = [], []  # clouds: (path, Cloud, comments), written at the end
     rec: dict[str, list] = {k: [] for k in ("label", "exact", "angle", "vertical", "dist", "kind")}
-    g = 0  # global object counter: kind = KINDS[g % 3], vertical = (g // 3) % 2 == 0
+    g = 0  # global object counter: kind = OBJECT_KINDS[g % 3], vertical = (g // 3) % 2 == 0
     for si, n_obj in enumerate(_scene_sizes(n_grasps, objects_per_scene)):
         specs = []
         for k in range(n_obj):
-            kind, vertical = KINDS[(g + k) % 3], ((g + k) // 3) % 2 == 0
+            kind, vertical = OBJECT_KINDS[(g + k) % 3], ((g + k) // 3) % 2 == 0
             specs.append((kind, vertical, _make_shape(kind, rng, k)))
         g += n_obj
         # Big ones first: plates need the room.

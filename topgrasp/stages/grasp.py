@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from topgrasp.algorithms.candidates import KINDS, candidates
+from topgrasp.algorithms.candidates import CANDIDATE_KINDS, candidates
 from topgrasp.algorithms.collision import collisions, reach_depth
 from topgrasp.algorithms.columns import column_max, column_mean, column_min, in_box
 from topgrasp.algorithms.grasp_metrics import closure_margin
@@ -264,7 +264,7 @@ def _antipodal(scene, obj, cfg: Config, gripper, context) -> tuple[Grasp, ...] |
         return Failed(f"all {reaching} force-closure candidates collide with the table or "
                       f"other objects")
     lifted, depths = np.concatenate(contacts), np.concatenate(depths)
-    return tuple(_grasp(KINDS[found.kind[rows[k]]], found.contacts[rows[k]],
+    return tuple(_grasp(CANDIDATE_KINDS[found.kind[rows[k]]], found.contacts[rows[k]],
                         found.normals[rows[k]], lifted[k], scene, top, float(depths[k]),
                         float(scores[rows[k]])) for k in best)
 

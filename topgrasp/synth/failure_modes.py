@@ -320,7 +320,7 @@ def printed(seed: int = 0) -> tuple[Cloud, dict]:
                         name=f"printed_s{seed}")
 
 
-KINDS: dict[str, Callable[[int], tuple[Cloud, dict]]] = {
+FAILURE_MODES: dict[str, Callable[[int], tuple[Cloud, dict]]] = {
     "flat_support": flat_support,
     "table_edge": table_edge,
     "robot_arm": robot_arm,

@@ -106,14 +106,14 @@ def write_samples(outdir, seed: int = 0, names=None) -> list[Path]:
 
 
 def write_failure_modes(outdir, seeds=range(3), kinds=None) -> list[Path]:
-    """Render each failure-mode kind (failure_modes.KINDS; all, or `kinds`) with each seed
+    """Render each failure-mode kind (failure_modes.FAILURE_MODES; all, or `kinds`) with each seed
     into outdir/<kind>/<kind>_s<seed>.ply and .gt.json: one eval category per kind."""
-    from topgrasp.synth.failure_modes import KINDS
+    from topgrasp.synth.failure_modes import FAILURE_MODES
 
     written = []
-    for kind in kinds or KINDS:
+    for kind in kinds or FAILURE_MODES:
         for seed in seeds:
-            written += write_scene(Path(outdir) / kind, f"{kind}_s{seed}", *KINDS[kind](seed),
+            written += write_scene(Path(outdir) / kind, f"{kind}_s{seed}", *FAILURE_MODES[kind](seed),
                                    seed)
     return written
 

@@ -18,12 +18,12 @@ from topgrasp.errors import ConfigError, InputError
 from topgrasp.model import Cloud
 
 #: the suffix of a picture file -> what it holds
-KINDS = {".png": "the sensor's view and a top-down view", ".html": "an interactive 3-D view"}
+PICTURE_KINDS = {".png": "the sensor's view and a top-down view", ".html": "an interactive 3-D view"}
 
 
 def check_kind(path: str | Path, option: str) -> None:
     """ConfigError naming `option` unless `path` ends in a picture suffix (.png or .html)."""
-    if Path(path).suffix.lower() not in KINDS:
+    if Path(path).suffix.lower() not in PICTURE_KINDS:
         raise ConfigError(f"{option} {path}: expected a .png file (the sensor's view and a "
                           f"top-down view) or an .html file (an interactive 3-D view)")
 
