@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from topgrasp.errors import ConfigError, InputError
 from topgrasp.eval.segmentation import (
     boundary_map,
     boundary_radius,
@@ -186,6 +187,14 @@ def test_predicted_labels_fill_needs_points():
     _, scene = tiny_scene()
     with pytest.raises(ValueError):
         on_original_points(10, scene, voxel=0.003)[0]
+
+
+def test_a_scene_of_other_points_or_a_bad_voxel_is_the_projects_error():
+    original, scene = tiny_scene()
+    with pytest.raises(InputError, match="not made from them"):
+        on_original_points(original[:5], scene)
+    with pytest.raises(ConfigError, match="voxel"):
+        on_original_points(original, scene, voxel=0.0)
 
 
 def test_table_mask_maps_and_fills():

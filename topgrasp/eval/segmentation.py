@@ -34,6 +34,8 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
+from topgrasp.errors import ConfigError, InputError
+
 #: mOSD labels: 0 invalid, 1-9 table, >= 20 object segments (label // 10 = object)
 MOSD_FIRST_OBJECT_LABEL = 20
 #: a matched pair counts towards %75 when its Dice F exceeds this
@@ -63,14 +65,15 @@ def _source_rows(points_original, scene, voxel: float | None) -> np.ndarray:
         return source
     index = np.asarray(cloud.index, dtype=np.int64)
     if len(index) and (index.min() < 0 or index.max() >= n):
-        raise ValueError(f"scene.cloud.index points outside the {n} original points")
+        raise InputError(f"scene.cloud.index points outside the {n} original points: the "
+                         f"scene was not made from them")
     source[index] = np.arange(len(index))
     if voxel is None:
         return source
     if points is None:
         raise ValueError("filling voxel-dropped points needs points_original as an (n, 3) array")
     if not voxel > 0:
-        raise ValueError(f"voxel must be > 0; got {voxel!r}")
+        raise ConfigError(f"voxel must be > 0; got {voxel!r}")
     dropped = np.isfinite(points).all(axis=1)
     dropped[index] = False
     query = np.flatnonzero(dropped)
@@ -125,6 +128,9 @@ def on_original_points(points_original, scene, voxel: float | None = None
     voxel : None -> points not in the cloud are 0 / False (the doc's rule). A float (metres,
         the voxel edge) -> a finite dropped point takes the value of its nearest kept point
         when that point is within `voxel` (0 / False if that point has none or is farther).
+    Raises InputError when the scene's cloud indexes points that are not there (it was made
+    from other points), ConfigError for a `voxel` <= 0; arrays of the wrong shape, or a count
+    where the fill needs points, are a caller's bug (ValueError).
     """
     source = _source_rows(points_original, scene, voxel)
     return (_take(_object_rows(scene), source, np.int64),
