@@ -164,12 +164,14 @@ VerboseOpt = typer.Option(False, "--verbose", "-v", help="Print more: each stage
 class Report:
     """What a command prints besides its data: errors as one line on stderr (with --debug
     re-raised instead), notices unless --quiet, details with --verbose. Notices go to
-    stdout, or to stderr when stdout carries the data (`detect -o -`)."""
+    stdout, or to stderr when stdout carries the data (`detect -o -`). `flags`: what the
+    user typed for each library setting an error names (TopgraspError.named)."""
 
     def __init__(self, debug: bool, quiet: bool = False, verbose: bool = False,
                  flags: Optional[dict[str, str]] = None):
         self.debug, self.quiet, self.verbose = debug, quiet, verbose
-        self.flags = flags or {}  # a library setting -> the flag that sets it, for messages
+        # a library setting -> the flag that sets it, for messages
+        self.flags = {"preset": "--preset", "overrides": "--set", **(flags or {})}
         self.to_stderr = False
         self.aliases: dict[str, str] = {}  # a path in messages -> what the user gave ('-')
         if quiet and verbose:

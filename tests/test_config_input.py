@@ -43,7 +43,7 @@ def test_billion_laughs_under_seed_is_refused_at_once(tmp_path):
     path.write_text(f"seed: {laughs()}\n")
     assert path.stat().st_size < 420
     refused(path, (), f"{path}: YAML of more than 100000 values")
-    refused(None, [f"seed={laughs()}"], "--set", "more than 100000 values")
+    refused(None, [f"seed={laughs()}"], "overrides", "more than 100000 values")
 
 
 @pytest.mark.parametrize("text", ["write: {sensor_to_robot: &a [*a, *a]}\n", "seed: &a [*a]\n",
@@ -75,7 +75,7 @@ def test_deep_yaml_is_refused_naming_the_file(tmp_path, text):
 
 
 def test_deep_override_is_refused():
-    refused(None, ["seed=" + "[" * 1000 + "]" * 1000], "--set", "nested more than 100 deep")
+    refused(None, ["seed=" + "[" * 1000 + "]" * 1000], "overrides", "nested more than 100 deep")
 
 
 @pytest.mark.parametrize("text, key", [

@@ -213,12 +213,13 @@ def parse_override(item: str) -> tuple[str, str, Any]:
     key, sep, text = item.partition("=")
     stage, dot, option = key.strip().partition(".")
     if not sep or (stage == "seed" and dot) or (stage != "seed" and not (dot and option)):
-        raise ConfigError(f"--set {quote(item)}: expected stage.option=value (or seed=N)")
+        raise ConfigError(naming=lambda n: f"{n('overrides')} {quote(item)}: expected "
+                                           f"stage.option=value (or seed=N)")
     try:
-        value = load_yaml(text, f"--set {quote(item)}") if text.strip() else None
+        value = load_yaml(text, quote(item)) if text.strip() else None
     except ConfigError as e:
         if "not valid YAML" not in str(e):
-            raise
+            raise ConfigError(naming=lambda n, e=e: f"{n('overrides')} {e}") from None
         value = text  # a string that YAML cannot read as one (pcl:1), as given
     return stage, option, value
 

@@ -24,8 +24,8 @@ def preset_path(name: str) -> Path:
     path = FOLDER / f"{name}.yaml"
     # only the names presets() lists: `--preset ../x` must not reach outside the package
     if name not in presets():
-        raise ConfigError(f"--preset {name!r}: no such preset; valid: "
-                          f"{', '.join(presets())} (topgrasp config presets)")
+        raise ConfigError(naming=lambda n: f"{n('preset')} {name!r}: no such preset; valid: "
+                                           f"{', '.join(presets())} (topgrasp config presets)")
     return path
 
 
