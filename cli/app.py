@@ -1,5 +1,7 @@
 """The `topgrasp` Typer app and what its commands share: exit codes, one-line errors,
-the common options, the Report that prints for users and turns errors into exit codes.
+the common options, the Report that prints for users and turns errors into exit codes, and
+the checks, before anything runs, that the outputs can be written (a usage error naming the
+option, so that a wrong path costs no wait).
 
 cli/ is the only place that prints for users and chooses exit codes. Heavy modules (Open3D,
 shapely, the pipeline) are imported inside the commands so that `topgrasp --help` is fast.
@@ -7,6 +9,7 @@ shapely, the pipeline) are imported inside the commands so that `topgrasp --help
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from contextlib import contextmanager
@@ -16,7 +19,7 @@ from typing import List, Optional, get_args
 import typer
 from typer.core import TyperArgument, TyperCommand, TyperGroup
 
-from topgrasp.presets import presets as shipped_presets  # light: for --preset's help
+from topgrasp.presets import names as preset_names  # light: for --preset's help
 
 try:  # Typer 0.29 carries its own copy of Click, whose exceptions its commands raise
     from typer._click import exceptions as click_errors
@@ -71,6 +74,26 @@ class Group(FlagsWithoutMetavar, TyperGroup):
     """The command groups (stages, config, learn)."""
 
 
+class LearnGroup(Group):
+    """`topgrasp learn`, whose commands are made only when one of them, or the group's help,
+    is asked for: their flags come from topgrasp.learn.settings, which no other command
+    needs to start."""
+
+    def get_command(self, ctx, cmd_name):
+        self._load()
+        return super().get_command(ctx, cmd_name)
+
+    def list_commands(self, ctx):
+        self._load()
+        return super().list_commands(ctx)
+
+    def _load(self) -> None:
+        if not self.commands:
+            import cli.learn  # noqa: F401 - registers the commands on learn_app
+
+            self.commands.update(typer.main.get_command(learn_app).commands)
+
+
 class OneLineErrors(FlagsWithoutMetavar, TyperGroup):
     """The `topgrasp` group, whose usage errors are one line on stderr (Typer draws a box of
     five lines, the usage and a hint around the message); --help is left as it is."""
@@ -100,7 +123,7 @@ class OneLineErrors(FlagsWithoutMetavar, TyperGroup):
         context of an error is sometimes the top group's, or none."""
         path, group = [PROG], self
         for arg in args:
-            command = getattr(group, "commands", {}).get(arg)
+            command = group.get_command(None, arg) if isinstance(group, TyperGroup) else None
             if command is None:
                 break
             path.append(arg)
@@ -133,7 +156,7 @@ app = typer.Typer(add_completion=True, no_args_is_help=True, pretty_exceptions_e
                   help="Two-finger grasps on the top surfaces of objects standing on a table.")
 stages_app = typer.Typer(no_args_is_help=True, cls=Group, help="The pipeline's stages.")
 config_app = typer.Typer(no_args_is_help=True, cls=Group, help="Pipeline configurations.")
-learn_app = typer.Typer(no_args_is_help=True, cls=Group, help="Learn the closing direction from local "
+learn_app = typer.Typer(no_args_is_help=True, cls=LearnGroup, help="Learn the closing direction from local "
                                                    "geometry (the second seed document).")
 app.add_typer(stages_app, name="stages")
 app.add_typer(config_app, name="config")
@@ -148,7 +171,7 @@ def choices(kind) -> str:
 
 ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config (default: built-in defaults, "
                                                         "as in the preset 'default').")
-PresetOpt = typer.Option(None, "--preset", metavar=" | ".join(shipped_presets()), help="A config shipped with topgrasp, by name "
+PresetOpt = typer.Option(None, "--preset", metavar=" | ".join(preset_names()), help="A config shipped with topgrasp, by name "
                          "(instead of -c; 'topgrasp config presets' lists them).")
 SetOpt = typer.Option(None, "--set", metavar="<stage.key=value>", help="Override one option: stage.key=value (repeatable).")
 DebugOpt = typer.Option(False, "--debug", help="Show the full traceback of an error.")
@@ -230,11 +253,11 @@ def resolve_config(config: Optional[Path], preset: Optional[str],
     """The config of -c or --preset (or the defaults), with --set's overrides."""
     from topgrasp.config import resolve
     from topgrasp.errors import ConfigError
-    from topgrasp.presets import preset_path, presets
+    from topgrasp.presets import preset_path
 
     if config is not None and preset is not None:
         raise ConfigError(f"--config {config} and --preset {preset}: give one of them")
-    if config is not None and not config.exists() and config.stem in presets():
+    if config is not None and not config.exists() and config.stem in preset_names():
         # the README's `-c configs/NAME.yaml` run outside the checkout: the preset installed
         raise ConfigError(f"{config}: no such config file (the preset shipped with topgrasp: "
                           f"--preset {config.stem})")
@@ -248,6 +271,58 @@ def _main(version: bool = typer.Option(False, "--version", help="Print the versi
 
         typer.echo(f"topgrasp {__version__}")
         raise typer.Exit(EXIT_OK)
+
+
+def check_outputs(targets: List[Path], inputs: List[Path], write_cfg=None,
+                  option: str = "--output") -> List[Path]:
+    """A usage error, before anything runs, for an output that could not be written (its
+    directory is read-only or could not be made; it is a directory, a FIFO, a device, read-only: see
+    io/atomic.py's output_problem) or would replace an input or another output. With
+    `write_cfg`, each target is a grasps JSON and the files written beside it count too.
+    `option` is what the messages call the output. Returns every file to be written."""
+    from topgrasp.errors import ConfigError
+    from topgrasp.io.atomic import output_problem
+
+    # realpath, not Path.resolve: that raises on a symlink loop, which output_problem names
+    sources = {os.path.realpath(p) for p in inputs}
+    written = []
+    for target in targets:
+        paths = [target]
+        if write_cfg is not None:
+            from topgrasp.stages.write import output_paths as written_by
+
+            paths = written_by(target, write_cfg)
+        if len(set(paths)) < len(paths):
+            raise ConfigError(f"{option} {target}: the report (.md) or the graspnet array "
+                              f"(.graspnet.npy) would replace it; give the grasps file another "
+                              f"name (e.g. .json)")
+        for path in paths:
+            if not Path(path).parent.exists():  # made when written: can it be?
+                check_folder(Path(path).parent, "it would hold the output", option)
+                continue
+            problem = output_problem(path)
+            if problem is not None:
+                raise ConfigError(f"{option} {path}: {problem}")
+            if os.path.realpath(path) in sources:
+                raise ConfigError(f"{option} {path}: is an input file; writing there would "
+                                  f"destroy it")
+        written += paths
+    return written
+
+
+def check_folder(folder: Path, writes: str, option: str = "--output") -> None:
+    """A usage error, before anything runs, for an output folder that could not be made or
+    written to (it is a file, or what would hold it is not a writable directory). `writes`
+    says what the command puts there, `option` what the messages call it."""
+    from topgrasp.errors import ConfigError
+
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError(f"{option} {folder}: is a file; {writes}")
+    parent = next(p for p in [folder, *folder.absolute().parents] if p.exists())
+    if not parent.is_dir():
+        raise ConfigError(f"{option} {folder}: '{parent}' is a file, not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"{option} {folder}: '{parent}' is not writable")
 
 
 class Stopped(BaseException):

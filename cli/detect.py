@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 from pathlib import Path
@@ -10,10 +9,9 @@ from typing import List, Literal, Optional
 
 import typer
 
-from cli.app import (EXIT_FAILED, EXIT_NO_GRASP, EXIT_OK, Command, ConfigOpt, DebugOpt,
-                     PresetOpt, QuietOpt, Report, SetOpt, VerboseOpt, app, choices,
+from cli.app import (EXIT_FAILED, EXIT_NO_GRASP, EXIT_OK, Command, ConfigOpt, DebugOpt, PresetOpt,
+                     QuietOpt, Report, SetOpt, VerboseOpt, app, check_outputs, choices,
                      resolve_config)
-from cli.outputs import check_outputs
 
 # The fixed choices, as types, so that --help lists them and Click refuses others (exit 2).
 Formats = Literal["json", "graspnet"]
@@ -50,6 +48,7 @@ def detect(
     Each scene's table goes to stdout (to stderr with -o -, which leaves stdout to the JSON).
     A scene without a grasp says why and exits 3; with --quiet, only the exit code does.
     """
+    import json
     import tempfile
 
     from topgrasp.io.stream import STDIN

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import List, Literal, Optional
 
 import typer
 
-from cli.app import (EXIT_BELOW_BAR, EXIT_FAILED, EXIT_OK, Command, ConfigOpt, DebugOpt,
-                     PresetOpt, QuietOpt, Report, SetOpt, VerboseOpt, app, choices,
-                     resolve_config)
-from cli.outputs import check_folder, check_outputs
+from cli.app import (EXIT_BELOW_BAR, EXIT_FAILED, EXIT_OK, Command, ConfigOpt, DebugOpt, PresetOpt,
+                     QuietOpt, Report, SetOpt, VerboseOpt, app, check_folder, check_outputs,
+                     choices, resolve_config)
 
 # Written out, not imported: eval/runner.py loads numpy, which --help must not wait for;
 # tests/test_cli_ux.py keeps it equal to the runner's EXECUTORS.
@@ -57,6 +55,8 @@ def eval_(
     Scans with a per-point `label` field are scored (segmentation, grasps); others are timed.
     With --noise-seeds K, each scan also runs on K noisy copies: how far its top grasps move.
     """
+    import json
+
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TimeRemainingColumn
 

@@ -3,14 +3,13 @@ the paper's table, a model for detect, labelled sets)."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import List, Literal, Optional
 
 import typer
 
-from cli.app import Command, DebugOpt, QuietOpt, Report, VerboseOpt, choices, learn_app
-from cli.outputs import check_folder, check_outputs
+from cli.app import (Command, DebugOpt, QuietOpt, Report, VerboseOpt, check_folder, check_outputs,
+                     choices, learn_app)
 from topgrasp.learn.settings import (FEATURES, MODELS, ORIENTATIONS, TRAINING, WEIGHTS,
                                      LearnSettings)
 from topgrasp.options import fields_of
@@ -85,6 +84,8 @@ def learn_table(
 ):
     """The paper's Table I (mean error in degrees), plus label-free and sign-free rows and
     a no-learning baseline."""
+    import json
+
     report = Report(debug, quiet, verbose, flags=FLAGS)
     with report.guard():
         if output is not None:
@@ -121,6 +122,8 @@ def learn_train(
     debug: bool = DebugOpt,
 ):
     """Train a model for `topgrasp detect --orientation-model`."""
+    import json
+
     report = Report(debug, quiet, verbose, flags=FLAGS)
     with report.guard():
         check_outputs([output], _learn_inputs(dataset))  # before the imports and the data

@@ -7,9 +7,8 @@ from typing import List, Optional
 
 import typer
 
-from cli.app import (EXIT_NO_GRASP, EXIT_OK, Command, ConfigOpt, DebugOpt, PresetOpt,
-                     QuietOpt, Report, SetOpt, VerboseOpt, app, resolve_config, stages_app)
-from cli.outputs import check_outputs
+from cli.app import (EXIT_NO_GRASP, EXIT_OK, Command, ConfigOpt, DebugOpt, PresetOpt, QuietOpt,
+                     Report, SetOpt, VerboseOpt, app, check_outputs, resolve_config, stages_app)
 
 
 @app.command(cls=Command)

@@ -7,8 +7,7 @@ from typing import Literal
 
 import typer
 
-from cli.app import Command, DebugOpt, QuietOpt, Report, VerboseOpt, app, choices
-from cli.outputs import check_folder
+from cli.app import Command, DebugOpt, QuietOpt, Report, VerboseOpt, app, check_folder, choices
 
 Suites = Literal["samples", "failure-modes"]
 

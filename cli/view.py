@@ -7,8 +7,7 @@ from typing import Optional
 
 import typer
 
-from cli.app import Command, DebugOpt, QuietOpt, Report, VerboseOpt, app
-from cli.outputs import check_outputs
+from cli.app import Command, DebugOpt, QuietOpt, Report, VerboseOpt, app, check_outputs
 
 
 @app.command(cls=Command)

@@ -199,9 +199,10 @@ def test_detect_stdin_stdout_misuse_is_a_usage_error(args, words):
 def command_paths():
     from typer.main import get_command
 
-    def walk(group, prefix=()):
-        for name, sub in group.commands.items():
-            if getattr(sub, "commands", None):
+    def walk(group, prefix=()):  # through Click's lookups: learn's commands are made on demand
+        for name in group.list_commands(None):
+            sub = group.get_command(None, name)
+            if hasattr(sub, "list_commands"):
                 yield from walk(sub, prefix + (name,))
             else:
                 yield prefix + (name,), sub

@@ -35,6 +35,16 @@ def test_settings_load_from_a_mapping_as_stage_options_do():
         build(LearnSettings, "learn", {"k": 3})
 
 
+def test_every_default_is_allowed():
+    from dataclasses import asdict
+
+    from topgrasp.options import check_value, fields_of
+
+    for name, default, base, optional, constraint in fields_of(LearnSettings):
+        assert check_value("learn", name, default, base, optional, constraint) == default
+    check(asdict(LearnSettings()), training=True)
+
+
 def test_the_flags_defaults_are_the_settings():
     defaults = {p.name: p.default for p in _params("cv")}
     assert {k: defaults[k] for k in ("features", "model", "weights", "orientation", "folds",
@@ -49,4 +59,4 @@ def _params(name: str):
     import typer.main
 
     group = typer.main.get_command(app)
-    return group.commands["learn"].commands[name].params
+    return group.get_command(None, "learn").get_command(None, name).params

@@ -14,18 +14,23 @@ from topgrasp.errors import ConfigError
 FOLDER = Path(__file__).resolve().parent
 
 
+def names() -> list[str]:
+    """Every preset's name, sorted (without reading the files: --help lists them)."""
+    return sorted(path.stem for path in FOLDER.glob("*.yaml"))
+
+
 def presets() -> dict[str, str]:
     """Name -> one-line description of every preset, sorted by name."""
-    return {path.stem: _description(path) for path in sorted(FOLDER.glob("*.yaml"))}
+    return {name: _description(FOLDER / f"{name}.yaml") for name in names()}
 
 
 def preset_path(name: str) -> Path:
     """The YAML file of preset `name`; a ConfigError listing the valid names otherwise."""
     path = FOLDER / f"{name}.yaml"
-    # only the names presets() lists: `--preset ../x` must not reach outside the package
-    if name not in presets():
+    # only the names names() lists: `--preset ../x` must not reach outside the package
+    if name not in names():
         raise ConfigError(naming=lambda n: f"{n('preset')} {name!r}: no such preset; valid: "
-                                           f"{', '.join(presets())} (topgrasp config presets)")
+                                           f"{', '.join(names())} (topgrasp config presets)")
     return path
 
 
