@@ -24,7 +24,7 @@ def view(
     debug: bool = DebugOpt,
 ):
     """Draw a scene from its grasps JSON and its scan."""
-    report = Report(debug, quiet, verbose)
+    report = Report(debug, quiet, verbose, flags={"cloud_path": "--cloud"})
     with report.guard():
         from topgrasp.io.results import read_document
         from topgrasp.viz import check_kind, scene_cloud, write_picture

@@ -43,8 +43,9 @@ def scene_cloud(doc: dict[str, Any], doc_path: str | Path,
     if cloud_path is None and not path.is_absolute() and not path.exists():
         beside = Path(doc_path).parent / path
         if not beside.exists():
-            raise InputError(f"{doc_path}: its cloud {path} is neither there nor in "
-                             f"{Path(doc_path).parent}; give it with --cloud")
+            raise InputError(naming=lambda n: f"{doc_path}: its cloud {path} is neither there "
+                                              f"nor in {Path(doc_path).parent}; give it with "
+                                              f"{n('cloud_path')}")
         path = beside
     loaded = read_cloud(path)
     if loaded.source.sha256 != doc["input"]["sha256"]:
