@@ -176,9 +176,11 @@ def test_train_then_detect_reports_the_learned_orientation(tmp_path):
     plain = runner.invoke(app, ["detect", str(scene), "-o", str(out), "-q"])
     assert plain.exit_code == 0, plain.stderr
     T, base = _robot_beside(json.loads(out.read_text()))
+    # a terminal wide enough for every column (a narrow one drops the last ones, learned's)
     detected = runner.invoke(app, ["detect", str(scene), "-o", str(out),
                                    "--orientation-model", str(model),
-                                   "--set", f"write.sensor_to_robot={json.dumps(T)}"])
+                                   "--set", f"write.sensor_to_robot={json.dumps(T)}"],
+                             env={"COLUMNS": "200"})
     assert detected.exit_code == 0, detected.stderr
     assert any("learn" in line for line in detected.stdout.splitlines()[:4])  # its column
     grasps = json.loads(out.read_text())
