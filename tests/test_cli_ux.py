@@ -199,9 +199,10 @@ def test_detect_stdin_stdout_misuse_is_a_usage_error(args, words):
 def command_paths():
     from typer.main import get_command
 
-    def walk(group, prefix=()):
-        for name, sub in group.commands.items():
-            if getattr(sub, "commands", None):
+    def walk(group, prefix=()):  # through Click's lookups: learn's commands are made on demand
+        for name in group.list_commands(None):
+            sub = group.get_command(None, name)
+            if hasattr(sub, "list_commands"):
                 yield from walk(sub, prefix + (name,))
             else:
                 yield prefix + (name,), sub
@@ -272,7 +273,7 @@ def table_text(doc, width=200) -> str:
 
     from rich.console import Console
 
-    from cli.main import print_scene
+    from cli.detect import print_scene
 
     buffer = StringIO()
     print_scene(doc, None, Console(file=buffer, width=width))
@@ -350,16 +351,14 @@ def test_help_lists_the_choices(path, option, listed):
 
 
 def test_the_cli_choices_are_the_librarys():
+    """eval's, written out in cli/ (the runner loads numpy); learn's come from
+    topgrasp.learn.settings itself."""
     from typing import get_args
 
-    import cli.main as m
+    from cli.eval import Executors
     from topgrasp.eval.runner import EXECUTORS
-    from topgrasp.learn.crossval import WEIGHTS
-    from topgrasp.learn.experiment import FEATURES, ORIENTATIONS
 
-    assert get_args(m.Executors) == EXECUTORS
-    assert set(get_args(m.Weights)) == set(WEIGHTS)
-    assert get_args(m.Features) == FEATURES and get_args(m.Orientations) == ORIENTATIONS
+    assert get_args(Executors) == EXECUTORS
 
 
 def test_a_bad_choice_is_one_line_exit_2():

@@ -18,12 +18,12 @@ from topgrasp.errors import ConfigError, InputError
 from topgrasp.model import Cloud, Scene
 
 #: the suffix of a picture file -> what it holds
-KINDS = {".png": "the sensor's view and a top-down view", ".html": "an interactive 3-D view"}
+PICTURE_KINDS = {".png": "the sensor's view and a top-down view", ".html": "an interactive 3-D view"}
 
 
 def check_kind(path: str | Path, option: str) -> None:
     """ConfigError naming `option` unless `path` ends in a picture suffix (.png or .html)."""
-    if Path(path).suffix.lower() not in KINDS:
+    if Path(path).suffix.lower() not in PICTURE_KINDS:
         raise ConfigError(f"{option} {path}: expected a .png file (the sensor's view and a "
                           f"top-down view) or an .html file (an interactive 3-D view)")
 
@@ -43,8 +43,9 @@ def scene_cloud(doc: dict[str, Any], doc_path: str | Path,
     if cloud_path is None and not path.is_absolute() and not path.exists():
         beside = Path(doc_path).parent / path
         if not beside.exists():
-            raise InputError(f"{doc_path}: its cloud {path} is neither there nor in "
-                             f"{Path(doc_path).parent}; give it with --cloud")
+            raise InputError(naming=lambda n: f"{doc_path}: its cloud {path} is neither there "
+                                              f"nor in {Path(doc_path).parent}; give it with "
+                                              f"{n('cloud_path')}")
         path = beside
     loaded = read_cloud(path)
     if loaded.source.sha256 != doc["input"]["sha256"]:
