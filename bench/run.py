@@ -207,7 +207,7 @@ def run_pcl(binary: Path, pcd: Path) -> dict:
         proc = subprocess.run(argv, capture_output=True, text=True, timeout=300,
                               stdin=subprocess.DEVNULL)
     except subprocess.TimeoutExpired:
-        raise AnchorError(f"{' '.join(argv)}: timed out")
+        raise AnchorError(f"{' '.join(argv)}: timed out") from None
     line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")), None)
     if proc.returncode or line is None:
         tail = (proc.stderr.strip().splitlines() or [""])[-1]
@@ -250,7 +250,8 @@ def run_command(argv: list[str]) -> dict:
     try:
         res = json.loads(lines[-1])
     except (IndexError, ValueError):
-        raise RuntimeError(f"launcher for {argv} failed (exit {proc.returncode}): {lines[-3:]}")
+        raise RuntimeError(f"launcher for {argv} failed (exit {proc.returncode}): "
+                           f"{lines[-3:]}") from None
     return {"wall": res["wall"], "rss_mib": res["rss_kib"] / 1024,
             "exit": os.waitstatus_to_exitcode(res["status"]),
             "last_output": lines[-2] if len(lines) > 1 else ""}
@@ -687,7 +688,7 @@ def print_tables(doc: dict) -> None:
               caption_justify="left")
     for head in ("command", "runs", "wall s (median)", "min-max", "peak RSS MiB"):
         t.add_column(head, justify="left" if head == "command" else "right")
-    for key, c in doc["command"].items():
+    for c in doc["command"].values():
         t.add_row(" ".join(["topgrasp"] + [Path(a).name if "/" in a else a
                                            for a in c["argv"][1:]]),
                   str(c["runs"]), f"{c['wall_s']['median']:.3f}",

@@ -11,7 +11,7 @@ from __future__ import annotations
 import atexit
 import shutil
 import tempfile
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -74,7 +74,7 @@ def stage(data: bytes) -> None:
 TARGETS = {"ply": ply, "pcd": pcd, "grasps": grasps, "config": config, "stage": stage}
 
 
-@lru_cache(maxsize=None)
+@cache
 def tiny_cloud():
     """A 16 x 16 organized grid of a table 1 m below the sensor with a 4 x 4 box on it."""
     from topgrasp.model import Cloud

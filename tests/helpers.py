@@ -8,7 +8,7 @@ folder is absent (a user's fresh checkout has no ../shared).
 from __future__ import annotations
 
 from collections import Counter
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -43,13 +43,13 @@ def real_glob(folder: str, pattern: str) -> list[str]:
     return names or [f"<no {folder}/{pattern}>"]
 
 
-@lru_cache(maxsize=None)
+@cache
 def run(path: str, config: str | None = None, overrides: tuple[str, ...] = ()):
     """detect() on `path` with a config file and `--set` overrides; cached (scenes are frozen)."""
     return detect(path, resolve(config, list(overrides)))
 
 
-@lru_cache(maxsize=None)
+@cache
 def finite_points(path: str) -> np.ndarray:
     """The finite points of a file, (N, 3)."""
     p = read_cloud(path).cloud.points

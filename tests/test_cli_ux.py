@@ -6,9 +6,9 @@ from __future__ import annotations
 import json
 import re
 import subprocess
-import tomllib
 
 import pytest
+import tomllib
 from typer.testing import CliRunner
 
 from cli.main import app

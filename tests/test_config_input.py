@@ -58,7 +58,7 @@ def test_a_value_that_holds_itself_is_refused(tmp_path, text):
 def test_a_few_aliases_are_still_fine(tmp_path):
     path = tmp_path / "alias.yaml"
     path.write_text("table: &t {distance_threshold: 0.02}\ntop_surface: {threshold: 0.003}\n"
-                    f"seed: 3\nhull: {{backend: pcl, alpha: 0.01}}\n")
+                    "seed: 3\nhull: {backend: pcl, alpha: 0.01}\n")
     assert resolve(path)["table"].distance_threshold == 0.02
     # a short list of aliases as a value: refused for its type, the message cut short
     message = refused(None, [f"seed={laughs(4)}"], "'seed' must be an integer", "...")

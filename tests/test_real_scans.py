@@ -13,8 +13,17 @@ import re
 import numpy as np
 import pytest
 
-from tests.helpers import (band_points, describe_objects, finite_points, nn_distance,
-                           object_points, real_glob, real_path, run, share_within)
+from tests.helpers import (
+    band_points,
+    describe_objects,
+    finite_points,
+    nn_distance,
+    object_points,
+    real_glob,
+    real_path,
+    run,
+    share_within,
+)
 
 NEAR = 0.005  # metres: a point lies on a reference cloud when one of its points is this close
 
@@ -96,7 +105,7 @@ def test_negative_scene_has_no_grasps_and_says_why(parts):
     assert re.fullmatch(r"no_[a-z_]+: \S.*", scene.status), scene.status
 
 
-# ----------------------------------------------------------------------- a still scene, three frames
+# ---------------------------------------------------------------------- a still scene, three frames
 
 
 def grabber_frames():

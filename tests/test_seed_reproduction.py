@@ -82,7 +82,8 @@ def test_seed_metrics_match_the_report(preset_scene, name):
     errors = {k: (metrics[k], v, metrics[k] / v - 1.0) for k, v in REPORT[preset][name].items()}
     summary = ", ".join(f"{k} {ours:.6f} vs report {want:.6f} ({err:+.2%})"
                         for k, (ours, want, err) in errors.items())
-    assert all(abs(err) <= TOLERANCE for _, _, err in errors.values()), f"{preset} {name}: {summary}"
+    assert all(abs(err) <= TOLERANCE for _, _, err in errors.values()), \
+        f"{preset} {name}: {summary}"
 
 
 def test_seed_method_grasps_all_three_objects():

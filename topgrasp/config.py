@@ -15,7 +15,7 @@ and options, and bad values, are ConfigErrors naming the file, stage and key.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -149,7 +149,7 @@ def _check_yaml_events(events, where: str) -> None:
                               f"aliases repeat what they name)")
 
 
-@lru_cache(maxsize=None)
+@cache
 def _loader() -> type:
     """PyYAML's safe loader, refusing repeated keys and reading every number a user writes.
 

@@ -52,7 +52,7 @@ class Cloud:
     def organized(self) -> bool:
         return self.height > 1
 
-    def take(self, rows: np.ndarray) -> "Cloud":
+    def take(self, rows: np.ndarray) -> Cloud:
         """The subset at `rows` (indices or boolean mask), original indices carried along."""
         rows = np.asarray(rows)
         if rows.dtype == bool:
@@ -62,7 +62,7 @@ class Cloud:
         return replace(self, points=pick(self.points), index=pick(self.index),
                        colors=pick(self.colors), labels=pick(self.labels))
 
-    def filled(self) -> "Cloud":
+    def filled(self) -> Cloud:
         """One point per row of the original (index 0 .. n-1; n = width x height, or more).
 
         A file may list only some rows (an `index` column: a grid with its NaN points left

@@ -3,9 +3,9 @@
 The quality and hull stages' time is almost all Qhull (the Ferrari-Canny wrench hulls, the
 Delaunay triangulations of the top surfaces), which releases the GIL, so a thread pool
 spreads their objects over the cores (on clutter_s1 with two: quality 38 -> 27 ms; the
-hull stage, called repeatedly on one scene, 47 -> 33 ms). The other per-object stages are mostly Python and numpy on small arrays:
-threads made them slower, so they stay serial. `map` keeps the objects' order, so
-results are identical to a serial loop.
+hull stage, called repeatedly on one scene, 47 -> 33 ms). The other per-object stages are
+mostly Python and numpy on small arrays: threads made them slower, so they stay serial.
+`map` keeps the objects' order, so results are identical to a serial loop.
 
 Processes running scans side by side (`topgrasp eval --workers N`) each get their share of the
 cores for the pool (`share_cores`): N processes each running a pool as wide as the machine
@@ -28,8 +28,9 @@ arithmetic on it (concatenating the 135,000 neighbour indices of the crease sear
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor
-from typing import Callable, Iterable, TypeVar
+from typing import TypeVar
 
 T = TypeVar("T")
 R = TypeVar("R")

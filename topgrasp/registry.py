@@ -2,11 +2,23 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
-from topgrasp.stages import (cluster, crop, denoise, downsample, grasp, hull, load,
-                             orientation, quality, table, top_surface, write)
+from topgrasp.stages import (
+    cluster,
+    crop,
+    denoise,
+    downsample,
+    grasp,
+    hull,
+    load,
+    orientation,
+    quality,
+    table,
+    top_surface,
+    write,
+)
 
 
 @dataclass(frozen=True)

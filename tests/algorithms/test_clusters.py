@@ -26,7 +26,8 @@ def test_same_clusters_as_all_pairs(seed):
     # Random blobs, chains and scattered points at scales around the tolerance, where a
     # shortcut that missed a pair would split or merge something.
     rng = np.random.default_rng(seed)
-    parts = [rng.normal(rng.uniform(-0.3, 0.3, 3), rng.uniform(0.005, 0.05), (rng.integers(5, 400), 3))
+    parts = [rng.normal(rng.uniform(-0.3, 0.3, 3), rng.uniform(0.005, 0.05),
+                        (rng.integers(5, 400), 3))
              for _ in range(rng.integers(1, 8))]
     chain = np.cumsum(rng.normal(0, 0.006, (200, 3)), axis=0)
     points = np.concatenate(parts + [chain, rng.uniform(-0.4, 0.4, (300, 3))])

@@ -17,7 +17,8 @@ def box_surface(x0, y0, z0, sx, sy, sz):
     """(P, 3) points of a box's top, front (y = y0) and left (x = x0) faces, and each
     point's face."""
     def grid(a, b):
-        return np.stack(np.meshgrid(np.arange(0, a, STEP), np.arange(0, b, STEP)), -1).reshape(-1, 2)
+        xy = np.meshgrid(np.arange(0, a, STEP), np.arange(0, b, STEP))
+        return np.stack(xy, -1).reshape(-1, 2)
 
     top = grid(sx, sy)
     front = grid(sx, sz)
@@ -42,7 +43,7 @@ def pieces(points, colors):
 def test_two_boxes_flush_side_by_side_of_two_colours_come_apart():
     a, fa = box_surface(0.0, 0.0, 0.0, 0.07, 0.05, 0.06)
     b, fb = box_surface(0.07, 0.0, 0.0, 0.05, 0.05, 0.06)
-    keep = ~((fb == "left"))  # b's left face is hidden against a's side
+    keep = ~(fb == "left")  # b's left face is hidden against a's side
     b, fb = b[keep], fb[keep]
     points = np.vstack([a, b])
     colors = np.vstack([painted(fa, (200, 60, 50)), painted(fb, (60, 90, 200))])

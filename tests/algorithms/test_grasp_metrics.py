@@ -7,8 +7,16 @@ import numpy as np
 import pytest
 
 from topgrasp.algorithms.grasp_metrics import (
-    FRICTION_LEVELS, closure_angles, closure_margin, ferrari_canny_l1, force_closure,
-    friction_score, grasp_metrics, soft_finger_grasp_matrix, svd_metrics)
+    FRICTION_LEVELS,
+    closure_angles,
+    closure_margin,
+    ferrari_canny_l1,
+    force_closure,
+    friction_score,
+    grasp_metrics,
+    soft_finger_grasp_matrix,
+    svd_metrics,
+)
 
 RHO = 0.06
 LAM = 1.0 / RHO

@@ -7,8 +7,13 @@ from shapely.geometry import LineString, MultiPolygon, Point, Polygon, box
 from shapely.geometry.polygon import orient
 
 from topgrasp.algorithms.hull import outline
-from topgrasp.algorithms.seed_grasp import (OPPOSITE_MODES, SeedContacts, grasp_center,
-                                            outward_normal, seed_grasp)
+from topgrasp.algorithms.seed_grasp import (
+    OPPOSITE_MODES,
+    SeedContacts,
+    grasp_center,
+    outward_normal,
+    seed_grasp,
+)
 from topgrasp.model import Failed
 
 ON = 1e-9  # metres: a contact this close to the boundary is on it

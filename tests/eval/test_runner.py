@@ -10,8 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from cli.main import app
-from topgrasp.config import resolve
 from tests.eval.conftest import SAMPLES
+from topgrasp.config import resolve
 from topgrasp.eval.runner import run_eval
 from topgrasp.io.results import schema
 

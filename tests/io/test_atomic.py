@@ -22,8 +22,7 @@ import pytest
 
 from topgrasp.errors import OutputError
 from topgrasp.io import atomic
-from topgrasp.io.atomic import (atomic_output, new_folder, output_problem, output_set,
-                                remove_output)
+from topgrasp.io.atomic import atomic_output, new_folder, output_problem, output_set, remove_output
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -6,9 +6,16 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from topgrasp.learn.features import (EIGENVALUE_FLOOR, ELLIPSOID_GRID, N_ELLIPSOID,
-                                     ellipsoid_features, local_geometry, neighbourhood,
-                                     orient, planar_features)
+from topgrasp.learn.features import (
+    EIGENVALUE_FLOOR,
+    ELLIPSOID_GRID,
+    N_ELLIPSOID,
+    ellipsoid_features,
+    local_geometry,
+    neighbourhood,
+    orient,
+    planar_features,
+)
 
 
 def _unit(v):

@@ -8,9 +8,18 @@ from scipy.spatial.transform import Rotation
 
 from topgrasp.learn import models
 from topgrasp.learn.features import ellipsoid_features, orient
-from topgrasp.learn.models import (PAPER_ALPHA, angle_error_deg, boundary_weights, fit,
-                                   fit_gradient_descent, fit_linear, fit_weighted,
-                                   gaussian_weights, lwr_predict, predict)
+from topgrasp.learn.models import (
+    PAPER_ALPHA,
+    angle_error_deg,
+    boundary_weights,
+    fit,
+    fit_gradient_descent,
+    fit_linear,
+    fit_weighted,
+    gaussian_weights,
+    lwr_predict,
+    predict,
+)
 from topgrasp.model import Failed
 
 

@@ -10,8 +10,15 @@ from topgrasp.learn import models
 from topgrasp.learn.crossval import cross_validate
 from topgrasp.learn.features import orient, planar_features
 from topgrasp.learn.models import angle_error_deg, geometry_weights
-from topgrasp.learn.signfree import (descriptors, edge_frame, outer_targets,
-                                     principal_direction, sign_free_features, smat, svec)
+from topgrasp.learn.signfree import (
+    descriptors,
+    edge_frame,
+    outer_targets,
+    principal_direction,
+    sign_free_features,
+    smat,
+    svec,
+)
 
 
 def _unit(v):

@@ -60,7 +60,7 @@ def fingerprint(value):
     return value
 
 
-def config_with(overrides: dict) -> "PipelineConfig":  # noqa: F821
+def config_with(overrides: dict) -> PipelineConfig:  # noqa: F821
     return from_mapping(overrides)
 
 
@@ -137,7 +137,7 @@ def test_default_config_builds(name):
     cfg = Config()
     assert dataclasses.is_dataclass(cfg)
     with pytest.raises(dataclasses.FrozenInstanceError):
-        setattr(cfg, "x", 1)
+        cfg.x = 1
     assert resolve()[name] == cfg
     # The defaults pass their own constraints.
     assert build(Config, f"stage {name!r}", dataclasses.asdict(cfg)) == cfg

@@ -11,8 +11,8 @@ What is printed on one object does not cut it, because on either side of any suc
 object's own colour is seen: a logo or stripes lie on the object's colour, and a label band
 round a tin has the tin's colour above and below it. A lid, a cap or a printed rim has no
 colour in common with the rest either, but it is thinner than an object (MIN_THICKNESS); so
-is the edge of a tin's label seen from the side. An object printed in two halves of two colours is cut: from one view it looks
-like two boxes standing flush.
+is the edge of a tin's label seen from the side. An object printed in two halves of two
+colours is cut: from one view it looks like two boxes standing flush.
 
 Colour here is chromaticity, r / (r + g + b) and g / (r + g + b): the faces of one box are lit
 differently and differ in brightness, not in chromaticity. Dark points say little about it

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from topgrasp.algorithms.columns import column_mean, column_minus
-
 from topgrasp.model import Failed
 
 

@@ -9,9 +9,10 @@ read or processed is recorded with its error, and the run goes on.
 from __future__ import annotations
 
 import multiprocessing
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -91,9 +92,14 @@ def _voxel(config) -> float | None:
 
 def _scores(scene, original, config) -> dict[str, Any]:
     """The scan's scores against its labels (and its ground-truth sidecar, if any)."""
-    from topgrasp.eval.segmentation import (boundary_scores, gt_objects, gt_physical_objects,
-                                            on_original_points, segmentation_scores,
-                                            table_iou)
+    from topgrasp.eval.segmentation import (
+        boundary_scores,
+        gt_objects,
+        gt_physical_objects,
+        on_original_points,
+        segmentation_scores,
+        table_iou,
+    )
 
     voxel = _voxel(config)
     gt = gt_objects(original.labels)

@@ -24,8 +24,9 @@ Pure functions: clouds, scenes and a callable that runs the pipeline in; numbers
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from dataclasses import replace
-from typing import Any, Callable, Iterable
+from typing import Any
 
 import numpy as np
 

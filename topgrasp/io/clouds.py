@@ -452,8 +452,8 @@ def _read_pcd(path: Path) -> _Fields:
         raw_names = ["_" if name.startswith("#$%&~~") else name for name in meta.fields]
         lengths = (len(meta.fields), len(meta.size), len(meta.type), len(meta.count))
         if len(set(lengths)) != 1:
-            raise _Bad("bad PCD header: FIELDS, SIZE, TYPE and COUNT have %d, %d, %d and %d "
-                       "entries" % lengths)
+            raise _Bad("bad PCD header: FIELDS, SIZE, TYPE and COUNT have {}, {}, {} and {} "
+                       "entries".format(*lengths))
         repeated = next((name for i, name in enumerate(raw_names)
                          if name != "_" and name in raw_names[:i]), None)
         if repeated is not None:

@@ -19,9 +19,17 @@ from topgrasp.errors import InputError
 from topgrasp.io.clouds import read_cloud, write_cloud
 from topgrasp.io.jsonfile import parse_json
 from topgrasp.io.limits import quote
-from topgrasp.io.results import (check_document, decode_rows, grasp_from, history_from,
-                                 plane_from, polygon_from, rows_count, scene_document,
-                                 source_from)
+from topgrasp.io.results import (
+    check_document,
+    decode_rows,
+    grasp_from,
+    history_from,
+    plane_from,
+    polygon_from,
+    rows_count,
+    scene_document,
+    source_from,
+)
 from topgrasp.model import Excluded, ObjectCluster, Scene, Source
 from topgrasp.stages.top_surface import top_surface
 

@@ -110,8 +110,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from topgrasp.errors import InputError
-from topgrasp.io.limits import MAX_COORDINATE
 from topgrasp.io.jsonfile import read_json
+from topgrasp.io.limits import MAX_COORDINATE
 
 SCHEMA = "topgrasp.grasp_labels"
 VERSION = 1
@@ -605,7 +605,7 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
         # Big ones first: plates need the room.
         order = sorted(range(n_obj), key=lambda k: -specs[k][2].footprint().area)
         placed: dict[int, tuple] = {}
-        for attempt in range(30):
+        for _attempt in range(30):
             for k in order:
                 if k in placed:
                     continue

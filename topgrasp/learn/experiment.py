@@ -26,10 +26,20 @@ from topgrasp.errors import InputError
 from topgrasp.learn import models
 from topgrasp.learn.crossval import WEIGHTS, cross_validate
 from topgrasp.learn.dataset import LABELS_FILE, Dataset
-from topgrasp.learn.features import (ellipsoid_features, local_geometry, neighbourhood, orient,
-                                     planar_features)
-from topgrasp.learn.signfree import (descriptors, edge_frame, outer_targets,
-                                     principal_direction, sign_free_features)
+from topgrasp.learn.features import (
+    ellipsoid_features,
+    local_geometry,
+    neighbourhood,
+    orient,
+    planar_features,
+)
+from topgrasp.learn.signfree import (
+    descriptors,
+    edge_frame,
+    outer_targets,
+    principal_direction,
+    sign_free_features,
+)
 
 # "ellipsoid-unit": the 26 ellipsoid normals scaled to unit length, directions only: the
 # paper's lengths scale as 1 / eigenvalue (metres^-2), which swamps the regressions.

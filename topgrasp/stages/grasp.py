@@ -27,10 +27,14 @@ from topgrasp.algorithms.collision import collisions, reach_depth
 from topgrasp.algorithms.columns import column_max, column_mean, column_min, in_box
 from topgrasp.algorithms.grasp_metrics import closure_margin
 from topgrasp.algorithms.planes import from_plane, local_offsets
-from topgrasp.algorithms.support import extent
 from topgrasp.algorithms.seed_grasp import CENTER_MODES, OPPOSITE_MODES, grasp_center, seed_grasp
-from topgrasp.algorithms.selection import (REFERENCE_MIN, grasp_scores,
-                                           non_maximum_suppression, symmetry)
+from topgrasp.algorithms.selection import (
+    REFERENCE_MIN,
+    grasp_scores,
+    non_maximum_suppression,
+    symmetry,
+)
+from topgrasp.algorithms.support import extent
 from topgrasp.model import Failed, Grasp
 from topgrasp.options import option
 
@@ -123,8 +127,8 @@ def table_middle(scene) -> tuple[np.ndarray, np.ndarray]:
 
     The area centroid and the major principal axis of the table's extent (the convex hull of
     its points seen from above): they come from the scene itself, so they move with it, and
-    they do not depend on how densely the points lie (the voxel grid keeps 12 % more of a table's points
-    once 1 mm of noise is added, most of them where it is seen obliquely, which moved the
+    they do not depend on how densely the points lie (the voxel grid keeps 12 % more of a table's
+    points once 1 mm of noise is added, most of them where it is seen obliquely, which moved the
     points' plain mean by 13 mm), only on the table's outline, which a millimetre of noise
     hardly moves.
     """

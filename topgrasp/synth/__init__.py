@@ -13,8 +13,7 @@ the scenes of the ways real clutter goes wrong (`write_failure_modes`).
 """
 
 from topgrasp.synth import shapes
-from topgrasp.synth.render import (NO_NOISE, Camera, Noise, Room, object_label,
-                                   render_scene)
+from topgrasp.synth.render import NO_NOISE, Camera, Noise, Room, object_label, render_scene
 from topgrasp.synth.scenes import SCENES, write_failure_modes, write_samples
 
 __all__ = ["SCENES", "NO_NOISE", "Camera", "Noise", "Room", "object_label", "render_scene",

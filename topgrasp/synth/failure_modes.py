@@ -22,8 +22,8 @@ World frame: z up, table top at z = 0, metres (shapes.py).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
-from typing import Callable
 
 import numpy as np
 

@@ -15,8 +15,8 @@ open3d is imported inside `render_scene` only (it costs ~1 s to import).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
@@ -57,7 +57,7 @@ class Camera:
 
     @classmethod
     def from_fov(cls, position, target=(0.0, 0.0, 0.0), width: int = 640, height: int = 480,
-                 hfov_deg: float = 60.0, up=(0.0, 0.0, 1.0)) -> "Camera":
+                 hfov_deg: float = 60.0, up=(0.0, 0.0, 1.0)) -> Camera:
         """Square pixels from a horizontal field of view (Gazebo's f = (W/2) / tan(hfov/2)),
         principal point at the image centre ((W-1)/2, (H-1)/2)."""
         f = (width / 2.0) / np.tan(np.radians(hfov_deg) / 2.0)
@@ -65,14 +65,14 @@ class Camera:
                    _vec(position), _vec(target), _vec(up))
 
     @classmethod
-    def looking_down(cls, height: float, target=(0.0, 0.0, 0.0), **kw) -> "Camera":
+    def looking_down(cls, height: float, target=(0.0, 0.0, 0.0), **kw) -> Camera:
         """`height` metres straight above `target`, looking down (image up = world +y)."""
         t = np.asarray(target, float)
         return cls.from_fov(t + [0.0, 0.0, height], t, **kw)
 
     @classmethod
     def oblique(cls, distance: float, tilt_deg: float, azimuth_deg: float = 0.0,
-                target=(0.0, 0.0, 0.0), **kw) -> "Camera":
+                target=(0.0, 0.0, 0.0), **kw) -> Camera:
         """`distance` metres from `target`, its optical axis `tilt_deg` from the vertical;
         azimuth 0 puts the camera on the world -y side of the target (looking towards +y),
         positive azimuth turns it counter-clockwise about world z."""

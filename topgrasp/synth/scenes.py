@@ -6,8 +6,8 @@ World frame: z up, table top at z = 0, metres; clouds are in the camera optical 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 

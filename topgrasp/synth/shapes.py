@@ -77,12 +77,12 @@ class Shape:
     print: str | None = None  # a pattern printed on it in `print_color` (PRINTS)
     print_color: tuple[int, int, int] = (255, 255, 255)
 
-    def at(self, x: float, y: float, yaw: float = 0.0) -> "Shape":
+    def at(self, x: float, y: float, yaw: float = 0.0) -> Shape:
         """The same shape standing at world (x, y) with `yaw` (radians)."""
         return replace(self, x=float(x), y=float(y), yaw=float(yaw))
 
-    def on(self, support: "Shape", dx: float = 0.0, dy: float = 0.0,
-           yaw: float | None = None) -> "Shape":
+    def on(self, support: Shape, dx: float = 0.0, dy: float = 0.0,
+           yaw: float | None = None) -> Shape:
         """The same shape standing on `support`'s level top, offset by world (dx, dy) from
         its reference point (stacked boxes, a cup on a book)."""
         if support.tilted_:
@@ -90,7 +90,7 @@ class Shape:
         return replace(self, x=support.x + float(dx), y=support.y + float(dy),
                        yaw=support.yaw if yaw is None else float(yaw), base=support.top_z)
 
-    def tilted(self, roll: float = 0.0, pitch: float = 0.0) -> "Shape":
+    def tilted(self, roll: float = 0.0, pitch: float = 0.0) -> Shape:
         """The same shape turned by `roll` and `pitch` (radians, about its own x and y axes)
         before its yaw, resting on its lowest point (an object leaning on another)."""
         return replace(self, roll=float(roll), pitch=float(pitch))
@@ -126,7 +126,7 @@ class Shape:
         m[:3, 3] = self.x, self.y, lift
         return m
 
-    def printed(self, pattern: str, color: tuple[int, int, int]) -> "Shape":
+    def printed(self, pattern: str, color: tuple[int, int, int]) -> Shape:
         """The same shape with `pattern` (one of PRINTS) printed on it in `color`."""
         if pattern not in PRINTS:
             raise ValueError(f"Shape.printed: no pattern {pattern!r}; one of {sorted(PRINTS)}")
