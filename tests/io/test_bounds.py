@@ -16,7 +16,7 @@ import plyfile
 import pytest
 
 from topgrasp.errors import InputError
-from topgrasp.io import clouds
+from topgrasp.io import ply as ply_format
 from topgrasp.io.clouds import read_cloud, write_cloud
 from topgrasp.model import Cloud
 
@@ -159,7 +159,7 @@ def test_ply_rows_with_lists_are_read_up_to_a_bound(tmp_path, monkeypatch):
     path = tmp_path / "l.ply"
     plyfile.PlyData([plyfile.PlyElement.describe(vertices, "vertex")]).write(str(path))
     assert len(read_cloud(path).cloud) == 5
-    monkeypatch.setattr(clouds, "MAX_LIST_ROWS", 4)
+    monkeypatch.setattr(ply_format, "MAX_LIST_ROWS", 4)
     refused_cheaply(path, "5 vertices with list properties (l)", "at most 4 rows")
 
 
@@ -167,7 +167,7 @@ def test_ply_header_is_read_up_to_a_bound(tmp_path, monkeypatch):
     path = ply(tmp_path / "h.ply", "format ascii 1.0\ncomment " + "c" * 5000 + "\n"
                f"element vertex 1\n{XYZ}", b"1 2 3\n")
     assert read_cloud(path).comments == ("c" * 5000,)
-    monkeypatch.setattr(clouds, "MAX_TEXT_BYTES", 1000)
+    monkeypatch.setattr(ply_format, "MAX_TEXT_BYTES", 1000)
     refused_cheaply(path, "PLY header longer than 1000 bytes")
 
 
