@@ -12,6 +12,7 @@ import pytest
 import shapely
 
 from topgrasp.synth import shapes as S
+from topgrasp.synth.meshes import signed_volume
 from topgrasp.synth.render import NO_NOISE, Camera, Noise, object_label, render_scene
 from topgrasp.synth.scenes import SCENES, clutter_objects, write_samples
 
@@ -49,7 +50,7 @@ def test_meshes_are_closed_outward_and_stand_on_the_table(shape):
     edges = Counter(map(tuple, np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])))
     # Closed and consistently oriented: every directed edge once, its reverse once.
     assert all(n == 1 and edges.get(e[::-1]) == 1 for e, n in edges.items())
-    assert S._signed_volume(shape.vertices, t) > 0
+    assert signed_volume(shape.vertices, t) > 0
     if shape.type != "table":
         assert shape.vertices[:, 2].min() == pytest.approx(0.0, abs=1e-12)
         assert shape.vertices[:, 2].max() == pytest.approx(shape.top_height, abs=1e-12)

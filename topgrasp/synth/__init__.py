@@ -7,9 +7,10 @@
 
 Clouds are organized (one row per pixel, NaN where nothing was seen) in the camera optical
 frame; the ground truth (a JSON-able dict, schema "topgrasp.ground_truth") names the frame
-of every quantity. shapes.py builds the meshes, render.py casts the rays (open3d, imported
-on first render), scenes.py holds the bundled scenes and `write_samples`, failure_modes.py
-the scenes of the ways real clutter goes wrong (`write_failure_modes`).
+of every quantity. shapes.py builds the objects (of meshes.py's meshes), render.py casts the
+rays (open3d, imported on first render), scenes.py holds the bundled scenes and
+`write_samples`, failure_modes.py the scenes of the ways real clutter goes wrong
+(`write_failure_modes`).
 """
 
 from topgrasp.synth import shapes

@@ -10,8 +10,8 @@ Frames:
   p_world = Rz(yaw) Ry(pitch) Rx(roll) p_object + (x, y, lift).
 
 Meshes are closed and outward-oriented where that makes sense (all objects and the table; the
-floor is a single quad). Pure numpy; shapely only for the footprint. The renderer lives in
-render.py.
+floor is a single quad), built from meshes.py's lathes, prisms and tubes. The renderer lives
+in render.py.
 """
 
 from __future__ import annotations
@@ -21,7 +21,16 @@ from typing import Any
 
 import numpy as np
 
-SEGMENTS = 128  # around a round object: the polygon's sagitta is r * 1.2e-3 (~40 um at 3 cm)
+from topgrasp.synth.meshes import (
+    SEGMENTS,
+    block,
+    circle,
+    lathe,
+    merged,
+    prism,
+    projected_union,
+    tube,
+)
 
 # Plausible RGB colours per kind of thing (uint8 values).
 COLORS = {
@@ -157,7 +166,7 @@ class Shape:
 
         if self.footprint_local is not None and not self.tilted_:
             return Polygon(self.to_world_2d(self.footprint_local))
-        return _projected_union(self.world_vertices(), self.triangles)
+        return projected_union(self.world_vertices(), self.triangles)
 
 
 # What real boxes and tins carry printed on them, in the object frame (local (P, 3), the
@@ -197,123 +206,6 @@ def _lid(local, lo, hi):
 
 PRINTS = {"band": _band, "label": _label, "logo": _logo, "stripes": _stripes, "lid": _lid}
 
-def _projected_union(vertices: np.ndarray, triangles: np.ndarray):
-    """shapely Polygon: union of the x, y projections of the downward-facing triangles of a
-    closed mesh (every vertical line through the solid enters it through one of them)."""
-    from shapely import Polygon, unary_union
-
-    tri = vertices[triangles][:, :, :2]  # (T, 3, 2)
-    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
-    cross_z = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]  # < 0: faces down (CCW outside)
-    return unary_union([Polygon(t) for t in tri[cross_z < -1e-12]]).buffer(0)
-
-
-# ---------------------------------------------------------------- mesh building blocks
-
-
-def _signed_volume(vertices: np.ndarray, triangles: np.ndarray) -> float:
-    v = vertices[triangles]
-    return float(np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])).sum() / 6.0)
-
-
-def _outward(vertices: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Flip a closed mesh's triangles if they face inwards (negative signed volume)."""
-    triangles = np.asarray(triangles, np.int64)
-    if _signed_volume(vertices, triangles) < 0:
-        triangles = triangles[:, ::-1].copy()
-    return np.asarray(vertices, float), triangles
-
-
-def lathe(profile: np.ndarray, segments: int = SEGMENTS) -> tuple[np.ndarray, np.ndarray]:
-    """A surface of revolution about the z axis.
-
-    profile : (P, 2) (r, z) points, metres; a point with r == 0 lies on the axis and closes
-              the surface there (start and end on the axis for a closed mesh)
-    returns vertices (V, 3) float64 and triangles (T, 3) int64, ring vertices exactly on
-    the circles r (the polygon is inscribed: no vertex lies outside the analytic radius).
-    """
-    profile = np.asarray(profile, float)
-    theta = 2.0 * np.pi * np.arange(segments) / segments
-    cos, sin = np.cos(theta), np.sin(theta)
-    ids = np.empty((len(profile), segments), np.int64)
-    verts: list[np.ndarray] = []
-    n = 0
-    for i, (r, z) in enumerate(profile):
-        if r == 0.0:  # one vertex on the axis instead of a ring of coincident ones
-            ids[i] = n
-            verts.append(np.array([[0.0, 0.0, z]]))
-            n += 1
-        else:
-            ids[i] = n + np.arange(segments)
-            verts.append(np.column_stack([r * cos, r * sin, np.full(segments, z)]))
-            n += segments
-    j = np.arange(segments)
-    j1 = (j + 1) % segments
-    tris = []
-    for i in range(len(profile) - 1):
-        a, b, c, d = ids[i, j], ids[i, j1], ids[i + 1, j1], ids[i + 1, j]
-        tris += [np.column_stack([a, b, c]), np.column_stack([a, c, d])]
-    t = np.concatenate(tris)
-    t = t[(t[:, 0] != t[:, 1]) & (t[:, 1] != t[:, 2]) & (t[:, 0] != t[:, 2])]
-    return _outward(np.concatenate(verts), t)
-
-
-def prism(outline: np.ndarray, height: float, z0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """A vertical extrusion of a simple polygon from z0 to z0 + height.
-
-    outline : (P, 2) counter-clockwise; the caps are fanned from vertex 0, so vertex 0 must
-              see every other vertex (any convex polygon; an L starting at its inner corner)
-    """
-    poly = np.asarray(outline, float)
-    p = len(poly)
-    verts = np.vstack([np.column_stack([poly, np.full(p, z0)]),
-                       np.column_stack([poly, np.full(p, z0 + height)])])
-    k = np.arange(1, p - 1)
-    top = np.column_stack([np.full(p - 2, p), p + k, p + k + 1])
-    bottom = np.column_stack([np.zeros(p - 2, np.int64), k + 1, k])
-    a = np.arange(p)
-    b = (a + 1) % p
-    sides = np.vstack([np.column_stack([a, b, b + p]), np.column_stack([a, b + p, a + p])])
-    return _outward(verts, np.vstack([top, bottom, sides]))
-
-
-def tube(path: np.ndarray, radii: np.ndarray, plane_normal, segments: int = 32
-         ) -> tuple[np.ndarray, np.ndarray]:
-    """A closed tube of circular cross-section swept along a PLANAR path, capped at both ends.
-
-    path  : (P, 3) centre line; radii : (P,) tube radius at each path point
-    plane_normal : (3,) unit normal of the path's plane (one axis of every cross-section)
-    """
-    path = np.asarray(path, float)
-    radii = np.asarray(radii, float)
-    tangent = np.gradient(path, axis=0)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-    u = np.broadcast_to(np.asarray(plane_normal, float), path.shape)
-    v = np.cross(tangent, u)
-    phi = 2.0 * np.pi * np.arange(segments) / segments
-    rings = (path[:, None, :] + radii[:, None, None]
-             * (np.cos(phi)[None, :, None] * u[:, None, :]
-                + np.sin(phi)[None, :, None] * v[:, None, :]))  # (P, S, 3)
-    p = len(path)
-    verts = np.vstack([rings.reshape(-1, 3), path[0], path[-1]])
-    ids = np.arange(p * segments).reshape(p, segments)
-    j = np.arange(segments)
-    j1 = (j + 1) % segments
-    tris = []
-    for i in range(p - 1):
-        a, b, c, d = ids[i, j], ids[i, j1], ids[i + 1, j1], ids[i + 1, j]
-        tris += [np.column_stack([a, b, c]), np.column_stack([a, c, d])]
-    first, last = p * segments, p * segments + 1
-    tris.append(np.column_stack([np.full(segments, first), ids[0, j1], ids[0, j]]))
-    tris.append(np.column_stack([np.full(segments, last), ids[-1, j], ids[-1, j1]]))
-    return _outward(verts, np.concatenate(tris))
-
-
-def _circle(radius: float, n: int = 64) -> np.ndarray:
-    """(n, 2) counter-clockwise polygon inscribed in the circle (vertices on it)."""
-    t = 2.0 * np.pi * np.arange(n) / n
-    return np.column_stack([radius * np.cos(t), radius * np.sin(t)])
-
 
 # ---------------------------------------------------------------- objects
 
@@ -323,8 +215,8 @@ def cylinder(radius: float = 0.03, height: float = 0.1, *, name: str = "cylinder
     """A closed upright cylinder; top = disc of `radius` at `height`."""
     v, t = lathe([(0.0, 0.0), (radius, 0.0), (radius, height), (0.0, height)])
     return Shape("cylinder", name, {"radius": radius, "height": height}, v, t, tuple(color),
-                 float(height), (_circle(radius), ()), (float(radius), 0.0),
-                 footprint_local=_circle(radius, SEGMENTS))
+                 float(height), (circle(radius), ()), (float(radius), 0.0),
+                 footprint_local=circle(radius, SEGMENTS))
 
 
 def can(radius: float = 0.034, height: float = 0.123, lid_radius: float = 0.0265,
@@ -339,8 +231,8 @@ def can(radius: float = 0.034, height: float = 0.123, lid_radius: float = 0.0265
     params = {"radius": radius, "height": height, "lid_radius": lid_radius,
               "shoulder": shoulder, "neck": neck}
     return Shape("can", name, params, v, t, tuple(color), float(height),
-                 (_circle(lid_radius), ()), (float(lid_radius), 0.0),
-                 footprint_local=_circle(radius, SEGMENTS))
+                 (circle(lid_radius), ()), (float(lid_radius), 0.0),
+                 footprint_local=circle(radius, SEGMENTS))
 
 
 def box(sx: float = 0.1, sy: float = 0.1, sz: float = 0.1, *, name: str = "box",
@@ -373,8 +265,8 @@ def bowl(radius: float = 0.098, height: float = 0.035, wall: float = 0.004,
     v, t = lathe(profile)
     params = {"radius": radius, "height": height, "wall": wall, "foot": foot}
     return Shape("bowl", name, params, v, t, tuple(color), float(height),
-                 (_circle(radius), (_circle(radius - wall)[::-1],)),
-                 (float(radius), float(radius - wall)), footprint_local=_circle(radius, SEGMENTS))
+                 (circle(radius), (circle(radius - wall)[::-1],)),
+                 (float(radius), float(radius - wall)), footprint_local=circle(radius, SEGMENTS))
 
 
 def mug(radius: float = 0.04, height: float = 0.095, wall: float = 0.004,
@@ -395,15 +287,15 @@ def mug(radius: float = 0.04, height: float = 0.095, wall: float = 0.004,
         path = np.column_stack([x0 + (handle + wall / 2.0 - tube_r) * np.cos(a),
                                 np.zeros_like(a), zc + hz * np.sin(a)])
         hv, ht = tube(path, np.full(len(a), tube_r), (0.0, 1.0, 0.0), segments=16)
-        footprint = _projected_union(hv, ht).union(Polygon(_circle(radius, SEGMENTS)))
+        footprint = projected_union(hv, ht).union(Polygon(circle(radius, SEGMENTS)))
         footprint = np.asarray(footprint.exterior.coords)[:-1]
         t = np.vstack([t, ht + len(v)])
         v = np.vstack([v, hv])
     else:
-        footprint = _circle(radius, SEGMENTS)
+        footprint = circle(radius, SEGMENTS)
     params = {"radius": radius, "height": height, "wall": wall, "handle": handle}
     return Shape("mug", name, params, v, t, tuple(color), float(height),
-                 (_circle(radius), (_circle(radius - wall)[::-1],)),
+                 (circle(radius), (circle(radius - wall)[::-1],)),
                  (float(radius), float(radius - wall)), footprint_local=footprint)
 
 
@@ -446,7 +338,7 @@ def banana(length: float = 0.175, width: float = 0.077, height: float = 0.058,
         bz += height - ext[2]
     params = {"length": length, "width": width, "height": height, "radius": radius,
               "tip_radius": tip_radius}
-    footprint = np.asarray(_projected_union(v, t).exterior.coords)[:-1]
+    footprint = np.asarray(projected_union(v, t).exterior.coords)[:-1]
     return Shape("banana", name, params, v, t, tuple(color), float(v[:, 2].max()),
                  footprint_local=footprint)
 
@@ -465,19 +357,6 @@ def lshape(sx: float = 0.12, sy: float = 0.10, arm: float = 0.04, height: float 
     return Shape("lshape", name, params, v, t, tuple(color), float(height), (outline, ()))
 
 
-def _merged(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
-    """One mesh of several closed ones (they may overlap: the renderer sees the outer
-    surface, and every vertical line through the solid still enters through a face)."""
-    first = np.cumsum([0] + [len(v) for v, _ in parts])
-    return (np.vstack([v for v, _ in parts]),
-            np.vstack([t + f for (_, t), f in zip(parts, first)]))
-
-
-def _block(x0: float, y0: float, x1: float, y1: float, z0: float, z1: float):
-    rect = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
-    return prism(rect, z1 - z0, z0=z0)
-
-
 def book(sx: float = 0.24, sy: float = 0.17, sz: float = 0.03, *, name: str = "book",
          color=(40, 70, 140)) -> Shape:
     """A book lying flat: a box wider than a gripper opens, so other objects can stand on
@@ -490,11 +369,11 @@ def tray(sx: float = 0.32, sy: float = 0.22, height: float = 0.025, wall: float 
     """An open tray: a flat bottom `floor` thick with a rim `height` tall and `wall` thick;
     objects stand on its bottom. Wider than a gripper opens: graspable False."""
     hx, hy = sx / 2.0, sy / 2.0
-    v, t = _merged([_block(-hx, -hy, hx, hy, 0.0, floor),
-                    _block(-hx, -hy, hx, -hy + wall, floor, height),
-                    _block(-hx, hy - wall, hx, hy, floor, height),
-                    _block(-hx, -hy + wall, -hx + wall, hy - wall, floor, height),
-                    _block(hx - wall, -hy + wall, hx, hy - wall, floor, height)])
+    v, t = merged([block(-hx, -hy, hx, hy, 0.0, floor),
+                   block(-hx, -hy, hx, -hy + wall, floor, height),
+                   block(-hx, hy - wall, hx, hy, floor, height),
+                   block(-hx, -hy + wall, -hx + wall, hy - wall, floor, height),
+                   block(hx - wall, -hy + wall, hx, hy - wall, floor, height)])
     rect = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
     inner = np.array([[-hx + wall, -hy + wall], [-hx + wall, hy - wall],
                       [hx - wall, hy - wall], [hx - wall, -hy + wall]])
@@ -526,12 +405,12 @@ def scissors(length: float = 0.17, blade: float = 0.016, thickness: float = 0.00
     `thickness` thick (the second on the first), handles at -x. Flat top: no outline."""
     parts = []
     for k, turn in enumerate((np.radians(angle_deg) / 2, -np.radians(angle_deg) / 2)):
-        v, t = _block(-length / 2, -blade / 2, length / 2, blade / 2, k * thickness,
-                      (k + 1) * thickness)
+        v, t = block(-length / 2, -blade / 2, length / 2, blade / 2, k * thickness,
+                     (k + 1) * thickness)
         c, s_ = np.cos(turn), np.sin(turn)
         v = v @ np.array([[c, s_, 0.0], [-s_, c, 0.0], [0.0, 0.0, 1.0]])
         parts.append((v, t))
-    v, t = _merged(parts)
+    v, t = merged(parts)
     params = {"length": length, "blade": blade, "thickness": thickness, "angle_deg": angle_deg}
     return Shape("scissors", name, params, v, t, tuple(color), float(2 * thickness))
 
@@ -553,11 +432,11 @@ def robot_gripper(reach: float = 0.45, *, name: str = "robot_arm", color=(170, 1
     """A robot's forearm, wrist and open parallel gripper, fingertips at the object origin
     pointing down (-z), the forearm reaching `reach` metres along -x at 0.12 m above the
     fingertips. Place it with `base` > 0 (it hangs over the table) near the image border."""
-    fingers = [_block(-0.01, y - 0.005, 0.01, y + 0.005, 0.0, 0.05) for y in (-0.045, 0.035)]
-    v, t = _merged(fingers + [
-        _block(-0.02, -0.055, 0.02, 0.055, 0.05, 0.08),   # palm
-        _block(-0.04, -0.04, 0.04, 0.04, 0.08, 0.16),     # wrist
-        _block(-reach, -0.045, 0.0, 0.045, 0.12, 0.21),   # forearm
+    fingers = [block(-0.01, y - 0.005, 0.01, y + 0.005, 0.0, 0.05) for y in (-0.045, 0.035)]
+    v, t = merged(fingers + [
+        block(-0.02, -0.055, 0.02, 0.055, 0.05, 0.08),   # palm
+        block(-0.04, -0.04, 0.04, 0.04, 0.08, 0.16),     # wrist
+        block(-reach, -0.045, 0.0, 0.045, 0.12, 0.21),   # forearm
     ])
     return Shape("robot_arm", name, {"reach": reach}, v, t, tuple(color), 0.21,
                  graspable=False)
@@ -574,13 +453,13 @@ def rig(sx: float = 0.3, sy: float = 0.3, sz: float = 1.2, bar: float = 0.03, *,
     """A metal rig: four vertical bars on the corners of sx x sy, tied by two rings of
     horizontal bars, `sz` tall (a sensor mount, a shelf frame)."""
     hx, hy, b = sx / 2.0, sy / 2.0, bar / 2.0
-    bars = [_block(x - b, y - b, x + b, y + b, 0.0, sz) for x in (-hx, hx) for y in (-hy, hy)]
+    bars = [block(x - b, y - b, x + b, y + b, 0.0, sz) for x in (-hx, hx) for y in (-hy, hy)]
     for z in (0.4 * sz, 0.95 * sz):
-        bars += [_block(-hx, -hy - b, hx, -hy + b, z, z + bar),
-                 _block(-hx, hy - b, hx, hy + b, z, z + bar),
-                 _block(-hx - b, -hy, -hx + b, hy, z, z + bar),
-                 _block(hx - b, -hy, hx + b, hy, z, z + bar)]
-    v, t = _merged(bars)
+        bars += [block(-hx, -hy - b, hx, -hy + b, z, z + bar),
+                 block(-hx, hy - b, hx, hy + b, z, z + bar),
+                 block(-hx - b, -hy, -hx + b, hy, z, z + bar),
+                 block(hx - b, -hy, hx + b, hy, z, z + bar)]
+    v, t = merged(bars)
     return Shape("rig", name, {"sx": sx, "sy": sy, "sz": sz, "bar": bar}, v, t, tuple(color),
                  float(sz), graspable=False)
 
