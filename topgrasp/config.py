@@ -14,6 +14,7 @@ and options, and bad values, are ConfigErrors naming the file, stage and key.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -46,7 +47,7 @@ class PipelineConfig:
                 **{name: as_dict(cfg) for name, cfg in self.stages.items()}}
 
 
-def resolve(path: str | Path | None = None, overrides: list[str] = ()) -> PipelineConfig:
+def resolve(path: str | Path | None = None, overrides: Sequence[str] = ()) -> PipelineConfig:
     """Defaults, then the YAML file at `path`, then `--set stage.key=value` overrides."""
     raw = {} if path is None else read_yaml(path)
     override(raw, [parse_override(item) for item in overrides])

@@ -57,8 +57,11 @@ class Cloud:
         rows = np.asarray(rows)
         if rows.dtype == bool:
             rows = np.flatnonzero(rows)
-        # np.take, not fancy indexing: on (N, 3) arrays it is about four times faster
-        pick = lambda a: None if a is None else np.take(a, rows, axis=0)  # noqa: E731
+
+        def pick(a):
+            # np.take, not fancy indexing: on (N, 3) arrays it is about four times faster
+            return None if a is None else np.take(a, rows, axis=0)
+
         return replace(self, points=pick(self.points), index=pick(self.index),
                        colors=pick(self.colors), labels=pick(self.labels))
 

@@ -60,8 +60,9 @@ def check_config(config: PipelineConfig, names=PIPELINE) -> None:
     that the stage could not use (the orientation model: read only once a scene has grasps,
     a bad one would otherwise fail after the whole pipeline ran, or never)."""
     for name in names:
-        if STAGES[name].check is not None:
-            STAGES[name].check(config[name], config)
+        check = STAGES[name].check
+        if check is not None:
+            check(config[name], config)
 
 
 def run_stage(scene: Scene, name: str, ctx: Context) -> Scene:

@@ -38,6 +38,7 @@ from contextlib import ExitStack, contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from topgrasp.errors import OutputError
 
@@ -242,9 +243,11 @@ def _commit(entries: list[_Entry]) -> None:
 
 def _rename_all(entries: list[_Entry]) -> None:
     """The renames (and removals) of a commit; a failure puts every old file back."""
+    if not entries:
+        return
     kept: dict[Path, Path] = {}  # target -> its old file, until the last rename is done
     done: list[_Entry] = []
-    current = entries[0] if entries else None
+    current = entries[0]
     try:
         if len(entries) > 1:  # a single rename is atomic by itself
             for current in entries:
@@ -313,7 +316,7 @@ def _signals_held() -> Iterator[None]:
     commit is never cut half-way. Only the main thread can swap handlers; elsewhere the
     block runs unprotected."""
     held: list[int] = []
-    previous: dict[int, object] = {}
+    previous: dict[signal.Signals, Any] = {}
     try:
         for sig in (signal.SIGTERM, signal.SIGINT):
             if signal.getsignal(sig) is not None:  # None: set outside Python, cannot restore

@@ -48,7 +48,8 @@ def parse_json(data: bytes | str, where: str, *, allow_nan: bool = False) -> Any
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise InputError(f"{where}: not UTF-8 text") from None
-    hooks = {} if allow_nan else {"parse_constant": _no_constant, "parse_float": _finite}
+    hooks: dict[str, Any] = ({} if allow_nan
+                             else {"parse_constant": _no_constant, "parse_float": _finite})
     try:
         value = json.loads(text, **hooks)
     except json.JSONDecodeError as e:

@@ -58,10 +58,13 @@ def quote(value: Any, limit: int = QUOTE) -> str:
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
+_BRACKETS: dict[type, str] = {list: "[]", tuple: "()", dict: "{}"}
+
+
 def _bounded_repr(value: Any, budget: int) -> str:
     """repr of `value`, its lists, tuples and dicts walked only until about `budget`
     characters are written (each level costs one, so recursion stops within `budget`)."""
-    brackets = {list: "[]", tuple: "()", dict: "{}"}.get(type(value))
+    brackets = _BRACKETS.get(type(value))
     if brackets is None:
         return repr(value[:budget]) if isinstance(value, str) else repr(value)
     items = value.items() if isinstance(value, dict) else value

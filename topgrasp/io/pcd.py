@@ -182,7 +182,7 @@ def _pcd_ascii(payload: bytes, dtype: np.dtype, n: int) -> np.ndarray:
     if n == 0:
         return np.empty(0, dtype)
     fields = [(name, np.float64 if name in PACKED_COLOR and dtype[name] == np.float32
-               else dtype[name]) for name in dtype.names]
+               else dtype[name]) for name in dtype.names]  # type: ignore[union-attr]
     try:
         table = np.loadtxt(io.BytesIO(payload), dtype=fields, ndmin=1, comments=None)
     except ValueError as e:
@@ -212,8 +212,9 @@ def write_pcd(path: str | Path, cloud: Cloud, encoding: str = "binary") -> None:
     n = len(points)
     if points.shape != (n, 3):
         raise ValueError(f"points must have shape (N, 3), got {points.shape}")
-    arrays = [points[:, j].astype(np.float32) for j in range(3)]
-    fields, types = list(XYZ), [np.float32] * 3
+    arrays: list[np.ndarray] = [points[:, j].astype(np.float32) for j in range(3)]
+    types: list[type] = [np.float32] * 3
+    fields = list(XYZ)
     if cloud.colors is not None:
         c = np.asarray(cloud.colors).astype(np.uint32)
         arrays.append((c[:, 0] << 16) | (c[:, 1] << 8) | c[:, 2])

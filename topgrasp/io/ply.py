@@ -193,7 +193,7 @@ def write_ply(path: str | Path, cloud: Cloud, columns: Mapping[str, np.ndarray] 
     The grid goes into `obj_info width` / `obj_info height` lines when the cloud is
     organized or its width is not N. Raises ValueError for data PLY cannot hold.
     """
-    xyz_type = {"double": np.dtype("<f8"), "float": np.dtype("<f4")}[coordinates]
+    xyz_type = np.dtype({"double": "<f8", "float": "<f4"}[coordinates])
     points = np.asarray(cloud.points, dtype=np.float64)
     n = len(points)
     if points.shape != (n, 3):

@@ -8,6 +8,7 @@ seen from outside.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 SEGMENTS = 128  # around a round object: the polygon's sagitta is r * 1.2e-3 (~40 um at 3 cm)
 
@@ -36,7 +37,7 @@ def outward(vertices: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np
     return np.asarray(vertices, float), triangles
 
 
-def lathe(profile: np.ndarray, segments: int = SEGMENTS) -> tuple[np.ndarray, np.ndarray]:
+def lathe(profile: ArrayLike, segments: int = SEGMENTS) -> tuple[np.ndarray, np.ndarray]:
     """A surface of revolution about the z axis.
 
     profile : (P, 2) (r, z) points, metres; a point with r == 0 lies on the axis and closes

@@ -157,7 +157,8 @@ class Room:
 
 
 def _vec(v) -> tuple[float, float, float]:
-    return tuple(float(c) for c in np.asarray(v, float).reshape(3))
+    x, y, z = (float(c) for c in np.asarray(v, float).reshape(3))
+    return x, y, z
 
 
 def _cast(camera: Camera, vertices: np.ndarray, triangles: np.ndarray

@@ -16,6 +16,7 @@ in render.py.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -135,11 +136,12 @@ class Shape:
         m[:3, 3] = self.x, self.y, lift
         return m
 
-    def printed(self, pattern: str, color: tuple[int, int, int]) -> Shape:
+    def printed(self, pattern: str, color: Iterable[int]) -> Shape:
         """The same shape with `pattern` (one of PRINTS) printed on it in `color`."""
         if pattern not in PRINTS:
             raise ValueError(f"Shape.printed: no pattern {pattern!r}; one of {sorted(PRINTS)}")
-        return replace(self, print=pattern, print_color=tuple(int(c) for c in color))
+        r, g, b = (int(c) for c in color)
+        return replace(self, print=pattern, print_color=(r, g, b))
 
     def printed_at(self, world: np.ndarray) -> np.ndarray:
         """(P,) bool: which (P, 3) world points on the shape's surface carry its print."""
