@@ -6,13 +6,13 @@ STAMP   = $(VENV)/.installed
 
 PIP     = -m pip install --quiet --disable-pip-version-check
 
-.PHONY: demo test test-latest lock bench samples clean fuzz
+.PHONY: demo test test-fast lint test-latest lock bench samples clean fuzz
 
 # The tested versions (constraints.txt), so a fresh machine runs what the tests ran with.
 $(STAMP): pyproject.toml constraints.txt
 	@bash scripts/system-deps.sh
 	$(PYTHON) -m venv $(VENV)
-	$(PY) $(PIP) -c constraints.txt -e '.[test]'
+	$(PY) $(PIP) -c constraints.txt -e '.[test,lint]'
 	@touch $(STAMP)
 
 demo: $(STAMP)
@@ -23,11 +23,22 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q
 
+# The unit tests alone: the acceptance tests (tests/acceptance/, marked slow) take minutes.
+test-fast: $(STAMP)
+	$(PY) -m pytest -q -m "not slow"
+
+# Style and bugs (ruff), types (mypy), the package's layers (lint-imports); configured in
+# pyproject.toml.
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/mypy
+	$(VENV)/bin/lint-imports
+
 # The same tests against the newest releases of every dependency, in a venv of their own.
 test-latest:
 	@bash scripts/system-deps.sh
 	$(PYTHON) -m venv .venv-latest
-	.venv-latest/bin/python $(PIP) --upgrade -e '.[test]'
+	.venv-latest/bin/python $(PIP) --upgrade -e '.[test,lint]'
 	.venv-latest/bin/python -m pytest -q
 
 # Pin what test-latest installed (run it first).
