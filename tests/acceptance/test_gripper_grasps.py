@@ -19,7 +19,9 @@ from topgrasp.pipeline import detect
 from topgrasp.synth import shapes as S
 from topgrasp.synth.render import Camera, render_scene
 
-ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.slow  # the whole pipeline on whole scenes: `make test-fast` skips it
+
+ROOT = Path(__file__).resolve().parents[2]
 OBLIQUE = Camera.oblique(0.75, 35.0, 20.0)
 
 

@@ -16,6 +16,8 @@ import pytest
 from tests.helpers import CONFIGS, SAMPLES, describe_objects, majority_label, nn_distance, run
 from topgrasp.io.clouds import read_cloud
 
+pytestmark = pytest.mark.slow  # the whole pipeline on whole scenes: `make test-fast` skips it
+
 SEED_WORLD = str(SAMPLES / "seed_world.ply")
 BANANA_WORLD = str(SAMPLES / "seed_world_banana.ply")
 PRESETS = {"pcl": str(CONFIGS / "seed-pcl.yaml"),

@@ -20,6 +20,8 @@ from topgrasp.pipeline import detect
 from topgrasp.synth.failure_modes import KINDS
 from topgrasp.synth.scenes import write_failure_modes
 
+pytestmark = pytest.mark.slow  # the whole pipeline on whole scenes: `make test-fast` skips it
+
 
 @pytest.fixture(scope="module")
 def suite(tmp_path_factory):

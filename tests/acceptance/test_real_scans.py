@@ -25,6 +25,8 @@ from tests.helpers import (
     share_within,
 )
 
+pytestmark = pytest.mark.slow  # the whole pipeline on whole scenes: `make test-fast` skips it
+
 NEAR = 0.005  # metres: a point lies on a reference cloud when one of its points is this close
 
 
