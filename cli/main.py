@@ -778,6 +778,8 @@ def stages_show(name: str = typer.Argument(..., help="A stage name, or 'gripper'
         console.print(f"[bold]{name}[/bold]: {info.summary}")
         console.print(f"needs: {', '.join(sorted(info.requires)) or '-'};  "
                       f"gives: {', '.join(sorted(info.provides)) or '-'}")
+        if info.doc:
+            console.print(info.doc, markup=False, highlight=False)
     from topgrasp.options import yaml_value
 
     table = Table("option", "default", "allowed", "meaning")

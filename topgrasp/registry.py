@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -29,7 +30,8 @@ class StageInfo:
     pipeline checks them before it reads a single point. `check(cfg, config)`, for a
     stage that reads files its options name, raises ConfigError for one that would fail it
     (with the whole PipelineConfig `config`, for what other stages' options must give it),
-    before any scene is read (None: nothing to check).
+    before any scene is read (None: nothing to check). `doc` is the paragraph (or "")
+    that `topgrasp stages show` and docs/stages.md add to the summary (see `_doc`).
     """
 
     name: str
@@ -38,12 +40,21 @@ class StageInfo:
     requires: frozenset[str]
     provides: frozenset[str]
     summary: str
+    doc: str
     check: Callable | None = None
 
 
 def _info(name, module, requires, provides, summary) -> StageInfo:
     return StageInfo(name, module.run, module.Config, frozenset(requires), frozenset(provides),
-                     summary, getattr(module, "check", None))
+                     summary, _doc(module), getattr(module, "check", None))
+
+
+def _doc(module) -> str:
+    """The first paragraph of the stage module's docstring after its `name: ...` title line
+    (which the summary says again), on one line; "" for a docstring that is only the title.
+    Read from the module, so that a stage's documentation has one place: beside its code."""
+    paragraphs = [" ".join(p.split()) for p in inspect.cleandoc(module.__doc__).split("\n\n")]
+    return paragraphs[1] if len(paragraphs) > 1 else ""
 
 
 STAGES: dict[str, StageInfo] = {s.name: s for s in [
