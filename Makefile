@@ -6,7 +6,7 @@ STAMP   = $(VENV)/.installed
 
 PIP     = -m pip install --quiet --disable-pip-version-check
 
-.PHONY: demo test test-fast lint test-latest lock bench samples clean fuzz
+.PHONY: demo test test-fast lint docs test-latest lock bench samples clean fuzz
 
 # The tested versions (constraints.txt), so a fresh machine runs what the tests ran with.
 $(STAMP): pyproject.toml constraints.txt
@@ -33,6 +33,10 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/mypy
 	$(VENV)/bin/lint-imports
+
+# docs/stages.md from the stages' own documentation (a test fails when it is out of date).
+docs: $(STAMP)
+	$(PY) -m topgrasp.stagedocs docs/stages.md
 
 # The same tests against the newest releases of every dependency, in a venv of their own.
 test-latest:
