@@ -40,6 +40,8 @@ def schema(name: str = "grasps") -> dict[str, Any]:
 
 def scene_document(scene: Scene, config: dict[str, Any]) -> dict[str, Any]:
     """The grasps document of a scene; `config` is the resolved pipeline config."""
+    # a scene without a cloud (its load failed) has no objects either
+    file_rows = np.zeros(0, np.int64) if scene.cloud is None else scene.cloud.index
     return {
         "schema": SCHEMA,
         "version": VERSION,
@@ -59,10 +61,10 @@ def scene_document(scene: Scene, config: dict[str, Any]) -> dict[str, Any]:
         "table": None if scene.table is None else _plane(scene.table),
         "timings": [{"stage": run.name, "seconds": run.seconds} for run in scene.history],
         "total_seconds": sum(run.seconds for run in scene.history),
-        "objects": [_object(obj, scene.cloud.index, _robot(config))
+        "objects": [_object(obj, file_rows, _robot(config))
                     for obj in scene.objects or ()],
         "excluded": [{"n_points": int(len(e.index)), "reason": e.reason,
-                      "rows": encode_rows(scene.cloud.index[e.index])}
+                      "rows": encode_rows(file_rows[e.index])}
                      for e in scene.excluded],
     }
 
