@@ -16,8 +16,9 @@ and options, and bad values, are ConfigErrors naming the file, stage and key.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -54,7 +55,7 @@ class PipelineConfig:
                 **{name: as_dict(cfg) for name, cfg in self.stages.items()}}
 
 
-def resolve(path: str | Path | None = None, overrides: list[str] = ()) -> PipelineConfig:
+def resolve(path: str | Path | None = None, overrides: Sequence[str] = ()) -> PipelineConfig:
     """Defaults, then the YAML file at `path`, then `--set stage.key=value` overrides."""
     raw = {} if path is None else read_yaml(path)
     override(raw, [parse_override(item) for item in overrides])
@@ -157,7 +158,7 @@ def _check_yaml_events(events, where: str) -> None:
                               f"aliases repeat what they name)")
 
 
-@lru_cache(maxsize=None)
+@cache
 def _loader() -> type:
     """PyYAML's safe loader, refusing repeated keys and reading every number a user writes.
 

@@ -52,17 +52,20 @@ class Cloud:
     def organized(self) -> bool:
         return self.height > 1
 
-    def take(self, rows: np.ndarray) -> "Cloud":
+    def take(self, rows: np.ndarray) -> Cloud:
         """The subset at `rows` (indices or boolean mask), original indices carried along."""
         rows = np.asarray(rows)
         if rows.dtype == bool:
             rows = np.flatnonzero(rows)
-        # np.take, not fancy indexing: on (N, 3) arrays it is about four times faster
-        pick = lambda a: None if a is None else np.take(a, rows, axis=0)  # noqa: E731
+
+        def pick(a):
+            # np.take, not fancy indexing: on (N, 3) arrays it is about four times faster
+            return None if a is None else np.take(a, rows, axis=0)
+
         return replace(self, points=pick(self.points), index=pick(self.index),
                        colors=pick(self.colors), labels=pick(self.labels))
 
-    def filled(self) -> "Cloud":
+    def filled(self) -> Cloud:
         """One point per row of the original (index 0 .. n-1; n = width x height, or more).
 
         A file may list only some rows (an `index` column: a grid with its NaN points left

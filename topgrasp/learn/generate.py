@@ -336,7 +336,7 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
         # Big ones first: plates need the room.
         order = sorted(range(n_obj), key=lambda k: -specs[k][2].footprint().area)
         placed: dict[int, tuple] = {}
-        for attempt in range(30):
+        for _attempt in range(30):
             for k in order:
                 if k in placed:
                     continue

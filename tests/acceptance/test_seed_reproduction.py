@@ -16,6 +16,8 @@ import pytest
 from tests.helpers import CONFIGS, SAMPLES, describe_objects, majority_label, nn_distance, run
 from topgrasp.io.clouds import read_cloud
 
+pytestmark = pytest.mark.slow  # the whole pipeline on whole scenes: `make test-fast` skips it
+
 SEED_WORLD = str(SAMPLES / "seed_world.ply")
 BANANA_WORLD = str(SAMPLES / "seed_world_banana.ply")
 PRESETS = {"pcl": str(CONFIGS / "seed-pcl.yaml"),
@@ -82,7 +84,8 @@ def test_seed_metrics_match_the_report(preset_scene, name):
     errors = {k: (metrics[k], v, metrics[k] / v - 1.0) for k, v in REPORT[preset][name].items()}
     summary = ", ".join(f"{k} {ours:.6f} vs report {want:.6f} ({err:+.2%})"
                         for k, (ours, want, err) in errors.items())
-    assert all(abs(err) <= TOLERANCE for _, _, err in errors.values()), f"{preset} {name}: {summary}"
+    assert all(abs(err) <= TOLERANCE for _, _, err in errors.values()), \
+        f"{preset} {name}: {summary}"
 
 
 def test_seed_method_grasps_all_three_objects():
