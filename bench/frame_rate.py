@@ -40,7 +40,7 @@ class Load:
         self.n = processes or multiprocessing.cpu_count()
         self.procs: list[multiprocessing.Process] = []
 
-    def __enter__(self) -> "Load":
+    def __enter__(self) -> Load:
         context = multiprocessing.get_context("spawn")  # no copy of this process's memory
         self.procs = [context.Process(target=_spin, daemon=True) for _ in range(self.n)]
         for p in self.procs:

@@ -108,9 +108,9 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
     import numpy as np
     import shapely
 
+    from topgrasp.algorithms.grasps import antipodal_grasps, reachable_points, table_middle
     from topgrasp.io.scene_file import raw_scene
     from topgrasp.pipeline import Context, run_stages, stages_through
-    from topgrasp.algorithms.grasps import antipodal_grasps, reachable_points, table_middle
     from topgrasp.stages import grasp, quality
 
     ctx = Context(config)
@@ -535,7 +535,7 @@ def bench_startup(doc: dict, scenes: dict, anchor, help_runs: int, cmd_runs: int
             run_command([str(TOPGRASP), "detect", str(first), "-o", f"{tmp}/g.json", "-q"])
             timed = json.loads(Path(f"{tmp}/g.json").read_text())["timings"]
             out["write_timed"] = any(t["stage"] == "write" for t in timed)
-        for name, (ply, pcd) in scenes.items():
+        for name, (_, pcd) in scenes.items():
             ours = doc["command"][f"detect/{name}"]["wall_s"]["median"]
             if anchor is None:
                 continue
@@ -599,8 +599,8 @@ def bench_learn(runs: int) -> dict:
     import numpy as np
 
     from topgrasp.learn.crossval import cross_validate
-    from topgrasp.learn.labels import load_dataset
     from topgrasp.learn.experiment import cross_validation, examples
+    from topgrasp.learn.labels import load_dataset
     from topgrasp.learn.settings import LearnSettings
 
     data = load_dataset(ROOT / "data" / "samples" / "grasp_labels")

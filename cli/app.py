@@ -14,7 +14,7 @@ import signal
 import sys
 from contextlib import contextmanager
 from pathlib import Path
-from typing import List, Optional, get_args
+from typing import get_args
 
 import typer
 from typer.core import TyperArgument, TyperCommand, TyperGroup
@@ -118,7 +118,7 @@ class OneLineErrors(FlagsWithoutMetavar, TyperGroup):
             code = EXIT_FAILED
         sys.exit(code if isinstance(code, int) else EXIT_OK)
 
-    def command_path(self, args: List[str]) -> List[str]:
+    def command_path(self, args: list[str]) -> list[str]:
         """The command words `args` start with (['topgrasp', 'learn', 'cv']): Click's own
         context of an error is sometimes the top group's, or none."""
         path, group = [PROG], self
@@ -131,7 +131,7 @@ class OneLineErrors(FlagsWithoutMetavar, TyperGroup):
         return path
 
 
-def usage_line(error: click_errors.UsageError, command: List[str], args: List[str]) -> str:
+def usage_line(error: click_errors.UsageError, command: list[str], args: list[str]) -> str:
     """A usage error as one line: Click's message, where to look (the help of `command`),
     and for an option of `args` that looks like a file name (`detect -dash.ply`) how to
     pass it."""
@@ -156,8 +156,8 @@ app = typer.Typer(add_completion=True, no_args_is_help=True, pretty_exceptions_e
                   help="Two-finger grasps on the top surfaces of objects standing on a table.")
 stages_app = typer.Typer(no_args_is_help=True, cls=Group, help="The pipeline's stages.")
 config_app = typer.Typer(no_args_is_help=True, cls=Group, help="Pipeline configurations.")
-learn_app = typer.Typer(no_args_is_help=True, cls=LearnGroup, help="Learn the closing direction from local "
-                                                   "geometry (the second seed document).")
+learn_app = typer.Typer(no_args_is_help=True, cls=LearnGroup, help="Learn the closing "
+                        "direction from local geometry (the second seed document).")
 app.add_typer(stages_app, name="stages")
 app.add_typer(config_app, name="config")
 app.add_typer(learn_app, name="learn")
@@ -171,9 +171,11 @@ def choices(kind) -> str:
 
 ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config (default: built-in defaults, "
                                                         "as in the preset 'default').")
-PresetOpt = typer.Option(None, "--preset", metavar=" | ".join(preset_names()), help="A config shipped with topgrasp, by name "
-                         "(instead of -c; 'topgrasp config presets' lists them).")
-SetOpt = typer.Option(None, "--set", metavar="<stage.key=value>", help="Override one option: stage.key=value (repeatable).")
+PresetOpt = typer.Option(None, "--preset", metavar=" | ".join(preset_names()),
+                         help="A config shipped with topgrasp, by name (instead of -c; "
+                              "'topgrasp config presets' lists them).")
+SetOpt = typer.Option(None, "--set", metavar="<stage.key=value>",
+                      help="Override one option: stage.key=value (repeatable).")
 DebugOpt = typer.Option(False, "--debug", help="Show the full traceback of an error.")
 
 
@@ -191,7 +193,7 @@ class Report:
     user typed for each library setting an error names (TopgraspError.named)."""
 
     def __init__(self, debug: bool, quiet: bool = False, verbose: bool = False,
-                 flags: Optional[dict[str, str]] = None):
+                 flags: dict[str, str] | None = None):
         self.debug, self.quiet, self.verbose = debug, quiet, verbose
         # a library setting -> the flag that sets it, for messages
         self.flags = {"preset": "--preset", "overrides": "--set", **(flags or {})}
@@ -202,7 +204,7 @@ class Report:
 
             raise typer.Exit(self.fail(ConfigError("--quiet and --verbose: give one of them")))
 
-    def fail(self, error: Exception, where: Optional[Path] = None) -> int:
+    def fail(self, error: Exception, where: Path | None = None) -> int:
         """Print `error`; its exit code. `where`: the input it happened on, named in the
         line of an internal error (a TopgraspError names its file itself)."""
         from topgrasp.errors import TopgraspError
@@ -245,11 +247,11 @@ class Report:
         try:
             yield
         except Exception as e:  # noqa: BLE001 - every error becomes one line and an exit code
-            raise typer.Exit(self.fail(e))
+            raise typer.Exit(self.fail(e)) from None
 
 
-def resolve_config(config: Optional[Path], preset: Optional[str],
-                   overrides: Optional[List[str]]):
+def resolve_config(config: Path | None, preset: str | None,
+                   overrides: list[str] | None):
     """The config of -c or --preset (or the defaults), with --set's overrides."""
     from topgrasp.config import resolve
     from topgrasp.errors import ConfigError
@@ -273,8 +275,8 @@ def _main(version: bool = typer.Option(False, "--version", help="Print the versi
         raise typer.Exit(EXIT_OK)
 
 
-def check_outputs(targets: List[Path], inputs: List[Path], write_cfg=None,
-                  option: str = "--output") -> List[Path]:
+def check_outputs(targets: list[Path], inputs: list[Path], write_cfg=None,
+                  option: str = "--output") -> list[Path]:
     """A usage error, before anything runs, for an output that could not be written (its
     directory is read-only or could not be made; it is a directory, a FIFO, a device, read-only: see
     io/atomic.py's output_problem) or would replace an input or another output. With
@@ -334,7 +336,7 @@ class Stopped(BaseException):
         self.number = number
 
 
-def stop_behind(error: BaseException) -> Optional[BaseException]:
+def stop_behind(error: BaseException) -> BaseException | None:
     """The stop signal behind `error`, if one caused it. A signal arriving while a C
     extension initializes comes back wrapped: pybind11 (open3d) turns it into
     "ImportError: initialization failed", raised from the Stopped."""

@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
-from cli.app import (Command, ConfigOpt, DebugOpt, PresetOpt, QuietOpt, Report, SetOpt,
-                     VerboseOpt, config_app, resolve_config)
+from cli.app import (
+    Command,
+    ConfigOpt,
+    DebugOpt,
+    PresetOpt,
+    QuietOpt,
+    Report,
+    SetOpt,
+    VerboseOpt,
+    config_app,
+    resolve_config,
+)
 
 
 @config_app.command("validate", cls=Command)
@@ -21,13 +30,14 @@ def config_validate(file: Path = typer.Argument(..., help="A YAML config."),
     with report.guard():
         from topgrasp.pipeline import check_config
 
-        check_config(resolve_config(file, None, []))  # and the files it names (the orientation model)
+        # and the files it names (the orientation model)
+        check_config(resolve_config(file, None, []))
     report.note(f"{file}: valid")
 
 
 @config_app.command("show", cls=Command)
-def config_show(config: Optional[Path] = ConfigOpt, preset: Optional[str] = PresetOpt,
-                set_: Optional[List[str]] = SetOpt, quiet: bool = QuietOpt,
+def config_show(config: Path | None = ConfigOpt, preset: str | None = PresetOpt,
+                set_: list[str] | None = SetOpt, quiet: bool = QuietOpt,
                 verbose: bool = VerboseOpt, debug: bool = DebugOpt):
     """The resolved config (defaults, then the file, then --set), as YAML."""
     report = Report(debug, quiet, verbose)

@@ -5,13 +5,27 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
-from typing import List, Literal, Optional
+from typing import Literal
 
 import typer
 
-from cli.app import (EXIT_FAILED, EXIT_NO_GRASP, EXIT_OK, Command, ConfigOpt, DebugOpt, PresetOpt,
-                     QuietOpt, Report, SetOpt, VerboseOpt, app, check_outputs, choices,
-                     resolve_config)
+from cli.app import (
+    EXIT_FAILED,
+    EXIT_NO_GRASP,
+    EXIT_OK,
+    Command,
+    ConfigOpt,
+    DebugOpt,
+    PresetOpt,
+    QuietOpt,
+    Report,
+    SetOpt,
+    VerboseOpt,
+    app,
+    check_outputs,
+    choices,
+    resolve_config,
+)
 
 # The fixed choices, as types, so that --help lists them and Click refuses others (exit 2).
 Formats = Literal["json", "graspnet"]
@@ -19,24 +33,24 @@ Formats = Literal["json", "graspnet"]
 
 @app.command(cls=Command)
 def detect(
-    scenes: List[Path] = typer.Argument(..., help="PLY or PCD files; '-' "
+    scenes: list[Path] = typer.Argument(..., help="PLY or PCD files; '-' "
                                         "reads one from stdin (PLY or PCD, by its header)."),
-    output: Optional[str] = typer.Option(
+    output: str | None = typer.Option(
         None, "--output", "-o", metavar="<path>", help="With one scene: the grasps JSON file "
         "(default <scene>.grasps.json here), or a directory if it ends with '/'; '-' writes "
         "the JSON to stdout and nothing else there (no report or array; the default for a "
         "scene from stdin). With several: a directory (default: here). Missing folders are "
         "made."),
-    config: Optional[Path] = ConfigOpt,
-    preset: Optional[str] = PresetOpt,
-    set_: Optional[List[str]] = SetOpt,
-    format: Formats = typer.Option("json", "--format", metavar=choices(Formats), help="'json', or 'graspnet': also "
-                                   "write graspnetAPI's grasp array beside the JSON "
-                                   "(scene.grasps.graspnet.npy)."),
-    orientation_model: Optional[Path] = typer.Option(
+    config: Path | None = ConfigOpt,
+    preset: str | None = PresetOpt,
+    set_: list[str] | None = SetOpt,
+    format: Formats = typer.Option("json", "--format", metavar=choices(Formats),
+                                   help="'json', or 'graspnet': also write graspnetAPI's grasp "
+                                        "array beside the JSON (scene.grasps.graspnet.npy)."),
+    orientation_model: Path | None = typer.Option(
         None, "--orientation-model", help="A model from 'topgrasp learn train': each grasp "
         "also gets the closing direction it predicts."),
-    viz: Optional[Path] = typer.Option(
+    viz: Path | None = typer.Option(
         None, "--viz", help="With one scene: also draw it, as a .png (the sensor's view and a "
         "top-down view) or an interactive 3-D .html."),
     quiet: bool = QuietOpt,
@@ -126,13 +140,13 @@ def detect(
     raise typer.Exit(EXIT_FAILED if EXIT_FAILED in codes else max(codes, default=EXIT_OK))
 
 
-def detect_one(path: Path, cfg, target: Optional[Path], shown: Optional[str]):
+def detect_one(path: Path, cfg, target: Path | None, shown: str | None):
     """The pipeline on the scan at `path`, written to `target` (None: not written); `shown`,
     when given, is what the results call the input (`-` for a scan spooled from stdin)."""
     from dataclasses import replace
 
-    from topgrasp.pipeline import PIPELINE, Context, detect as run_detect, run_stages
     from topgrasp.io.scene_file import raw_scene
+    from topgrasp.pipeline import PIPELINE, Context, detect as run_detect, run_stages
 
     if shown is None:
         return run_detect(path, cfg, target)
@@ -141,7 +155,7 @@ def detect_one(path: Path, cfg, target: Optional[Path], shown: Optional[str]):
     return scene if target is None else run_stages(scene, ["write"], Context(cfg, target))
 
 
-def output_paths(scenes: List[Path], output: Optional[str]) -> List[Path]:
+def output_paths(scenes: list[Path], output: str | None) -> list[Path]:
     """Where each scene's grasps JSON goes; a usage error when two would collide.
 
     `output` names a folder when it is one, ends with '/', or there are several scenes (a
@@ -166,7 +180,7 @@ def output_paths(scenes: List[Path], output: Optional[str]) -> List[Path]:
     return targets
 
 
-def check_viz(viz: Path, scenes: List[Path], targets: List[Path], write_cfg) -> None:
+def check_viz(viz: Path, scenes: list[Path], targets: list[Path], write_cfg) -> None:
     """A usage error, before anything runs, for a `detect --viz` picture that could not be
     drawn: several scenes, a suffix other than .png or .html, or an unwritable path."""
     from topgrasp.errors import ConfigError
@@ -189,7 +203,7 @@ SHORT = {"force_closure": "fc", "friction_score": "min mu", "epsilon": "eps",
 YES_NO = ("force_closure",)  # 0/1 metrics: a yes or no, not a measure
 
 
-def print_scene(doc, target: Optional[Path], console) -> None:
+def print_scene(doc, target: Path | None, console) -> None:
     """The scene's objects and grasps as a compact table (centres and poses are in the JSON).
     A terminal too narrow for every column loses the last ones, which a line names, rather
     than every value cut to '…'."""

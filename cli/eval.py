@@ -3,13 +3,28 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Literal, Optional
+from typing import Literal
 
 import typer
 
-from cli.app import (EXIT_BELOW_BAR, EXIT_FAILED, EXIT_OK, Command, ConfigOpt, DebugOpt, PresetOpt,
-                     QuietOpt, Report, SetOpt, VerboseOpt, app, check_folder, check_outputs,
-                     choices, resolve_config)
+from cli.app import (
+    EXIT_BELOW_BAR,
+    EXIT_FAILED,
+    EXIT_OK,
+    Command,
+    ConfigOpt,
+    DebugOpt,
+    PresetOpt,
+    QuietOpt,
+    Report,
+    SetOpt,
+    VerboseOpt,
+    app,
+    check_folder,
+    check_outputs,
+    choices,
+    resolve_config,
+)
 
 # Written out, not imported: eval/runner.py loads numpy, which --help must not wait for;
 # tests/test_cli_ux.py keeps it equal to the runner's EXECUTORS.
@@ -21,25 +36,27 @@ FLAGS = {"workers": "--workers", "executor": "--executor", "scheduler": "--sched
 
 @app.command("eval", cls=Command)
 def eval_(
-    dataset: Optional[Path] = typer.Argument(None, help="A folder of PLY/PCD scans (searched "
+    dataset: Path | None = typer.Argument(None, help="A folder of PLY/PCD scans (searched "
                                              "recursively); not with --compare."),
     output: Path = typer.Option(Path("eval"), "--output", "-o", help="Directory for "
                                 "report.json, report.md and the PNG figures (created if "
                                 "missing)."),
-    compare: Optional[tuple[Path, Path]] = typer.Option(
+    compare: tuple[Path, Path] | None = typer.Option(
         None, "--compare", metavar="A B", help="Instead of running: print what changed from "
         "report A to report B (two report.json files)."),
-    config: Optional[Path] = ConfigOpt,
-    preset: Optional[str] = PresetOpt,
-    set_: Optional[List[str]] = SetOpt,
+    config: Path | None = ConfigOpt,
+    preset: str | None = PresetOpt,
+    set_: list[str] | None = SetOpt,
     workers: int = typer.Option(1, "--workers", help="Scans processed in parallel processes."),
-    executor: Executors = typer.Option("process", "--executor", metavar=choices(Executors), help="'process' (local, --workers) "
-                                 "or 'dask': run the scans on the cluster at --scheduler."),
-    scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="<address>", help="The dask.distributed "
-                                            "scheduler's address (tcp://host:8786)."),
-    fail_under: Optional[List[str]] = typer.Option(
-        None, "--fail-under", metavar="<metric=value>", help="Exit 4 when the overall score is below "
-        "(repeatable; e.g. f_measure=0.8)."),
+    executor: Executors = typer.Option("process", "--executor", metavar=choices(Executors),
+                                       help="'process' (local, --workers) or 'dask': run the "
+                                            "scans on the cluster at --scheduler."),
+    scheduler: str | None = typer.Option(None, "--scheduler", metavar="<address>",
+                                         help="The dask.distributed scheduler's address "
+                                              "(tcp://host:8786)."),
+    fail_under: list[str] | None = typer.Option(
+        None, "--fail-under", metavar="<metric=value>",
+        help="Exit 4 when the overall score is below (repeatable; e.g. f_measure=0.8)."),
     noise_seeds: int = typer.Option(0, "--noise-seeds", metavar="K", help="Also run each "
                                     "scan on K copies with depth noise and report how far "
                                     "each object's top grasp moves (0: off)."),
@@ -67,8 +84,14 @@ def eval_(
     with report.guard():
         check_folder(output, "eval writes a folder of reports")  # before the imports
         from topgrasp.eval.figures import FIGURES, write_figures
-        from topgrasp.eval.runner import (check_bars, check_executor, check_noise, markdown,
-                                          parse_bars, run_eval)
+        from topgrasp.eval.runner import (
+            check_bars,
+            check_executor,
+            check_noise,
+            markdown,
+            parse_bars,
+            run_eval,
+        )
         from topgrasp.eval.tables import stability_lines, summary_table
         from topgrasp.io.atomic import atomic_output, new_folder, output_set
         from topgrasp.pipeline import check_config
@@ -119,7 +142,7 @@ def eval_(
     raise typer.Exit(EXIT_BELOW_BAR if missed else EXIT_FAILED if doc["failures"] else EXIT_OK)
 
 
-def compare_runs(dataset: Optional[Path], reports: Optional[tuple[Path, Path]],
+def compare_runs(dataset: Path | None, reports: tuple[Path, Path] | None,
                  report: Report) -> None:
     """`eval --compare A B`: print what changed from run A to run B."""
     from rich.console import Console

@@ -4,14 +4,22 @@ the paper's table, a model for detect, labelled sets)."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Literal, Optional
+from typing import Literal
 
 import typer
 
-from cli.app import (Command, DebugOpt, QuietOpt, Report, VerboseOpt, check_folder, check_outputs,
-                     choices, learn_app)
-from topgrasp.learn.settings import (FEATURES, MODELS, ORIENTATIONS, TRAINING, WEIGHTS,
-                                     LearnSettings)
+from cli.app import (
+    Command,
+    DebugOpt,
+    QuietOpt,
+    Report,
+    VerboseOpt,
+    check_folder,
+    check_outputs,
+    choices,
+    learn_app,
+)
+from topgrasp.learn.settings import FEATURES, MODELS, ORIENTATIONS, TRAINING, WEIGHTS, LearnSettings
 from topgrasp.options import fields_of
 
 # The choices as types, so that --help lists them and Click refuses others (exit 2).
@@ -72,7 +80,7 @@ def learn_cv(
 @learn_app.command("table", cls=Command)
 def learn_table(
     dataset: Path = DatasetArg,
-    output: Optional[Path] = typer.Option(None, "--output", "-o", help="Directory for "
+    output: Path | None = typer.Option(None, "--output", "-o", help="Directory for "
                                           "table.json and table.md, made if missing (default: "
                                           "only print)."),
     folds: int = flag("folds"),
@@ -173,7 +181,7 @@ def learn_generate(
                 f"scenes")
 
 
-def _learn_inputs(dataset: Path) -> List[Path]:
+def _learn_inputs(dataset: Path) -> list[Path]:
     """The files of a labelled-grasp folder that an output must not replace: labels.json
     and the clouds beside it."""
     return [dataset / "labels.json", *sorted(dataset.glob("*.ply")),

@@ -14,14 +14,15 @@ import warnings
 
 import typer
 
+import cli.config  # noqa: F401
+
 # registering their commands on `app`, in the order --help lists them (learn's: see
 # cli.app.LearnGroup)
 import cli.detect  # noqa: F401
 import cli.eval  # noqa: F401
 import cli.stages  # noqa: F401
-import cli.view  # noqa: F401
 import cli.synth  # noqa: F401
-import cli.config  # noqa: F401
+import cli.view  # noqa: F401
 from cli.app import PROG, STOP_SIGNALS, Stopped, app
 
 __all__ = ["app", "run"]

@@ -3,12 +3,25 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List, Optional
 
 import typer
 
-from cli.app import (EXIT_NO_GRASP, EXIT_OK, Command, ConfigOpt, DebugOpt, PresetOpt, QuietOpt,
-                     Report, SetOpt, VerboseOpt, app, check_outputs, resolve_config, stages_app)
+from cli.app import (
+    EXIT_NO_GRASP,
+    EXIT_OK,
+    Command,
+    ConfigOpt,
+    DebugOpt,
+    PresetOpt,
+    QuietOpt,
+    Report,
+    SetOpt,
+    VerboseOpt,
+    app,
+    check_outputs,
+    resolve_config,
+    stages_app,
+)
 
 
 @app.command(cls=Command)
@@ -17,9 +30,9 @@ def stage(
     input: Path = typer.Argument(..., help="A PLY/PCD scan, or what an earlier stage wrote."),
     output: Path = typer.Option(..., "--output", "-o", help="The stage file to write (for "
                                 "'write': the grasps JSON)."),
-    config: Optional[Path] = ConfigOpt,
-    preset: Optional[str] = PresetOpt,
-    set_: Optional[List[str]] = SetOpt,
+    config: Path | None = ConfigOpt,
+    preset: str | None = PresetOpt,
+    set_: list[str] | None = SetOpt,
     quiet: bool = QuietOpt,
     verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,

@@ -17,9 +17,10 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
                                       help="Directory for the scenes and their ground truth."),
           seed: int = typer.Option(0, "--seed", help="Noise seed (the samples); the first "
                                    "layout seed (the failure modes)."),
-          suite: Suites = typer.Option("samples", "--suite", metavar=choices(Suites), help="'samples' (the bundled "
-                                    "scenes) or 'failure-modes' (one folder per way real "
-                                    "clutter goes wrong, for topgrasp eval)."),
+          suite: Suites = typer.Option("samples", "--suite", metavar=choices(Suites),
+                                       help="'samples' (the bundled scenes) or 'failure-modes' "
+                                            "(one folder per way real clutter goes wrong, for "
+                                            "topgrasp eval)."),
           seeds: int = typer.Option(3, "--seeds", help="Failure modes: layouts of each "
                                     "kind (1 or more)."),
           quiet: bool = QuietOpt,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -13,10 +12,10 @@ from cli.app import Command, DebugOpt, QuietOpt, Report, VerboseOpt, app, check_
 @app.command(cls=Command)
 def view(
     result: Path = typer.Argument(..., help="A grasps JSON that 'topgrasp detect' wrote."),
-    output: Optional[Path] = typer.Option(
+    output: Path | None = typer.Option(
         None, "--output", "-o", help="A .png (the sensor's view and a top-down view) or an "
         "interactive 3-D .html (default: RESULT with the suffix .png)."),
-    cloud: Optional[Path] = typer.Option(
+    cloud: Path | None = typer.Option(
         None, "--cloud", help="The scan the grasps were found in (default: the JSON's "
         "input.path, as given or relative to the JSON's folder); its sha256 must match."),
     quiet: bool = QuietOpt,

@@ -138,7 +138,8 @@ BAD_USAGE = {
     "unknown_key": (lambda d: ["-c", _yaml(d, "table: {dist: 1}\n")],
                     ["bad.yaml", "stage 'table'", "unknown option 'dist'", "distance_threshold"]),
     "unknown_stage_in_config": (lambda d: ["-c", _yaml(d, "tabel: {distance_threshold: 1}\n")],
-                                ["bad.yaml", "unknown stage 'tabel'", "valid: seed, gripper, robot, load"]),
+                                ["bad.yaml", "unknown stage 'tabel'",
+                                 "valid: seed, gripper, robot, load"]),
     "out_of_range_set": (lambda d: ["--set", "table.distance_threshold=-0.01"],
                          ["stage 'table': 'distance_threshold' must be a float in (0, inf); "
                           "got -0.01"]),

@@ -233,7 +233,8 @@ def parse_override(item: str) -> tuple[str, str, Any]:
         value = load_yaml(text, quote(item)) if text.strip() else None
     except ConfigError as e:
         if "not valid YAML" not in str(e):
-            raise ConfigError(naming=lambda n, e=e: f"{n('overrides')} {e}") from None
+            reason = str(e)  # `e` is unbound once the except block ends
+            raise ConfigError(naming=lambda n: f"{n('overrides')} {reason}") from None
         value = text  # a string that YAML cannot read as one (pcl:1), as given
     return stage, option, value
 

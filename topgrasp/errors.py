@@ -6,7 +6,7 @@ can print it as one line. Each class carries the exit code the CLI uses for it.
 
 from __future__ import annotations
 
-from typing import Callable, Mapping
+from collections.abc import Callable, Mapping
 
 
 class TopgraspError(Exception):

@@ -138,6 +138,7 @@ def _kept_scene(doc: dict[str, Any], cloud: Cloud, config: PipelineConfig) -> Sc
     loaded = Scene(source=source_from(doc), cloud=cloud, history=(StageRun("load", 0.0),))
     ran = run_stages(loaded, stages_after("load", before="table"), Context(config))
     kept = ran.cloud
+    assert kept is not None  # the stages before the table leave a cloud, empty or not
     where = doc["input"]["path"]
     if len(kept) != doc["n_points"]:
         raise InputError(f"{where}: the document's config keeps {len(kept)} of its points, the "

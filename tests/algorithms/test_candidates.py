@@ -8,12 +8,13 @@ from shapely.geometry import LineString, MultiPolygon, Point, Polygon, box
 from shapely.geometry.polygon import orient
 
 from topgrasp.algorithms.candidates import CANDIDATE_KINDS, Candidates, candidates
-from topgrasp.algorithms.rings import SMOOTHING, outline_normals
 from topgrasp.algorithms.hull import outline
+from topgrasp.algorithms.rings import SMOOTHING, outline_normals
 from topgrasp.model import Failed
 
 ON = 1e-9  # metres: a contact this close to the boundary is on it
-ANTIPODAL, PRINCIPAL_AXIS, RIM = (CANDIDATE_KINDS.index(k) for k in ("antipodal", "principal_axis", "rim"))
+ANTIPODAL, PRINCIPAL_AXIS, RIM = (CANDIDATE_KINDS.index(k)
+                                  for k in ("antipodal", "principal_axis", "rim"))
 
 
 def angle_deg(a, b):

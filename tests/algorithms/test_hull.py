@@ -91,7 +91,7 @@ def test_thin_bowl_rim_keeps_its_hole_with_a_small_pcl_radius():
     assert len(shape.interiors) == 1
     # Up to half a spacing is lost on each side of a 1 cm band: about 15% of its area.
     assert shape.area == pytest.approx(np.pi * (0.098 ** 2 - 0.088 ** 2), rel=0.15)
-    # The report's radius (PCL's alpha) of 0.1 m exceeds the hollow's radius: the bowl becomes a disk.
+    # The report's radius (PCL's alpha) of 0.1 m exceeds the hollow's: the bowl becomes a disk.
     assert not outline(rim, "pcl", radius=0.1).interiors
 
 

@@ -83,9 +83,9 @@ def test_an_elongated_top_still_ranks_by_quality():
 
 def test_the_score_is_the_one_the_shown_closure_margin_gives():
     # issue 11: a rim pinch scored 0.98 while its closure_margin_deg was 0.4
+    from topgrasp.algorithms.grasps import reference_direction, scorer, table_middle
     from topgrasp.config import resolve
     from topgrasp.pipeline import detect
-    from topgrasp.algorithms.grasps import reference_direction, scorer, table_middle
 
     cfg = resolve()
     scene = detect(ROOT / "data" / "samples" / "clutter.ply", cfg)

@@ -8,9 +8,9 @@ import pytest
 from typer.testing import CliRunner
 
 from cli.main import app
+from topgrasp.learn.experiment import examples, table, table_markdown
 from topgrasp.learn.labels import load_dataset
 from topgrasp.learn.settings import FEATURES
-from topgrasp.learn.experiment import examples, table, table_markdown
 
 LABELS = Path(__file__).resolve().parents[2] / "data" / "samples" / "grasp_labels"
 

@@ -7,9 +7,16 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from topgrasp.errors import ConfigError
-from topgrasp.learn.features import (EIGENVALUE_FLOOR, ELLIPSOID_GRID, N_ELLIPSOID,
-                                     ellipsoid_features, local_geometry, neighbourhood,
-                                     orient, planar_features)
+from topgrasp.learn.features import (
+    EIGENVALUE_FLOOR,
+    ELLIPSOID_GRID,
+    N_ELLIPSOID,
+    ellipsoid_features,
+    local_geometry,
+    neighbourhood,
+    orient,
+    planar_features,
+)
 
 
 def _unit(v):

@@ -28,8 +28,12 @@ from topgrasp.algorithms.columns import column_max, column_mean, column_min, in_
 from topgrasp.algorithms.grasp_metrics import closure_margin
 from topgrasp.algorithms.planes import from_plane, local_offsets
 from topgrasp.algorithms.seed_grasp import grasp_center, seed_grasp
-from topgrasp.algorithms.selection import (REFERENCE_MIN, grasp_scores,
-                                           non_maximum_suppression, symmetry)
+from topgrasp.algorithms.selection import (
+    REFERENCE_MIN,
+    grasp_scores,
+    non_maximum_suppression,
+    symmetry,
+)
 from topgrasp.algorithms.support import extent
 from topgrasp.model import Failed, Grasp
 

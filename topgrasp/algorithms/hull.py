@@ -9,9 +9,9 @@ Four backends, all taking the top surface's points projected into its own plane:
   faces `polygonize` finds, and a hole is one of them), and it loops over the triangles in
   Python, so it is slow (about 0.3 s for 3,000 points); it is kept as the faithful backend.
 - ``"pcl"``: PCL ConcaveHull semantics: `radius` (what PCL calls alpha) is the largest
-  circumradius (metres) of a kept Delaunay triangle; the outline is the union of the kept triangles. The report used 0.1 m,
-  which fills a bowl's hollow (its radius is below 0.1 m); a few times the point spacing
-  (e.g. 0.006 m) follows concavities and keeps holes.
+  circumradius (metres) of a kept Delaunay triangle; the outline is the union of the kept
+  triangles. The report used 0.1 m, which fills a bowl's hollow (its radius is below 0.1 m);
+  a few times the point spacing (e.g. 0.006 m) follows concavities and keeps holes.
 - ``"concave"``: ``shapely.concave_hull(..., ratio, allow_holes=True)``. Its ratio is relative
   to the range of Delaunay edge lengths of each surface, not a length, so one value does not
   suit every shape: below ~0.25 a small, dense, noisy convex lid gets spurious pinholes and

@@ -16,8 +16,7 @@ from dataclasses import replace
 import numpy as np
 
 from topgrasp.algorithms import support
-from topgrasp.algorithms.clusters import (euclidean_clusters, split_at_creases,
-                                          split_footprints)
+from topgrasp.algorithms.clusters import euclidean_clusters, split_at_creases, split_footprints
 from topgrasp.algorithms.colours import split_by_colour
 from topgrasp.algorithms.columns import in_frame
 

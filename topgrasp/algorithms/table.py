@@ -11,8 +11,16 @@ import numpy as np
 
 from topgrasp.algorithms.columns import column_mean, in_frame
 from topgrasp.algorithms.planes import PlaneFit, fit_plane, least_squares, plane_frame
-from topgrasp.algorithms.support import (BEHIND_SHARE, behind_share, connected, extent,
-                                         floors, heights, level_planes, standing_points)
+from topgrasp.algorithms.support import (
+    BEHIND_SHARE,
+    behind_share,
+    connected,
+    extent,
+    floors,
+    heights,
+    level_planes,
+    standing_points,
+)
 from topgrasp.model import Failed, Plane
 
 SENSOR = np.zeros(3)  # clouds are in the sensor's frame: it sits at the origin

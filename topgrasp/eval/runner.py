@@ -87,8 +87,13 @@ def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
 
 def _scores(scene, original, config) -> dict[str, Any]:
     """The scan's scores against its labels (and its ground-truth sidecar, if any)."""
-    from topgrasp.eval.segmentation import (boundary_scores, gt_objects, gt_physical_objects,
-                                            segmentation_scores, table_iou)
+    from topgrasp.eval.segmentation import (
+        boundary_scores,
+        gt_objects,
+        gt_physical_objects,
+        segmentation_scores,
+        table_iou,
+    )
     from topgrasp.io.original_points import on_original_points
 
     gt = gt_objects(original.labels)
@@ -317,6 +322,10 @@ def check_worker_versions(client, scheduler: str) -> None:
                                            f"the same version on every worker")
 
 
+def _bad_bar(bar: str, why: str) -> ConfigError:
+    return ConfigError(naming=lambda n: f"{n('bars')} {bar!r}: {why}")
+
+
 def parse_bars(bars: list[str]) -> list[tuple[str, float]]:
     """`bars` ("METRIC=VALUE": the CLI's --fail-under) as (metric, value), validated before
     anything runs."""
@@ -324,13 +333,12 @@ def parse_bars(bars: list[str]) -> list[tuple[str, float]]:
     for bar in bars:
         name, sep, value = bar.partition("=")
         if not sep or name not in SCORE_KEYS:
-            raise ConfigError(naming=lambda n: f"{n('bars')} {bar!r}: expected METRIC=VALUE "
-                                               f"with METRIC one of {', '.join(SCORE_KEYS)}")
+            raise _bad_bar(bar, f"expected METRIC=VALUE with METRIC one of "
+                                f"{', '.join(SCORE_KEYS)}")
         try:
             parsed.append((name, float(value)))
         except ValueError:
-            raise ConfigError(naming=lambda n: f"{n('bars')} {bar!r}: {value!r} is not a "
-                                               f"number") from None
+            raise _bad_bar(bar, f"{value!r} is not a number") from None
     return parsed
 
 

@@ -24,7 +24,6 @@ from numbers import Real
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-
 #: mOSD labels: 0 invalid, 1-9 table, >= 20 object segments (label // 10 = object)
 MOSD_FIRST_OBJECT_LABEL = 20
 #: a matched pair counts towards %75 when its Dice F exceeds this

@@ -48,7 +48,7 @@ def _source_rows(points_original, scene, voxel: float | None) -> np.ndarray:
         raise ValueError("filling voxel-dropped points needs points_original as an (n, 3) array")
     if not voxel > 0:
         raise ConfigError(f"voxel must be > 0; got {voxel!r}")
-    dropped = np.isfinite(points).all(axis=1)
+    dropped = np.asarray(np.isfinite(points).all(axis=1))
     dropped[index] = False
     query = np.flatnonzero(dropped)
     if len(query) == 0:

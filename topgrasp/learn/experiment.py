@@ -25,12 +25,22 @@ import numpy as np
 from topgrasp.errors import InputError
 from topgrasp.learn import models
 from topgrasp.learn.crossval import cross_validate
-from topgrasp.learn.features import (ellipsoid_features, local_geometry, neighbourhood, orient,
-                                     planar_features)
+from topgrasp.learn.features import (
+    ellipsoid_features,
+    local_geometry,
+    neighbourhood,
+    orient,
+    planar_features,
+)
 from topgrasp.learn.labels import LABELS_FILE, Dataset
 from topgrasp.learn.settings import FEATURES, NEIGHBOURS, TRAINING, LearnSettings, check
-from topgrasp.learn.signfree import (descriptors, edge_frame, outer_targets,
-                                     principal_direction, sign_free_features)
+from topgrasp.learn.signfree import (
+    descriptors,
+    edge_frame,
+    outer_targets,
+    principal_direction,
+    sign_free_features,
+)
 
 # Where the sign-free frame's viewpoint is: the cloud frame's origin (clouds are in their
 # sensor's frame, as detect's input and the generated sets are).

@@ -52,8 +52,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from topgrasp.errors import InputError
-from topgrasp.io.limits import MAX_COORDINATE
 from topgrasp.io.jsonfile import read_json
+from topgrasp.io.limits import MAX_COORDINATE
 
 SCHEMA = "topgrasp.grasp_labels"
 VERSION = 1

@@ -7,8 +7,9 @@ Light (no numpy): the command line reads it for --help.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
-from typing import Any, Mapping
+from typing import Any
 
 from topgrasp.errors import ConfigError
 from topgrasp.options import allowed, check_value, fields_of, option
@@ -56,6 +57,10 @@ class LearnSettings:
         check(asdict(self))
 
 
+def _not_allowed(name: str, value: Any, must: str) -> ConfigError:
+    return ConfigError(naming=lambda n: f"{n(name)} {value}: must be {must}")
+
+
 def check(values: Mapping[str, Any], training: bool = False) -> None:
     """ConfigError for the first setting in `values` (name -> value, any of LearnSettings')
     that is not allowed, alone or with the others; with `training`, also for a setting that
@@ -68,7 +73,7 @@ def check(values: Mapping[str, Any], training: bool = False) -> None:
                 check_value("learn", name, value, base, optional, constraint)
             except ConfigError:
                 must = allowed(base, optional, constraint)
-                raise ConfigError(naming=lambda n: f"{n(name)} {value}: must be {must}") from None
+                raise _not_allowed(name, value, must) from None
     features = values.get("features", "planar")
     orientation = values.get("orientation", "none")
     if orientation == "sign-free" and features != "planar":

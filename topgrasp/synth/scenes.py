@@ -113,8 +113,8 @@ def write_failure_modes(outdir, seeds=range(3), kinds=None) -> list[Path]:
     written = []
     for kind in kinds or FAILURE_MODES:
         for seed in seeds:
-            written += write_scene(Path(outdir) / kind, f"{kind}_s{seed}", *FAILURE_MODES[kind](seed),
-                                   seed)
+            written += write_scene(Path(outdir) / kind, f"{kind}_s{seed}",
+                                   *FAILURE_MODES[kind](seed), seed)
     return written
 
 

@@ -18,7 +18,8 @@ from topgrasp.errors import ConfigError, InputError
 from topgrasp.model import Cloud, Scene
 
 #: the suffix of a picture file -> what it holds
-PICTURE_KINDS = {".png": "the sensor's view and a top-down view", ".html": "an interactive 3-D view"}
+PICTURE_KINDS = {".png": "the sensor's view and a top-down view",
+                 ".html": "an interactive 3-D view"}
 
 
 def check_kind(path: str | Path, option: str) -> None:
