@@ -96,7 +96,7 @@ def test_a_sensor_to_robot_transform_adds_each_grasps_robot_pose(antipodal):
     robot = np.eye(4)
     robot[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
     robot[:3, 3] = [0.4, -0.1, 0.2]
-    doc = scene_document(scene, {**config, "write": {"sensor_to_robot": robot.tolist()}})
+    doc = scene_document(scene, {**config, "robot": {"sensor_to_robot": robot.tolist()}})
     grasps = [g for o in doc["objects"] for g in o["grasps"]]
     assert grasps
     for g in grasps:
