@@ -396,7 +396,8 @@ def test_detect_exit_0_and_valid_json(seed_world_run):
     # the default gripper opens)
     assert all(obj["grasps"] or obj["status"].startswith("no_grasp: ") for obj in doc["objects"])
     assert sum(bool(obj["grasps"]) for obj in doc["objects"]) >= 2
-    assert [t["stage"] for t in doc["timings"]] == [s for s in STAGES if s != "write"]
+    assert [t["stage"] for t in doc["timings"]] == list(STAGES)  # write's too (issue 13)
+    assert doc["total_seconds"] == pytest.approx(sum(t["seconds"] for t in doc["timings"]))
 
 
 def test_detect_writes_report_beside_json(seed_world_run):

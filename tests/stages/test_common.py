@@ -122,9 +122,14 @@ def run(name: str, scene: Scene, overrides: dict, output: Path):
     cfg = config_with(overrides)
     out = STAGES[name].run(scene, cfg[name], Context(cfg, output))
     if name == "write":
+        # what it wrote but its own time (wall time, the one thing two runs may not share)
+        doc = json.loads(output.read_text())
+        doc["timings"] = [t for t in doc["timings"] if t["stage"] != "write"]
+        del doc["total_seconds"]
         report = output.with_suffix(".md")
-        return (fingerprint(out), output.read_bytes(),
-                report.read_bytes() if report.exists() else None)
+        lines = report.read_text().splitlines() if report.exists() else None
+        return (fingerprint(out), doc,
+                lines and [line for line in lines if not line.startswith("- time: ")])
     return fingerprint(out)
 
 
@@ -574,4 +579,7 @@ def test_write_output_validates(chain, tmp_path):
     STAGES["write"].run(chain["write"], cfg["write"], Context(cfg, out))
     doc = json.loads(out.read_text())
     jsonschema.validate(doc, schema())
-    assert doc == json.loads(json.dumps(scene_document(chain["write"], cfg.as_dict())))
+    assert doc["timings"][-1]["stage"] == "write"  # its own time: building the document
+    expected = json.loads(json.dumps(scene_document(chain["write"], cfg.as_dict())))
+    assert {**doc, "timings": doc["timings"][:-1], "total_seconds": None} == {
+        **expected, "total_seconds": None}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,7 +30,9 @@ def run(scene, cfg: Config, ctx):
     if ctx.output is None:
         raise StageError("write", "no output path given")
     output = Path(ctx.output)
-    doc = scene_document(scene, ctx.config.as_dict())
+    start = time.perf_counter()
+    doc = with_stage_time(scene_document(scene, ctx.config.as_dict()), "write",
+                          time.perf_counter() - start)
     with output_set():  # the JSON, report and array are one result: replaced together
         with atomic_output(output) as tmp:
             tmp.write_text(grasps_json(doc))
@@ -41,6 +44,14 @@ def run(scene, cfg: Config, ctx):
                 with open(tmp, "wb") as f:  # a file object: np.save would add ".npy" to a path
                     np.save(f, graspnet_array(doc))
     return scene
+
+
+def with_stage_time(doc: dict, stage: str, seconds: float) -> dict:
+    """`doc` with `stage` timed too. The write stage's own entry counts building the
+    document: what follows, turning it into text and files, cannot be timed in the file it
+    writes (`detect -v` prints the whole stage)."""
+    return {**doc, "timings": doc["timings"] + [{"stage": stage, "seconds": seconds}],
+            "total_seconds": doc["total_seconds"] + seconds}
 
 
 def grasps_json(doc: dict) -> str:
