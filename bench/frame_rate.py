@@ -90,8 +90,8 @@ def scaled_scenes(folder: Path) -> dict[int, Path]:
     """The bundled clutter scene rendered at 640x480 and at 1280x960 (4x the points), the
     same objects and camera, as PLY files in `folder`: {pixels: path}."""
     from topgrasp.io.clouds import write_cloud
-    from topgrasp.synth.render import Camera, render_scene
-    from topgrasp.synth.scenes import BENCH_NOISE, clutter_objects
+    from topgrasp.synth.render import BENCH_NOISE, Camera, render_scene
+    from topgrasp.synth.scenes import clutter_objects
 
     out = {}
     for width, height in ((640, 480), (1280, 960)):

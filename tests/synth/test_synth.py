@@ -332,3 +332,12 @@ def test_ground_truth_and_bundled_sidecars_follow_the_shipped_schema(bundled):
     broken = json.loads(sidecars[0].read_text())
     del broken["objects"][0]["label"]
     assert not validator.is_valid(broken)
+
+
+def test_the_bundled_samples_are_what_synth_writes_now(tmp_path):
+    """data/samples is `topgrasp synth -o data/samples` (`make samples`), byte for byte: a
+    change to the scenes or their ground truth must regenerate it."""
+    samples = Path(__file__).resolve().parents[2] / "data" / "samples"
+    for path in write_samples(tmp_path, seed=0):
+        assert path.read_bytes() == (samples / path.name).read_bytes(), (
+            f"data/samples/{path.name} is out of date: run `make samples`")

@@ -29,8 +29,7 @@ import numpy as np
 
 from topgrasp.model import Cloud
 from topgrasp.synth import shapes as S
-from topgrasp.synth.render import Camera, Room, render_scene
-from topgrasp.synth.scenes import BENCH_NOISE
+from topgrasp.synth.render import BENCH_NOISE, Camera, Room, render_scene
 
 TABLE_HEIGHT = 0.74  # a real table's top above the floor
 

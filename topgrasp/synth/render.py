@@ -145,6 +145,11 @@ class Noise:
             raise ValueError(f"Noise: dropout must be in [0, 1]; got {self.dropout!r}")
 
 
+#: The bench scenes' sensor (and every scene topgrasp synth makes): 1.5 mm depth noise at
+#: 1 m (growing with z^2), 0.5 % dropout.
+BENCH_NOISE = Noise(sigma_at_1m=0.0015, dropout=0.005)
+
+
 NO_NOISE = Noise(0.0, 0.0)
 
 

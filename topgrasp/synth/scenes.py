@@ -13,10 +13,7 @@ import numpy as np
 
 from topgrasp.model import Cloud
 from topgrasp.synth import shapes as S
-from topgrasp.synth.render import Camera, Noise, render_scene
-
-#: The bench scenes' sensor: 1.5 mm depth noise at 1 m (growing with z^2), 0.5 % dropout.
-BENCH_NOISE = Noise(sigma_at_1m=0.0015, dropout=0.005)
+from topgrasp.synth.render import BENCH_NOISE, Camera, render_scene
 
 #: The report's camera (grasp-quality.md section 1): 1.5 m above the floor, the table top
 #: 0.515 m above the floor, so 0.985 m above the table, looking straight down; 640 x 480,
