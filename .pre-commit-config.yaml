@@ -5,6 +5,7 @@ repos:
     rev: v0.17.7  # the ruff of constraints.txt
     hooks:
       - id: ruff
+      - id: ruff-format
   - repo: local
     hooks:
       - id: mypy

@@ -15,8 +15,13 @@ import statistics
 import time
 from pathlib import Path
 
-MOSD_SCANS = ("boxes/learn0", "stacked/learn17", "occluded/learn25", "cylinders/learn33",
-              "cylinders/learn40")
+MOSD_SCANS = (
+    "boxes/learn0",
+    "stacked/learn17",
+    "occluded/learn25",
+    "cylinders/learn33",
+    "cylinders/learn40",
+)
 PCL_RATIO = 0.33  # in-process detect / PCL anchor, idle and loaded, on every scene
 STAGE_SLOWDOWN = 1.5  # a stage loaded / idle, beyond what the load takes from any work
 MIN_STAGE_MS = 2.0  # stages faster than this idle are timer noise in a ratio
@@ -114,19 +119,26 @@ def targets(doc: dict) -> list[dict]:
     idle, loaded = doc["in_process"], doc.get("loaded", {})
     pcl_idle, pcl_loaded = doc["pcl"].get("scenes", {}), loaded.get("pcl", {})
     for name in doc["frame_rate_scenes"]:
-        for phase, ours, pcl in (("idle", idle.get(f"default/{name}"), pcl_idle.get(name)),
-                                 ("loaded", loaded.get("ours", {}).get(name),
-                                  pcl_loaded.get(name))):
-            check = {"name": f"detect in process / PCL anchor, {name}, {phase}",
-                     "unit": "ratio", "limit": PCL_RATIO}
+        for phase, ours, pcl in (
+            ("idle", idle.get(f"default/{name}"), pcl_idle.get(name)),
+            ("loaded", loaded.get("ours", {}).get(name), pcl_loaded.get(name)),
+        ):
+            check = {
+                "name": f"detect in process / PCL anchor, {name}, {phase}",
+                "unit": "ratio",
+                "limit": PCL_RATIO,
+            }
             if ours and pcl:
                 value = ours["total_ms"]["median"] / pcl["total_ms"]["median"]
-                check.update(value=round(value, 3), met=value <= PCL_RATIO,
-                             note=f"{ours['total_ms']['median']:.0f} / "
-                                  f"{pcl['total_ms']['median']:.0f} ms")
+                check.update(
+                    value=round(value, 3),
+                    met=value <= PCL_RATIO,
+                    note=f"{ours['total_ms']['median']:.0f} / {pcl['total_ms']['median']:.0f} ms",
+                )
             else:
-                check.update(value=None, met=None, note="not checked: no PCL anchor or "
-                                                        "no loaded phase")
+                check.update(
+                    value=None, met=None, note="not checked: no PCL anchor or no loaded phase"
+                )
             out.append(check)
     if loaded:
         factor = loaded["calibration"]["factor"]
@@ -141,48 +153,98 @@ def targets(doc: dict) -> list[dict]:
                 before = base["stages_ms"].get(stage, {}).get("median", 0.0)
                 if before >= MIN_STAGE_MS and (worst is None or ms / before > worst[0]):
                     worst = (ms / before, f"{name} {stage}: {before:.1f} -> {ms:.1f} ms")
-        out.append({"name": "no stage slower loaded than idle by more than "
-                            f"{STAGE_SLOWDOWN} x the load's own factor", "unit": "ratio",
-                    "limit": limit, "value": worst and round(worst[0], 3),
-                    "met": None if worst is None else worst[0] <= limit,
-                    "note": f"the load slows a fixed workload {factor:.2f}x; worst: "
-                            f"{worst[1] if worst else '-'}"})
+        out.append(
+            {
+                "name": "no stage slower loaded than idle by more than "
+                f"{STAGE_SLOWDOWN} x the load's own factor",
+                "unit": "ratio",
+                "limit": limit,
+                "value": worst and round(worst[0], 3),
+                "met": None if worst is None else worst[0] <= limit,
+                "note": f"the load slows a fixed workload {factor:.2f}x; worst: "
+                f"{worst[1] if worst else '-'}",
+            }
+        )
     scaling = doc.get("scaling")
     if scaling:
         name, ratio = max(scaling["ratios"].items(), key=lambda kv: kv[1])
-        out.append({"name": f"every stage linear in points (a {scaling['points_ratio']:.1f}x "
-                            f"scene at most {SCALING}x)", "unit": "ratio", "limit": SCALING,
-                    "value": ratio, "met": ratio <= SCALING, "note": f"worst: {name}"})
+        out.append(
+            {
+                "name": f"every stage linear in points (a {scaling['points_ratio']:.1f}x "
+                f"scene at most {SCALING}x)",
+                "unit": "ratio",
+                "limit": SCALING,
+                "value": ratio,
+                "met": ratio <= SCALING,
+                "note": f"worst: {name}",
+            }
+        )
     start = doc.get("startup")
     if start:
-        out.append({"name": f"topgrasp --help <= {HELP_RATIO} x python -c pass",
-                    "unit": "ratio", "limit": HELP_RATIO, "value": start["help_ratio"],
-                    "met": start["help_ratio"] <= HELP_RATIO,
-                    "note": f"{start['help_s']:.3f} / {start['python_s']:.3f} s"})
-        out.append({"name": "a failing detect fails before heavy imports (<= 1.5 x --help)",
-                    "unit": "ratio", "limit": 1.5, "value": start["failing_ratio"],
-                    "met": start["failing_ratio"] <= 1.5,
-                    "note": f"{start['failing_s']:.3f} s"})
-        out.append({"name": "the grasps JSON times the write stage", "unit": "",
-                    "limit": None, "value": start.get("write_timed"),
-                    "met": start.get("write_timed")})
+        out.append(
+            {
+                "name": f"topgrasp --help <= {HELP_RATIO} x python -c pass",
+                "unit": "ratio",
+                "limit": HELP_RATIO,
+                "value": start["help_ratio"],
+                "met": start["help_ratio"] <= HELP_RATIO,
+                "note": f"{start['help_s']:.3f} / {start['python_s']:.3f} s",
+            }
+        )
+        out.append(
+            {
+                "name": "a failing detect fails before heavy imports (<= 1.5 x --help)",
+                "unit": "ratio",
+                "limit": 1.5,
+                "value": start["failing_ratio"],
+                "met": start["failing_ratio"] <= 1.5,
+                "note": f"{start['failing_s']:.3f} s",
+            }
+        )
+        out.append(
+            {
+                "name": "the grasps JSON times the write stage",
+                "unit": "",
+                "limit": None,
+                "value": start.get("write_timed"),
+                "met": start.get("write_timed"),
+            }
+        )
         for name, row in start.get("detect_vs_pcl", {}).items():
-            out.append({"name": f"whole detect process / whole PCL process, {name}",
-                        "unit": "ratio", "limit": COMMAND_RATIO, "value": row["ratio"],
-                        "met": row["ratio"] <= COMMAND_RATIO,
-                        "note": f"{row['ours_s']:.2f} / {row['pcl_s']:.2f} s"})
+            out.append(
+                {
+                    "name": f"whole detect process / whole PCL process, {name}",
+                    "unit": "ratio",
+                    "limit": COMMAND_RATIO,
+                    "value": row["ratio"],
+                    "met": row["ratio"] <= COMMAND_RATIO,
+                    "note": f"{row['ours_s']:.2f} / {row['pcl_s']:.2f} s",
+                }
+            )
     ev = doc.get("eval")
     if ev:
         speedup = ev["workers/2"]["scans_per_s"] / ev["workers/1"]["scans_per_s"]
-        out.append({"name": f"eval: 2 workers >= {EVAL_SPEEDUP} x the throughput of 1",
-                    "unit": "ratio", "limit": EVAL_SPEEDUP, "value": round(speedup, 3),
-                    "met": speedup >= EVAL_SPEEDUP})
+        out.append(
+            {
+                "name": f"eval: 2 workers >= {EVAL_SPEEDUP} x the throughput of 1",
+                "unit": "ratio",
+                "limit": EVAL_SPEEDUP,
+                "value": round(speedup, 3),
+                "met": speedup >= EVAL_SPEEDUP,
+            }
+        )
         per_scan = ev["per_scan_vs_in_process"]
-        out.append({"name": f"eval: per-scan cost <= {EVAL_PER_SCAN} x in-process detect",
-                    "unit": "ratio", "limit": EVAL_PER_SCAN, "value": per_scan,
-                    "met": per_scan <= EVAL_PER_SCAN,
-                    "note": f"1 worker's wall time / the scans' in-process detect() summed "
-                            f"({ev['in_process_s']:.1f} s)"})
+        out.append(
+            {
+                "name": f"eval: per-scan cost <= {EVAL_PER_SCAN} x in-process detect",
+                "unit": "ratio",
+                "limit": EVAL_PER_SCAN,
+                "value": per_scan,
+                "met": per_scan <= EVAL_PER_SCAN,
+                "note": f"1 worker's wall time / the scans' in-process detect() summed "
+                f"({ev['in_process_s']:.1f} s)",
+            }
+        )
     return out
 
 
@@ -192,12 +254,16 @@ def table(doc: dict):
 
     loaded = doc.get("loaded", {})
     factor = loaded.get("calibration", {}).get("factor")
-    t = Table(title=f"Frame rate: in-process detect() vs PCL, median of {doc['runs']} (ms)",
-              title_justify="left", caption_justify="left",
-              caption=f"loaded: {loaded.get('processes', 0)} busy processes, which slow a "
-                      f"fixed workload {factor}x" if factor else "no loaded phase")
-    for head in ("scene", "ours idle", "PCL idle", "ratio", "ours loaded", "PCL loaded",
-                 "ratio"):
+    t = Table(
+        title=f"Frame rate: in-process detect() vs PCL, median of {doc['runs']} (ms)",
+        title_justify="left",
+        caption_justify="left",
+        caption=f"loaded: {loaded.get('processes', 0)} busy processes, which slow a "
+        f"fixed workload {factor}x"
+        if factor
+        else "no loaded phase",
+    )
+    for head in ("scene", "ours idle", "PCL idle", "ratio", "ours loaded", "PCL loaded", "ratio"):
         t.add_column(head, justify="left" if head == "scene" else "right")
 
     def cells(ours, pcl):
@@ -210,7 +276,11 @@ def table(doc: dict):
         return [f"{o:.0f}", f"{c:.0f}", f"{o / c:.2f}"]
 
     for name in doc["frame_rate_scenes"]:
-        t.add_row(name, *cells(doc["in_process"].get(f"default/{name}"),
-                               doc["pcl"].get("scenes", {}).get(name)),
-                  *cells(loaded.get("ours", {}).get(name), loaded.get("pcl", {}).get(name)))
+        t.add_row(
+            name,
+            *cells(
+                doc["in_process"].get(f"default/{name}"), doc["pcl"].get("scenes", {}).get(name)
+            ),
+            *cells(loaded.get("ours", {}).get(name), loaded.get("pcl", {}).get(name)),
+        )
     return t

@@ -62,20 +62,27 @@ PAIRS = (
 
 def summary(values: list[float]) -> dict:
     """Median, min, max and the samples themselves (ms or s, as given), rounded for JSON."""
-    return {"median": round(statistics.median(values), 3), "min": round(min(values), 3),
-            "max": round(max(values), 3), "samples": [round(v, 3) for v in values]}
+    return {
+        "median": round(statistics.median(values), 3),
+        "min": round(min(values), 3),
+        "max": round(max(values), 3),
+        "samples": [round(v, 3) for v in values],
+    }
 
 
 def summarize_runs(runs: list[dict]) -> dict:
     """Per-run {total, stages} dicts -> statistics of the total and of each stage (ms)."""
     names = list(runs[0]["stages"])
-    return {"runs": len(runs),
-            "total_ms": summary([r["total"] for r in runs]),
-            "stages_ms": {n: summary([r["stages"].get(n, 0.0) for r in runs]) for n in names},
-            **{k: v for k, v in runs[-1].items() if k not in ("total", "stages")}}
+    return {
+        "runs": len(runs),
+        "total_ms": summary([r["total"] for r in runs]),
+        "stages_ms": {n: summary([r["stages"].get(n, 0.0) for r in runs]) for n in names},
+        **{k: v for k, v in runs[-1].items() if k not in ("total", "stages")},
+    }
 
 
 # ----------------------------------------------------------------------------- our pipeline
+
 
 def run_ours(path: Path, config) -> dict:
     """One in-process detect(): wall total and per-stage times (ms), plus what it found."""
@@ -87,13 +94,17 @@ def run_ours(path: Path, config) -> dict:
     scene = detect(path, config)
     total = time.perf_counter() - start
     objects = scene.objects or ()
-    return {"total": total * 1e3,
-            "stages": {r.name: r.seconds * 1e3 for r in scene.history},
-            "status": scene.status, "n_objects": len(objects),
-            "n_grasps": sum(len(o.grasps) for o in objects)}
+    return {
+        "total": total * 1e3,
+        "stages": {r.name: r.seconds * 1e3 for r in scene.history},
+        "status": scene.status,
+        "n_objects": len(objects),
+        "n_grasps": sum(len(o.grasps) for o in objects),
+    }
 
 
 # ------------------------------------------------------------------- grasp, per object
+
 
 def bench_grasp(path: Path, config, runs: int) -> dict:
     """Candidate scoring for one object, timed object by object, and `quality` per grasp.
@@ -132,8 +143,9 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
         setup_ms = (time.perf_counter() - start) * 1e3
         for obj in objects:
             start = time.perf_counter()
-            found[obj.id] = antipodal_grasps(points, scene.table, obj, reachable, middle,
-                                             gripper, **options)
+            found[obj.id] = antipodal_grasps(
+                points, scene.table, obj, reachable, middle, gripper, **options
+            )
             elapsed = (time.perf_counter() - start) * 1e3
             if round_:
                 times[obj.id].append(elapsed)
@@ -157,9 +169,10 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
     for obj in objects:
         ours, theirs = found[obj.id], by_id[obj.id]
         if isinstance(ours, tuple):
-            same = (len(ours) == len(theirs.grasps) and all(
+            same = len(ours) == len(theirs.grasps) and all(
                 np.allclose(a.contacts, b.contacts) and np.isclose(a.score, b.score)
-                for a, b in zip(ours, theirs.grasps)))
+                for a, b in zip(ours, theirs.grasps)
+            )
         else:
             same = theirs.status == f"no_grasp: {ours.reason}"
         if not same:
@@ -168,26 +181,39 @@ def bench_grasp(path: Path, config, runs: int) -> dict:
     rows = []
     for obj in objects:
         ours = found[obj.id]
-        rows.append({"id": obj.id, "n_points": int(len(obj.index)),
-                     "outline_vertices": int(shapely.get_num_coordinates(obj.top.outline)),
-                     "n_grasps": len(ours) if isinstance(ours, tuple) else 0,
-                     "status": "ok" if isinstance(ours, tuple) else f"no_grasp: {ours.reason}",
-                     "ms": summary(times[obj.id])})
+        rows.append(
+            {
+                "id": obj.id,
+                "n_points": int(len(obj.index)),
+                "outline_vertices": int(shapely.get_num_coordinates(obj.top.outline)),
+                "n_grasps": len(ours) if isinstance(ours, tuple) else 0,
+                "status": "ok" if isinstance(ours, tuple) else f"no_grasp: {ours.reason}",
+                "ms": summary(times[obj.id]),
+            }
+        )
     medians = [r["ms"]["median"] for r in rows]
     worst = max(rows, key=lambda r: r["ms"]["median"]) if rows else None
-    return {"status": "ok", "runs": runs, "method_timed": "antipodal",
-            "config_method": grasp_cfg.method, "n_objects": len(rows),
-            "objects": rows,
-            "median_of_object_medians_ms": round(statistics.median(medians), 3) if rows else None,
-            "max_of_object_medians_ms": worst and worst["ms"]["median"],
-            "worst_object": worst and worst["id"],
-            "setup_ms": summary(setup), "grasp_stage_ms": summary(stage),
-            "quality_stage_ms": summary(qual),
-            "quality_per_grasp_ms": summary(per_grasp) if per_grasp else None,
-            "n_grasps": n_grasps, "mismatched_objects": mismatched}
+    return {
+        "status": "ok",
+        "runs": runs,
+        "method_timed": "antipodal",
+        "config_method": grasp_cfg.method,
+        "n_objects": len(rows),
+        "objects": rows,
+        "median_of_object_medians_ms": round(statistics.median(medians), 3) if rows else None,
+        "max_of_object_medians_ms": worst and worst["ms"]["median"],
+        "worst_object": worst and worst["id"],
+        "setup_ms": summary(setup),
+        "grasp_stage_ms": summary(stage),
+        "quality_stage_ms": summary(qual),
+        "quality_per_grasp_ms": summary(per_grasp) if per_grasp else None,
+        "n_grasps": n_grasps,
+        "mismatched_objects": mismatched,
+    }
 
 
 # ------------------------------------------------------------------------------ PCL anchor
+
 
 class AnchorError(Exception):
     pass
@@ -196,8 +222,9 @@ class AnchorError(Exception):
 def build_anchor() -> Path:
     """The anchor's binary, built (and PCL installed) by bench/pcl_anchor.sh if needed."""
     # stderr is not captured: a first build (maybe an apt-get install) says what it is doing.
-    proc = subprocess.run(["bash", str(ANCHOR_SCRIPT)], stdout=subprocess.PIPE, text=True,
-                          stdin=subprocess.DEVNULL)
+    proc = subprocess.run(
+        ["bash", str(ANCHOR_SCRIPT)], stdout=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL
+    )
     binary = Path(proc.stdout.strip().splitlines()[-1]) if proc.stdout.strip() else None
     if proc.returncode or binary is None or not binary.is_file():
         raise AnchorError(f"bench/pcl_anchor.sh exited {proc.returncode} (its messages above)")
@@ -208,20 +235,27 @@ def run_pcl(binary: Path, pcd: Path) -> dict:
     """One anchor process, `--voxel --repeat 1`: its own discarded warm-up, then one timed run."""
     argv = [str(binary), str(pcd), "--voxel", "--repeat", "1"]
     try:
-        proc = subprocess.run(argv, capture_output=True, text=True, timeout=300,
-                              stdin=subprocess.DEVNULL)
+        proc = subprocess.run(
+            argv, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL
+        )
     except subprocess.TimeoutExpired:
         raise AnchorError(f"{' '.join(argv)}: timed out") from None
     line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")), None)
     if proc.returncode or line is None:
         tail = (proc.stderr.strip().splitlines() or [""])[-1]
-        raise AnchorError(f"{' '.join(argv)} exited {proc.returncode} without a RESULT line "
-                          f"{tail!r}")
-    doc = json.loads(line[len("RESULT "):])
+        raise AnchorError(
+            f"{' '.join(argv)} exited {proc.returncode} without a RESULT line {tail!r}"
+        )
+    doc = json.loads(line[len("RESULT ") :])
     ms = doc["median_ms"]
-    return {"total": ms["total"], "stages": {k: v for k, v in ms.items() if k != "total"},
-            "n_points": doc["n_points"], "n_after_filter": doc["n_after_filter"],
-            "n_clusters": doc["n_clusters"], "n_grasps": doc["n_grasps"]}
+    return {
+        "total": ms["total"],
+        "stages": {k: v for k, v in ms.items() if k != "total"},
+        "n_points": doc["n_points"],
+        "n_after_filter": doc["n_after_filter"],
+        "n_clusters": doc["n_clusters"],
+        "n_grasps": doc["n_grasps"],
+    }
 
 
 # ------------------------------------------------------------------------- whole commands
@@ -247,18 +281,27 @@ def run_command(argv: list[str]) -> dict:
     with tempfile.TemporaryFile() as err:
         # The child's stdout is the launcher's: discard it by sending its own output to err
         # and reading the launcher's JSON line back from the end of the file.
-        proc = subprocess.run([sys.executable, "-c", LAUNCHER, *argv], cwd=ROOT,
-                              stdin=subprocess.DEVNULL, stdout=err, stderr=err)
+        proc = subprocess.run(
+            [sys.executable, "-c", LAUNCHER, *argv],
+            cwd=ROOT,
+            stdin=subprocess.DEVNULL,
+            stdout=err,
+            stderr=err,
+        )
         err.seek(0)
         lines = err.read().decode(errors="replace").strip().splitlines()
     try:
         res = json.loads(lines[-1])
     except (IndexError, ValueError):
-        raise RuntimeError(f"launcher for {argv} failed (exit {proc.returncode}): "
-                           f"{lines[-3:]}") from None
-    return {"wall": res["wall"], "rss_mib": res["rss_kib"] / 1024,
-            "exit": os.waitstatus_to_exitcode(res["status"]),
-            "last_output": lines[-2] if len(lines) > 1 else ""}
+        raise RuntimeError(
+            f"launcher for {argv} failed (exit {proc.returncode}): {lines[-3:]}"
+        ) from None
+    return {
+        "wall": res["wall"],
+        "rss_mib": res["rss_kib"] / 1024,
+        "exit": os.waitstatus_to_exitcode(res["status"]),
+        "last_output": lines[-2] if len(lines) > 1 else "",
+    }
 
 
 def bench_command(argv: list[str], runs: int, ok_codes=(0,)) -> dict:
@@ -266,20 +309,29 @@ def bench_command(argv: list[str], runs: int, ok_codes=(0,)) -> dict:
     run_command(argv)
     results = [run_command(argv) for _ in range(runs)]
     bad = [r for r in results if r["exit"] not in ok_codes]
-    return {"argv": [Path(argv[0]).name] + argv[1:], "runs": runs,
-            "wall_s": summary([r["wall"] for r in results]),
-            "max_rss_mib": summary([r["rss_mib"] for r in results]),
-            "exit_codes": sorted({r["exit"] for r in results}),
-            "failed": (bad[0]["last_output"] or f"exit {bad[0]['exit']}") if bad else None}
+    return {
+        "argv": [Path(argv[0]).name] + argv[1:],
+        "runs": runs,
+        "wall_s": summary([r["wall"] for r in results]),
+        "max_rss_mib": summary([r["rss_mib"] for r in results]),
+        "exit_codes": sorted({r["exit"] for r in results}),
+        "failed": (bad[0]["last_output"] or f"exit {bad[0]['exit']}") if bad else None,
+    }
 
 
 # --------------------------------------------------------------------------------- machine
 
+
 def git(*args: str) -> str:
     try:
         # --no-optional-locks: `git status` must not even refresh the index (read-only).
-        return subprocess.run(["git", "--no-optional-locks", *args], cwd=ROOT, text=True,
-                              capture_output=True, check=True).stdout.strip()
+        return subprocess.run(
+            ["git", "--no-optional-locks", *args],
+            cwd=ROOT,
+            text=True,
+            capture_output=True,
+            check=True,
+        ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return ""
 
@@ -287,8 +339,11 @@ def git(*args: str) -> str:
 def machine() -> dict:
     cpu = ""
     try:
-        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo")
-                   if line.startswith("model name"))
+        cpu = next(
+            line.split(":", 1)[1].strip()
+            for line in open("/proc/cpuinfo")
+            if line.startswith("model name")
+        )
     except (OSError, StopIteration):
         cpu = platform.processor()
 
@@ -298,48 +353,81 @@ def machine() -> dict:
         except metadata.PackageNotFoundError:
             return None
 
-    return {"nproc": os.cpu_count(), "cpu_model": cpu, "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": version("numpy"),
-            "open3d": version("open3d"), "topgrasp": version("topgrasp")}
+    return {
+        "nproc": os.cpu_count(),
+        "cpu_model": cpu,
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": version("numpy"),
+        "open3d": version("open3d"),
+        "topgrasp": version("topgrasp"),
+    }
 
 
 # ------------------------------------------------------------------------------------ main
 
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=int(os.environ.get("BENCH_RUNS", 7)),
-                        help="timed in-process runs per scene and config (default 7, or "
-                             "$BENCH_RUNS)")
-    parser.add_argument("--cmd-runs", type=int, default=5,
-                        help="timed runs of `topgrasp detect` per scene (default 5)")
-    parser.add_argument("--help-runs", type=int, default=10,
-                        help="timed runs of `topgrasp --help` (default 10)")
-    parser.add_argument("--grasp-runs", type=int, default=21,
-                        help="timed rounds of candidate scoring, per object (default 21)")
-    parser.add_argument("--eval-runs", type=int, default=3,
-                        help="timed eval runs over the mOSD learn set per worker count "
-                             "(default 3)")
+    parser.add_argument(
+        "--runs",
+        type=int,
+        default=int(os.environ.get("BENCH_RUNS", 7)),
+        help="timed in-process runs per scene and config (default 7, or $BENCH_RUNS)",
+    )
+    parser.add_argument(
+        "--cmd-runs",
+        type=int,
+        default=5,
+        help="timed runs of `topgrasp detect` per scene (default 5)",
+    )
+    parser.add_argument(
+        "--help-runs", type=int, default=10, help="timed runs of `topgrasp --help` (default 10)"
+    )
+    parser.add_argument(
+        "--grasp-runs",
+        type=int,
+        default=21,
+        help="timed rounds of candidate scoring, per object (default 21)",
+    )
+    parser.add_argument(
+        "--eval-runs",
+        type=int,
+        default=3,
+        help="timed eval runs over the mOSD learn set per worker count (default 3)",
+    )
     parser.add_argument("--no-pcl", action="store_true", help="skip the PCL anchor")
     parser.add_argument("-o", "--output", type=Path, default=RESULTS, help="JSON results file")
     args = parser.parse_args(argv)
-    if min(args.runs, args.cmd_runs, args.help_runs, args.grasp_runs,
-           args.eval_runs) < 1:
+    if min(args.runs, args.cmd_runs, args.help_runs, args.grasp_runs, args.eval_runs) < 1:
         parser.error("run counts must be >= 1")
 
     if not TOPGRASP.is_file():
-        sys.exit(f"bench: {TOPGRASP} not found: install the package into this interpreter's "
-                 f"environment (pip install -e .)")
+        sys.exit(
+            f"bench: {TOPGRASP} not found: install the package into this interpreter's "
+            f"environment (pip install -e .)"
+        )
     from topgrasp.config import resolve
 
     started = time.perf_counter()
     # Tracked files with uncommitted changes (others' work in progress is measured too).
-    dirty = [ln.split(None, 1)[-1] for ln in git("status", "--porcelain",
-                                                 "--untracked-files=no").splitlines()]
-    doc = {"date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
-           "commit": git("rev-parse", "HEAD"), "dirty": bool(dirty), "dirty_files": dirty,
-           "machine": machine(), "loadavg_start": [round(x, 2) for x in os.getloadavg()],
-           "runs": args.runs, "cmd_runs": args.cmd_runs, "help_runs": args.help_runs,
-           "grasp_runs": args.grasp_runs, "eval_runs": args.eval_runs}
+    dirty = [
+        ln.split(None, 1)[-1]
+        for ln in git("status", "--porcelain", "--untracked-files=no").splitlines()
+    ]
+    doc = {
+        "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "commit": git("rev-parse", "HEAD"),
+        "dirty": bool(dirty),
+        "dirty_files": dirty,
+        "machine": machine(),
+        "loadavg_start": [round(x, 2) for x in os.getloadavg()],
+        "runs": args.runs,
+        "cmd_runs": args.cmd_runs,
+        "help_runs": args.help_runs,
+        "grasp_runs": args.grasp_runs,
+        "eval_runs": args.eval_runs,
+    }
 
     scenes = {}
     for name in SCENES:
@@ -357,8 +445,11 @@ def main(argv=None) -> int:
     elif not args.no_pcl:
         try:
             anchor = build_anchor()
-            doc["pcl"] = {"available": True, "binary": str(anchor),
-                          "args": "--voxel --repeat 1 (one process per timed run)"}
+            doc["pcl"] = {
+                "available": True,
+                "binary": str(anchor),
+                "args": "--voxel --repeat 1 (one process per timed run)",
+            }
         except AnchorError as e:
             print(f"bench: PCL anchor unavailable, reporting our numbers only: {e}")
             doc["pcl"] = {"available": False, "reason": str(e)}
@@ -379,11 +470,17 @@ def main(argv=None) -> int:
         print(f"bench: {name}, default config{' vs PCL' if anchor else ''} ...", flush=True)
         configs = [default] + ([plain] if name in scenes else [])
         ours, pcl, anchor = interleaved(ply, pcd, configs, anchor, args.runs, doc)
-        doc["in_process"][f"default/{name}"] = {"config": "default", "scene": name,
-                                               **summarize_runs(ours[0])}
+        doc["in_process"][f"default/{name}"] = {
+            "config": "default",
+            "scene": name,
+            **summarize_runs(ours[0]),
+        }
         if name in scenes:
-            doc["in_process"][f"no-creases/{name}"] = {"config": "no-creases", "scene": name,
-                                                      **summarize_runs(ours[1])}
+            doc["in_process"][f"no-creases/{name}"] = {
+                "config": "no-creases",
+                "scene": name,
+                **summarize_runs(ours[1]),
+            }
         if pcl:
             doc["pcl"]["scenes"][name] = summarize_runs(pcl)
             doc["pcl"]["scenes"][name]["side_by_side_ms"] = side_by_side(ours[0], pcl)
@@ -397,8 +494,10 @@ def main(argv=None) -> int:
         for name, (ply, pcd) in frame.items():
             print(f"bench: {name}, loaded ...", flush=True)
             ours, pcl, anchor = interleaved(ply, pcd, [default], anchor, args.runs, doc)
-            loaded["ours"][name] = {**summarize_runs(ours[0]),
-                                    "stages_median_ms": frame_rate.stage_medians(ours[0])}
+            loaded["ours"][name] = {
+                **summarize_runs(ours[0]),
+                "stages_median_ms": frame_rate.stage_medians(ours[0]),
+            }
             if pcl:
                 loaded["pcl"][name] = summarize_runs(pcl)
     calibration["factor"] = round(calibration["loaded_s"] / calibration["idle_s"], 3)
@@ -406,8 +505,7 @@ def main(argv=None) -> int:
 
     print("bench: clutter at 640x480 and 1280x960 ...", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
-        doc["scaling"] = bench_scaling(frame_rate.scaled_scenes(Path(tmp)), default,
-                                       args.runs)
+        doc["scaling"] = bench_scaling(frame_rate.scaled_scenes(Path(tmp)), default, args.runs)
 
     # The report's PCL parameters, for reference (no downsampling, so much slower).
     seed_pcl_path = ROOT / "configs" / "seed-pcl.yaml"
@@ -420,8 +518,11 @@ def main(argv=None) -> int:
         ply = scenes["simple_s1"][0]
         run_ours(ply, seed_pcl)
         runs = [run_ours(ply, seed_pcl) for _ in range(args.runs)]
-        doc["in_process"]["seed-pcl/simple_s1"] = {"config": "configs/seed-pcl.yaml",
-                                                   "scene": "simple_s1", **summarize_runs(runs)}
+        doc["in_process"]["seed-pcl/simple_s1"] = {
+            "config": "configs/seed-pcl.yaml",
+            "scene": "simple_s1",
+            **summarize_runs(runs),
+        }
 
     # 4: candidate scoring, object by object (the grasp stage's per-object work), default config.
     doc["grasp_per_object"] = {}
@@ -430,9 +531,11 @@ def main(argv=None) -> int:
         res = bench_grasp(ply, default, args.grasp_runs)
         doc["grasp_per_object"][name] = res
         if res.get("mismatched_objects"):
-            print(f"bench: {name}: objects {res['mismatched_objects']}: the timed per-object "
-                  f"calls gave other grasps than the grasp stage (bench_grasp is out of step "
-                  f"with topgrasp/algorithms/grasps.py)")
+            print(
+                f"bench: {name}: objects {res['mismatched_objects']}: the timed per-object "
+                f"calls gave other grasps than the grasp stage (bench_grasp is out of step "
+                f"with topgrasp/algorithms/grasps.py)"
+            )
 
     # 2: the whole command, as a user runs it (interpreter start, imports, writing outputs).
     # What the launcher alone weighs: peak RSS figures near this floor mean nothing.
@@ -444,7 +547,9 @@ def main(argv=None) -> int:
             # Exit 3 (a scene without grasps) is a result, not a failure of the command.
             doc["command"][f"detect/{name}"] = bench_command(
                 [str(TOPGRASP), "detect", str(ply), "-o", f"{tmp}/out.json", "-q"],
-                args.cmd_runs, ok_codes=(0, 3))
+                args.cmd_runs,
+                ok_codes=(0, 3),
+            )
     print("bench: topgrasp --help ...", flush=True)
     doc["command"]["help"] = bench_command([str(TOPGRASP), "--help"], args.help_runs)
     doc["startup"] = bench_startup(doc, scenes, anchor, args.help_runs, args.cmd_runs)
@@ -453,8 +558,10 @@ def main(argv=None) -> int:
     doc["learn"] = bench_learn(runs=3)
 
     if MOSD_LEARN.is_dir():
-        print(f"bench: topgrasp eval {MOSD_LEARN.relative_to(ROOT.parent)}, 1 and 2 workers ...",
-              flush=True)
+        print(
+            f"bench: topgrasp eval {MOSD_LEARN.relative_to(ROOT.parent)}, 1 and 2 workers ...",
+            flush=True,
+        )
         doc["eval"] = bench_eval(MOSD_LEARN, default, args.eval_runs)
     else:
         print(f"bench: skipping eval throughput: {MOSD_LEARN} not found")
@@ -472,8 +579,10 @@ def main(argv=None) -> int:
     print(f"wrote {args.output} ({doc['bench_seconds']} s)")
     failed = [k for k, v in doc["command"].items() if v["failed"]]
     for key in failed:
-        print(f"bench: `{' '.join(doc['command'][key]['argv'])}` failed: "
-              f"{doc['command'][key]['failed']}")
+        print(
+            f"bench: `{' '.join(doc['command'][key]['argv'])}` failed: "
+            f"{doc['command'][key]['failed']}"
+        )
     return 1 if failed else 0
 
 
@@ -505,14 +614,21 @@ def bench_scaling(paths: dict[int, Path], config, runs: int) -> dict:
     for pixels in (small, large):
         run_ours(paths[pixels], config)
         done = [run_ours(paths[pixels], config) for _ in range(runs)]
-        medians[pixels] = {**frame_rate.stage_medians(done),
-                           "total": statistics.median(r["total"] for r in done)}
-    ratios = {name: round(medians[large][name] / ms, 3)
-              for name, ms in medians[small].items()
-              if ms >= frame_rate.MIN_STAGE_MS and name in medians[large]}
-    return {"points_ratio": large / small, "stages": list(medians[small]),
-            "median_ms": {str(k): {n: round(v, 3) for n, v in m.items()}
-                          for k, m in medians.items()}, "ratios": ratios}
+        medians[pixels] = {
+            **frame_rate.stage_medians(done),
+            "total": statistics.median(r["total"] for r in done),
+        }
+    ratios = {
+        name: round(medians[large][name] / ms, 3)
+        for name, ms in medians[small].items()
+        if ms >= frame_rate.MIN_STAGE_MS and name in medians[large]
+    }
+    return {
+        "points_ratio": large / small,
+        "stages": list(medians[small]),
+        "median_ms": {str(k): {n: round(v, 3) for n, v in m.items()} for k, m in medians.items()},
+        "ratios": ratios,
+    }
 
 
 def bench_startup(doc: dict, scenes: dict, anchor, help_runs: int, cmd_runs: int) -> dict:
@@ -523,13 +639,19 @@ def bench_startup(doc: dict, scenes: dict, anchor, help_runs: int, cmd_runs: int
     python = bench_command([sys.executable, "-c", "pass"], help_runs)
     help_s = doc["command"]["help"]["wall_s"]["median"]
     with tempfile.TemporaryDirectory() as tmp:
-        failing = bench_command([str(TOPGRASP), "detect", f"{tmp}/missing.ply", "-o",
-                                 f"{tmp}/out.json", "-q"], help_runs, ok_codes=(1,))
-        out = {"python_s": python["wall_s"]["median"], "help_s": help_s,
-               "help_ratio": round(help_s / python["wall_s"]["median"], 3),
-               "failing_s": failing["wall_s"]["median"],
-               "failing_ratio": round(failing["wall_s"]["median"] / help_s, 3),
-               "detect_vs_pcl": {}}
+        failing = bench_command(
+            [str(TOPGRASP), "detect", f"{tmp}/missing.ply", "-o", f"{tmp}/out.json", "-q"],
+            help_runs,
+            ok_codes=(1,),
+        )
+        out = {
+            "python_s": python["wall_s"]["median"],
+            "help_s": help_s,
+            "help_ratio": round(help_s / python["wall_s"]["median"], 3),
+            "failing_s": failing["wall_s"]["median"],
+            "failing_ratio": round(failing["wall_s"]["median"] / help_s, 3),
+            "detect_vs_pcl": {},
+        }
         first = next(iter(scenes.values()))[0] if scenes else None
         if first is not None:
             run_command([str(TOPGRASP), "detect", str(first), "-o", f"{tmp}/g.json", "-q"])
@@ -542,11 +664,14 @@ def bench_startup(doc: dict, scenes: dict, anchor, help_runs: int, cmd_runs: int
             walls = []
             for _ in range(cmd_runs):
                 whole = run_command([str(anchor), str(pcd), "--voxel", "--repeat", "1"])
-                one_run = json.loads(whole["last_output"][len("RESULT "):])["median_ms"]
+                one_run = json.loads(whole["last_output"][len("RESULT ") :])["median_ms"]
                 walls.append(whole["wall"] - one_run["total"] / 1e3)
             pcl = statistics.median(walls)
-            out["detect_vs_pcl"][name] = {"ours_s": ours, "pcl_s": round(pcl, 3),
-                                          "ratio": round(ours / pcl, 3)}
+            out["detect_vs_pcl"][name] = {
+                "ours_s": ours,
+                "pcl_s": round(pcl, 3),
+                "ratio": round(ours / pcl, 3),
+            }
     return out
 
 
@@ -573,17 +698,25 @@ def bench_eval(folder: Path, config, runs: int) -> dict:
             report = run_eval(folder, config, workers=w)
             times[w].append(time.perf_counter() - start)
             reports.append(report)
-    untimed = [[{k: v for k, v in r.items() if k not in ("seconds", "stages")}
-                for r in rep["scans"]] for rep in reports]
-    out = {"dataset": str(folder), "n_scans": reports[0]["n_scans"],
-           "n_scored": reports[0]["n_scored"], "n_failed": len(reports[0]["failures"]),
-           "same_scores": all(u == untimed[0] for u in untimed),
-           "scores": {k: reports[0]["summary"].get(k) for k in SCORE_KEYS},
-           "in_process_s": round(in_process, 3)}
+    untimed = [
+        [{k: v for k, v in r.items() if k not in ("seconds", "stages")} for r in rep["scans"]]
+        for rep in reports
+    ]
+    out = {
+        "dataset": str(folder),
+        "n_scans": reports[0]["n_scans"],
+        "n_scored": reports[0]["n_scored"],
+        "n_failed": len(reports[0]["failures"]),
+        "same_scores": all(u == untimed[0] for u in untimed),
+        "scores": {k: reports[0]["summary"].get(k) for k in SCORE_KEYS},
+        "in_process_s": round(in_process, 3),
+    }
     for w in EVAL_WORKERS:
         wall = summary(times[w])
-        out[f"workers/{w}"] = {"seconds": wall,
-                               "scans_per_s": round(out["n_scans"] / wall["median"], 2)}
+        out[f"workers/{w}"] = {
+            "seconds": wall,
+            "scans_per_s": round(out["n_scans"] / wall["median"], 2),
+        }
     out["per_scan_vs_in_process"] = round(out["workers/1"]["seconds"]["median"] / in_process, 3)
     return out
 
@@ -629,18 +762,27 @@ def bench_learn(runs: int) -> dict:
 
 def side_by_side(ours: list[dict], pcl: list[dict]) -> list[dict]:
     """PAIRS rows: the median over runs of each side's summed stages (ms), then the total."""
+
     def med(runs, names):
         if not names:
             return None
-        return round(statistics.median(sum(r["stages"].get(n, 0.0) for n in names)
-                                       for r in runs), 3)
+        return round(
+            statistics.median(sum(r["stages"].get(n, 0.0) for n in names) for r in runs), 3
+        )
 
     known = {n for _, mine, _ in PAIRS for n in mine}
     extra = tuple((n, (n,), ()) for n in ours[0]["stages"] if n not in known)  # new stages
-    rows = [{"stage": label, "ours": med(ours, mine), "pcl": med(pcl, theirs)}
-            for label, mine, theirs in PAIRS + extra]
-    rows.append({"stage": "total", "ours": summary([r["total"] for r in ours])["median"],
-                 "pcl": summary([r["total"] for r in pcl])["median"]})
+    rows = [
+        {"stage": label, "ours": med(ours, mine), "pcl": med(pcl, theirs)}
+        for label, mine, theirs in PAIRS + extra
+    ]
+    rows.append(
+        {
+            "stage": "total",
+            "ours": summary([r["total"] for r in ours])["median"],
+            "pcl": summary([r["total"] for r in pcl])["median"],
+        }
+    )
     return rows
 
 
@@ -649,49 +791,80 @@ def targets(doc: dict) -> list[dict]:
     out = []
     ours = doc["in_process"].get("default/clutter_s1")
     pcl = doc["pcl"].get("scenes", {}).get("clutter_s1")
-    check = {"name": "default config in-process total on clutter_s1 <= PCL --voxel total "
-                     "(same run)", "unit": "ms"}
+    check = {
+        "name": "default config in-process total on clutter_s1 <= PCL --voxel total (same run)",
+        "unit": "ms",
+    }
     if ours and pcl:
         value, limit = ours["total_ms"]["median"], pcl["total_ms"]["median"]
-        check.update(value=value, limit=limit, met=value <= limit,
-                     ratio=round(value / limit, 3))
+        check.update(value=value, limit=limit, met=value <= limit, ratio=round(value / limit, 3))
         plain = doc["in_process"].get("no-creases/clutter_s1")
         if plain:
-            check["note"] = (f"without the crease search (cluster.crease_angle: null) "
-                             f"{plain['total_ms']['median']:.1f} ms, ratio "
-                             f"{plain['total_ms']['median'] / limit:.3f}")
+            check["note"] = (
+                f"without the crease search (cluster.crease_angle: null) "
+                f"{plain['total_ms']['median']:.1f} ms, ratio "
+                f"{plain['total_ms']['median'] / limit:.3f}"
+            )
     else:
-        check.update(value=ours and ours["total_ms"]["median"], limit=None, met=None,
-                     note="not checked: " + ("clutter_s1 missing" if not ours
-                                             else "PCL anchor unavailable"))
+        check.update(
+            value=ours and ours["total_ms"]["median"],
+            limit=None,
+            met=None,
+            note="not checked: " + ("clutter_s1 missing" if not ours else "PCL anchor unavailable"),
+        )
     out.append(check)
     help_s = doc["command"]["help"]["wall_s"]["median"]
-    out.append({"name": "topgrasp --help wall time", "unit": "s", "value": help_s,
-                "limit": HELP_TARGET_S, "met": help_s < HELP_TARGET_S})
-    rows = [(name, r) for name, g in doc.get("grasp_per_object", {}).items()
-            for r in g.get("objects", ())]
-    check = {"name": f"grasp: candidate scoring per object median <= {GRASP_TARGET_MS:g} ms",
-             "unit": "ms", "limit": GRASP_TARGET_MS}
+    out.append(
+        {
+            "name": "topgrasp --help wall time",
+            "unit": "s",
+            "value": help_s,
+            "limit": HELP_TARGET_S,
+            "met": help_s < HELP_TARGET_S,
+        }
+    )
+    rows = [
+        (name, r)
+        for name, g in doc.get("grasp_per_object", {}).items()
+        for r in g.get("objects", ())
+    ]
+    check = {
+        "name": f"grasp: candidate scoring per object median <= {GRASP_TARGET_MS:g} ms",
+        "unit": "ms",
+        "limit": GRASP_TARGET_MS,
+    }
     if rows:
         # The median time to score one object, over the objects of both scenes; the
         # slowest object (bowls and mugs: thousands of rim candidates) is reported beside.
         name, worst = max(rows, key=lambda nr: nr[1]["ms"]["median"])
         value = round(statistics.median(r["ms"]["median"] for _, r in rows), 3)
         over = sum(r["ms"]["median"] > GRASP_TARGET_MS for _, r in rows)
-        check.update(value=value, met=value <= GRASP_TARGET_MS,
-                     worst=f"{name}#{worst['id']}", over=over, n_objects=len(rows),
-                     note=f"value: the median over {len(rows)} objects of each one's median; "
-                          f"slowest {worst['ms']['median']:.3f} ms ({name} #{worst['id']}), "
-                          f"{over} over {GRASP_TARGET_MS:g} ms")
+        check.update(
+            value=value,
+            met=value <= GRASP_TARGET_MS,
+            worst=f"{name}#{worst['id']}",
+            over=over,
+            n_objects=len(rows),
+            note=f"value: the median over {len(rows)} objects of each one's median; "
+            f"slowest {worst['ms']['median']:.3f} ms ({name} #{worst['id']}), "
+            f"{over} over {GRASP_TARGET_MS:g} ms",
+        )
     else:
         check.update(value=None, met=None, note="not checked: no scene with objects")
     out.append(check)
     for key, row in sorted(doc.get("learn", {}).items()):
         limit = LEARN_TARGETS_S[row["n"]]
         value = row["seconds"]["median"]
-        out.append({"name": f"learn: 20-fold CV of LWR, {key.split('/')[0]} features, "
-                            f"{row['n']} examples", "unit": "s", "value": round(value, 3),
-                    "limit": limit, "met": value < limit})
+        out.append(
+            {
+                "name": f"learn: 20-fold CV of LWR, {key.split('/')[0]} features, "
+                f"{row['n']} examples",
+                "unit": "s",
+                "value": round(value, 3),
+                "limit": limit,
+                "met": value < limit,
+            }
+        )
     return out
 
 
@@ -702,49 +875,76 @@ def print_tables(doc: dict) -> None:
     # A pipe (make, CI logs) would get rich's 80 columns and wrapped tables.
     console = Console(width=None if sys.stdout.isatty() else 110)
     m = doc["machine"]
-    console.print(f"[bold]topgrasp bench[/] {doc['date']}  commit {doc['commit'][:10]}"
-                  f"{' (dirty tree)' if doc['dirty'] else ''}  N={doc['runs']}  "
-                  f"load average {doc['loadavg_start'][0]} -> {doc['loadavg_end'][0]}")
-    console.print(f"{m['nproc']} x {m['cpu_model']}, python {m['python']}, "
-                  f"numpy {m['numpy']}, open3d {m['open3d']}")
+    console.print(
+        f"[bold]topgrasp bench[/] {doc['date']}  commit {doc['commit'][:10]}"
+        f"{' (dirty tree)' if doc['dirty'] else ''}  N={doc['runs']}  "
+        f"load average {doc['loadavg_start'][0]} -> {doc['loadavg_end'][0]}"
+    )
+    console.print(
+        f"{m['nproc']} x {m['cpu_model']}, python {m['python']}, "
+        f"numpy {m['numpy']}, open3d {m['open3d']}"
+    )
 
     runs = doc["in_process"]
     if runs:
-        t = Table(title=f"In-process detect(), median of {doc['runs']} runs (ms)",
-                  title_justify="left")
+        t = Table(
+            title=f"In-process detect(), median of {doc['runs']} runs (ms)", title_justify="left"
+        )
         t.add_column("stage")
         for key in runs:
             t.add_column(key, justify="right")
         names = list(dict.fromkeys(n for r in runs.values() for n in r["stages_ms"]))
         for n in names:
-            t.add_row(n, *[f"{r['stages_ms'][n]['median']:.1f}" if n in r["stages_ms"]
-                           else "-" for r in runs.values()])
-        t.add_row("[bold]total[/]", *[f"[bold]{r['total_ms']['median']:.1f}[/]"
-                                      for r in runs.values()], end_section=True)
-        t.add_row("total min-max", *[f"{r['total_ms']['min']:.0f}-{r['total_ms']['max']:.0f}"
-                                     for r in runs.values()])
-        t.add_row("objects / grasps", *[f"{r['n_objects']} / {r['n_grasps']}"
-                                        for r in runs.values()])
+            t.add_row(
+                n,
+                *[
+                    f"{r['stages_ms'][n]['median']:.1f}" if n in r["stages_ms"] else "-"
+                    for r in runs.values()
+                ],
+            )
+        t.add_row(
+            "[bold]total[/]",
+            *[f"[bold]{r['total_ms']['median']:.1f}[/]" for r in runs.values()],
+            end_section=True,
+        )
+        t.add_row(
+            "total min-max",
+            *[f"{r['total_ms']['min']:.0f}-{r['total_ms']['max']:.0f}" for r in runs.values()],
+        )
+        t.add_row(
+            "objects / grasps", *[f"{r['n_objects']} / {r['n_grasps']}" for r in runs.values()]
+        )
         console.print(t)
 
     pcl = doc["pcl"]
     for name, p in pcl.get("scenes", {}).items():
-        t = Table(title=f"{name}: ours vs PCL, median ms", title_justify="left",
-                  caption="ours: default config on .ply; PCL 1.13 C++ on .pcd --voxel; "
-                          "run alternately", caption_justify="left")
-        for head, just in (("stage", "left"), ("ours", "right"), ("PCL", "right"),
-                           ("ours/PCL", "right")):
+        t = Table(
+            title=f"{name}: ours vs PCL, median ms",
+            title_justify="left",
+            caption="ours: default config on .ply; PCL 1.13 C++ on .pcd --voxel; run alternately",
+            caption_justify="left",
+        )
+        for head, just in (
+            ("stage", "left"),
+            ("ours", "right"),
+            ("PCL", "right"),
+            ("ours/PCL", "right"),
+        ):
             t.add_column(head, justify=just)
         for row in p["side_by_side_ms"]:
             o, c = row["ours"], row["pcl"]
             ratio = f"{o / c:.2f}" if o is not None and c else "-"
-            fmt = (lambda v: "-" if v is None else f"{v:.1f}")
+            fmt = lambda v: "-" if v is None else f"{v:.1f}"
             bold = row["stage"] == "total"
             cells = [row["stage"], fmt(o), fmt(c), ratio]
             t.add_row(*[f"[bold]{x}[/]" if bold else x for x in cells])
         ours = runs[f"default/{name}"]
-        t.add_row("objects / grasps", f"{ours['n_objects']} / {ours['n_grasps']}",
-                  f"{p['n_clusters']} / {p['n_grasps']}", "")
+        t.add_row(
+            "objects / grasps",
+            f"{ours['n_objects']} / {ours['n_grasps']}",
+            f"{p['n_clusters']} / {p['n_grasps']}",
+            "",
+        )
         console.print(t)
     if not pcl["available"]:
         console.print(f"PCL anchor: {pcl['reason']}")
@@ -752,64 +952,101 @@ def print_tables(doc: dict) -> None:
     console.print(frame_rate.table(doc))
     grasps = {n: g for n, g in doc.get("grasp_per_object", {}).items() if g.get("objects")}
     if grasps:
-        t = Table(title=f"Candidate scoring per object (grasp, 'antipodal'), median of "
-                        f"{doc['grasp_runs']} rounds (ms)", title_justify="left",
-                  caption="time of antipodal_grasps() for one object; `reachable` built once "
-                          "per scene, outside the clock (setup)", caption_justify="left")
-        for head in ("scene", "object", "points", "outline pts", "median", "min-max",
-                     "grasps"):
+        t = Table(
+            title=f"Candidate scoring per object (grasp, 'antipodal'), median of "
+            f"{doc['grasp_runs']} rounds (ms)",
+            title_justify="left",
+            caption="time of antipodal_grasps() for one object; `reachable` built once "
+            "per scene, outside the clock (setup)",
+            caption_justify="left",
+        )
+        for head in ("scene", "object", "points", "outline pts", "median", "min-max", "grasps"):
             t.add_column(head, justify="left" if head == "scene" else "right")
         for name, g in grasps.items():
             for i, r in enumerate(g["objects"]):
                 slow = r["ms"]["median"] > GRASP_TARGET_MS
                 med = f"{r['ms']['median']:.2f}"
-                t.add_row(name if i == 0 else "", f"#{r['id']}", str(r["n_points"]),
-                          str(r["outline_vertices"]), f"[red]{med}[/]" if slow else med,
-                          f"{r['ms']['min']:.2f}-{r['ms']['max']:.2f}",
-                          str(r["n_grasps"]) if r["status"] == "ok" else r["status"],
-                          end_section=i == len(g["objects"]) - 1)
+                t.add_row(
+                    name if i == 0 else "",
+                    f"#{r['id']}",
+                    str(r["n_points"]),
+                    str(r["outline_vertices"]),
+                    f"[red]{med}[/]" if slow else med,
+                    f"{r['ms']['min']:.2f}-{r['ms']['max']:.2f}",
+                    str(r["n_grasps"]) if r["status"] == "ok" else r["status"],
+                    end_section=i == len(g["objects"]) - 1,
+                )
         console.print(t)
-        t = Table(title="grasp and quality stages, per scene (median ms)", title_justify="left",
-                  caption="per object: median over objects; setup: `reachable`",
-                  caption_justify="left")
-        for head in ("scene", "objects", "per object", "slowest", "setup", "grasp",
-                     "quality", "grasps", "quality/grasp"):
+        t = Table(
+            title="grasp and quality stages, per scene (median ms)",
+            title_justify="left",
+            caption="per object: median over objects; setup: `reachable`",
+            caption_justify="left",
+        )
+        for head in (
+            "scene",
+            "objects",
+            "per object",
+            "slowest",
+            "setup",
+            "grasp",
+            "quality",
+            "grasps",
+            "quality/grasp",
+        ):
             t.add_column(head, justify="left" if head == "scene" else "right")
         for name, g in grasps.items():
             qpg = g["quality_per_grasp_ms"]
-            t.add_row(name, str(g["n_objects"]), f"{g['median_of_object_medians_ms']:.2f}",
-                      f"#{g['worst_object']}: {g['max_of_object_medians_ms']:.2f}",
-                      f"{g['setup_ms']['median']:.2f}", f"{g['grasp_stage_ms']['median']:.1f}",
-                      f"{g['quality_stage_ms']['median']:.1f}", str(g["n_grasps"]),
-                      "-" if qpg is None else f"{qpg['median']:.2f}")
+            t.add_row(
+                name,
+                str(g["n_objects"]),
+                f"{g['median_of_object_medians_ms']:.2f}",
+                f"#{g['worst_object']}: {g['max_of_object_medians_ms']:.2f}",
+                f"{g['setup_ms']['median']:.2f}",
+                f"{g['grasp_stage_ms']['median']:.1f}",
+                f"{g['quality_stage_ms']['median']:.1f}",
+                str(g["n_grasps"]),
+                "-" if qpg is None else f"{qpg['median']:.2f}",
+            )
         console.print(t)
 
-    t = Table(title="Whole command (subprocess, after one warm-up run)", title_justify="left",
-              caption=f"peak RSS floor (the launcher alone): {doc['command_rss_floor_mib']} MiB",
-              caption_justify="left")
+    t = Table(
+        title="Whole command (subprocess, after one warm-up run)",
+        title_justify="left",
+        caption=f"peak RSS floor (the launcher alone): {doc['command_rss_floor_mib']} MiB",
+        caption_justify="left",
+    )
     for head in ("command", "runs", "wall s (median)", "min-max", "peak RSS MiB"):
         t.add_column(head, justify="left" if head == "command" else "right")
     for c in doc["command"].values():
-        t.add_row(" ".join(["topgrasp"] + [Path(a).name if "/" in a else a
-                                           for a in c["argv"][1:]]),
-                  str(c["runs"]), f"{c['wall_s']['median']:.3f}",
-                  f"{c['wall_s']['min']:.3f}-{c['wall_s']['max']:.3f}",
-                  f"{c['max_rss_mib']['median']:.0f}")
+        t.add_row(
+            " ".join(["topgrasp"] + [Path(a).name if "/" in a else a for a in c["argv"][1:]]),
+            str(c["runs"]),
+            f"{c['wall_s']['median']:.3f}",
+            f"{c['wall_s']['min']:.3f}-{c['wall_s']['max']:.3f}",
+            f"{c['max_rss_mib']['median']:.0f}",
+        )
     console.print(t)
 
     ev = doc.get("eval")
     if ev:
-        t = Table(title=f"topgrasp eval over {Path(ev['dataset']).name} ({ev['n_scans']} scans), "
-                        f"median of {doc['eval_runs']} runs", title_justify="left",
-                  caption=f"the same scores in every run: {ev['same_scores']}",
-                  caption_justify="left")
+        t = Table(
+            title=f"topgrasp eval over {Path(ev['dataset']).name} ({ev['n_scans']} scans), "
+            f"median of {doc['eval_runs']} runs",
+            title_justify="left",
+            caption=f"the same scores in every run: {ev['same_scores']}",
+            caption_justify="left",
+        )
         for head in ("workers", "wall s (median)", "min-max", "scans/s"):
             t.add_column(head, justify="right")
         for w in EVAL_WORKERS:
             r = ev[f"workers/{w}"]
-            t.add_row(str(w), f"{r['seconds']['median']:.2f}",
-                      f"{r['seconds']['min']:.2f}-{r['seconds']['max']:.2f}",
-                      f"{r['scans_per_s']:.2f}")
+            t.add_row(
+                str(w),
+                f"{r['seconds']['median']:.2f}",
+                f"{r['seconds']['min']:.2f}-{r['seconds']['max']:.2f}",
+                f"{r['scans_per_s']:.2f}",
+            )
         console.print(t)
 
     for tg in doc["targets"]:
@@ -817,8 +1054,10 @@ def print_tables(doc: dict) -> None:
         limit = "" if tg["limit"] is None else f" (limit {tg['limit']} {tg['unit']})"
         value = "-" if tg["value"] is None else f"{tg['value']} {tg['unit']}"
         extra = f", ratio {tg['ratio']}" if "ratio" in tg else ""
-        console.print(f"target: {tg['name']}: {mark[tg['met']]} {value}{limit}{extra}"
-                      f"{'  ' + tg['note'] if 'note' in tg else ''}")
+        console.print(
+            f"target: {tg['name']}: {mark[tg['met']]} {value}{limit}{extra}"
+            f"{'  ' + tg['note'] if 'note' in tg else ''}"
+        )
 
 
 if __name__ == "__main__":

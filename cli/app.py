@@ -39,8 +39,7 @@ STOP_SIGNALS = (signal.SIGHUP, signal.SIGINT, signal.SIGTERM)
 EXIT_CODES = {
     EXIT_OK: "every input processed, and every scene got at least one grasp",
     EXIT_FAILED: "an input could not be read or processed, or an output not written",
-    EXIT_USAGE: "usage or configuration error, or an output that cannot be written: "
-                "nothing ran",
+    EXIT_USAGE: "usage or configuration error, or an output that cannot be written: nothing ran",
     EXIT_NO_GRASP: "every input processed, but some scene got no grasp",
     EXIT_BELOW_BAR: "eval: a --fail-under bar was not met",
     **{128 + sig: f"stopped by {sig.name}" for sig in STOP_SIGNALS},
@@ -98,8 +97,7 @@ class OneLineErrors(FlagsWithoutMetavar, TyperGroup):
     """The `topgrasp` group, whose usage errors are one line on stderr (Typer draws a box of
     five lines, the usage and a hint around the message); --help is left as it is."""
 
-    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True,
-             **extra):
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, standalone_mode, **extra)
         args = list(sys.argv[1:] if args is None else args)
@@ -146,18 +144,27 @@ def usage_line(error: click_errors.UsageError, command: list[str], args: list[st
             message += f"; did you mean {' or '.join(possible)}?"
         named = [a for a in args if a.startswith(error.option_name) and len(a) > 2]
         if named and not error.option_name.startswith("--"):
-            hint = (f"a file name that starts with '-' goes after '--': "
-                    f"{' '.join(command)} -- {named[0]}")
+            hint = (
+                f"a file name that starts with '-' goes after '--': "
+                f"{' '.join(command)} -- {named[0]}"
+            )
     return f"{message[:1].lower()}{message[1:]} ({hint})"
 
 
-app = typer.Typer(add_completion=True, no_args_is_help=True, pretty_exceptions_enable=False,
-                  cls=OneLineErrors,
-                  help="Two-finger grasps on the top surfaces of objects standing on a table.")
+app = typer.Typer(
+    add_completion=True,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    cls=OneLineErrors,
+    help="Two-finger grasps on the top surfaces of objects standing on a table.",
+)
 stages_app = typer.Typer(no_args_is_help=True, cls=Group, help="The pipeline's stages.")
 config_app = typer.Typer(no_args_is_help=True, cls=Group, help="Pipeline configurations.")
-learn_app = typer.Typer(no_args_is_help=True, cls=LearnGroup, help="Learn the closing "
-                        "direction from local geometry (the second seed document).")
+learn_app = typer.Typer(
+    no_args_is_help=True,
+    cls=LearnGroup,
+    help="Learn the closing direction from local geometry (the second seed document).",
+)
 app.add_typer(stages_app, name="stages")
 app.add_typer(config_app, name="config")
 app.add_typer(learn_app, name="learn")
@@ -169,21 +176,42 @@ def choices(kind) -> str:
     return " | ".join(get_args(kind))
 
 
-ConfigOpt = typer.Option(None, "--config", "-c", help="YAML config (default: built-in defaults, "
-                                                        "as in the preset 'default').")
-PresetOpt = typer.Option(None, "--preset", metavar=" | ".join(preset_names()),
-                         help="A config shipped with topgrasp, by name (instead of -c; "
-                              "'topgrasp config presets' lists them).")
-SetOpt = typer.Option(None, "--set", metavar="<stage.key=value>",
-                      help="Override one option: stage.key=value (repeatable).")
+ConfigOpt = typer.Option(
+    None,
+    "--config",
+    "-c",
+    help="YAML config (default: built-in defaults, as in the preset 'default').",
+)
+PresetOpt = typer.Option(
+    None,
+    "--preset",
+    metavar=" | ".join(preset_names()),
+    help="A config shipped with topgrasp, by name (instead of -c; "
+    "'topgrasp config presets' lists them).",
+)
+SetOpt = typer.Option(
+    None,
+    "--set",
+    metavar="<stage.key=value>",
+    help="Override one option: stage.key=value (repeatable).",
+)
 DebugOpt = typer.Option(False, "--debug", help="Show the full traceback of an error.")
 
 
-QuietOpt = typer.Option(False, "--quiet", "-q", help="Print only errors (on stderr) and what "
-                        "the command is run to print (config show's YAML, -o -): no tables, "
-                        "summaries or 'wrote' lines. The exit code still says how it went.")
-VerboseOpt = typer.Option(False, "--verbose", "-v", help="Print more: each stage's time "
-                          "(detect, stage) and each scan's (eval).")
+QuietOpt = typer.Option(
+    False,
+    "--quiet",
+    "-q",
+    help="Print only errors (on stderr) and what "
+    "the command is run to print (config show's YAML, -o -): no tables, "
+    "summaries or 'wrote' lines. The exit code still says how it went.",
+)
+VerboseOpt = typer.Option(
+    False,
+    "--verbose",
+    "-v",
+    help="Print more: each stage's time (detect, stage) and each scan's (eval).",
+)
 
 
 class Report:
@@ -192,8 +220,13 @@ class Report:
     stdout, or to stderr when stdout carries the data (`detect -o -`). `flags`: what the
     user typed for each library setting an error names (TopgraspError.named)."""
 
-    def __init__(self, debug: bool, quiet: bool = False, verbose: bool = False,
-                 flags: dict[str, str] | None = None):
+    def __init__(
+        self,
+        debug: bool,
+        quiet: bool = False,
+        verbose: bool = False,
+        flags: dict[str, str] | None = None,
+    ):
         self.debug, self.quiet, self.verbose = debug, quiet, verbose
         # a library setting -> the flag that sets it, for messages
         self.flags = {"preset": "--preset", "overrides": "--set", **(flags or {})}
@@ -217,8 +250,10 @@ class Report:
         if isinstance(error, TopgraspError):
             message, code = str(error.named(self.flags)), error.exit_code
         else:  # a bug, not the user's fault: still one line, and say how to see more
-            message = (f"{'' if where is None else f'{where}: '}internal error: "
-                       f"{type(error).__name__}: {error} (run with --debug)")
+            message = (
+                f"{'' if where is None else f'{where}: '}internal error: "
+                f"{type(error).__name__}: {error} (run with --debug)"
+            )
             code = EXIT_FAILED
         for path, shown in self.aliases.items():
             message = message.replace(path, shown)
@@ -250,8 +285,7 @@ class Report:
             raise typer.Exit(self.fail(e)) from None
 
 
-def resolve_config(config: Path | None, preset: str | None,
-                   overrides: list[str] | None):
+def resolve_config(config: Path | None, preset: str | None, overrides: list[str] | None):
     """The config of -c or --preset (or the defaults), with --set's overrides."""
     from topgrasp.config import resolve
     from topgrasp.errors import ConfigError
@@ -261,8 +295,10 @@ def resolve_config(config: Path | None, preset: str | None,
         raise ConfigError(f"--config {config} and --preset {preset}: give one of them")
     if config is not None and not config.exists() and config.stem in preset_names():
         # the README's `-c configs/NAME.yaml` run outside the checkout: the preset installed
-        raise ConfigError(f"{config}: no such config file (the preset shipped with topgrasp: "
-                          f"--preset {config.stem})")
+        raise ConfigError(
+            f"{config}: no such config file (the preset shipped with topgrasp: "
+            f"--preset {config.stem})"
+        )
     return resolve(config if preset is None else preset_path(preset), overrides or [])
 
 
@@ -275,8 +311,9 @@ def _main(version: bool = typer.Option(False, "--version", help="Print the versi
         raise typer.Exit(EXIT_OK)
 
 
-def check_outputs(targets: list[Path], inputs: list[Path], write_cfg=None,
-                  option: str = "--output") -> list[Path]:
+def check_outputs(
+    targets: list[Path], inputs: list[Path], write_cfg=None, option: str = "--output"
+) -> list[Path]:
     """A usage error, before anything runs, for an output that could not be written (its
     directory is read-only or could not be made; it is a directory, a FIFO, a device, read-only: see
     io/atomic.py's output_problem) or would replace an input or another output. With
@@ -295,9 +332,11 @@ def check_outputs(targets: list[Path], inputs: list[Path], write_cfg=None,
 
             paths = written_by(target, write_cfg)
         if len(set(paths)) < len(paths):
-            raise ConfigError(f"{option} {target}: the report (.md) or the graspnet array "
-                              f"(.graspnet.npy) would replace it; give the grasps file another "
-                              f"name (e.g. .json)")
+            raise ConfigError(
+                f"{option} {target}: the report (.md) or the graspnet array "
+                f"(.graspnet.npy) would replace it; give the grasps file another "
+                f"name (e.g. .json)"
+            )
         for path in paths:
             if not Path(path).parent.exists():  # made when written: can it be?
                 check_folder(Path(path).parent, "it would hold the output", option)
@@ -306,8 +345,9 @@ def check_outputs(targets: list[Path], inputs: list[Path], write_cfg=None,
             if problem is not None:
                 raise ConfigError(f"{option} {path}: {problem}")
             if os.path.realpath(path) in sources:
-                raise ConfigError(f"{option} {path}: is an input file; writing there would "
-                                  f"destroy it")
+                raise ConfigError(
+                    f"{option} {path}: is an input file; writing there would destroy it"
+                )
         written += paths
     return written
 

@@ -21,10 +21,12 @@ from cli.app import (
 
 
 @config_app.command("validate", cls=Command)
-def config_validate(file: Path = typer.Argument(..., help="A YAML config."),
-                    quiet: bool = QuietOpt,
-                    verbose: bool = VerboseOpt,
-                    debug: bool = DebugOpt):
+def config_validate(
+    file: Path = typer.Argument(..., help="A YAML config."),
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
+    debug: bool = DebugOpt,
+):
     """Check a config file: exit 0 when valid, 2 with the first problem otherwise."""
     report = Report(debug, quiet, verbose)
     with report.guard():
@@ -36,9 +38,14 @@ def config_validate(file: Path = typer.Argument(..., help="A YAML config."),
 
 
 @config_app.command("show", cls=Command)
-def config_show(config: Path | None = ConfigOpt, preset: str | None = PresetOpt,
-                set_: list[str] | None = SetOpt, quiet: bool = QuietOpt,
-                verbose: bool = VerboseOpt, debug: bool = DebugOpt):
+def config_show(
+    config: Path | None = ConfigOpt,
+    preset: str | None = PresetOpt,
+    set_: list[str] | None = SetOpt,
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
+    debug: bool = DebugOpt,
+):
     """The resolved config (defaults, then the file, then --set), as YAML."""
     report = Report(debug, quiet, verbose)
     with report.guard():
@@ -49,8 +56,7 @@ def config_show(config: Path | None = ConfigOpt, preset: str | None = PresetOpt,
 
 
 @config_app.command("presets", cls=Command)
-def config_presets(quiet: bool = QuietOpt, verbose: bool = VerboseOpt,
-                   debug: bool = DebugOpt):
+def config_presets(quiet: bool = QuietOpt, verbose: bool = VerboseOpt, debug: bool = DebugOpt):
     """The configs shipped with topgrasp (for --preset NAME), one per line with what it is."""
     from topgrasp.presets import presets
 

@@ -33,26 +33,42 @@ Formats = Literal["json", "graspnet"]
 
 @app.command(cls=Command)
 def detect(
-    scenes: list[Path] = typer.Argument(..., help="PLY or PCD files; '-' "
-                                        "reads one from stdin (PLY or PCD, by its header)."),
+    scenes: list[Path] = typer.Argument(
+        ..., help="PLY or PCD files; '-' reads one from stdin (PLY or PCD, by its header)."
+    ),
     output: str | None = typer.Option(
-        None, "--output", "-o", metavar="<path>", help="With one scene: the grasps JSON file "
+        None,
+        "--output",
+        "-o",
+        metavar="<path>",
+        help="With one scene: the grasps JSON file "
         "(default <scene>.grasps.json here), or a directory if it ends with '/'; '-' writes "
         "the JSON to stdout and nothing else there (no report or array; the default for a "
         "scene from stdin). With several: a directory (default: here). Missing folders are "
-        "made."),
+        "made.",
+    ),
     config: Path | None = ConfigOpt,
     preset: str | None = PresetOpt,
     set_: list[str] | None = SetOpt,
-    format: Formats = typer.Option("json", "--format", metavar=choices(Formats),
-                                   help="'json', or 'graspnet': also write graspnetAPI's grasp "
-                                        "array beside the JSON (scene.grasps.graspnet.npy)."),
+    format: Formats = typer.Option(
+        "json",
+        "--format",
+        metavar=choices(Formats),
+        help="'json', or 'graspnet': also write graspnetAPI's grasp "
+        "array beside the JSON (scene.grasps.graspnet.npy).",
+    ),
     orientation_model: Path | None = typer.Option(
-        None, "--orientation-model", help="A model from 'topgrasp learn train': each grasp "
-        "also gets the closing direction it predicts."),
+        None,
+        "--orientation-model",
+        help="A model from 'topgrasp learn train': each grasp "
+        "also gets the closing direction it predicts.",
+    ),
     viz: Path | None = typer.Option(
-        None, "--viz", help="With one scene: also draw it, as a .png (the sensor's view and a "
-        "top-down view) or an interactive 3-D .html."),
+        None,
+        "--viz",
+        help="With one scene: also draw it, as a .png (the sensor's view and a "
+        "top-down view) or an interactive 3-D .html.",
+    ),
     quiet: bool = QuietOpt,
     verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
@@ -76,8 +92,10 @@ def detect(
         if STDIN in map(str, scenes) and len(scenes) > 1:
             raise ConfigError(f"{STDIN}: stdin holds one scene; detect it alone")
         if to_stdout and (len(scenes) > 1 or format == "graspnet"):
-            raise ConfigError(f"--output {STDIN}: stdout takes one scene's grasps JSON only"
-                              + ("" if len(scenes) > 1 else " (no graspnet array)"))
+            raise ConfigError(
+                f"--output {STDIN}: stdout takes one scene's grasps JSON only"
+                + ("" if len(scenes) > 1 else " (no graspnet array)")
+            )
         targets = [None] if to_stdout else output_paths(scenes, output)
         # Before the config, which imports every stage (a second): a wrong -o costs no wait.
         check_outputs([t for t in targets if t is not None], scenes)
@@ -96,8 +114,10 @@ def detect(
     from topgrasp.io.results import scene_document
 
     codes = []
-    with tempfile.TemporaryDirectory(prefix="topgrasp-stdin-") as spool_dir, \
-            parent_folders(written):
+    with (
+        tempfile.TemporaryDirectory(prefix="topgrasp-stdin-") as spool_dir,
+        parent_folders(written),
+    ):
         for scene_path, target in zip(scenes, targets):
             try:
                 if str(scene_path) == STDIN:
@@ -121,8 +141,9 @@ def detect(
                     typer.echo(f"topgrasp: warning: {shown}: {warning}", err=True)
                 print_scene(doc, target, report.console())
             if verbose:
-                report.detail("  ".join(f"{t['stage']} {t['seconds'] * 1000:.0f} ms"
-                                        for t in doc["timings"]))
+                report.detail(
+                    "  ".join(f"{t['stage']} {t['seconds'] * 1000:.0f} ms" for t in doc["timings"])
+                )
             if viz is not None:
                 try:
                     from topgrasp.io.clouds import read_cloud
@@ -162,20 +183,25 @@ def output_paths(scenes: list[Path], output: str | None) -> list[Path]:
     missing folder is made, as for every output); otherwise the one scene's grasps file."""
     from topgrasp.errors import ConfigError
 
-    is_folder = output is not None and (Path(output).is_dir() or output.endswith(("/", os.sep))
-                                        or len(scenes) > 1)
+    is_folder = output is not None and (
+        Path(output).is_dir() or output.endswith(("/", os.sep)) or len(scenes) > 1
+    )
     if output is not None and not is_folder:
         return [Path(output)]
     folder = Path(output or ".")
     if len(scenes) > 1 and (folder.is_file() or folder.suffix.lower() == ".json"):
-        raise ConfigError(f"--output {output}: with {len(scenes)} scenes, --output must be a "
-                          f"directory (made if missing)")
+        raise ConfigError(
+            f"--output {output}: with {len(scenes)} scenes, --output must be a "
+            f"directory (made if missing)"
+        )
     targets = [folder / f"{Path(s).stem}.grasps.json" for s in scenes]
     seen = {}
     for scene, target in zip(scenes, targets):
         if target in seen:
-            raise ConfigError(f"{seen[target]} and {scene} would both write {target}; "
-                              f"rename one or run them separately")
+            raise ConfigError(
+                f"{seen[target]} and {scene} would both write {target}; "
+                f"rename one or run them separately"
+            )
         seen[target] = scene
     return targets
 
@@ -188,8 +214,10 @@ def check_viz(viz: Path, scenes: list[Path], targets: list[Path], write_cfg) -> 
     from topgrasp.viz import check_kind
 
     if len(scenes) != 1:
-        raise ConfigError(f"--viz {viz}: draws one scene, got {len(scenes)}; run detect once "
-                          f"per scene, or 'topgrasp view' on each grasps JSON")
+        raise ConfigError(
+            f"--viz {viz}: draws one scene, got {len(scenes)}; run detect once "
+            f"per scene, or 'topgrasp view' on each grasps JSON"
+        )
     check_kind(viz, "--viz")
     check_outputs([viz], scenes, option="--viz")
     if viz.resolve() in {p.resolve() for p in written_by(targets[0], write_cfg)}:
@@ -197,9 +225,15 @@ def check_viz(viz: Path, scenes: list[Path], targets: list[Path], write_cfg) -> 
 
 
 # The seed method's metrics keep their prefix: the same grasps have msv/vew/gii of their own.
-SHORT = {"force_closure": "fc", "friction_score": "min mu", "epsilon": "eps",
-         "seed_msv": "seed msv", "seed_vew": "seed vew", "seed_gii": "seed gii",
-         "principal_axis": "axis"}
+SHORT = {
+    "force_closure": "fc",
+    "friction_score": "min mu",
+    "epsilon": "eps",
+    "seed_msv": "seed msv",
+    "seed_vew": "seed vew",
+    "seed_gii": "seed gii",
+    "principal_axis": "axis",
+}
 YES_NO = ("force_closure",)  # 0/1 metrics: a yes or no, not a measure
 
 
@@ -215,13 +249,20 @@ def print_scene(doc, target: Path | None, console) -> None:
 
     n = len(doc["objects"])
     # the title on a line of its own, never wrapped: a path cut in two cannot be copied
-    console.print(f"{doc['input']['path']}: {n} object{'' if n == 1 else 's'}, "
-                  f"{doc['total_seconds'] * 1000:.0f} ms, status {doc['status']}",
-                  soft_wrap=True, highlight=False, markup=False)
+    console.print(
+        f"{doc['input']['path']}: {n} object{'' if n == 1 else 's'}, "
+        f"{doc['total_seconds'] * 1000:.0f} ms, status {doc['status']}",
+        soft_wrap=True,
+        highlight=False,
+        markup=False,
+    )
     metrics = headline_metrics(doc)
     learned = ["learned"] if has_learned(doc) else []  # degrees from the geometric closing
-    heads = ["obj", "points", "top m", "grasp", "width m", "score"] + [
-        SHORT.get(m, m) for m in metrics] + learned
+    heads = (
+        ["obj", "points", "top m", "grasp", "width m", "score"]
+        + [SHORT.get(m, m) for m in metrics]
+        + learned
+    )
     rows, previous, notes = [], None, []
     for r in summary_rows(doc):
         same = r["object"] == previous  # later grasps of an object: only the grasp columns
@@ -229,12 +270,20 @@ def print_scene(doc, target: Path | None, console) -> None:
         if r["status"] != "ok" and not same:  # said in full below: too long for a column
             notes.append(f"object {r['object']}: {r['status']}")
         values = r.get("metrics", {})
-        rows.append([*(["", "", ""] if same else [str(r["object"]), str(r["points"]),
-                                                  fmt(r["height"], 3)]),
-                     SHORT.get(r.get("method"), fmt(r.get("method"))), fmt(r.get("width"), 3),
-                     fmt(r.get("score"), 2),
-                     *[metric_cell(m, values.get(m)) for m in metrics],
-                     *[fmt(r.get("learned_deg"), 1) for _ in learned]])
+        rows.append(
+            [
+                *(
+                    ["", "", ""]
+                    if same
+                    else [str(r["object"]), str(r["points"]), fmt(r["height"], 3)]
+                ),
+                SHORT.get(r.get("method"), fmt(r.get("method"))),
+                fmt(r.get("width"), 3),
+                fmt(r.get("score"), 2),
+                *[metric_cell(m, values.get(m)) for m in metrics],
+                *[fmt(r.get("learned_deg"), 1) for _ in learned],
+            ]
+        )
     for shown in range(len(heads), 5, -1):  # the six first columns stay
         table = Table(box=box.SIMPLE_HEAD, pad_edge=False)
         for head in heads[:shown]:
@@ -247,8 +296,9 @@ def print_scene(doc, target: Path | None, console) -> None:
     if n:  # no objects: the title says so, an empty table would say nothing more
         console.print(table)
         if shown < len(heads):
-            notes.insert(0, f"({', '.join(heads[shown:])}: no room in this terminal; "
-                            "the JSON has them)")
+            notes.insert(
+                0, f"({', '.join(heads[shown:])}: no room in this terminal; the JSON has them)"
+            )
     for note in notes:
         console.print(note, highlight=False, markup=False)
     if target is not None:

@@ -30,39 +30,70 @@ from cli.app import (
 # tests/test_cli_ux.py keeps it equal to the runner's EXECUTORS.
 Executors = Literal["process", "dask"]
 # what eval/runner.py's messages call the settings these flags set
-FLAGS = {"workers": "--workers", "executor": "--executor", "scheduler": "--scheduler",
-         "noise_seeds": "--noise-seeds", "noise_sigma": "--noise-sigma", "bars": "--fail-under"}
+FLAGS = {
+    "workers": "--workers",
+    "executor": "--executor",
+    "scheduler": "--scheduler",
+    "noise_seeds": "--noise-seeds",
+    "noise_sigma": "--noise-sigma",
+    "bars": "--fail-under",
+}
 
 
 @app.command("eval", cls=Command)
 def eval_(
-    dataset: Path | None = typer.Argument(None, help="A folder of PLY/PCD scans (searched "
-                                             "recursively); not with --compare."),
-    output: Path = typer.Option(Path("eval"), "--output", "-o", help="Directory for "
-                                "report.json, report.md and the PNG figures (created if "
-                                "missing)."),
+    dataset: Path | None = typer.Argument(
+        None, help="A folder of PLY/PCD scans (searched recursively); not with --compare."
+    ),
+    output: Path = typer.Option(
+        Path("eval"),
+        "--output",
+        "-o",
+        help="Directory for report.json, report.md and the PNG figures (created if missing).",
+    ),
     compare: tuple[Path, Path] | None = typer.Option(
-        None, "--compare", metavar="A B", help="Instead of running: print what changed from "
-        "report A to report B (two report.json files)."),
+        None,
+        "--compare",
+        metavar="A B",
+        help="Instead of running: print what changed from "
+        "report A to report B (two report.json files).",
+    ),
     config: Path | None = ConfigOpt,
     preset: str | None = PresetOpt,
     set_: list[str] | None = SetOpt,
     workers: int = typer.Option(1, "--workers", help="Scans processed in parallel processes."),
-    executor: Executors = typer.Option("process", "--executor", metavar=choices(Executors),
-                                       help="'process' (local, --workers) or 'dask': run the "
-                                            "scans on the cluster at --scheduler."),
-    scheduler: str | None = typer.Option(None, "--scheduler", metavar="<address>",
-                                         help="The dask.distributed scheduler's address "
-                                              "(tcp://host:8786)."),
+    executor: Executors = typer.Option(
+        "process",
+        "--executor",
+        metavar=choices(Executors),
+        help="'process' (local, --workers) or 'dask': run the scans on the cluster at --scheduler.",
+    ),
+    scheduler: str | None = typer.Option(
+        None,
+        "--scheduler",
+        metavar="<address>",
+        help="The dask.distributed scheduler's address (tcp://host:8786).",
+    ),
     fail_under: list[str] | None = typer.Option(
-        None, "--fail-under", metavar="<metric=value>",
-        help="Exit 4 when the overall score is below (repeatable; e.g. f_measure=0.8)."),
-    noise_seeds: int = typer.Option(0, "--noise-seeds", metavar="K", help="Also run each "
-                                    "scan on K copies with depth noise and report how far "
-                                    "each object's top grasp moves (0: off)."),
-    noise_sigma: float = typer.Option(0.001, "--noise-sigma", metavar="METRES", help="The "
-                                      "noise of --noise-seeds: Gaussian, along each point's "
-                                      "ray from the sensor."),
+        None,
+        "--fail-under",
+        metavar="<metric=value>",
+        help="Exit 4 when the overall score is below (repeatable; e.g. f_measure=0.8).",
+    ),
+    noise_seeds: int = typer.Option(
+        0,
+        "--noise-seeds",
+        metavar="K",
+        help="Also run each "
+        "scan on K copies with depth noise and report how far "
+        "each object's top grasp moves (0: off).",
+    ),
+    noise_sigma: float = typer.Option(
+        0.001,
+        "--noise-sigma",
+        metavar="METRES",
+        help="The noise of --noise-seeds: Gaussian, along each point's ray from the sensor.",
+    ),
     quiet: bool = QuietOpt,
     verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
@@ -97,8 +128,7 @@ def eval_(
         from topgrasp.pipeline import check_config
 
         if output.is_dir():
-            check_outputs([output / name for name in ("report.json", "report.md", *FIGURES)],
-                          [])
+            check_outputs([output / name for name in ("report.json", "report.md", *FIGURES)], [])
         cfg = resolve_config(config, preset, set_)
         check_config(cfg)
         check_executor(workers, executor, scheduler)
@@ -107,16 +137,26 @@ def eval_(
         # on stderr, and only on a terminal: stdout holds only the results, and a script's
         # log gets no bar (nor the blank line a stopped bar leaves)
         progress_console = Console(stderr=True)
-        with Progress("[progress.description]{task.description}", BarColumn(),
-                      "{task.completed}/{task.total}", TimeRemainingColumn(),
-                      console=progress_console, transient=True,
-                      disable=quiet or not progress_console.is_terminal) as bar:
+        with Progress(
+            "[progress.description]{task.description}",
+            BarColumn(),
+            "{task.completed}/{task.total}",
+            TimeRemainingColumn(),
+            console=progress_console,
+            transient=True,
+            disable=quiet or not progress_console.is_terminal,
+        ) as bar:
             task = bar.add_task("scans", total=None)
-            doc = run_eval(dataset, cfg, workers,
-                           progress=lambda done, total: bar.update(task, completed=done,
-                                                                   total=total),
-                           executor=executor, scheduler=scheduler,
-                           noise_seeds=noise_seeds, noise_sigma=noise_sigma)
+            doc = run_eval(
+                dataset,
+                cfg,
+                workers,
+                progress=lambda done, total: bar.update(task, completed=done, total=total),
+                executor=executor,
+                scheduler=scheduler,
+                noise_seeds=noise_seeds,
+                noise_sigma=noise_sigma,
+            )
         missed = check_bars(doc, bars)
         # made only now, so a failed run leaves nothing; the reports and figures of one
         # run are one set, replaced together
@@ -142,8 +182,7 @@ def eval_(
     raise typer.Exit(EXIT_BELOW_BAR if missed else EXIT_FAILED if doc["failures"] else EXIT_OK)
 
 
-def compare_runs(dataset: Path | None, reports: tuple[Path, Path] | None,
-                 report: Report) -> None:
+def compare_runs(dataset: Path | None, reports: tuple[Path, Path] | None, report: Report) -> None:
     """`eval --compare A B`: print what changed from run A to run B."""
     from rich.console import Console
 
@@ -154,8 +193,9 @@ def compare_runs(dataset: Path | None, reports: tuple[Path, Path] | None,
         from topgrasp.io.results import read_document
 
         if reports is None:
-            raise ConfigError("eval needs a DATASET folder to run on, or --compare A B "
-                              "(two report.json files)")
+            raise ConfigError(
+                "eval needs a DATASET folder to run on, or --compare A B (two report.json files)"
+            )
         if dataset is not None:
             raise ConfigError(f"eval: a DATASET ({dataset}) or --compare, not both")
         changes = compare(*(read_document(p, "eval_report") for p in reports))

@@ -28,9 +28,18 @@ Models = Literal[MODELS]
 Weights = Literal[WEIGHTS]
 Orientations = Literal[ORIENTATIONS]
 # The flag of each setting the library's messages name (LearnSettings', generate's).
-FLAGS = {"features": "--features", "model": "--model", "weights": "--weights",
-         "orientation": "--orient", "folds": "--folds", "neighbours": "--k", "tau": "--tau",
-         "boundary_k": "--boundary-k", "seed": "--seed", "n_grasps": "--grasps"}
+FLAGS = {
+    "features": "--features",
+    "model": "--model",
+    "weights": "--weights",
+    "orientation": "--orient",
+    "folds": "--folds",
+    "neighbours": "--k",
+    "tau": "--tau",
+    "boundary_k": "--boundary-k",
+    "seed": "--seed",
+    "n_grasps": "--grasps",
+}
 DECLARED = {name: constraint for name, _, _, _, constraint in fields_of(LearnSettings)}
 
 
@@ -39,8 +48,9 @@ def flag(setting: str, defaults: LearnSettings = LearnSettings()):
     choices are the setting's own."""
     declared = DECLARED[setting]
     shown = choices(Literal[declared.choices]) if declared.choices else None
-    return typer.Option(getattr(defaults, setting), FLAGS[setting], metavar=shown,
-                        help=declared.doc)
+    return typer.Option(
+        getattr(defaults, setting), FLAGS[setting], metavar=shown, help=declared.doc
+    )
 
 
 DatasetArg = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds).")
@@ -65,24 +75,29 @@ def learn_cv(
     """Cross-validated error, in degrees, of one setting."""
     report = Report(debug, quiet, verbose, flags=FLAGS)
     with report.guard():
-        settings = LearnSettings(features, model, weights, orientation, folds, neighbours, tau,
-                                 boundary_k, seed)  # checked before the data is read
+        settings = LearnSettings(
+            features, model, weights, orientation, folds, neighbours, tau, boundary_k, seed
+        )  # checked before the data is read
         from topgrasp.learn.experiment import cross_validation
         from topgrasp.learn.labels import load_dataset
 
         result = cross_validation(load_dataset(dataset), settings)
-    typer.echo(f"{result['n']} examples, {result['setting']['folds']}-fold: mean error "
-               f"{result['mean_error_deg']:.1f} deg, median {result['median_error_deg']:.1f} deg"
-               + (" (oracle orientation: reads the test labels)" if orientation == "oracle"
-                  else ""))
+    typer.echo(
+        f"{result['n']} examples, {result['setting']['folds']}-fold: mean error "
+        f"{result['mean_error_deg']:.1f} deg, median {result['median_error_deg']:.1f} deg"
+        + (" (oracle orientation: reads the test labels)" if orientation == "oracle" else "")
+    )
 
 
 @learn_app.command("table", cls=Command)
 def learn_table(
     dataset: Path = DatasetArg,
-    output: Path | None = typer.Option(None, "--output", "-o", help="Directory for "
-                                          "table.json and table.md, made if missing (default: "
-                                          "only print)."),
+    output: Path | None = typer.Option(
+        None,
+        "--output",
+        "-o",
+        help="Directory for table.json and table.md, made if missing (default: only print).",
+    ),
     folds: int = flag("folds"),
     neighbours: int = flag("neighbours"),
     seed: int = flag("seed"),
@@ -144,8 +159,10 @@ def learn_train(
         doc = train(data, settings)
         with parent_folders([output]), atomic_output(output) as tmp:
             tmp.write_text(json.dumps(doc) + "\n")
-    report.note(f"wrote {output}: {model} on {features} features, {orientation} orientation, "
-                f"{len(data)} examples")
+    report.note(
+        f"wrote {output}: {model} on {features} features, {orientation} orientation, "
+        f"{len(data)} examples"
+    )
 
 
 @learn_app.command("generate", cls=Command)
@@ -153,8 +170,11 @@ def learn_generate(
     output: Path = typer.Argument(..., help="Folder to write (labels.json + scene clouds)."),
     grasps: int = typer.Option(80, "--grasps", help="How many labelled grasps."),
     seed: int = typer.Option(0, "--seed", help="Seed of the scenes and the label noise."),
-    force: bool = typer.Option(False, "--force", help="Replace the labels.json and scene "
-                               "clouds of a set already in OUTPUT (all together)."),
+    force: bool = typer.Option(
+        False,
+        "--force",
+        help="Replace the labels.json and scene clouds of a set already in OUTPUT (all together).",
+    ),
     quiet: bool = QuietOpt,
     verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
@@ -165,8 +185,9 @@ def learn_generate(
     with report.guard():
         from topgrasp.errors import ConfigError
 
-        check_folder(output, "generate writes a folder (labels.json and the scenes' clouds)",
-                     option="OUTPUT")
+        check_folder(
+            output, "generate writes a folder (labels.json and the scenes' clouds)", option="OUTPUT"
+        )
         from topgrasp.learn.generate import generate, generated_files
 
         files = generated_files(output, grasps)
@@ -174,15 +195,15 @@ def learn_generate(
             check_outputs(files, [], option="OUTPUT")
         there = [p for p in reversed(files) if p.exists()]  # labels.json first
         if there and not force:
-            raise ConfigError(f"OUTPUT {there[0]}: exists already (a set generated before?); "
-                              f"--force replaces it, or generate into another folder")
+            raise ConfigError(
+                f"OUTPUT {there[0]}: exists already (a set generated before?); "
+                f"--force replaces it, or generate into another folder"
+            )
         made = generate(output, n_grasps=grasps, seed=seed)
-    report.note(f"wrote {made.labels_json}: {len(made.labels)} grasps in {len(made.clouds)} "
-                f"scenes")
+    report.note(f"wrote {made.labels_json}: {len(made.labels)} grasps in {len(made.clouds)} scenes")
 
 
 def _learn_inputs(dataset: Path) -> list[Path]:
     """The files of a labelled-grasp folder that an output must not replace: labels.json
     and the clouds beside it."""
-    return [dataset / "labels.json", *sorted(dataset.glob("*.ply")),
-            *sorted(dataset.glob("*.pcd"))]
+    return [dataset / "labels.json", *sorted(dataset.glob("*.ply")), *sorted(dataset.glob("*.pcd"))]

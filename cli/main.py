@@ -58,6 +58,9 @@ def run() -> None:
         app(prog_name=PROG)
     except (Stopped, KeyboardInterrupt) as e:
         number = e.number if isinstance(e, Stopped) else signal.SIGINT
-        typer.echo(f"{PROG}: {'interrupted' if number == signal.SIGINT else 'stopped'} "
-                   f"({signal.Signals(number).name})", err=True)
+        typer.echo(
+            f"{PROG}: {'interrupted' if number == signal.SIGINT else 'stopped'} "
+            f"({signal.Signals(number).name})",
+            err=True,
+        )
         sys.exit(128 + number)

@@ -28,8 +28,9 @@ from cli.app import (
 def stage(
     name: str = typer.Argument(..., help="The stage (see `topgrasp stages list`)."),
     input: Path = typer.Argument(..., help="A PLY/PCD scan, or what an earlier stage wrote."),
-    output: Path = typer.Option(..., "--output", "-o", help="The stage file to write (for "
-                                "'write': the grasps JSON)."),
+    output: Path = typer.Option(
+        ..., "--output", "-o", help="The stage file to write (for 'write': the grasps JSON)."
+    ),
     config: Path | None = ConfigOpt,
     preset: str | None = PresetOpt,
     set_: list[str] | None = SetOpt,
@@ -85,10 +86,12 @@ def stages_list(quiet: bool = QuietOpt, verbose: bool = VerboseOpt, debug: bool 
 
 
 @stages_app.command("show", cls=Command)
-def stages_show(name: str = typer.Argument(..., help="A stage name, 'gripper' or 'robot'."),
-                quiet: bool = QuietOpt,
-                verbose: bool = VerboseOpt,
-                debug: bool = DebugOpt):
+def stages_show(
+    name: str = typer.Argument(..., help="A stage name, 'gripper' or 'robot'."),
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
+    debug: bool = DebugOpt,
+):
     """A stage's summary, inputs, outputs and options with defaults and meaning (or the
     gripper's, which the grasp and quality stages share, or the robot's)."""
     from rich.console import Console
@@ -102,16 +105,22 @@ def stages_show(name: str = typer.Argument(..., help="A stage name, 'gripper' or
         options = describe(name)
     console = Console()
     if name == "gripper":
-        console.print("[bold]gripper[/bold]: the parallel-jaw gripper (metres) and its friction, "
-                      "shared by the grasp and quality stages")
+        console.print(
+            "[bold]gripper[/bold]: the parallel-jaw gripper (metres) and its friction, "
+            "shared by the grasp and quality stages"
+        )
     elif name == "robot":
-        console.print("[bold]robot[/bold]: where the robot stands, for grasp poses in its frame "
-                      "(write) and models trained with its base (orientation)")
+        console.print(
+            "[bold]robot[/bold]: where the robot stands, for grasp poses in its frame "
+            "(write) and models trained with its base (orientation)"
+        )
     else:
         info = STAGES[name]
         console.print(f"[bold]{name}[/bold]: {info.summary}")
-        console.print(f"needs: {', '.join(sorted(info.requires)) or '-'};  "
-                      f"gives: {', '.join(sorted(info.provides)) or '-'}")
+        console.print(
+            f"needs: {', '.join(sorted(info.requires)) or '-'};  "
+            f"gives: {', '.join(sorted(info.provides)) or '-'}"
+        )
         if info.doc:
             console.print(info.doc, markup=False, highlight=False)
     from topgrasp.options import yaml_value

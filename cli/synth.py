@@ -13,19 +13,31 @@ Suites = Literal["samples", "failure-modes"]
 
 
 @app.command(cls=Command)
-def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
-                                      help="Directory for the scenes and their ground truth."),
-          seed: int = typer.Option(0, "--seed", help="Noise seed (the samples); the first "
-                                   "layout seed (the failure modes)."),
-          suite: Suites = typer.Option("samples", "--suite", metavar=choices(Suites),
-                                       help="'samples' (the bundled scenes) or 'failure-modes' "
-                                            "(one folder per way real clutter goes wrong, for "
-                                            "topgrasp eval)."),
-          seeds: int = typer.Option(3, "--seeds", help="Failure modes: layouts of each "
-                                    "kind (1 or more)."),
-          quiet: bool = QuietOpt,
-          verbose: bool = VerboseOpt,
-          debug: bool = DebugOpt):
+def synth(
+    output: Path = typer.Option(
+        Path("data/samples"),
+        "--output",
+        "-o",
+        help="Directory for the scenes and their ground truth.",
+    ),
+    seed: int = typer.Option(
+        0, "--seed", help="Noise seed (the samples); the first layout seed (the failure modes)."
+    ),
+    suite: Suites = typer.Option(
+        "samples",
+        "--suite",
+        metavar=choices(Suites),
+        help="'samples' (the bundled scenes) or 'failure-modes' "
+        "(one folder per way real clutter goes wrong, for "
+        "topgrasp eval).",
+    ),
+    seeds: int = typer.Option(
+        3, "--seeds", help="Failure modes: layouts of each kind (1 or more)."
+    ),
+    quiet: bool = QuietOpt,
+    verbose: bool = VerboseOpt,
+    debug: bool = DebugOpt,
+):
     """Write synthetic scenes (PLY) with their ground-truth JSON sidecars."""
     report = Report(debug, quiet, verbose)
     with report.guard():
@@ -36,7 +48,10 @@ def synth(output: Path = typer.Option(Path("data/samples"), "--output", "-o",
         check_folder(output, "synth writes a folder of scenes")
         from topgrasp.synth import write_failure_modes, write_samples
 
-        written = (write_samples(output, seed=seed) if suite == "samples" else
-                   write_failure_modes(output, seeds=range(seed, seed + seeds)))
+        written = (
+            write_samples(output, seed=seed)
+            if suite == "samples"
+            else write_failure_modes(output, seeds=range(seed, seed + seeds))
+        )
     for path in written:
         report.note(f"wrote {path}")

@@ -13,11 +13,18 @@ from cli.app import Command, DebugOpt, QuietOpt, Report, VerboseOpt, app, check_
 def view(
     result: Path = typer.Argument(..., help="A grasps JSON that 'topgrasp detect' wrote."),
     output: Path | None = typer.Option(
-        None, "--output", "-o", help="A .png (the sensor's view and a top-down view) or an "
-        "interactive 3-D .html (default: RESULT with the suffix .png)."),
+        None,
+        "--output",
+        "-o",
+        help="A .png (the sensor's view and a top-down view) or an "
+        "interactive 3-D .html (default: RESULT with the suffix .png).",
+    ),
     cloud: Path | None = typer.Option(
-        None, "--cloud", help="The scan the grasps were found in (default: the JSON's "
-        "input.path, as given or relative to the JSON's folder); its sha256 must match."),
+        None,
+        "--cloud",
+        help="The scan the grasps were found in (default: the JSON's "
+        "input.path, as given or relative to the JSON's folder); its sha256 must match.",
+    ),
     quiet: bool = QuietOpt,
     verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,

@@ -28,23 +28,35 @@ CORPUS = ROOT / "fuzz" / "corpus"
 
 def small_cloud(n: int = 6) -> Cloud:
     rng = np.random.default_rng(0)
-    return Cloud(points=rng.normal(size=(n, 3)).round(3), index=np.arange(n),
-                 colors=rng.integers(0, 256, (n, 3), dtype=np.uint8),
-                 labels=np.arange(n, dtype=np.int64), width=n, height=1)
+    return Cloud(
+        points=rng.normal(size=(n, 3)).round(3),
+        index=np.arange(n),
+        colors=rng.integers(0, 256, (n, 3), dtype=np.uint8),
+        labels=np.arange(n, dtype=np.int64),
+        width=n,
+        height=1,
+    )
 
 
 def clouds(folder: Path, kind: str) -> None:
     cloud = small_cloud()
     if kind == "ply":
-        write_cloud(folder / "binary.ply", cloud, columns={"intensity": np.arange(6) * 0.5},
-                    comments=["made by fuzz/make_seeds.py"])
-        write_cloud(folder / "grid.ply", replace(cloud.take(np.arange(4)),
-                                                  index=np.array([0, 2, 5, 7]), width=4,
-                                                  height=2), coordinates="float")
+        write_cloud(
+            folder / "binary.ply",
+            cloud,
+            columns={"intensity": np.arange(6) * 0.5},
+            comments=["made by fuzz/make_seeds.py"],
+        )
+        write_cloud(
+            folder / "grid.ply",
+            replace(cloud.take(np.arange(4)), index=np.array([0, 2, 5, 7]), width=4, height=2),
+            coordinates="float",
+        )
         (folder / "ascii.ply").write_bytes(
             b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
             b"property float z\nproperty list uchar int extra\nelement face 1\n"
-            b"property list uchar int vertex_indices\nend_header\n0 0 1 0\n1 1 1 2 5 6\n3 0 1 1\n")
+            b"property list uchar int vertex_indices\nend_header\n0 0 1 0\n1 1 1 2 5 6\n3 0 1 1\n"
+        )
     else:
         for encoding in ("ascii", "binary", "binary_compressed"):
             write_pcd(folder / f"{encoding}.pcd", cloud, encoding=encoding)
@@ -81,7 +93,8 @@ def main() -> None:
     (CORPUS / "config" / "aliases.yaml").write_text(
         "seed: 3\ngripper: &g {max_opening: 0.08, friction: 5e-1}\n"
         "table: {<<: {iterations: 50}, distance_threshold: 1E-2}\n"
-        "crop: {z_min: -2, z_max: .5}\nhull: {backend: pcl, radius: 0.01}\n")
+        "crop: {z_min: -2, z_max: .5}\nhull: {backend: pcl, radius: 0.01}\n"
+    )
     (CORPUS / "config" / "set.txt").write_text("--set 5e-3\n")
     for path in sorted(CORPUS.rglob("*.*")):  # what to commit
         print(f"{path.relative_to(ROOT)}: {path.stat().st_size} bytes")

@@ -41,13 +41,17 @@ def table_stage_file(path: Path, edit) -> Path:
     plane = path.with_name("plane.ply")
     write_cloud(plane, plane_cloud(4000))
     cfg = resolve()
-    scene = run_stages(Scene(source=Source(path=str(plane))),
-                       ["load", "crop", "denoise", "downsample", "table"], Context(cfg))
+    scene = run_stages(
+        Scene(source=Source(path=str(plane))),
+        ["load", "crop", "denoise", "downsample", "table"],
+        Context(cfg),
+    )
     save_scene(path, scene, cfg.as_dict())
     head, body = path.read_bytes().split(b"end_header\n", 1)
     marker = b"comment topgrasp-scene "
     before, rest = head.split(marker, 1)
     text, after = rest.split(b"\n", 1) if b"\n" in rest else (rest, b"")
-    path.write_bytes(before + marker + edit(text.decode()).encode() + b"\n" + after
-                     + b"end_header\n" + body)
+    path.write_bytes(
+        before + marker + edit(text.decode()).encode() + b"\n" + after + b"end_header\n" + body
+    )
     return path

@@ -17,8 +17,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def argv(setup: str = "") -> list[str]:
     """The command line that starts `topgrasp` (arguments go after it)."""
-    return [sys.executable, "-c",
-            f"{setup}\nimport sys\nsys.argv[0] = 'topgrasp'\nfrom cli.main import run\nrun()"]
+    return [
+        sys.executable,
+        "-c",
+        f"{setup}\nimport sys\nsys.argv[0] = 'topgrasp'\nfrom cli.main import run\nrun()",
+    ]
 
 
 def env(**extra: str) -> dict[str, str]:

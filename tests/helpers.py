@@ -90,7 +90,9 @@ def describe_objects(scene) -> str:
     for obj in scene.objects or ():
         pts = object_points(scene, obj)
         top = f"top {obj.top.height:.4f} m" if obj.top is not None else "no top"
-        lines.append(f"  object {obj.id}: {len(pts)} points, centroid "
-                     f"{np.round(pts.mean(axis=0), 3).tolist()}, {top}, "
-                     f"{len(obj.grasps)} grasp(s), status {obj.status!r}")
+        lines.append(
+            f"  object {obj.id}: {len(pts)} points, centroid "
+            f"{np.round(pts.mean(axis=0), 3).tolist()}, {top}, "
+            f"{len(obj.grasps)} grasp(s), status {obj.status!r}"
+        )
     return "\n".join(lines)

@@ -57,8 +57,9 @@ def test_config_and_overrides(from_file):
     as_mapping = topgrasp.detect(SEED_WORLD, config=wide, overrides=["seed=3"])
     assert as_mapping["config"]["gripper"]["max_opening"] == 0.2
     assert as_mapping["config"]["seed"] == 3 and wide == {"gripper": {"max_opening": 0.2}}
-    as_dict = topgrasp.detect(SEED_WORLD, config=ROOT / "configs" / "seed-pcl.yaml",
-                              overrides={"hull.radius": 0.05})
+    as_dict = topgrasp.detect(
+        SEED_WORLD, config=ROOT / "configs" / "seed-pcl.yaml", overrides={"hull.radius": 0.05}
+    )
     assert as_dict["config"]["hull"]["radius"] == 0.05
     assert as_dict["config"]["grasp"]["method"] == "seed"
     with pytest.raises(ConfigError, match="stage 'hull': 'alpha'"):
@@ -67,13 +68,16 @@ def test_config_and_overrides(from_file):
         topgrasp.detect(SEED_WORLD, overrides={"alpha": 1})
 
 
-@pytest.mark.parametrize("points, colors, message", [
-    (np.zeros((4, 2)), None, r"\(N, 3\) or \(H, W, 3\).*shape \(4, 2\)"),
-    (np.full((4, 3), np.nan), None, "no finite points"),
-    ([["a", "b", "c"]], None, "must be numbers"),
-    (np.zeros((4, 3)), np.zeros((3, 3), int), "one \\(r, g, b\\) per point"),
-    (np.zeros((4, 3)), np.full((4, 3), 0.5), "integers 0 to 255"),
-])
+@pytest.mark.parametrize(
+    "points, colors, message",
+    [
+        (np.zeros((4, 2)), None, r"\(N, 3\) or \(H, W, 3\).*shape \(4, 2\)"),
+        (np.full((4, 3), np.nan), None, "no finite points"),
+        ([["a", "b", "c"]], None, "must be numbers"),
+        (np.zeros((4, 3)), np.zeros((3, 3), int), "one \\(r, g, b\\) per point"),
+        (np.zeros((4, 3)), np.full((4, 3), 0.5), "integers 0 to 255"),
+    ],
+)
 def test_bad_arrays_are_one_line_input_errors(points, colors, message):
     with pytest.raises(InputError, match=message) as e:
         topgrasp.detect(points, colors=colors)
@@ -82,10 +86,18 @@ def test_bad_arrays_are_one_line_input_errors(points, colors, message):
 
 def test_import_topgrasp_stays_light():
     """`import topgrasp` (the CLI does it for --help) loads neither numpy nor the stages."""
-    code = ("import sys, topgrasp; print(sorted(m for m in ('numpy', 'topgrasp.api', "
-            "'topgrasp.registry') if m in sys.modules))")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          cwd=ROOT, env=command.env(), check=True)
+    code = (
+        "import sys, topgrasp; print(sorted(m for m in ('numpy', 'topgrasp.api', "
+        "'topgrasp.registry') if m in sys.modules))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env=command.env(),
+        check=True,
+    )
     assert done.stdout.strip() == "[]"
     with pytest.raises(AttributeError, match="no attribute 'detekt'"):
         topgrasp.detekt  # noqa: B018
@@ -93,8 +105,14 @@ def test_import_topgrasp_stays_light():
 
 def test_the_readme_example_runs():
     """docs/examples/api.py, and the README's copy of it once it has one."""
-    done = subprocess.run([sys.executable, str(EXAMPLE)], capture_output=True, text=True,
-                          cwd=ROOT, env=command.env(), timeout=300)
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLE)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env=command.env(),
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     assert re.search(r"^ok \d+ objects \d+ grasps$", done.stdout, re.M)
     readme = (ROOT / "README.md").read_text()

@@ -122,9 +122,15 @@ def _xyz(d):
     return d / "cloud.xyz", ["cloud.xyz", "unsupported extension", ".xyz"]
 
 
-BAD_INPUTS = {"missing": _missing, "directory": _directory, "empty": _empty,
-              "truncated_ply": _truncated_ply, "truncated_pcd": _truncated_pcd,
-              "all_nan": _all_nan, "xyz": _xyz}
+BAD_INPUTS = {
+    "missing": _missing,
+    "directory": _directory,
+    "empty": _empty,
+    "truncated_ply": _truncated_ply,
+    "truncated_pcd": _truncated_pcd,
+    "all_nan": _all_nan,
+    "xyz": _xyz,
+}
 
 
 def _yaml(d, text):
@@ -135,25 +141,36 @@ def _yaml(d, text):
 
 # name -> (extra arguments built in a folder, words the message must hold)
 BAD_USAGE = {
-    "unknown_key": (lambda d: ["-c", _yaml(d, "table: {dist: 1}\n")],
-                    ["bad.yaml", "stage 'table'", "unknown option 'dist'", "distance_threshold"]),
-    "unknown_stage_in_config": (lambda d: ["-c", _yaml(d, "tabel: {distance_threshold: 1}\n")],
-                                ["bad.yaml", "unknown stage 'tabel'",
-                                 "valid: seed, gripper, robot, load"]),
-    "out_of_range_set": (lambda d: ["--set", "table.distance_threshold=-0.01"],
-                         ["stage 'table': 'distance_threshold' must be a float in (0, inf); "
-                          "got -0.01"]),
-    "out_of_range_yaml": (lambda d: ["-c", _yaml(d, "table: {distance_threshold: -0.01}\n")],
-                          ["bad.yaml: stage 'table': 'distance_threshold' must be a float in "
-                           "(0, inf); got -0.01"]),
-    "bad_set_syntax": (lambda d: ["--set", "table.distance_threshold"],
-                       ["--set 'table.distance_threshold'", "stage.option=value"]),
+    "unknown_key": (
+        lambda d: ["-c", _yaml(d, "table: {dist: 1}\n")],
+        ["bad.yaml", "stage 'table'", "unknown option 'dist'", "distance_threshold"],
+    ),
+    "unknown_stage_in_config": (
+        lambda d: ["-c", _yaml(d, "tabel: {distance_threshold: 1}\n")],
+        ["bad.yaml", "unknown stage 'tabel'", "valid: seed, gripper, robot, load"],
+    ),
+    "out_of_range_set": (
+        lambda d: ["--set", "table.distance_threshold=-0.01"],
+        ["stage 'table': 'distance_threshold' must be a float in (0, inf); got -0.01"],
+    ),
+    "out_of_range_yaml": (
+        lambda d: ["-c", _yaml(d, "table: {distance_threshold: -0.01}\n")],
+        ["bad.yaml: stage 'table': 'distance_threshold' must be a float in (0, inf); got -0.01"],
+    ),
+    "bad_set_syntax": (
+        lambda d: ["--set", "table.distance_threshold"],
+        ["--set 'table.distance_threshold'", "stage.option=value"],
+    ),
     "bad_set_no_dot": (lambda d: ["--set", "table=0.01"], ["--set 'table=0.01'"]),
-    "unknown_stage_in_set": (lambda d: ["--set", "tabel.distance_threshold=0.01"],
-                             ["unknown stage 'tabel'"]),
+    "unknown_stage_in_set": (
+        lambda d: ["--set", "tabel.distance_threshold=0.01"],
+        ["unknown stage 'tabel'"],
+    ),
     "missing_config": (lambda d: ["-c", d / "nope.yaml"], ["nope.yaml", "no such config file"]),
-    "invalid_yaml": (lambda d: ["-c", _yaml(d, "table: {distance_threshold: [\n")],
-                     ["bad.yaml", "not valid YAML"]),
+    "invalid_yaml": (
+        lambda d: ["-c", _yaml(d, "table: {distance_threshold: [\n")],
+        ["bad.yaml", "not valid YAML"],
+    ),
 }
 
 
@@ -250,15 +267,18 @@ def test_several_inputs_one_bad_good_ones_still_written(tmp_path):
     _, _ = _all_nan(tmp_path)
     out = tmp_path / "out"
     out.mkdir()
-    result = cli("detect", SEED_WORLD, tmp_path / "missing.ply", tmp_path / "nan.ply",
-                 "-o", out, "-q")
+    result = cli(
+        "detect", SEED_WORLD, tmp_path / "missing.ply", tmp_path / "nan.ply", "-o", out, "-q"
+    )
     assert result.exit_code == 1
     assert "Traceback" not in result.output
     lines = result.stderr.splitlines()
     assert len(lines) == 2 and all(line.startswith("topgrasp: ") for line in lines), lines
     assert "missing.ply" in lines[0] and "nan.ply" in lines[1]
-    assert sorted(p.name for p in out.iterdir()) == ["seed_world.grasps.json",
-                                                     "seed_world.grasps.md"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "seed_world.grasps.json",
+        "seed_world.grasps.md",
+    ]
     assert grasps_doc(out / "seed_world.grasps.json")["status"] == "ok"
 
 
@@ -277,8 +297,12 @@ def test_console_script_exit_code_and_stderr(tmp_path):
         exe = shutil.which("topgrasp")
     assert exe, "the topgrasp console script is not installed"
     out = tmp_path / "out.json"
-    proc = subprocess.run([str(exe), "detect", str(tmp_path / "missing.ply"), "-o", str(out)],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [str(exe), "detect", str(tmp_path / "missing.ply"), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 1
     assert proc.stdout == ""
     assert proc.stderr.splitlines() == [f"topgrasp: {tmp_path / 'missing.ply'}: no such file"]
@@ -312,8 +336,10 @@ def test_stages_show_lists_options_with_defaults(name):
     assert result.exit_code == 0, result.stderr
     assert result.stdout.startswith(f"{name}: {STAGES[name].summary}")
     for option, default, *_ in fields_of(STAGES[name].Config):
-        row = next((line for line in result.stdout.splitlines()
-                    if re.match(rf"│ {option}\s+│", line)), None)
+        row = next(
+            (line for line in result.stdout.splitlines() if re.match(rf"│ {option}\s+│", line)),
+            None,
+        )
         assert row is not None, option
         assert yaml_value(default) in row, (option, default, row)  # as YAML says it
 
@@ -353,8 +379,13 @@ def test_config_show_with_set():
 
 
 def test_config_show_bad_set():
-    assert_fails(cli("config", "show", "--set", "hull.backend=qhull"), 2, "stage 'hull'",
-                 "'backend'", "'qhull'")
+    assert_fails(
+        cli("config", "show", "--set", "hull.backend=qhull"),
+        2,
+        "stage 'hull'",
+        "'backend'",
+        "'qhull'",
+    )
 
 
 def test_version():
@@ -371,12 +402,15 @@ def test_help():
 
 
 def test_help_imports_nothing_heavy():
-    code = ("import sys; from typer.testing import CliRunner; from cli.main import app; "
-            "r = CliRunner().invoke(app, ['--help']); assert r.exit_code == 0; "
-            "print(sorted(m for m in ('open3d', 'shapely', 'scipy', 'topgrasp.pipeline') "
-            "if m in sys.modules))")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          cwd=ROOT, timeout=120)
+    code = (
+        "import sys; from typer.testing import CliRunner; from cli.main import app; "
+        "r = CliRunner().invoke(app, ['--help']); assert r.exit_code == 0; "
+        "print(sorted(m for m in ('open3d', 'shapely', 'scipy', 'topgrasp.pipeline') "
+        "if m in sys.modules))"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"
 
@@ -429,8 +463,11 @@ def test_detect_several_into_directory(tmp_path, seed_world_run):
     result = cli("detect", SEED_WORLD, OBLIQUE, "-o", tmp_path, "-q")
     assert result.exit_code == 0, result.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "seed_world.grasps.json", "seed_world.grasps.md",
-        "seed_world_oblique.grasps.json", "seed_world_oblique.grasps.md"]
+        "seed_world.grasps.json",
+        "seed_world.grasps.md",
+        "seed_world_oblique.grasps.json",
+        "seed_world_oblique.grasps.md",
+    ]
     one = grasps_doc(tmp_path / "seed_world.grasps.json")
     assert grasps_doc(tmp_path / "seed_world_oblique.grasps.json")["input"]["path"] == str(OBLIQUE)
     # The same scene gives the same grasps alone or in a batch.
@@ -450,16 +487,22 @@ def test_detect_same_file_name_twice_exits_2_before_running(tmp_path):
     out.mkdir()
     # The second file does not even exist: had anything run, this would be exit 1.
     other = tmp_path / "elsewhere" / "seed_world.ply"
-    line = assert_fails(cli("detect", SEED_WORLD, other, "-o", out), 2,
-                        str(SEED_WORLD), str(other), "seed_world.grasps.json")
+    line = assert_fails(
+        cli("detect", SEED_WORLD, other, "-o", out),
+        2,
+        str(SEED_WORLD),
+        str(other),
+        "seed_world.grasps.json",
+    )
     assert "would both write" in line
     assert list(out.iterdir()) == []
 
 
 def test_detect_several_into_a_file_exits_2(tmp_path):
     out = tmp_path / "one.json"
-    assert_fails(cli("detect", SEED_WORLD, OBLIQUE, "-o", out), 2, "--output", "one.json",
-                 "directory")
+    assert_fails(
+        cli("detect", SEED_WORLD, OBLIQUE, "-o", out), 2, "--output", "one.json", "directory"
+    )
     assert not out.exists()
 
 

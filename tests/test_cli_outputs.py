@@ -80,12 +80,16 @@ def test_detect_refuses_a_report_path_that_is_a_fifo(tmp_path, plane):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.md"]
 
 
-@pytest.mark.parametrize("name, args", [
-    ("out.png", lambda d, t: ["view", d / "g.json", "-o", t]),
-    ("s.ply", lambda d, t: ["stage", "crop", SEED_WORLD, "-o", t]),
-    ("m.json", lambda d, t: ["learn", "train", LABELS, "-o", t]),
-    ("out.png", lambda d, t: ["detect", SEED_WORLD, "-o", d / "g.json", "--viz", t]),
-], ids=["view", "stage", "learn train", "detect --viz"])
+@pytest.mark.parametrize(
+    "name, args",
+    [
+        ("out.png", lambda d, t: ["view", d / "g.json", "-o", t]),
+        ("s.ply", lambda d, t: ["stage", "crop", SEED_WORLD, "-o", t]),
+        ("m.json", lambda d, t: ["learn", "train", LABELS, "-o", t]),
+        ("out.png", lambda d, t: ["detect", SEED_WORLD, "-o", d / "g.json", "--viz", t]),
+    ],
+    ids=["view", "stage", "learn train", "detect --viz"],
+)
 def test_every_command_refuses_a_fifo_output(tmp_path, name, args):
     target = tmp_path / name
     os.mkfifo(target)
@@ -97,8 +101,9 @@ def test_every_command_refuses_a_fifo_output(tmp_path, name, args):
 def test_symlink_loops_are_named(tmp_path, plane):
     (tmp_path / "a.ply").symlink_to(tmp_path / "b.ply")
     (tmp_path / "b.ply").symlink_to(tmp_path / "a.ply")
-    assert_fails(cli("detect", tmp_path / "a.ply", "-o", tmp_path / "g.json"), 1, "a.ply",
-                 "symbolic links")
+    assert_fails(
+        cli("detect", tmp_path / "a.ply", "-o", tmp_path / "g.json"), 1, "a.ply", "symbolic links"
+    )
     assert_fails(cli("detect", plane, "-o", tmp_path / "a.ply"), 2, "a.ply", "symlink loop")
 
 
@@ -108,21 +113,24 @@ def test_a_read_only_folder_is_refused_before_anything_runs(tmp_path, monkeypatc
     folder = tmp_path / "ro"
     folder.mkdir()
     real_access = os.access
-    monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if Path(p) == folder
-                        else real_access(p, mode, **kw))
+    monkeypatch.setattr(
+        os,
+        "access",
+        lambda p, mode, **kw: False if Path(p) == folder else real_access(p, mode, **kw),
+    )
     missing = tmp_path / "missing.ply"  # the scene is never read: the output comes first
-    assert_fails(cli("detect", missing, "-o", folder / "g.json"), 2, str(folder),
-                 "not writable")
+    assert_fails(cli("detect", missing, "-o", folder / "g.json"), 2, str(folder), "not writable")
 
 
 def test_an_immutable_report_is_refused_and_kept(tmp_path, plane):
     before = previous_set(tmp_path)
-    if subprocess.run(["chattr", "+i", str(tmp_path / "out.md")],
-                      capture_output=True).returncode != 0:
+    if (
+        subprocess.run(["chattr", "+i", str(tmp_path / "out.md")], capture_output=True).returncode
+        != 0
+    ):
         pytest.skip("chattr +i is not available here")
     try:
-        assert_fails(cli("detect", plane, "-o", tmp_path / "out.json"), 2, "out.md",
-                     "immutable")
+        assert_fails(cli("detect", plane, "-o", tmp_path / "out.json"), 2, "out.md", "immutable")
     finally:
         subprocess.run(["chattr", "-i", str(tmp_path / "out.md")])
     assert files_in(tmp_path) == before
@@ -141,17 +149,20 @@ def test_a_full_disk_is_one_line_and_the_earlier_set_survives(tmp_path, plane, m
         return real(self, *args, **kwargs)
 
     monkeypatch.setattr(Path, "write_text", full_for_the_report)
-    assert_fails(cli("detect", plane, "-o", tmp_path / "out.json"), 1,
-                 f"{tmp_path / 'out.md'}: cannot write: No space left on device")
+    assert_fails(
+        cli("detect", plane, "-o", tmp_path / "out.json"),
+        1,
+        f"{tmp_path / 'out.md'}: cannot write: No space left on device",
+    )
     assert files_in(tmp_path) == before  # neither file replaced, no temporary file
 
 
-def test_a_rename_refused_during_the_commit_keeps_the_earlier_set(tmp_path, plane,
-                                                                    monkeypatch):
+def test_a_rename_refused_during_the_commit_keeps_the_earlier_set(tmp_path, plane, monkeypatch):
     before = previous_set(tmp_path)
     fail_nth_replace(monkeypatch, 2, errno.EPERM)  # out.json is in place already: put back
-    assert_fails(cli("detect", plane, "-o", tmp_path / "out.json"), 1, "out.md",
-                 "Operation not permitted")
+    assert_fails(
+        cli("detect", plane, "-o", tmp_path / "out.json"), 1, "out.md", "Operation not permitted"
+    )
     assert files_in(tmp_path) == before
 
 
@@ -160,9 +171,13 @@ def test_the_file_size_limit_is_a_full_disk_in_a_real_process(tmp_path, plane):
     # disk does with ENOSPC, in a process of its own.
     before = previous_set(tmp_path)
     setup = "import resource\nresource.setrlimit(resource.RLIMIT_FSIZE, (1000, 1000))"
-    done = subprocess.run([*command.argv(setup), "detect", str(plane), "-o",
-                           str(tmp_path / "out.json"), "-q"], env=command.env(),
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [*command.argv(setup), "detect", str(plane), "-o", str(tmp_path / "out.json"), "-q"],
+        env=command.env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 1, done.stderr
     assert done.stderr.count("\n") == 1 and "File too large" in done.stderr
     assert "out.json" in done.stderr and "internal error" not in done.stderr
@@ -183,14 +198,19 @@ write.markdown = slow
 """
 
 
-@pytest.mark.parametrize("sig, code, word", [(signal.SIGTERM, 143, "stopped (SIGTERM)"),
-                                              (signal.SIGINT, 130, "interrupted (SIGINT)")])
-def test_a_stop_signal_while_writing_leaves_no_temporary_file(tmp_path, plane, sig, code,
-                                                              word):
+@pytest.mark.parametrize(
+    "sig, code, word",
+    [(signal.SIGTERM, 143, "stopped (SIGTERM)"), (signal.SIGINT, 130, "interrupted (SIGINT)")],
+)
+def test_a_stop_signal_while_writing_leaves_no_temporary_file(tmp_path, plane, sig, code, word):
     before = previous_set(tmp_path)
-    run = subprocess.Popen([*command.argv(SLOW_REPORT), "detect", str(plane), "-o",
-                            str(tmp_path / "out.json"), "-q"], env=command.env(),
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    run = subprocess.Popen(
+        [*command.argv(SLOW_REPORT), "detect", str(plane), "-o", str(tmp_path / "out.json"), "-q"],
+        env=command.env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.time() + 60
     while not any(".tmp" in p.name for p in tmp_path.iterdir()):
         assert run.poll() is None and time.time() < deadline, run.communicate()
@@ -217,9 +237,13 @@ write.markdown = interrupted_import
 
 def test_a_stop_signal_wrapped_by_an_extension_import_is_still_a_stop(tmp_path, plane):
     before = previous_set(tmp_path)
-    done = subprocess.run([*command.argv(WRAPPED_STOP), "detect", str(plane), "-o",
-                           str(tmp_path / "out.json"), "-q"], env=command.env(),
-                          capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        [*command.argv(WRAPPED_STOP), "detect", str(plane), "-o", str(tmp_path / "out.json"), "-q"],
+        env=command.env(),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 130, done.stderr
     assert done.stderr.splitlines() == ["topgrasp: interrupted (SIGINT)"]
     assert files_in(tmp_path) == before
@@ -231,33 +255,80 @@ def test_a_stop_signal_wrapped_by_an_extension_import_is_still_a_stop(tmp_path, 
 def test_the_orientation_model_is_read_before_any_scene(tmp_path):
     (tmp_path / "model.json").write_text("root:x:0:0:root:/root:/bin/bash\n")
     missing = tmp_path / "missing.ply"  # a scene error would be exit 1: the model comes first
-    assert_fails(cli("detect", missing, "-o", tmp_path / "g.json", "--orientation-model",
-                     tmp_path / "model.json"), 2, "orientation.model", "model.json",
-                 "not valid JSON")
-    assert_fails(cli("detect", missing, "-o", tmp_path / "g.json", "--orientation-model",
-                     tmp_path / "none.json"), 2, "none.json", "no such model file")
+    assert_fails(
+        cli(
+            "detect",
+            missing,
+            "-o",
+            tmp_path / "g.json",
+            "--orientation-model",
+            tmp_path / "model.json",
+        ),
+        2,
+        "orientation.model",
+        "model.json",
+        "not valid JSON",
+    )
+    assert_fails(
+        cli(
+            "detect",
+            missing,
+            "-o",
+            tmp_path / "g.json",
+            "--orientation-model",
+            tmp_path / "none.json",
+        ),
+        2,
+        "none.json",
+        "no such model file",
+    )
     config = tmp_path / "c.yaml"
     config.write_text(f"orientation: {{model: {tmp_path / 'model.json'}}}\n")
     assert_fails(cli("config", "validate", config), 2, "model.json")
     assert_fails(cli("eval", tmp_path, "-c", config, "-o", tmp_path / "ev"), 2, "model.json")
-    assert_fails(cli("stage", "orientation", missing, "-o", tmp_path / "s.ply", "-c", config),
-                 2, "model.json")
+    assert_fails(
+        cli("stage", "orientation", missing, "-o", tmp_path / "s.ply", "-c", config),
+        2,
+        "model.json",
+    )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml", "model.json"]
 
 
 def test_the_model_is_checked_even_when_no_scene_gets_a_grasp(tmp_path, plane):
     (tmp_path / "model.json").write_text("[]")
-    assert_fails(cli("detect", plane, "-o", tmp_path / "g.json", "--orientation-model",
-                     tmp_path / "model.json"), 2, "model.json")
+    assert_fails(
+        cli(
+            "detect",
+            plane,
+            "-o",
+            tmp_path / "g.json",
+            "--orientation-model",
+            tmp_path / "model.json",
+        ),
+        2,
+        "model.json",
+    )
 
 
 def test_an_output_folder_that_cannot_be_made_is_found_before_the_heavy_imports(tmp_path):
-    setup = ("import atexit, sys\natexit.register(lambda: print(sorted(m for m in "
-             "('open3d', 'topgrasp.registry', 'numpy') if m in sys.modules)))")
+    setup = (
+        "import atexit, sys\natexit.register(lambda: print(sorted(m for m in "
+        "('open3d', 'topgrasp.registry', 'numpy') if m in sys.modules)))"
+    )
     (tmp_path / "f").write_text("")
-    done = subprocess.run([*command.argv(setup), "detect", str(SEED_WORLD), "-o",
-                           str(tmp_path / "f" / "no" / "g.json")], env=command.env(),
-                          capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        [
+            *command.argv(setup),
+            "detect",
+            str(SEED_WORLD),
+            "-o",
+            str(tmp_path / "f" / "no" / "g.json"),
+        ],
+        env=command.env(),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 2 and "is a file, not a directory" in done.stderr
     assert done.stdout.strip() == "[]"  # none of them imported
 
@@ -293,18 +364,47 @@ def test_generate_never_replaces_what_is_there_without_force(tmp_path):
 # ----------------------------------------------------------------------------- usage errors
 
 
-COMMANDS = [["detect", "x.ply"], ["eval", "x"], ["stage", "crop", "x.ply", "-o", "y.ply"],
-            ["view", "x.json"], ["synth"], ["stages", "list"], ["stages", "show", "hull"],
-            ["config", "show"], ["config", "validate", "c.yaml"], ["learn", "cv", "d"],
-            ["learn", "table", "d"], ["learn", "train", "d", "-o", "m.json"],
-            ["learn", "generate", "d"]]
+COMMANDS = [
+    ["detect", "x.ply"],
+    ["eval", "x"],
+    ["stage", "crop", "x.ply", "-o", "y.ply"],
+    ["view", "x.json"],
+    ["synth"],
+    ["stages", "list"],
+    ["stages", "show", "hull"],
+    ["config", "show"],
+    ["config", "validate", "c.yaml"],
+    ["learn", "cv", "d"],
+    ["learn", "table", "d"],
+    ["learn", "train", "d", "-o", "m.json"],
+    ["learn", "generate", "d"],
+]
 
 
 @pytest.mark.parametrize("args", COMMANDS, ids=lambda a: " ".join(a[:2]))
 def test_a_usage_error_is_one_line(args):
-    words = [a for a in args if a in ("detect", "eval", "stage", "view", "synth", "stages",
-                                      "list", "show", "config", "validate", "learn", "cv",
-                                      "table", "train", "generate")]
+    words = [
+        a
+        for a in args
+        if a
+        in (
+            "detect",
+            "eval",
+            "stage",
+            "view",
+            "synth",
+            "stages",
+            "list",
+            "show",
+            "config",
+            "validate",
+            "learn",
+            "cv",
+            "table",
+            "train",
+            "generate",
+        )
+    ]
     line = assert_fails(cli(*args, "--frobnicate"), 2, "no such option: --frobnicate")
     assert line.endswith(f"(see 'topgrasp {' '.join(words)} --help')"), line
 
@@ -312,10 +412,12 @@ def test_a_usage_error_is_one_line(args):
 def test_a_file_name_that_looks_like_an_option_gets_a_hint():
     line = assert_fails(cli("detect", "-dash.ply"), 2, "no such option: -d")
     assert "topgrasp detect -- -dash.ply" in line
-    for args, words in ((["detect"], "missing argument"),
-                        (["frobnicate"], "no such command 'frobnicate'"),
-                        (["eval", "d", "--workers", "x"], "'--workers'"),
-                        (["detect", "x.ply", "-o"], "requires an argument")):
+    for args, words in (
+        (["detect"], "missing argument"),
+        (["frobnicate"], "no such command 'frobnicate'"),
+        (["eval", "d", "--workers", "x"], "'--workers'"),
+        (["detect", "x.ply", "-o"], "requires an argument"),
+    ):
         assert_fails(cli(*args), 2, words)
 
 
@@ -343,28 +445,50 @@ registry.STAGES['table'] = dataclasses.replace(info, run=table)
 
 
 NUMERIC_WARNING = table_stage_that("np.float64(1e308) * 10  # RuntimeWarning: overflow")
-OTHER_WARNING = table_stage_that("warnings.warn('old API', DeprecationWarning); "
-                                 "warnings.warn('something', UserWarning)")
+OTHER_WARNING = table_stage_that(
+    "warnings.warn('old API', DeprecationWarning); warnings.warn('something', UserWarning)"
+)
 
 
 def test_a_numeric_warning_is_an_error_naming_the_scene(tmp_path, plane):
-    done = subprocess.run([*command.argv(NUMERIC_WARNING), "detect", str(plane), "-o",
-                           str(tmp_path / "g.json"), "-q"], env=command.env(),
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [
+            *command.argv(NUMERIC_WARNING),
+            "detect",
+            str(plane),
+            "-o",
+            str(tmp_path / "g.json"),
+            "-q",
+        ],
+        env=command.env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 1, done.stderr
-    assert done.stderr.splitlines() == [(
-        f"topgrasp: {plane}: internal error: RuntimeWarning: overflow encountered in "
-        f"scalar multiply (run with --debug)")]
+    assert done.stderr.splitlines() == [
+        (
+            f"topgrasp: {plane}: internal error: RuntimeWarning: overflow encountered in "
+            f"scalar multiply (run with --debug)"
+        )
+    ]
     assert list(tmp_path.iterdir()) == []
 
 
 def test_other_warnings_never_reach_stderr(tmp_path, plane):
-    done = subprocess.run([*command.argv(OTHER_WARNING), "detect", str(plane), "-o",
-                           str(tmp_path / "g.json"), "-q"], env=command.env(),
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [*command.argv(OTHER_WARNING), "detect", str(plane), "-o", str(tmp_path / "g.json"), "-q"],
+        env=command.env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 3 and done.stderr == ""
-    shown = subprocess.run([*command.argv(OTHER_WARNING), "detect", str(plane), "-o",
-                            str(tmp_path / "g.json"), "-q"],
-                           env=command.env(PYTHONWARNINGS="default"), capture_output=True,
-                           text=True, timeout=120)
+    shown = subprocess.run(
+        [*command.argv(OTHER_WARNING), "detect", str(plane), "-o", str(tmp_path / "g.json"), "-q"],
+        env=command.env(PYTHONWARNINGS="default"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert "DeprecationWarning: old API" in shown.stderr  # a developer can still see them

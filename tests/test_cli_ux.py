@@ -22,8 +22,14 @@ def cli(*args, **kwargs):
 
 def topgrasp(*args, cwd, stdin=None):
     """The real command, as a process started in `cwd`."""
-    return subprocess.run(argv() + [str(a) for a in args], cwd=cwd, env=env(), input=stdin,
-                          capture_output=True, timeout=300)
+    return subprocess.run(
+        argv() + [str(a) for a in args],
+        cwd=cwd,
+        env=env(),
+        input=stdin,
+        capture_output=True,
+        timeout=300,
+    )
 
 
 # ----------------------------------------------------------------------------- presets (4)
@@ -54,15 +60,23 @@ def test_preset_works_outside_the_checkout(tmp_path):
     assert shown.stdout == done.stdout
 
 
-@pytest.mark.parametrize("command", [["detect", "x.ply"], ["eval", "scans"],
-                                     ["stage", "crop", "x.ply", "-o", "y.ply"],
-                                     ["config", "show"]])
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["detect", "x.ply"],
+        ["eval", "scans"],
+        ["stage", "crop", "x.ply", "-o", "y.ply"],
+        ["config", "show"],
+    ],
+)
 def test_every_command_with_config_takes_preset(command, tmp_path):
     result = cli(*command, "--preset", "nope")
     assert result.exit_code == 2, result.output
-    assert result.stderr.strip() == ("topgrasp: --preset 'nope': no such preset; valid: "
-                                     "default, seed-alphashape, seed-pcl (topgrasp config "
-                                     "presets)")
+    assert result.stderr.strip() == (
+        "topgrasp: --preset 'nope': no such preset; valid: "
+        "default, seed-alphashape, seed-pcl (topgrasp config "
+        "presets)"
+    )
 
 
 def test_preset_and_config_together_is_a_usage_error():
@@ -75,7 +89,8 @@ def test_readme_config_path_outside_the_checkout_names_the_preset(tmp_path):
     assert done.returncode == 2
     assert done.stderr.decode().strip() == (
         "topgrasp: configs/seed-pcl.yaml: no such config file (the preset shipped with "
-        "topgrasp: --preset seed-pcl)")
+        "topgrasp: --preset seed-pcl)"
+    )
 
 
 # ------------------------------------------------------------- missing output folders (5)
@@ -85,16 +100,20 @@ SEED_WORLD = SAMPLES / "seed_world.ply"
 LABELS = SAMPLES / "grasp_labels"
 
 
-@pytest.mark.parametrize("output, written", [
-    ("seed/pcl.json", ["seed/pcl.json", "seed/pcl.md"]),   # one scene: a file
-    ("out/", ["out/seed_world.grasps.json", "out/seed_world.grasps.md"]),  # '/': a folder
-])
+@pytest.mark.parametrize(
+    "output, written",
+    [
+        ("seed/pcl.json", ["seed/pcl.json", "seed/pcl.md"]),  # one scene: a file
+        ("out/", ["out/seed_world.grasps.json", "out/seed_world.grasps.md"]),  # '/': a folder
+    ],
+)
 def test_detect_makes_the_output_folders(tmp_path, monkeypatch, output, written):
     monkeypatch.chdir(tmp_path)
     result = cli("detect", SEED_WORLD, "-o", output, "-q")
     assert result.exit_code == 0, result.output
-    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file()) \
-        == sorted(written)
+    assert sorted(
+        str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file()
+    ) == sorted(written)
 
 
 def test_detect_several_scenes_makes_the_output_folder(tmp_path):
@@ -102,8 +121,11 @@ def test_detect_several_scenes_makes_the_output_folder(tmp_path):
     result = cli("detect", *scenes, "-o", tmp_path / "a" / "b", "-q")
     assert result.exit_code == 0, result.output
     assert sorted(p.name for p in (tmp_path / "a" / "b").iterdir()) == [
-        "seed_world.grasps.json", "seed_world.grasps.md", "seed_world_banana.grasps.json",
-        "seed_world_banana.grasps.md"]
+        "seed_world.grasps.json",
+        "seed_world.grasps.md",
+        "seed_world_banana.grasps.json",
+        "seed_world_banana.grasps.md",
+    ]
 
 
 def test_a_failed_run_leaves_no_folder_it_made(tmp_path):
@@ -126,8 +148,7 @@ def test_stage_view_and_learn_make_their_output_folders(tmp_path):
     assert (tmp_path / "models" / "m.json").is_file()
     result = cli("learn", "table", LABELS, "-o", tmp_path / "tab" / "le", "--folds", "2")
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in (tmp_path / "tab" / "le").iterdir()) == ["table.json",
-                                                                           "table.md"]
+    assert sorted(p.name for p in (tmp_path / "tab" / "le").iterdir()) == ["table.json", "table.md"]
 
 
 def test_non_regular_outputs_are_still_refused(tmp_path):
@@ -165,16 +186,22 @@ def test_detect_stdin_pcd_by_its_header(tmp_path):
 
 
 def test_detect_stdin_into_a_file_names_the_input_dash(tmp_path):
-    done = topgrasp("detect", "-", "-o", "g.json", "-q", cwd=tmp_path,
-                    stdin=SEED_WORLD.read_bytes())
+    done = topgrasp(
+        "detect", "-", "-o", "g.json", "-q", cwd=tmp_path, stdin=SEED_WORLD.read_bytes()
+    )
     assert done.returncode == 0 and done.stdout == b"", done.stderr
     assert json.loads((tmp_path / "g.json").read_text())["input"]["path"] == "-"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.json", "g.md"]
 
 
-@pytest.mark.parametrize("data, words", [(b"", "standard input is empty"),
-                                         (b"hello\n", "neither a PLY nor a PCD"),
-                                         (b"ply\nformat ascii 1.0\nelement vertex 9\n", "-: ")])
+@pytest.mark.parametrize(
+    "data, words",
+    [
+        (b"", "standard input is empty"),
+        (b"hello\n", "neither a PLY nor a PCD"),
+        (b"ply\nformat ascii 1.0\nelement vertex 9\n", "-: "),
+    ],
+)
 def test_detect_bad_stdin_is_one_line_naming_it(tmp_path, data, words):
     done = topgrasp("detect", "-", cwd=tmp_path, stdin=data)
     assert done.returncode == 1 and done.stdout == b""
@@ -183,11 +210,14 @@ def test_detect_bad_stdin_is_one_line_naming_it(tmp_path, data, words):
     assert "stdin.ply" not in lines[0]  # the spooled copy is not the user's file
 
 
-@pytest.mark.parametrize("args, words", [
-    (["-", str(SEED_WORLD)], "stdin holds one scene"),
-    ([str(SEED_WORLD), str(SEED_WORLD), "-o", "-"], "stdout takes one scene"),
-    ([str(SEED_WORLD), "-o", "-", "--format", "graspnet"], "no graspnet array"),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["-", str(SEED_WORLD)], "stdin holds one scene"),
+        ([str(SEED_WORLD), str(SEED_WORLD), "-o", "-"], "stdout takes one scene"),
+        ([str(SEED_WORLD), "-o", "-", "--format", "graspnet"], "no graspnet array"),
+    ],
+)
 def test_detect_stdin_stdout_misuse_is_a_usage_error(args, words):
     result = cli("detect", *args)
     assert result.exit_code == 2 and words in result.stderr, result.output
@@ -206,17 +236,26 @@ def command_paths():
                 yield from walk(sub, prefix + (name,))
             else:
                 yield prefix + (name,), sub
+
     return list(walk(get_command(app)))
 
 
-REQUIRED = {("detect",): ["x.ply"], ("stage",): ["load", "x.ply", "-o", "y.ply"],
-            ("view",): ["x.json"], ("stages", "show"): ["hull"], ("config", "validate"): ["x"],
-            ("learn", "cv"): ["x"], ("learn", "table"): ["x"],
-            ("learn", "train"): ["x", "-o", "y"], ("learn", "generate"): ["x"]}
+REQUIRED = {
+    ("detect",): ["x.ply"],
+    ("stage",): ["load", "x.ply", "-o", "y.ply"],
+    ("view",): ["x.json"],
+    ("stages", "show"): ["hull"],
+    ("config", "validate"): ["x"],
+    ("learn", "cv"): ["x"],
+    ("learn", "table"): ["x"],
+    ("learn", "train"): ["x", "-o", "y"],
+    ("learn", "generate"): ["x"],
+}
 
 
-@pytest.mark.parametrize("path, command", command_paths(), ids=lambda p: " ".join(p)
-                         if isinstance(p, tuple) else "")
+@pytest.mark.parametrize(
+    "path, command", command_paths(), ids=lambda p: " ".join(p) if isinstance(p, tuple) else ""
+)
 def test_every_command_takes_quiet_and_verbose(path, command):
     options = {o for p in command.params for o in p.opts}
     assert {"--quiet", "-q", "--verbose", "-v"} <= options, path
@@ -234,9 +273,12 @@ def test_quiet_prints_only_errors(tmp_path):
     result = cli("detect", tmp_path / "plane.ply", "-o", tmp_path / "p.json", "-q")
     # no grasp: the exit code and the JSON's status say it; -q prints nothing
     assert (result.exit_code, result.stdout, result.stderr) == (3, "", "")
-    for args in (["view", tmp_path / "g.json"], ["stage", "load", SEED_WORLD, "-o",
-                 tmp_path / "1.ply"], ["config", "validate", FOLDER / "seed-pcl.yaml"],
-                 ["learn", "train", LABELS, "-o", tmp_path / "m.json", "--model", "lr"]):
+    for args in (
+        ["view", tmp_path / "g.json"],
+        ["stage", "load", SEED_WORLD, "-o", tmp_path / "1.ply"],
+        ["config", "validate", FOLDER / "seed-pcl.yaml"],
+        ["learn", "train", LABELS, "-o", tmp_path / "m.json", "--model", "lr"],
+    ):
         result = cli(*args, "-q")
         assert (result.exit_code, result.stdout, result.stderr) == (0, "", ""), args
     result = cli("detect", tmp_path / "missing.ply", "-q")  # errors still show
@@ -282,25 +324,37 @@ def table_text(doc, width=200) -> str:
 
 def test_force_closure_is_yes_or_no(seed_world_doc):
     text = table_text(seed_world_doc)
-    fc = [line.split()[-3] for line in text.splitlines() if line.strip().endswith(
-        tuple("0123456789")) and ("axis" in line or "rim" in line or "antipodal" in line)]
+    fc = [
+        line.split()[-3]
+        for line in text.splitlines()
+        if line.strip().endswith(tuple("0123456789"))
+        and ("axis" in line or "rim" in line or "antipodal" in line)
+    ]
     assert fc and set(fc) <= {"yes", "no"}, text
     assert "1.000" not in text
 
 
 def test_one_object_is_singular_and_none_prints_a_line(seed_world_doc):
     one = {**seed_world_doc, "objects": seed_world_doc["objects"][:1]}
-    assert table_text(one).splitlines()[0].endswith(
-        f": 1 object, {one['total_seconds'] * 1000:.0f} ms, status ok")
+    assert (
+        table_text(one)
+        .splitlines()[0]
+        .endswith(f": 1 object, {one['total_seconds'] * 1000:.0f} ms, status ok")
+    )
     none = {**seed_world_doc, "objects": [], "status": "no_objects: none"}
     assert table_text(none).strip().splitlines() == [
-        f"{SEED_WORLD}: 0 objects, {none['total_seconds'] * 1000:.0f} ms, "
-        f"status no_objects: none"]  # the line, and no empty table
+        f"{SEED_WORLD}: 0 objects, {none['total_seconds'] * 1000:.0f} ms, status no_objects: none"
+    ]  # the line, and no empty table
 
 
 def test_a_long_title_is_not_wrapped_inside_the_path(seed_world_doc):
-    doc = {**seed_world_doc, "input": {**seed_world_doc["input"],
-                                        "path": "/a/very/long/" + "folder/" * 12 + "scene.ply"}}
+    doc = {
+        **seed_world_doc,
+        "input": {
+            **seed_world_doc["input"],
+            "path": "/a/very/long/" + "folder/" * 12 + "scene.ply",
+        },
+    }
     first = table_text(doc, width=60).splitlines()[0]
     assert first.startswith(doc["input"]["path"] + ": 3 objects")
 
@@ -328,23 +382,29 @@ def help_text(*path) -> str:
     return result.stdout
 
 
-@pytest.mark.parametrize("path", [(), ("stages",)] + [p for p, _ in command_paths()],
-                         ids=lambda p: " ".join(p) or "topgrasp")
+@pytest.mark.parametrize(
+    "path",
+    [(), ("stages",)] + [p for p, _ in command_paths()],
+    ids=lambda p: " ".join(p) or "topgrasp",
+)
 def test_help_shows_no_python_type_names(path):
     text = help_text(*path)
     assert "<bool>" not in text and "list[" not in text
 
 
-@pytest.mark.parametrize("path, option, listed", [
-    (("detect",), "--format", "json | graspnet"),
-    (("detect",), "--preset", "default | seed-alphashape | seed-pcl"),
-    (("eval",), "--executor", "process | dask"),
-    (("synth",), "--suite", "samples | failure-modes"),
-    (("learn", "cv"), "--model", "lr | lwr"),
-    (("learn", "cv"), "--features", "planar | ellipsoid | ellipsoid-unit"),
-    (("learn", "cv"), "--weights", "gaussian | boundary | geometry"),
-    (("learn", "cv"), "--orient", "none | oracle | label-free | sign-free"),
-])
+@pytest.mark.parametrize(
+    "path, option, listed",
+    [
+        (("detect",), "--format", "json | graspnet"),
+        (("detect",), "--preset", "default | seed-alphashape | seed-pcl"),
+        (("eval",), "--executor", "process | dask"),
+        (("synth",), "--suite", "samples | failure-modes"),
+        (("learn", "cv"), "--model", "lr | lwr"),
+        (("learn", "cv"), "--features", "planar | ellipsoid | ellipsoid-unit"),
+        (("learn", "cv"), "--weights", "gaussian | boundary | geometry"),
+        (("learn", "cv"), "--orient", "none | oracle | label-free | sign-free"),
+    ],
+)
 def test_help_lists_the_choices(path, option, listed):
     line = next(line for line in help_text(*path).splitlines() if f" {option} " in line)
     assert listed in line, line
@@ -364,8 +424,10 @@ def test_the_cli_choices_are_the_librarys():
 def test_a_bad_choice_is_one_line_exit_2():
     result = cli("detect", "x.ply", "--format", "csv")
     assert result.exit_code == 2
-    assert result.stderr == ("topgrasp: invalid value for '--format': 'csv' is not one of "
-                             "'json', 'graspnet' (see 'topgrasp detect --help')\n")
+    assert result.stderr == (
+        "topgrasp: invalid value for '--format': 'csv' is not one of "
+        "'json', 'graspnet' (see 'topgrasp detect --help')\n"
+    )
 
 
 def test_stages_show_write_names_the_files_and_cuts_nothing():
@@ -386,10 +448,21 @@ def test_shell_completion_is_offered_and_completes_commands_and_choices(tmp_path
     assert shown.returncode == 0 and b"_topgrasp_completion" in shown.stdout
 
     def complete(*words):
-        return subprocess.run(argv() + [], cwd=tmp_path, capture_output=True, timeout=60,
-                              env=env(_TOPGRASP_COMPLETE="complete_bash",
-                                      COMP_WORDS=" ".join(("topgrasp",) + words),
-                                      COMP_CWORD=str(len(words)))).stdout.decode().split()
+        return (
+            subprocess.run(
+                argv() + [],
+                cwd=tmp_path,
+                capture_output=True,
+                timeout=60,
+                env=env(
+                    _TOPGRASP_COMPLETE="complete_bash",
+                    COMP_WORDS=" ".join(("topgrasp",) + words),
+                    COMP_CWORD=str(len(words)),
+                ),
+            )
+            .stdout.decode()
+            .split()
+        )
 
     assert complete("det") == ["detect"]
     assert complete("detect", "--format", "") == ["json", "graspnet"]
@@ -400,9 +473,11 @@ def test_shell_completion_is_offered_and_completes_commands_and_choices(tmp_path
 
 @pytest.mark.parametrize("output", ["g.json", "-"])
 def test_a_missing_orientation_model_exits_2_before_the_scene(tmp_path, output):
-    done = topgrasp("detect", SEED_WORLD, "-o", output, "--orientation-model", "missing.json",
-                    cwd=tmp_path)
+    done = topgrasp(
+        "detect", SEED_WORLD, "-o", output, "--orientation-model", "missing.json", cwd=tmp_path
+    )
     assert done.returncode == 2 and done.stdout == b""
-    assert done.stderr.decode() == ("topgrasp: orientation.model: missing.json: no such model "
-                                    "file\n")
+    assert done.stderr.decode() == (
+        "topgrasp: orientation.model: missing.json: no such model file\n"
+    )
     assert list(tmp_path.iterdir()) == []

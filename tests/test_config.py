@@ -42,20 +42,25 @@ def test_round_trip_through_show():
     assert from_mapping(yaml.safe_load(to_yaml(cfg))) == cfg
 
 
-@pytest.mark.parametrize("raw, words", [
-    ({"tabel": {}}, ["unknown stage 'tabel'", "valid: seed, gripper, robot, load"]),
-    ({"table": {"dist": 1}}, ["stage 'table'", "unknown option 'dist'", "distance_threshold"]),
-    ({"table": {"distance_threshold": -0.01}},
-     ["stage 'table': 'distance_threshold' must be a float in (0, inf); got -0.01"]),
-    ({"table": {"iterations": 2.5}}, ["'iterations' must be an integer in [1, inf)"]),
-    ({"hull": {"backend": "qhull"}}, ["'backend' must be one of 'alphashape'", "got 'qhull'"]),
-    ({"downsample": {"enabled": "yes"}}, ["'enabled' must be a boolean"]),
-    ({"crop": {"z_min": 2.0, "z_max": 1.0}}, ["stage 'crop'", "'z_min' must be below 'z_max'"]),
-    # hull.alpha was pcl's radius before hull.radius: set for pcl it would change nothing
-    ({"hull": {"backend": "pcl", "alpha": 0.05}}, ["stage 'hull'", "circumradius is 'radius'"]),
-    ({"seed": -1}, ["'seed' must be an integer in [0, inf)"]),
-    ({"table": [1, 2]}, ["stage 'table' must map option names to values"]),
-])
+@pytest.mark.parametrize(
+    "raw, words",
+    [
+        ({"tabel": {}}, ["unknown stage 'tabel'", "valid: seed, gripper, robot, load"]),
+        ({"table": {"dist": 1}}, ["stage 'table'", "unknown option 'dist'", "distance_threshold"]),
+        (
+            {"table": {"distance_threshold": -0.01}},
+            ["stage 'table': 'distance_threshold' must be a float in (0, inf); got -0.01"],
+        ),
+        ({"table": {"iterations": 2.5}}, ["'iterations' must be an integer in [1, inf)"]),
+        ({"hull": {"backend": "qhull"}}, ["'backend' must be one of 'alphashape'", "got 'qhull'"]),
+        ({"downsample": {"enabled": "yes"}}, ["'enabled' must be a boolean"]),
+        ({"crop": {"z_min": 2.0, "z_max": 1.0}}, ["stage 'crop'", "'z_min' must be below 'z_max'"]),
+        # hull.alpha was pcl's radius before hull.radius: set for pcl it would change nothing
+        ({"hull": {"backend": "pcl", "alpha": 0.05}}, ["stage 'hull'", "circumradius is 'radius'"]),
+        ({"seed": -1}, ["'seed' must be an integer in [0, inf)"]),
+        ({"table": [1, 2]}, ["stage 'table' must map option names to values"]),
+    ],
+)
 def test_bad_values_name_stage_and_key(raw, words):
     with pytest.raises(ConfigError) as e:
         from_mapping(raw)

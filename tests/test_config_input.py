@@ -46,8 +46,14 @@ def test_billion_laughs_under_seed_is_refused_at_once(tmp_path):
     refused(None, [f"seed={laughs()}"], "overrides", "more than 100000 values")
 
 
-@pytest.mark.parametrize("text", ["robot: {sensor_to_robot: &a [*a, *a]}\n", "seed: &a [*a]\n",
-                                  "table: &t {distance_threshold: *t}\n"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "robot: {sensor_to_robot: &a [*a, *a]}\n",
+        "seed: &a [*a]\n",
+        "table: &t {distance_threshold: *t}\n",
+    ],
+)
 def test_a_value_that_holds_itself_is_refused(tmp_path, text):
     # the first spun in numpy (the rigid transform check) until the kernel killed it
     path = tmp_path / "self.yaml"
@@ -57,17 +63,23 @@ def test_a_value_that_holds_itself_is_refused(tmp_path, text):
 
 def test_a_few_aliases_are_still_fine(tmp_path):
     path = tmp_path / "alias.yaml"
-    path.write_text("table: &t {distance_threshold: 0.02}\ntop_surface: {threshold: 0.003}\n"
-                    "seed: 3\nhull: {backend: pcl, radius: 0.01}\n")
+    path.write_text(
+        "table: &t {distance_threshold: 0.02}\ntop_surface: {threshold: 0.003}\n"
+        "seed: 3\nhull: {backend: pcl, radius: 0.01}\n"
+    )
     assert resolve(path)["table"].distance_threshold == 0.02
     # a short list of aliases as a value: refused for its type, the message cut short
     message = refused(None, [f"seed={laughs(4)}"], "'seed' must be an integer", "...")
     assert len(message) < 200
 
 
-@pytest.mark.parametrize("text", ["seed: " + "[" * 100_000 + "]" * 100_000,
-                                  "table:\n" + "".join("  " * i + f"k{i}:\n"
-                                                       for i in range(1, 150))])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "seed: " + "[" * 100_000 + "]" * 100_000,
+        "table:\n" + "".join("  " * i + f"k{i}:\n" for i in range(1, 150)),
+    ],
+)
 def test_deep_yaml_is_refused_naming_the_file(tmp_path, text):
     path = tmp_path / "deep.yaml"
     path.write_text(text)
@@ -78,12 +90,18 @@ def test_deep_override_is_refused():
     refused(None, ["seed=" + "[" * 1000 + "]" * 1000], "overrides", "nested more than 100 deep")
 
 
-@pytest.mark.parametrize("text, key", [
-    ("seed: 1\nseed: 2\n", "'seed'"),
-    ("table:\n  distance_threshold: 0.01\n  distance_threshold: 0.02\n", "'distance_threshold'"),
-    ("crop: {z_max: 2, z_max: 3}\n", "'z_max'"),
-    ("table: {}\ncrop: {}\ntable: {}\n", "'table'"),
-])
+@pytest.mark.parametrize(
+    "text, key",
+    [
+        ("seed: 1\nseed: 2\n", "'seed'"),
+        (
+            "table:\n  distance_threshold: 0.01\n  distance_threshold: 0.02\n",
+            "'distance_threshold'",
+        ),
+        ("crop: {z_max: 2, z_max: 3}\n", "'z_max'"),
+        ("table: {}\ncrop: {}\ntable: {}\n", "'table'"),
+    ],
+)
 def test_a_key_given_twice_is_refused_naming_it(tmp_path, text, key):
     path = tmp_path / "dup.yaml"
     path.write_text(text)
@@ -92,20 +110,31 @@ def test_a_key_given_twice_is_refused_naming_it(tmp_path, text, key):
 
 def test_merge_keys_may_be_overridden(tmp_path):
     path = tmp_path / "merge.yaml"
-    path.write_text("table: {<<: {distance_threshold: 0.02, iterations: 50}, "
-                    "distance_threshold: 0.03}\n")
+    path.write_text(
+        "table: {<<: {distance_threshold: 0.02, iterations: 50}, distance_threshold: 0.03}\n"
+    )
     cfg = resolve(path)
     assert (cfg["table"].distance_threshold, cfg["table"].iterations) == (0.03, 50)
 
 
-@pytest.mark.parametrize("text, value", [
-    ("5e-3", 0.005), ("1E3", 1000.0), ("1e+2", 100.0), (".5", 0.5), ("2.", 2.0),
-    ("1_000", 1000.0), ("+1", 1.0), ("3", 3.0), ("0.25", 0.25), ("1.5e-2", 0.015),
-])
+@pytest.mark.parametrize(
+    "text, value",
+    [
+        ("5e-3", 0.005),
+        ("1E3", 1000.0),
+        ("1e+2", 100.0),
+        (".5", 0.5),
+        ("2.", 2.0),
+        ("1_000", 1000.0),
+        ("+1", 1.0),
+        ("3", 3.0),
+        ("0.25", 0.25),
+        ("1.5e-2", 0.015),
+    ],
+)
 def test_every_number_a_user_writes_is_a_number(text, value):
     assert parse_override(f"table.distance_threshold={text}")[2] == value
-    assert resolve(None, [f"table.distance_threshold={text}"])["table"].distance_threshold \
-        == value
+    assert resolve(None, [f"table.distance_threshold={text}"])["table"].distance_threshold == value
 
 
 def test_negative_and_exponent_numbers_in_a_file(tmp_path):

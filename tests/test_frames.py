@@ -17,8 +17,9 @@ OBLIQUE = SAMPLES / "seed_world_oblique.ply"  # an oblique view: no axis is triv
 @pytest.fixture(scope="module")
 def doc(tmp_path_factory):
     out = tmp_path_factory.mktemp("frames") / "g.json"
-    done = CliRunner().invoke(app, ["detect", str(OBLIQUE), "-o", str(out), "-q",
-                                    "--format", "graspnet"])
+    done = CliRunner().invoke(
+        app, ["detect", str(OBLIQUE), "-o", str(out), "-q", "--format", "graspnet"]
+    )
     assert done.exit_code == 0, done.stderr
     return json.loads(out.read_text()), np.load(out.with_suffix(".graspnet.npy"))
 
@@ -41,8 +42,9 @@ def test_the_table_frame(doc):
     from topgrasp.io.scene_file import raw_scene
     from topgrasp.pipeline import Context, run_stages
 
-    scene = run_stages(raw_scene(OBLIQUE), ["load", "crop", "downsample", "table"],
-                       Context(resolve()))
+    scene = run_stages(
+        raw_scene(OBLIQUE), ["load", "crop", "downsample", "table"], Context(resolve())
+    )
     centre = scene.cloud.points[scene.table.inliers].mean(axis=0)  # the kept points' centre
     assert np.allclose(centre - (n @ centre + offset) * n, origin, atol=1e-9)
 

@@ -19,13 +19,29 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_fuzz_target_runs_briefly_without_a_crash(name, tmp_path):
     pytest.importorskip("atheris")
     (tmp_path / "work").mkdir()
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
-        [str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])}
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(
+            [str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+        ),
+    }
     run = subprocess.run(
-        [sys.executable, str(ROOT / "fuzz" / "run.py"), name, "-max_total_time=1",
-         "-rss_limit_mb=2048", "-timeout=30", f"-artifact_prefix={tmp_path}/",
-         str(tmp_path / "work"), str(ROOT / "fuzz" / "corpus" / name)],
-        capture_output=True, text=True, env=env, timeout=120)
+        [
+            sys.executable,
+            str(ROOT / "fuzz" / "run.py"),
+            name,
+            "-max_total_time=1",
+            "-rss_limit_mb=2048",
+            "-timeout=30",
+            f"-artifact_prefix={tmp_path}/",
+            str(tmp_path / "work"),
+            str(ROOT / "fuzz" / "corpus" / name),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
     assert run.returncode == 0, run.stderr[-3000:]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["work"], run.stderr[-3000:]
 

@@ -64,9 +64,16 @@ def both_ways(request, tmp_path_factory):
     det = cli("detect", SEED_WORLD, "-o", detected, "-q", *config_args(config))
     assert det.exit_code == 0, det.stderr
     files, out, write = run_stage_by_stage(SEED_WORLD, folder, config)
-    return {"config": config, "detect": json.loads(detected.read_text()), "detect_path": detected,
-            "stages": json.loads(out.read_text()), "write": write, "files": files,
-            "out": out, "detect_result": det}
+    return {
+        "config": config,
+        "detect": json.loads(detected.read_text()),
+        "detect_path": detected,
+        "stages": json.loads(out.read_text()),
+        "write": write,
+        "files": files,
+        "out": out,
+        "detect_result": det,
+    }
 
 
 # ----------------------------------------------------------------------------- stage by stage
@@ -91,8 +98,10 @@ def test_stage_write_also_writes_the_report(both_ways):
     out = both_ways["out"]
     report = out.with_suffix(".md")
     assert report.is_file()
-    assert report.read_text().splitlines()[:4] == \
-        both_ways["detect_path"].with_suffix(".md").read_text().splitlines()[:4]
+    assert (
+        report.read_text().splitlines()[:4]
+        == both_ways["detect_path"].with_suffix(".md").read_text().splitlines()[:4]
+    )
 
 
 def test_stage_files_are_ordinary_ply(both_ways):
@@ -120,15 +129,22 @@ def test_stage_hull_without_top_surface_exits_1(both_ways, tmp_path):
         assert result.exit_code == 1
         lines = result.stderr.splitlines()
         assert len(lines) == 1 and "Traceback" not in result.output
-        assert lines[0] == ("topgrasp: stage 'hull': needs 'top_surfaces', which stage "
-                            "'top_surface' provides; run that first")
+        assert lines[0] == (
+            "topgrasp: stage 'hull': needs 'top_surfaces', which stage "
+            "'top_surface' provides; run that first"
+        )
         assert not out.exists()
 
 
-@pytest.mark.parametrize("name, source, last", [("load", "cluster", "cluster"),
-                                                ("grasp", "quality", "quality"),
-                                                ("downsample", "table", "table"),
-                                                ("table", "table", "table")])
+@pytest.mark.parametrize(
+    "name, source, last",
+    [
+        ("load", "cluster", "cluster"),
+        ("grasp", "quality", "quality"),
+        ("downsample", "table", "table"),
+        ("table", "table", "table"),
+    ],
+)
 def test_stage_out_of_order_or_again_exits_1(both_ways, tmp_path, name, source, last):
     # Re-running a stage, or an earlier one, on a later stage file would leave stale results
     # (e.g. grasp again after quality dropped every metric, downsample after table renumbered
@@ -169,8 +185,9 @@ def test_failed_scene_stage_by_stage_equals_detect(tmp_path, z_shift, status):
     assert write.exit_code == 3
     staged = json.loads(out.read_text())
     assert staged["status"].startswith(status)
-    assert without_timings(staged) == without_timings(json.loads((tmp_path / "det.json")
-                                                                 .read_text()))
+    assert without_timings(staged) == without_timings(
+        json.loads((tmp_path / "det.json").read_text())
+    )
 
 
 # ----------------------------------------------------------------------------- determinism
@@ -185,21 +202,24 @@ def test_detect_twice_gives_identical_json(both_ways, tmp_path):
 
 def test_seed_is_recorded_in_the_document(both_ways, tmp_path):
     out = tmp_path / "seed7.json"
-    result = cli("detect", SEED_WORLD, "-o", out, "-q", "--set", "seed=7",
-                 *config_args(both_ways["config"]))
+    result = cli(
+        "detect", SEED_WORLD, "-o", out, "-q", "--set", "seed=7", *config_args(both_ways["config"])
+    )
     assert result.exit_code in (0, 3)
     doc = json.loads(out.read_text())
     assert doc["config"]["seed"] == 7
-    assert {k: v for k, v in doc["config"].items() if k != "seed"} == \
-        {k: v for k, v in both_ways["detect"]["config"].items() if k != "seed"}
+    assert {k: v for k, v in doc["config"].items() if k != "seed"} == {
+        k: v for k, v in both_ways["detect"]["config"].items() if k != "seed"
+    }
 
 
 def _fingerprint(value):
     if isinstance(value, np.ndarray):
         return ("array", value.dtype.str, value.shape, value.tobytes())
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return (type(value).__name__,) + tuple((f.name, _fingerprint(getattr(value, f.name)))
-                                               for f in dataclasses.fields(value))
+        return (type(value).__name__,) + tuple(
+            (f.name, _fingerprint(getattr(value, f.name))) for f in dataclasses.fields(value)
+        )
     if isinstance(value, (tuple, list)):
         return tuple(_fingerprint(v) for v in value)
     if isinstance(value, dict):
@@ -231,8 +251,13 @@ def test_requirements_are_checked_before_any_point_is_read():
 def test_filled_puts_each_point_at_its_file_row():
     from topgrasp.model import Cloud
 
-    cloud = Cloud(points=np.array([[1.0, 2, 3], [4, 5, 6]]), index=np.array([3, 1]),
-                  labels=np.array([20, 30]), width=3, height=2)
+    cloud = Cloud(
+        points=np.array([[1.0, 2, 3], [4, 5, 6]]),
+        index=np.array([3, 1]),
+        labels=np.array([20, 30]),
+        width=3,
+        height=2,
+    )
     full = cloud.filled()
     assert len(full) == 6 and full.index.tolist() == list(range(6))
     assert full.points[3].tolist() == [1, 2, 3] and full.points[1].tolist() == [4, 5, 6]

@@ -46,8 +46,11 @@ def readme_commands() -> list[str]:
 
 def checkout_copy(root: Path) -> None:
     """The checkout's tracked files (a symlink stays a symlink, as a clone has it)."""
-    tracked = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True,
-                             check=True).stdout.decode().split("\0")
+    tracked = (
+        subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True)
+        .stdout.decode()
+        .split("\0")
+    )
     for name in filter(None, tracked):
         source, target = ROOT / name, root / name
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -80,8 +83,9 @@ def users_folder(root: Path, inside: bool) -> None:
     shutil.copy(root / "scene.pcd", root / "moved" / "scene.pcd")
     (root / "my.yaml").write_text("table: {planes: 2}\n")
     # the robot's base where the sensor is (a real one comes from the robot's calibration)
-    (root / "robot.yaml").write_text("robot: {sensor_to_robot: [[1, 0, 0, 0], [0, 1, 0, 0], "
-                                     "[0, 0, 1, 0], [0, 0, 0, 1]]}\n")
+    (root / "robot.yaml").write_text(
+        "robot: {sensor_to_robot: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}\n"
+    )
     (root / "dataset").mkdir()
     for suffix in (".ply", ".gt.json"):
         shutil.copy(ROOT / "data" / "samples" / f"seed_world{suffix}", root / "dataset")
@@ -108,7 +112,7 @@ def test_every_readme_command_runs_as_written(tmp_path, monkeypatch, where):
         words, stdin = shlex.split(line)[1:], None
         if "<" in words:  # the shell's redirection: the file on stdin
             stdin = Path(words[words.index("<") + 1]).read_bytes()
-            words = words[:words.index("<")]
+            words = words[: words.index("<")]
         args = []
         for word in words:
             args += sorted(glob.glob(word)) if "*" in word else [word]

@@ -69,8 +69,10 @@ def _config(config, overrides):
     elif isinstance(config, Mapping):
         raw, where = json.loads(json.dumps(config)), None  # a deep copy: the caller's stays
     else:
-        raise ConfigError(f"config: expected a YAML file's path, a mapping or a "
-                          f"PipelineConfig; got {type(config).__name__}")
+        raise ConfigError(
+            f"config: expected a YAML file's path, a mapping or a "
+            f"PipelineConfig; got {type(config).__name__}"
+        )
     if overrides is None:
         items = []
     elif isinstance(overrides, Mapping):
@@ -83,8 +85,10 @@ def _config(config, overrides):
     elif isinstance(overrides, (list, tuple)):
         items = [parse_override(item) for item in overrides]
     else:
-        raise ConfigError(f"overrides: expected a mapping or a list of 'stage.option=value'; "
-                          f"got {type(overrides).__name__}")
+        raise ConfigError(
+            f"overrides: expected a mapping or a list of 'stage.option=value'; "
+            f"got {type(overrides).__name__}"
+        )
     override(raw, items)
     return from_mapping(raw, where)
 
@@ -106,8 +110,9 @@ def _array_scene(points, colors, cfg):
     except (TypeError, ValueError) as e:
         raise _input(f"points must be numbers ({e})") from None
     if pts.ndim not in (2, 3) or pts.shape[-1] != 3 or pts.size == 0:
-        raise _input(f"points must be an (N, 3) or (H, W, 3) array with N, H, W >= 1; got "
-                     f"shape {pts.shape}")
+        raise _input(
+            f"points must be an (N, 3) or (H, W, 3) array with N, H, W >= 1; got shape {pts.shape}"
+        )
     height, width = (pts.shape[0], pts.shape[1]) if pts.ndim == 3 else (1, len(pts))
     pts = pts.reshape(-1, 3)
     if not np.isfinite(pts).all(axis=1).any():
@@ -116,20 +121,32 @@ def _array_scene(points, colors, cfg):
     if colors is not None:
         raw = np.asarray(colors)
         if raw.size != pts.size or raw.shape[-1] != 3:
-            raise _input(f"colors must have one (r, g, b) per point, shape {pts.shape}; got "
-                         f"{raw.shape}")
+            raise _input(
+                f"colors must have one (r, g, b) per point, shape {pts.shape}; got {raw.shape}"
+            )
         if not np.issubdtype(raw.dtype, np.integer) or raw.min() < 0 or raw.max() > 255:
             raise _input("colors must be integers 0 to 255")
         rgb = raw.reshape(-1, 3).astype(np.uint8)
     digest = hashlib.sha256(pts.tobytes())
     if rgb is not None:
         digest.update(rgb.tobytes())
-    cloud = Cloud(points=pts, index=np.arange(len(pts), dtype=np.int64), colors=rgb,
-                  width=width, height=height)
-    source = Source(path=ARRAY_PATH, sha256=digest.hexdigest(), format=ARRAY_FORMAT,
-                    n_points=len(pts), width=width, height=height,
-                    fields=("x", "y", "z") + (("red", "green", "blue") if rgb is not None
-                                              else ()))
+    cloud = Cloud(
+        points=pts,
+        index=np.arange(len(pts), dtype=np.int64),
+        colors=rgb,
+        width=width,
+        height=height,
+    )
+    source = Source(
+        path=ARRAY_PATH,
+        sha256=digest.hexdigest(),
+        format=ARRAY_FORMAT,
+        n_points=len(pts),
+        width=width,
+        height=height,
+        fields=("x", "y", "z") + (("red", "green", "blue") if rgb is not None else ()),
+    )
     cloud = scaled(cloud, cfg["load"])
-    return Scene(source=source, cloud=cloud,
-                 history=(StageRun("load", time.perf_counter() - start),))
+    return Scene(
+        source=source, cloud=cloud, history=(StageRun("load", time.perf_counter() - start),)
+    )

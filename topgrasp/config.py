@@ -50,9 +50,12 @@ class PipelineConfig:
         return self.stages[stage]
 
     def as_dict(self) -> dict[str, Any]:
-        return {"seed": self.seed, "gripper": as_dict(self.gripper),
-                "robot": as_dict(self.robot),
-                **{name: as_dict(cfg) for name, cfg in self.stages.items()}}
+        return {
+            "seed": self.seed,
+            "gripper": as_dict(self.gripper),
+            "robot": as_dict(self.robot),
+            **{name: as_dict(cfg) for name, cfg in self.stages.items()},
+        }
 
 
 def resolve(path: str | Path | None = None, overrides: Sequence[str] = ()) -> PipelineConfig:
@@ -80,8 +83,9 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     if not p.is_file():
         raise ConfigError(f"{path}: no such config file")
     if p.stat().st_size > MAX_CONFIG_BYTES:
-        raise ConfigError(f"{path}: {p.stat().st_size} bytes; a config holds at most "
-                          f"{MAX_CONFIG_BYTES}")
+        raise ConfigError(
+            f"{path}: {p.stat().st_size} bytes; a config holds at most {MAX_CONFIG_BYTES}"
+        )
     try:
         text = p.read_text()
     except UnicodeDecodeError:
@@ -90,8 +94,9 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: a config must map stage names to options; "
-                          f"got a {type(data).__name__}")
+        raise ConfigError(
+            f"{path}: a config must map stage names to options; got a {type(data).__name__}"
+        )
     return data
 
 
@@ -109,8 +114,9 @@ def load_yaml(text: str, where: str) -> Any:
     except yaml.MarkedYAMLError as e:  # without PyYAML's multi-line snippet of the text
         mark = e.problem_mark
         at = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
-        raise ConfigError(f"{where}: not valid YAML ({(e.problem or e.context or '')[:200]}"
-                          f"{at})") from None
+        raise ConfigError(
+            f"{where}: not valid YAML ({(e.problem or e.context or '')[:200]}{at})"
+        ) from None
     except yaml.YAMLError as e:
         raise ConfigError(f"{where}: not valid YAML ({' '.join(str(e).split())[:300]})") from None
     except ValueError as e:  # an integer of more than 4300 digits
@@ -131,8 +137,10 @@ def _check_yaml_events(events, where: str) -> None:
             if any(anchor == event.anchor for anchor, _ in open_nodes):
                 # a list or mapping holding itself: numpy spun on one until the kernel
                 # killed it (a rigid transform option)
-                raise ConfigError(f"{where}: YAML alias *{event.anchor[:40]} inside "
-                                  f"what it names (a value that holds itself)")
+                raise ConfigError(
+                    f"{where}: YAML alias *{event.anchor[:40]} inside "
+                    f"what it names (a value that holds itself)"
+                )
             count = held.get(event.anchor, 1)  # an unknown alias: the composer says so
         elif isinstance(event, (yaml.ScalarEvent, yaml.CollectionStartEvent)):
             count = 1
@@ -154,8 +162,10 @@ def _check_yaml_events(events, where: str) -> None:
                 held[event.anchor] = 1
         total += count
         if total > MAX_YAML_VALUES:
-            raise ConfigError(f"{where}: YAML of more than {MAX_YAML_VALUES} values (its "
-                              f"aliases repeat what they name)")
+            raise ConfigError(
+                f"{where}: YAML of more than {MAX_YAML_VALUES} values (its "
+                f"aliases repeat what they name)"
+            )
 
 
 @cache
@@ -183,15 +193,19 @@ def _loader() -> type:
                     continue
                 if repeated:
                     raise yaml.constructor.ConstructorError(
-                        "while constructing a mapping", node.start_mark,
-                        f"found key {quote(key)} twice", key_node.start_mark)
+                        "while constructing a mapping",
+                        node.start_mark,
+                        f"found key {quote(key)} twice",
+                        key_node.start_mark,
+                    )
                 seen.add(key)
             return super().construct_mapping(node, deep)
 
     Loader.add_implicit_resolver(
         "tag:yaml.org,2002:float",
         re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-        list("-+0123456789."))
+        list("-+0123456789."),
+    )
     return Loader
 
 
@@ -200,18 +214,27 @@ def from_mapping(raw: dict[str, Any], where: str | None = None) -> PipelineConfi
     lead = "" if where is None else f"{where}: "
     unknown = sorted(set(raw) - set(STAGES) - {"seed", *SECTIONS}, key=str)
     if unknown:
-        raise ConfigError(f"{lead}unknown stage {quote(unknown[0])}; valid: seed, "
-                          + ", ".join([*SECTIONS, *STAGES]))
+        raise ConfigError(
+            f"{lead}unknown stage {quote(unknown[0])}; valid: seed, "
+            + ", ".join([*SECTIONS, *STAGES])
+        )
     write = raw.get("write")
     if isinstance(write, dict) and "sensor_to_robot" in write:
-        raise ConfigError(f"{lead}stage 'write': 'sensor_to_robot' has moved to a section of "
-                          f"its own: robot: {{sensor_to_robot: ...}}")
+        raise ConfigError(
+            f"{lead}stage 'write': 'sensor_to_robot' has moved to a section of "
+            f"its own: robot: {{sensor_to_robot: ...}}"
+        )
     seed = check_value(f"{lead}config", "seed", raw.get("seed", 0), int, False, SEED)
-    gripper, robot = (build(cls, f"{lead}{name}", _section(raw, name, f"{lead}{name}"))
-                      for name, cls in SECTIONS.items())
-    stages = {name: build(info.Config, f"{lead}stage {name!r}",
-                          _section(raw, name, f"{lead}stage {name!r}"))
-              for name, info in STAGES.items()}
+    gripper, robot = (
+        build(cls, f"{lead}{name}", _section(raw, name, f"{lead}{name}"))
+        for name, cls in SECTIONS.items()
+    )
+    stages = {
+        name: build(
+            info.Config, f"{lead}stage {name!r}", _section(raw, name, f"{lead}stage {name!r}")
+        )
+        for name, info in STAGES.items()
+    }
     return PipelineConfig(seed=seed, gripper=gripper, robot=robot, stages=stages)
 
 
@@ -227,8 +250,11 @@ def parse_override(item: str) -> tuple[str, str, Any]:
     key, sep, text = item.partition("=")
     stage, dot, option = key.strip().partition(".")
     if not sep or (stage == "seed" and dot) or (stage != "seed" and not (dot and option)):
-        raise ConfigError(naming=lambda n: f"{n('overrides')} {quote(item)}: expected "
-                                           f"stage.option=value (or seed=N)")
+        raise ConfigError(
+            naming=lambda n: (
+                f"{n('overrides')} {quote(item)}: expected stage.option=value (or seed=N)"
+            )
+        )
     try:
         value = load_yaml(text, quote(item)) if text.strip() else None
     except ConfigError as e:
@@ -243,15 +269,15 @@ def describe(section: str) -> list[tuple[str, str, Any, str]]:
     """(option, allowed values, default, meaning) for each option of a stage, 'gripper' or
     'robot'."""
     if section not in SECTIONS and section not in STAGES:
-        raise ConfigError(f"unknown stage {section!r}; valid: "
-                          + ", ".join([*SECTIONS, *STAGES]))
+        raise ConfigError(f"unknown stage {section!r}; valid: " + ", ".join([*SECTIONS, *STAGES]))
     cls = SECTIONS[section] if section in SECTIONS else STAGES[section].Config
-    return [(name, allowed(base, opt, c), default, c.doc)
-            for name, default, base, opt, c in fields_of(cls)]
+    return [
+        (name, allowed(base, opt, c), default, c.doc)
+        for name, default, base, opt, c in fields_of(cls)
+    ]
 
 
 def to_yaml(cfg: PipelineConfig) -> str:
     import yaml
 
     return yaml.safe_dump(cfg.as_dict(), sort_keys=False, default_flow_style=False)
-

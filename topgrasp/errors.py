@@ -20,8 +20,9 @@ class TopgraspError(Exception):
 
     exit_code = 1
 
-    def __init__(self, message: str = "", *,
-                 naming: Callable[[Callable[[str], str]], str] | None = None):
+    def __init__(
+        self, message: str = "", *, naming: Callable[[Callable[[str], str]], str] | None = None
+    ):
         super().__init__(message if naming is None else naming(str))
         self.naming = naming
 

@@ -62,8 +62,13 @@ class Cloud:
             # np.take, not fancy indexing: on (N, 3) arrays it is about four times faster
             return None if a is None else np.take(a, rows, axis=0)
 
-        return replace(self, points=pick(self.points), index=pick(self.index),
-                       colors=pick(self.colors), labels=pick(self.labels))
+        return replace(
+            self,
+            points=pick(self.points),
+            index=pick(self.index),
+            colors=pick(self.colors),
+            labels=pick(self.labels),
+        )
 
     def filled(self) -> Cloud:
         """One point per row of the original (index 0 .. n-1; n = width x height, or more).
@@ -72,8 +77,7 @@ class Cloud:
         out); the others become NaN points, black, label 0. Results name points by original
         row, so scoring and pictures read a scan this way.
         """
-        n = max(self.width * self.height, len(self),
-                int(self.index.max()) + 1 if len(self) else 0)
+        n = max(self.width * self.height, len(self), int(self.index.max()) + 1 if len(self) else 0)
         if len(self) == n and np.array_equal(self.index, np.arange(n)):
             return self
 
@@ -84,9 +88,13 @@ class Cloud:
             out[self.index] = a
             return out
 
-        return replace(self, points=spread(self.points, np.nan),
-                       index=np.arange(n, dtype=np.int64), colors=spread(self.colors, 0),
-                       labels=spread(self.labels, 0))
+        return replace(
+            self,
+            points=spread(self.points, np.nan),
+            index=np.arange(n, dtype=np.int64),
+            colors=spread(self.colors, 0),
+            labels=spread(self.labels, 0),
+        )
 
 
 @dataclass(frozen=True)

@@ -42,9 +42,16 @@ def _num(x: float) -> str:
     return str(int(x)) if float(x).is_integer() else repr(x)
 
 
-def option(default: Any, doc: str, *, low: float | None = None, high: float | None = None,
-           low_open: bool = False, high_open: bool = False,
-           choices: tuple[str, ...] | None = None) -> Any:
+def option(
+    default: Any,
+    doc: str,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+    choices: tuple[str, ...] | None = None,
+) -> Any:
     """A dataclass field carrying its documentation and constraint."""
     c = Constraint(doc, low, high, low_open, high_open, choices)
     return field(default=default, metadata={"constraint": c})
@@ -68,8 +75,13 @@ def _unwrap(hint: Any) -> tuple[type, bool]:
     return hint, False
 
 
-_KIND = {float: "float", int: "integer", bool: "boolean", str: "string",
-         list: "4x4 rigid transform (four rows of four numbers)"}
+_KIND = {
+    float: "float",
+    int: "integer",
+    bool: "boolean",
+    str: "string",
+    list: "4x4 rigid transform (four rows of four numbers)",
+}
 
 
 def allowed(base: type, optional: bool, c: Constraint) -> str:
@@ -77,14 +89,16 @@ def allowed(base: type, optional: bool, c: Constraint) -> str:
     return c.describe(_KIND[base]) + (" or null" if optional else "")
 
 
-def check_value(where: str, name: str, value: Any, base: type, optional: bool,
-                c: Constraint) -> Any:
+def check_value(
+    where: str, name: str, value: Any, base: type, optional: bool, c: Constraint
+) -> Any:
     """The validated value, converted to the option's type, or a ConfigError in the one format."""
     from topgrasp.io.limits import quote
 
     # quote: the value may be anything a YAML file holds (a list its aliases make huge)
-    bad = ConfigError(f"{where}: {quote(name)} must be {allowed(base, optional, c)}; "
-                      f"got {quote(value)}")
+    bad = ConfigError(
+        f"{where}: {quote(name)} must be {allowed(base, optional, c)}; got {quote(value)}"
+    )
     if value is None:
         if optional:
             return None
@@ -152,8 +166,11 @@ def _is_rigid_transform(value: Any) -> bool:
     if m.shape != (4, 4) or not np.isfinite(m).all():
         return False
     r = m[:3, :3]
-    return bool(np.allclose(r.T @ r, np.eye(3), atol=1e-6) and np.linalg.det(r) > 0
-                and np.allclose(m[3], [0, 0, 0, 1]))
+    return bool(
+        np.allclose(r.T @ r, np.eye(3), atol=1e-6)
+        and np.linalg.det(r) > 0
+        and np.allclose(m[3], [0, 0, 0, 1])
+    )
 
 
 def yaml_value(value: Any) -> str:

@@ -23,18 +23,18 @@ PIPELINE = tuple(name for name in STAGES if name != "write")
 
 def stages_through(name: str) -> tuple[str, ...]:
     """The pipeline's stages up to and including `name`."""
-    return PIPELINE[:PIPELINE.index(name) + 1]
+    return PIPELINE[: PIPELINE.index(name) + 1]
 
 
 def stages_before(name: str) -> tuple[str, ...]:
     """The pipeline's stages before `name`."""
-    return PIPELINE[:PIPELINE.index(name)]
+    return PIPELINE[: PIPELINE.index(name)]
 
 
 def stages_after(name: str, before: str | None = None) -> tuple[str, ...]:
     """The pipeline's stages after `name` (and before `before`, when given)."""
     end = len(PIPELINE) if before is None else PIPELINE.index(before)
-    return PIPELINE[PIPELINE.index(name) + 1:end]
+    return PIPELINE[PIPELINE.index(name) + 1 : end]
 
 
 @dataclass(frozen=True)
@@ -63,14 +63,19 @@ def check_order(names, already=()) -> None:
         if later:
             last = max(later, key=order.index)
             after = "" if last == name else f", which comes after '{name}'"
-            raise StageError(name, f"the scene has been through '{last}' already{after}; "
-                                   f"stages run in pipeline order")
+            raise StageError(
+                name,
+                f"the scene has been through '{last}' already{after}; stages run in pipeline order",
+            )
         missing = sorted(STAGES[name].requires - have)
         if missing:
             need = missing[0]
-            raise StageError(name, f"needs '{need}', which stage "
-                                   f"{' or '.join(repr(p) for p in providers(need))} provides; "
-                                   f"run that first")
+            raise StageError(
+                name,
+                f"needs '{need}', which stage "
+                f"{' or '.join(repr(p) for p in providers(need))} provides; "
+                f"run that first",
+            )
         have |= STAGES[name].provides
         done.append(name)
 
@@ -141,8 +146,10 @@ def _kept_scene(doc: dict[str, Any], cloud: Cloud, config: PipelineConfig) -> Sc
     assert kept is not None  # the stages before the table leave a cloud, empty or not
     where = doc["input"]["path"]
     if len(kept) != doc["n_points"]:
-        raise InputError(f"{where}: the document's config keeps {len(kept)} of its points, the "
-                         f"document says {doc['n_points']} (made by another topgrasp version?)")
+        raise InputError(
+            f"{where}: the document's config keeps {len(kept)} of its points, the "
+            f"document says {doc['n_points']} (made by another topgrasp version?)"
+        )
     # Objects are disjoint sets of kept points: counted before any is decoded, so that a
     # document repeating an object (or claiming more rows than the file has) costs nothing.
     try:
@@ -150,15 +157,19 @@ def _kept_scene(doc: dict[str, Any], cloud: Cloud, config: PipelineConfig) -> Sc
     except ValueError as e:
         raise InputError(f"{where}: an object's {e}") from None
     if sum(sizes) > len(kept):
-        raise InputError(f"{where}: the document's objects hold {sum(sizes)} points, more than "
-                         f"the {len(kept)} its config keeps")
+        raise InputError(
+            f"{where}: the document's objects hold {sum(sizes)} points, more than "
+            f"the {len(kept)} its config keeps"
+        )
     objects = []
     for d in doc["objects"]:
         rows = decode_rows(d["rows"], len(cloud))
         at = np.minimum(np.searchsorted(kept.index, rows), max(len(kept) - 1, 0))
         if len(kept) == 0 or not np.array_equal(kept.index[at], rows):
-            raise InputError(f"{where}: object {d['id']}'s rows are not points the document's "
-                             f"config keeps (made by another topgrasp version?)")
+            raise InputError(
+                f"{where}: object {d['id']}'s rows are not points the document's "
+                f"config keeps (made by another topgrasp version?)"
+            )
         objects.append(ObjectCluster(id=d["id"], index=at, status=d["status"]))
     table = None
     if doc["table"] is not None:
@@ -168,5 +179,11 @@ def _kept_scene(doc: dict[str, Any], cloud: Cloud, config: PipelineConfig) -> Sc
             raise InputError(f"{where}: {e}") from None
         near = np.abs(plane.height(kept.points)) <= config["table"].distance_threshold
         table = replace(plane, inliers=np.flatnonzero(near))
-    return Scene(source=loaded.source, cloud=kept, table=table, objects=tuple(objects),
-                 status=doc["status"], voxel_size=ran.voxel_size)
+    return Scene(
+        source=loaded.source,
+        cloud=kept,
+        table=table,
+        objects=tuple(objects),
+        status=doc["status"],
+        voxel_size=ran.voxel_size,
+    )

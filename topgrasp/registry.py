@@ -45,8 +45,16 @@ class StageInfo:
 
 
 def _info(name, module, requires, provides, summary) -> StageInfo:
-    return StageInfo(name, module.run, module.Config, frozenset(requires), frozenset(provides),
-                     summary, _doc(module), getattr(module, "check", None))
+    return StageInfo(
+        name,
+        module.run,
+        module.Config,
+        frozenset(requires),
+        frozenset(provides),
+        summary,
+        _doc(module),
+        getattr(module, "check", None),
+    )
 
 
 def _doc(module) -> str:
@@ -57,26 +65,63 @@ def _doc(module) -> str:
     return paragraphs[1] if len(paragraphs) > 1 else ""
 
 
-STAGES: dict[str, StageInfo] = {s.name: s for s in [
-    _info("load", load, (), ("cloud",), "read a PLY or PCD file (organized grid, NaN points, "
-                                        "colours and labels kept)"),
-    _info("crop", crop, ("cloud",), ("finite",), "keep points in the sensor's working range, "
-                                                  "drop non-finite points"),
-    _info("denoise", denoise, ("finite",), (), "statistical outlier removal (optional)"),
-    _info("downsample", downsample, ("finite",), (), "voxel grid keeping one real point per voxel"),
-    _info("table", table, ("finite",), ("table",), "RANSAC table plane, normal towards the sensor"),
-    _info("cluster", cluster, ("table",), ("objects",), "Euclidean clusters above the table, "
-          "cut where touching objects meet"),
-    _info("top_surface", top_surface, ("objects",), ("top_surfaces",),
-          "per object: top plane, the band below it, projected into the plane"),
-    _info("hull", hull, ("top_surfaces",), ("outlines",), "2-D outline of each top surface"),
-    _info("grasp", grasp, ("outlines",), ("grasps",), "two contacts on each outline"),
-    _info("quality", quality, ("grasps",), ("metrics",), "force closure, friction score, "
-                                                       "grasp-matrix metrics, epsilon"),
-    _info("orientation", orientation, ("grasps",), ("learned",),
-          "the closing direction a trained model predicts (optional)"),
-    _info("write", write, ("cloud",), (), "the grasps JSON and the Markdown quality report"),
-]}
+STAGES: dict[str, StageInfo] = {
+    s.name: s
+    for s in [
+        _info(
+            "load",
+            load,
+            (),
+            ("cloud",),
+            "read a PLY or PCD file (organized grid, NaN points, colours and labels kept)",
+        ),
+        _info(
+            "crop",
+            crop,
+            ("cloud",),
+            ("finite",),
+            "keep points in the sensor's working range, drop non-finite points",
+        ),
+        _info("denoise", denoise, ("finite",), (), "statistical outlier removal (optional)"),
+        _info(
+            "downsample", downsample, ("finite",), (), "voxel grid keeping one real point per voxel"
+        ),
+        _info(
+            "table", table, ("finite",), ("table",), "RANSAC table plane, normal towards the sensor"
+        ),
+        _info(
+            "cluster",
+            cluster,
+            ("table",),
+            ("objects",),
+            "Euclidean clusters above the table, cut where touching objects meet",
+        ),
+        _info(
+            "top_surface",
+            top_surface,
+            ("objects",),
+            ("top_surfaces",),
+            "per object: top plane, the band below it, projected into the plane",
+        ),
+        _info("hull", hull, ("top_surfaces",), ("outlines",), "2-D outline of each top surface"),
+        _info("grasp", grasp, ("outlines",), ("grasps",), "two contacts on each outline"),
+        _info(
+            "quality",
+            quality,
+            ("grasps",),
+            ("metrics",),
+            "force closure, friction score, grasp-matrix metrics, epsilon",
+        ),
+        _info(
+            "orientation",
+            orientation,
+            ("grasps",),
+            ("learned",),
+            "the closing direction a trained model predicts (optional)",
+        ),
+        _info("write", write, ("cloud",), (), "the grasps JSON and the Markdown quality report"),
+    ]
+}
 
 
 def provided(stages_run) -> frozenset[str]:

@@ -14,5 +14,7 @@ from topgrasp.options import option
 @dataclass(frozen=True)
 class Robot:
     sensor_to_robot: list | None = option(
-        None, "the sensor -> robot transform; when given, every grasp also gets its pose in "
-              "the robot frame (pose_robot), and its origin is the robot's base")
+        None,
+        "the sensor -> robot transform; when given, every grasp also gets its pose in "
+        "the robot frame (pose_robot), and its origin is the robot's base",
+    )

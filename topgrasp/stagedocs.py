@@ -14,20 +14,32 @@ from topgrasp.config import describe
 from topgrasp.options import yaml_value
 from topgrasp.registry import STAGES
 
-GRIPPER = ("The parallel-jaw gripper (metres) and its friction, shared by the grasp and quality "
-           "stages: the `gripper:` section of a config file.")
+GRIPPER = (
+    "The parallel-jaw gripper (metres) and its friction, shared by the grasp and quality "
+    "stages: the `gripper:` section of a config file."
+)
 
 
 def markdown() -> str:
     """The text of docs/stages.md."""
-    lines = ["# The stages", "",
-             "Generated from the stages' own documentation by `make docs`; "
-             "`topgrasp stages show NAME` prints the same. The stages run in this order; "
-             "a config file sets an option as `stage: {option: value}`, the command line as "
-             "`--set stage.option=value`.", ""]
+    lines = [
+        "# The stages",
+        "",
+        "Generated from the stages' own documentation by `make docs`; "
+        "`topgrasp stages show NAME` prints the same. The stages run in this order; "
+        "a config file sets an option as `stage: {option: value}`, the command line as "
+        "`--set stage.option=value`.",
+        "",
+    ]
     for name, info in STAGES.items():
-        lines += [f"## {name}", "", f"{info.summary}.", "",
-                  f"needs: {_names(info.requires)}; gives: {_names(info.provides)}", ""]
+        lines += [
+            f"## {name}",
+            "",
+            f"{info.summary}.",
+            "",
+            f"needs: {_names(info.requires)}; gives: {_names(info.provides)}",
+            "",
+        ]
         lines += [info.doc, ""] if info.doc else []
         lines += _options(name)
     lines += ["## gripper", "", GRIPPER, ""] + _options("gripper")

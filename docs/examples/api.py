@@ -15,6 +15,11 @@ for obj in doc["objects"]:
 # the origin), with colours if you have them.
 cloud = read_cloud("data/samples/clutter.ply").cloud
 doc = topgrasp.detect(cloud.points, colors=cloud.colors, config="configs/default.yaml")
-print(doc["status"], len(doc["objects"]), "objects",
-      sum(len(o["grasps"]) for o in doc["objects"]), "grasps")
+print(
+    doc["status"],
+    len(doc["objects"]),
+    "objects",
+    sum(len(o["grasps"]) for o in doc["objects"]),
+    "grasps",
+)
 pose = np.array(doc["objects"][0]["grasps"][0]["pose"])  # 4x4 gripper -> sensor

@@ -34,8 +34,10 @@ def suite(tmp_path_factory):
 def scores(suite):
     """kind -> the eval row of its seed-0 scene."""
     config = resolve()
-    return {kind: evaluate_scan(suite / kind / f"{kind}_s0.ply", suite, config)
-            for kind in FAILURE_MODES}
+    return {
+        kind: evaluate_scan(suite / kind / f"{kind}_s0.ply", suite, config)
+        for kind in FAILURE_MODES
+    }
 
 
 # Each kind's bar, below what this commit measured (in brackets), above what the pipeline
@@ -111,8 +113,10 @@ def test_synth_refuses_a_bad_suite_or_seed_count_in_one_line(tmp_path):
 
     from cli.main import app
 
-    for args, words in ((["--suite", "nope"], "'nope' is not one of 'samples', 'failure-modes'"),
-                        (["--suite", "failure-modes", "--seeds", "0"], "--seeds must be 1")):
+    for args, words in (
+        (["--suite", "nope"], "'nope' is not one of 'samples', 'failure-modes'"),
+        (["--suite", "failure-modes", "--seeds", "0"], "--seeds must be 1"),
+    ):
         result = CliRunner().invoke(app, ["synth", *args, "-o", str(tmp_path / "out")])
         assert result.exit_code == 2 and words in result.stderr
         assert len(result.stderr.strip().splitlines()) == 1

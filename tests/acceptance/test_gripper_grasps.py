@@ -34,8 +34,7 @@ def run_scene(tmp_path, objects, camera=OBLIQUE, overrides=()):
 
 def the_object(scene, cloud, label):
     """The found object whose points mostly carry `label` in the rendered cloud."""
-    found = [o for o in scene.objects
-             if np.bincount(scene.cloud.labels[o.index]).argmax() == label]
+    found = [o for o in scene.objects if np.bincount(scene.cloud.labels[o.index]).argmax() == label]
     assert len(found) == 1, [(o.id, o.status) for o in scene.objects]
     return found[0]
 
@@ -45,8 +44,9 @@ def world_direction(camera, v):
     return camera.pose[:3, :3] @ v
 
 
-@pytest.mark.parametrize("sx, sy, yaw_deg", [(0.12, 0.05, 30.0), (0.08, 0.045, -60.0),
-                                              (0.06, 0.04, 100.0)])
+@pytest.mark.parametrize(
+    "sx, sy, yaw_deg", [(0.12, 0.05, 30.0), (0.08, 0.045, -60.0), (0.06, 0.04, 100.0)]
+)
 def test_box_is_grasped_across_its_narrow_side(tmp_path, sx, sy, yaw_deg):
     yaw = np.radians(yaw_deg)
     scene, cloud, gt, camera = run_scene(tmp_path, [S.box(sx, sy, 0.06).at(0.02, 0.01, yaw)])
@@ -70,12 +70,14 @@ def test_bowl_wider_than_the_opening_is_pinched_at_its_rim(tmp_path):
     scene, cloud, gt, _ = run_scene(tmp_path, [S.bowl(0.098, 0.05, 0.006).at(0.0, 0.0)])
     obj = the_object(scene, cloud, gt["objects"][0]["label"])
     assert obj.grasps, obj.status
-    assert all(g.method == "rim" and g.width < 0.03 for g in obj.grasps), \
-        [(g.method, g.width) for g in obj.grasps]
+    assert all(g.method == "rim" and g.width < 0.03 for g in obj.grasps), [
+        (g.method, g.width) for g in obj.grasps
+    ]
     rim_points = scene.cloud.points[obj.top.plane.inliers]
     for g in obj.grasps:
-        assert np.linalg.norm(rim_points[:, None] - g.contacts[None], axis=2).min(axis=0).max() \
-            < 0.004
+        assert (
+            np.linalg.norm(rim_points[:, None] - g.contacts[None], axis=2).min(axis=0).max() < 0.004
+        )
 
 
 def test_too_wide_object_says_why(tmp_path):
@@ -102,9 +104,16 @@ def test_clutter_grasps_touch_nothing_but_their_object(clutter):
         label = np.bincount(scene.cloud.labels[obj.index]).argmax()
         others = original.points[finite & (original.labels != label) & (original.labels > 0)]
         for g in obj.grasps:
-            hits = collisions(others, g.center[None], g.approach[None], g.closing[None],
-                              np.array([g.width]), np.array([g.depth]), cfg.gripper,
-                              clearance=0.0)
+            hits = collisions(
+                others,
+                g.center[None],
+                g.approach[None],
+                g.closing[None],
+                np.array([g.width]),
+                np.array([g.depth]),
+                cfg.gripper,
+                clearance=0.0,
+            )
             assert hits[0] == 0, (obj.id, g.method, g.width)
             checked += 1
     assert checked >= 20
@@ -138,7 +147,7 @@ def test_scores_are_sorted_and_duplicates_suppressed(clutter):
         scores = [g.score for g in o.grasps]
         assert scores == sorted(scores, reverse=True)
         for i, a in enumerate(o.grasps):
-            for b in o.grasps[i + 1:]:
+            for b in o.grasps[i + 1 :]:
                 near = np.linalg.norm(a.center - b.center) <= 0.01
                 aligned = abs(a.closing @ b.closing) >= np.cos(np.radians(15))
                 assert not (near and aligned)
@@ -151,9 +160,20 @@ def test_graspnet_export_and_robot_frame(tmp_path):
 
     robot = [[0, -1, 0, 0.4], [1, 0, 0, 0.0], [0, 0, 1, 0.2], [0, 0, 0, 1]]
     out = tmp_path / "g.json"
-    result = CliRunner().invoke(app, ["detect", str(ROOT / "data" / "samples" / "clutter.ply"),
-                                      "-o", str(out), "-q", "--format", "graspnet", "--set",
-                                      f"robot.sensor_to_robot={json.dumps(robot)}"])
+    result = CliRunner().invoke(
+        app,
+        [
+            "detect",
+            str(ROOT / "data" / "samples" / "clutter.ply"),
+            "-o",
+            str(out),
+            "-q",
+            "--format",
+            "graspnet",
+            "--set",
+            f"robot.sensor_to_robot={json.dumps(robot)}",
+        ],
+    )
     assert result.exit_code == 0, result.stderr
     doc = json.loads(out.read_text())
     array = np.load(out.with_suffix(".graspnet.npy"))
@@ -174,9 +194,17 @@ def test_bad_robot_transform_is_a_usage_error(tmp_path):
     from cli.main import app
 
     scaled = [[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
-    result = CliRunner().invoke(app, ["detect", str(ROOT / "data" / "samples" / "clutter.ply"),
-                                      "-o", str(tmp_path / "g.json"), "--set",
-                                      f"robot.sensor_to_robot={json.dumps(scaled)}"])
+    result = CliRunner().invoke(
+        app,
+        [
+            "detect",
+            str(ROOT / "data" / "samples" / "clutter.ply"),
+            "-o",
+            str(tmp_path / "g.json"),
+            "--set",
+            f"robot.sensor_to_robot={json.dumps(scaled)}",
+        ],
+    )
     assert result.exit_code == 2
     assert "'sensor_to_robot' must be a 4x4 rigid transform" in result.stderr
     assert not (tmp_path / "g.json").exists()
@@ -193,14 +221,22 @@ def test_grasps_move_with_the_scene(tmp_path, method):
     # The same scan, rotated about the sensor's optical axis and shifted sideways (the
     # sensor stays at the origin, the table in range): every grasp must move with it and
     # keep its metrics. Downsampling is off: a voxel grid is tied to the axes.
-    cloud, gt = render_scene([S.box(0.08, 0.045, 0.06).at(0.0, 0.05, 0.3),
-                              S.cylinder(0.03, 0.1).at(-0.1, -0.05)], OBLIQUE, seed=5)
+    cloud, gt = render_scene(
+        [S.box(0.08, 0.045, 0.06).at(0.0, 0.05, 0.3), S.cylinder(0.03, 0.1).at(-0.1, -0.05)],
+        OBLIQUE,
+        seed=5,
+    )
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = rotation_about([0.1, -0.2, 1.0], 0.7), [0.03, -0.02, 0.01]
     moved = cloud.take(np.arange(len(cloud)))
-    moved = type(cloud)(points=cloud.points @ T[:3, :3].T + T[:3, 3], index=cloud.index,
-                        colors=cloud.colors, labels=cloud.labels, width=cloud.width,
-                        height=cloud.height)
+    moved = type(cloud)(
+        points=cloud.points @ T[:3, :3].T + T[:3, 3],
+        index=cloud.index,
+        colors=cloud.colors,
+        labels=cloud.labels,
+        width=cloud.width,
+        height=cloud.height,
+    )
     overrides = ["downsample.enabled=false", f"grasp.method={method}"]
     results = []
     for name, c in (("a.ply", cloud), ("b.ply", moved)):
@@ -223,12 +259,16 @@ def test_grasps_move_with_the_scene(tmp_path, method):
 # A robot picks a clamp, scissors or a marker 1 to 3 cm tall every day: the fingertips go
 # down to a few millimetres above the table, and the table must still be checked truthfully.
 
-LOW_CAMERAS = {"oblique": Camera.oblique(0.7, 40.0, 20.0),
-               "steep": Camera.oblique(0.6, 55.0, -60.0)}
+LOW_CAMERAS = {
+    "oblique": Camera.oblique(0.7, 40.0, 20.0),
+    "steep": Camera.oblique(0.6, 55.0, -60.0),
+}
 # each with the width across it: the marker's diameter, the clamp's arm, a blade
-LOW_OBJECTS = {"marker 1.5 cm": (lambda: S.marker(0.0075).at(0.0, 0.0, 0.4), 0.015),
-               "clamp 2 cm": (lambda: S.clamp(height=0.02).at(0.0, 0.0, 0.7), 0.022),
-               "scissors": (lambda: S.scissors().at(0.0, 0.0, -0.3), 0.016)}
+LOW_OBJECTS = {
+    "marker 1.5 cm": (lambda: S.marker(0.0075).at(0.0, 0.0, 0.4), 0.015),
+    "clamp 2 cm": (lambda: S.clamp(height=0.02).at(0.0, 0.0, 0.7), 0.022),
+    "scissors": (lambda: S.scissors().at(0.0, 0.0, -0.3), 0.016),
+}
 
 
 @pytest.mark.parametrize("camera", LOW_CAMERAS, ids=str)
@@ -246,14 +286,23 @@ def test_low_flat_object_gets_a_grasp_that_holds_no_table_point(tmp_path, name, 
     assert abs(obj.grasps[0].width - across) <= 0.005, obj.grasps[0].width
     # Every rendered point of the table (the whole scan, not the downsampled cloud), with no
     # clearance: the fingers and the hand must hold none of them.
-    table = cloud.points[np.isfinite(cloud.points).all(axis=1) & (cloud.labels > 0)
-                         & (cloud.labels != label)]
+    table = cloud.points[
+        np.isfinite(cloud.points).all(axis=1) & (cloud.labels > 0) & (cloud.labels != label)
+    ]
     gripper = resolve().gripper
     for g in obj.grasps:
         assert g.metrics["force_closure"] == 1.0
         assert 0 < g.width <= gripper.max_opening
-        hits = collisions(table, g.center[None], g.approach[None], g.closing[None], [g.width],
-                          [g.depth], gripper, clearance=0.0)
+        hits = collisions(
+            table,
+            g.center[None],
+            g.approach[None],
+            g.closing[None],
+            [g.width],
+            [g.depth],
+            gripper,
+            clearance=0.0,
+        )
         assert hits[0] == 0, (g.width, g.depth)
         # the fingertips stop above the table, and reach below the contacts
         tips = scene.table.height(g.center[None])[0] - g.depth
@@ -266,8 +315,11 @@ def test_low_flat_object_gets_a_grasp_that_holds_no_table_point(tmp_path, name, 
 def test_sheet_too_thin_for_the_fingers_says_why(tmp_path):
     # A 5 mm sheet (kept as an object: clusters start 3 mm above the table here): its contacts
     # are 5 mm up, where the fingertips stop, so no finger can get around it.
-    scene, cloud, gt, _ = run_scene(tmp_path, [S.box(0.08, 0.05, 0.005).at(0.0, 0.0, 0.2)],
-                                    overrides=["cluster.min_height=0.003"])
+    scene, cloud, gt, _ = run_scene(
+        tmp_path,
+        [S.box(0.08, 0.05, 0.005).at(0.0, 0.0, 0.2)],
+        overrides=["cluster.min_height=0.003"],
+    )
     obj = the_object(scene, cloud, gt["objects"][0]["label"])
     assert not obj.grasps
     assert obj.status.startswith("no_grasp: too low: the contacts are at most 0.00"), obj.status

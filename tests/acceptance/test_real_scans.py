@@ -44,25 +44,29 @@ def test_mug_gets_a_grasp_on_its_rim():
         seen.append((obj.id, round(obj.top.height, 4), np.round(d * 1e3, 2).tolist()))
         if 0.08 <= obj.top.height <= 0.12 and (d <= NEAR).all():
             return
-    pytest.fail("no object with a top at mug height (0.08-0.12 m) whose grasp contacts lie "
-                f"within {NEAR * 1e3:g} mm of its top band; (id, top height, contact distances "
-                f"mm): {seen}\n{describe_objects(scene)}")
+    pytest.fail(
+        "no object with a top at mug height (0.08-0.12 m) whose grasp contacts lie "
+        f"within {NEAR * 1e3:g} mm of its top band; (id, top height, contact distances "
+        f"mm): {seen}\n{describe_objects(scene)}"
+    )
 
 
 # ----------------------------------------------------------------------- one object, one cluster
 
 
-def assert_found_as_one_cluster(scene, gt: np.ndarray, coverage: float = 0.90,
-                                purity: float = 0.90, stray: float = 0.05) -> None:
+def assert_found_as_one_cluster(
+    scene, gt: np.ndarray, coverage: float = 0.90, purity: float = 0.90, stray: float = 0.05
+) -> None:
     """Exactly one found object lies mostly on the ground-truth cloud `gt`; it covers at
     least `coverage` of the gt points and at least `purity` of its own points lie on them;
     no other object holds more than `stray` of the gt points."""
     assert scene.objects, describe_objects(scene)
     own_on_gt = [share_within(object_points(scene, o), gt, NEAR) for o in scene.objects]
     gt_covered = [share_within(gt, object_points(scene, o), NEAR) for o in scene.objects]
-    table = "\n".join(f"  object {o.id}: {len(o.index)} points, {own:.1%} on the gt, covers "
-                      f"{cov:.1%} of it" for o, own, cov in zip(scene.objects, own_on_gt,
-                                                                 gt_covered))
+    table = "\n".join(
+        f"  object {o.id}: {len(o.index)} points, {own:.1%} on the gt, covers {cov:.1%} of it"
+        for o, own, cov in zip(scene.objects, own_on_gt, gt_covered)
+    )
     mostly = [k for k, own in enumerate(own_on_gt) if own > 0.5]
     assert len(mostly) == 1, f"{len(mostly)} objects lie mostly on the gt object:\n{table}"
     k = mostly[0]
@@ -75,8 +79,7 @@ def assert_found_as_one_cluster(scene, gt: np.ndarray, coverage: float = 0.90,
 @pytest.mark.parametrize("name", real_glob("graspnet6dof", "*_scene.pcd"))
 def test_graspnet_object_is_one_cluster(name):
     scene_path = real_path("graspnet6dof", name)
-    gt = finite_points(str(real_path("graspnet6dof", name.replace("_scene.pcd",
-                                                                  "_object_gt.pcd"))))
+    gt = finite_points(str(real_path("graspnet6dof", name.replace("_scene.pcd", "_object_gt.pcd"))))
     scene = run(str(scene_path))
     assert scene.status == "ok", describe_objects(scene)
     assert_found_as_one_cluster(scene, gt)
@@ -86,19 +89,31 @@ def test_milk_carton_is_found():
     scene = run(str(real_path("pcl", "milk_cartoon_all_small_clorox.pcd")))
     carton = finite_points(str(real_path("pcl", "milk.pcd")))
     assert scene.status == "ok", describe_objects(scene)
-    hits = [(o.id, share_within(carton, object_points(scene, o), NEAR),
-             share_within(object_points(scene, o), carton, NEAR)) for o in scene.objects]
+    hits = [
+        (
+            o.id,
+            share_within(carton, object_points(scene, o), NEAR),
+            share_within(object_points(scene, o), carton, NEAR),
+        )
+        for o in scene.objects
+    ]
     assert any(cov >= 0.90 and own >= 0.90 for _, cov, own in hits), (
-        f"(object, share of milk.pcd covered, share of its points on milk.pcd): {hits}")
+        f"(object, share of milk.pcd covered, share of its points on milk.pcd): {hits}"
+    )
 
 
 # ----------------------------------------------------------------------- nothing to grasp
 
 
-@pytest.mark.parametrize("parts", [("pcl", "negatives", "office1.pcd"),
-                                   ("pcl", "negatives", "five_people.pcd"),
-                                   ("pcl", "sac_plane_test.pcd")],
-                         ids=["office1", "five_people", "sac_plane_test"])
+@pytest.mark.parametrize(
+    "parts",
+    [
+        ("pcl", "negatives", "office1.pcd"),
+        ("pcl", "negatives", "five_people.pcd"),
+        ("pcl", "sac_plane_test.pcd"),
+    ],
+    ids=["office1", "five_people", "sac_plane_test"],
+)
 def test_negative_scene_has_no_grasps_and_says_why(parts):
     scene = run(str(real_path(*parts)))
     grasps = sum(len(o.grasps) for o in scene.objects or ())
@@ -126,8 +141,12 @@ def frame_objects(scene, whole_only: bool = False):
         if obj.top is None:
             continue
         r, c = rows[obj.index], cols[obj.index]
-        inside = (r.min() - lo[0] >= 10 and c.min() - lo[1] >= 10 and hi[0] - r.max() >= 10
-                  and hi[1] - c.max() >= 10)
+        inside = (
+            r.min() - lo[0] >= 10
+            and c.min() - lo[1] >= 10
+            and hi[0] - r.max() >= 10
+            and hi[1] - c.max() >= 10
+        )
         if whole_only and not inside:
             continue
         found.append((object_points(scene, obj).mean(axis=0), obj.top.height, obj.id))
@@ -146,12 +165,16 @@ def disagreements(frames, match: float = 0.05, height: float = 0.01) -> list[str
             d = [np.linalg.norm(centre - c) for c, _, _ in other]
             j = int(np.argmin(d))
             if d[j] > match:
-                problems.append(f"frame 0 object {oid} at {np.round(centre, 3).tolist()}: no "
-                                f"object within {match} m in frame {k} (nearest {d[j]:.3f} m)")
+                problems.append(
+                    f"frame 0 object {oid} at {np.round(centre, 3).tolist()}: no "
+                    f"object within {match} m in frame {k} (nearest {d[j]:.3f} m)"
+                )
             elif abs(other[j][1] - top) > height:
-                problems.append(f"frame 0 object {oid} at {np.round(centre, 3).tolist()}: top "
-                                f"{top:.4f} m, frame {k} object {other[j][2]}: "
-                                f"{other[j][1]:.4f} m")
+                problems.append(
+                    f"frame 0 object {oid} at {np.round(centre, 3).tolist()}: top "
+                    f"{top:.4f} m, frame {k} object {other[j][2]}: "
+                    f"{other[j][1]:.4f} m"
+                )
     return problems
 
 
@@ -170,20 +193,32 @@ def test_grabber_frames_agree_on_the_objects_seen_whole():
 # PCL's cluster extraction tutorial: RANSAC plane 0.02 m, Euclidean clusters 0.02 m,
 # 100-25000 points, on the 1 cm voxel grid (so no downsampling of ours). PCL has no height
 # limit and drops the points within 0.02 m of each plane it removes.
-LMS400 = ("crop.z_min=-2", "crop.z_max=0", "downsample.enabled=false",
-          "table.distance_threshold=0.02", "cluster.tolerance=0.02", "cluster.min_points=100",
-          "cluster.max_points=25000", "cluster.min_height=0.02", "cluster.max_height=null")
+LMS400 = (
+    "crop.z_min=-2",
+    "crop.z_max=0",
+    "downsample.enabled=false",
+    "table.distance_threshold=0.02",
+    "cluster.tolerance=0.02",
+    "cluster.min_points=100",
+    "cluster.max_points=25000",
+    "cluster.min_height=0.02",
+    "cluster.max_height=null",
+)
 
 
 def lms400_scene(planes: int, *more: str):
     ref = "pcl_reference"
-    scene = run(str(real_path(ref, "table_scene_lms400_downsampled.pcd")), None,
-                LMS400 + (f"table.planes={planes}",) + more)
-    clusters = [finite_points(str(real_path(ref, "cluster_extraction", f"cloud_cluster_{k}.pcd")))
-                for k in range(5)]
+    scene = run(
+        str(real_path(ref, "table_scene_lms400_downsampled.pcd")),
+        None,
+        LMS400 + (f"table.planes={planes}",) + more,
+    )
+    clusters = [
+        finite_points(str(real_path(ref, "cluster_extraction", f"cloud_cluster_{k}.pcd")))
+        for k in range(5)
+    ]
     # PCL's second plane (the first is the floor, the largest plane, 0.7 m below it).
-    plane = finite_points(str(real_path(ref, "extract_indices",
-                                        "table_scene_lms400_plane_1.pcd")))
+    plane = finite_points(str(real_path(ref, "extract_indices", "table_scene_lms400_plane_1.pcd")))
     centre = plane.mean(axis=0)
     normal = np.linalg.svd(plane - centre, full_matrices=False)[2][2]
     normal = normal if normal @ -centre > 0 else -normal  # towards the sensor: up
@@ -201,8 +236,9 @@ def lms400_floor():
     """The report's single largest plane: here the floor, as PCL's first plane, and its
     clusters: everything above that plane (what stands on the table top floats above the
     floor, and would be set aside)."""
-    return lms400_scene(1, "cluster.on_table=false", "cluster.footprint_split=false",
-                        "cluster.feet=false")
+    return lms400_scene(
+        1, "cluster.on_table=false", "cluster.footprint_split=false", "cluster.feet=false"
+    )
 
 
 def centroid_matches(scene, clusters) -> list[tuple[int, int, int, float]]:
@@ -221,8 +257,10 @@ def test_lms400_no_pcl_cluster_is_split(lms400_floor):
     assert scene.status == "ok", describe_objects(scene)
     for k, c in enumerate(clusters):
         shares = [share_within(c, object_points(scene, o), 0.001) for o in scene.objects]
-        assert max(shares) >= 0.95, (f"PCL cluster {k} ({len(c)} points) is spread over our "
-                                     f"objects: {np.round(shares, 3).tolist()}")
+        assert max(shares) >= 0.95, (
+            f"PCL cluster {k} ({len(c)} points) is spread over our "
+            f"objects: {np.round(shares, 3).tolist()}"
+        )
 
 
 def test_lms400_clusters_clear_of_the_table_plane_match_pcl(lms400_floor):
@@ -237,7 +275,8 @@ def test_lms400_clusters_clear_of_the_table_plane_match_pcl(lms400_floor):
         ours = next(o for o in scene.objects if o.id == oid)
         assert dist <= 0.02 and abs(len(ours.index) - size) <= 0.1 * size, (
             f"PCL cluster {k} ({size} points): nearest object {oid} ({len(ours.index)} points) "
-            f"at {dist} m\n{describe_objects(scene)}")
+            f"at {dist} m\n{describe_objects(scene)}"
+        )
 
 
 def test_lms400_object_on_the_table_top_is_found(lms400):
@@ -247,12 +286,16 @@ def test_lms400_object_on_the_table_top_is_found(lms400):
     assert on_top, "no PCL cluster stands on the table top"
     matches = centroid_matches(scene, clusters)
     table = scene.table
-    note = (f"our table plane: normal {np.round(table.normal, 3).tolist()}, "
-            f"{len(table.inliers)} inliers; PCL's table plane: normal "
-            f"{np.round(normal, 3).tolist()}, {abs(offset - table.offset):.3f} m offset apart")
+    note = (
+        f"our table plane: normal {np.round(table.normal, 3).tolist()}, "
+        f"{len(table.inliers)} inliers; PCL's table plane: normal "
+        f"{np.round(normal, 3).tolist()}, {abs(offset - table.offset):.3f} m offset apart"
+    )
     bad = [matches[k] for k in on_top if matches[k][3] > 0.02]
-    assert not bad, (f"(PCL cluster, size, nearest object of ours, centroid distance m): "
-                     f"{bad}\nall: {matches}\n{note}\n{describe_objects(scene)}")
+    assert not bad, (
+        f"(PCL cluster, size, nearest object of ours, centroid distance m): "
+        f"{bad}\nall: {matches}\n{note}\n{describe_objects(scene)}"
+    )
 
 
 def test_lms400_table_is_the_table_top_not_the_floor(lms400):
@@ -288,9 +331,16 @@ def assert_executable_or_explained(scene, obj) -> None:
     others = points[nn_distance(points, own) > 0.004]  # the object's own points, full density
     for g in obj.grasps:
         assert g.metrics["force_closure"] == 1.0
-        hits = collisions(others, g.center[None], g.approach[None], g.closing[None],
-                          np.array([g.width]), np.array([g.depth]), resolve().gripper,
-                          clearance=0.0)
+        hits = collisions(
+            others,
+            g.center[None],
+            g.approach[None],
+            g.closing[None],
+            np.array([g.width]),
+            np.array([g.depth]),
+            resolve().gripper,
+            clearance=0.0,
+        )
         assert hits[0] == 0, (obj.id, g.method, g.width, int(hits[0]))
 
 
@@ -318,6 +368,7 @@ def test_milk_carton_gets_an_executable_grasp_or_says_why():
 
 # ----------------------------------------------------------------------- touching objects
 
+
 @pytest.mark.parametrize("name", ["learn17", "learn20", "learn21", "learn23"])
 def test_stacked_boxes_are_split_at_the_crease_between_them(name):
     """mOSD's stacked boxes touch, so they are one Euclidean cluster; the concave crease where
@@ -339,7 +390,10 @@ def test_an_object_scanned_without_a_table_is_warned_about():
     path = str(real_path("gpd", "krylon.pcd"))
     scene = run(path, "configs/seed-pcl.yaml")
     assert scene.status == "ok"
-    assert any("smaller than the footprints of what stands on it" in w
-               for w in scene.warnings), scene.warnings
-    assert not any("smaller than the footprints" in w for w in run(
-        str(real_path("pcl", "table_scene_mug_stereo_textured.pcd"))).warnings)
+    assert any("smaller than the footprints of what stands on it" in w for w in scene.warnings), (
+        scene.warnings
+    )
+    assert not any(
+        "smaller than the footprints" in w
+        for w in run(str(real_path("pcl", "table_scene_mug_stereo_textured.pcd"))).warnings
+    )

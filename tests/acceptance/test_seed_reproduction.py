@@ -20,18 +20,23 @@ pytestmark = pytest.mark.slow  # the whole pipeline on whole scenes: `make test-
 
 SEED_WORLD = str(SAMPLES / "seed_world.ply")
 BANANA_WORLD = str(SAMPLES / "seed_world_banana.ply")
-PRESETS = {"pcl": str(CONFIGS / "seed-pcl.yaml"),
-           "alphashape": str(CONFIGS / "seed-alphashape.yaml")}
+PRESETS = {
+    "pcl": str(CONFIGS / "seed-pcl.yaml"),
+    "alphashape": str(CONFIGS / "seed-alphashape.yaml"),
+}
 
 # The report's printed values (Figures 14 and 16), per implementation and object.
 REPORT = {
-    "pcl": {"bowl": {"seed_msv": 0.136918, "seed_vew": 0.273837, "seed_gii": 0.096815},
-            "wood_cube": {"seed_msv": 0.070018, "seed_vew": 0.140037, "seed_gii": 0.049511},
-            "can": {"seed_msv": 0.037392, "seed_vew": 0.074785, "seed_gii": 0.026440}},
-    "alphashape": {"bowl": {"seed_msv": 0.135932, "seed_vew": 0.271863, "seed_gii": 0.096118},
-                   "wood_cube": {"seed_msv": 0.070018, "seed_vew": 0.140036,
-                                 "seed_gii": 0.049510},
-                   "can": {"seed_msv": 0.037419, "seed_vew": 0.074837, "seed_gii": 0.026459}},
+    "pcl": {
+        "bowl": {"seed_msv": 0.136918, "seed_vew": 0.273837, "seed_gii": 0.096815},
+        "wood_cube": {"seed_msv": 0.070018, "seed_vew": 0.140037, "seed_gii": 0.049511},
+        "can": {"seed_msv": 0.037392, "seed_vew": 0.074785, "seed_gii": 0.026440},
+    },
+    "alphashape": {
+        "bowl": {"seed_msv": 0.135932, "seed_vew": 0.271863, "seed_gii": 0.096118},
+        "wood_cube": {"seed_msv": 0.070018, "seed_vew": 0.140036, "seed_gii": 0.049510},
+        "can": {"seed_msv": 0.037419, "seed_vew": 0.074837, "seed_gii": 0.026459},
+    },
 }
 TOLERANCE = 0.05  # relative
 
@@ -70,7 +75,8 @@ def test_seed_presets_find_exactly_the_three_objects(preset_scene):
     assert len(scene.objects) == 3, f"{preset}: {describe_objects(scene)}"
     majority = [majority_label(scene, obj) for obj in scene.objects]
     assert sorted(label for label, _ in majority) == sorted(names.values()), (
-        f"{preset}: majority labels {majority}, ground truth {names}")
+        f"{preset}: majority labels {majority}, ground truth {names}"
+    )
 
 
 @pytest.mark.parametrize("name", ["bowl", "wood_cube", "can"])
@@ -82,10 +88,13 @@ def test_seed_metrics_match_the_report(preset_scene, name):
     assert len(obj.grasps) == 1, f"{preset}: {name} has no grasp (status {obj.status!r})"
     metrics = obj.grasps[0].metrics
     errors = {k: (metrics[k], v, metrics[k] / v - 1.0) for k, v in REPORT[preset][name].items()}
-    summary = ", ".join(f"{k} {ours:.6f} vs report {want:.6f} ({err:+.2%})"
-                        for k, (ours, want, err) in errors.items())
-    assert all(abs(err) <= TOLERANCE for _, _, err in errors.values()), \
+    summary = ", ".join(
+        f"{k} {ours:.6f} vs report {want:.6f} ({err:+.2%})"
+        for k, (ours, want, err) in errors.items()
+    )
+    assert all(abs(err) <= TOLERANCE for _, _, err in errors.values()), (
         f"{preset} {name}: {summary}"
+    )
 
 
 def test_seed_method_grasps_all_three_objects():
@@ -101,8 +110,11 @@ def test_seed_method_grasps_all_three_objects():
         for g in objs[0].grasps:  # every metric has a value; friction_score none only
             # where no friction closes the grasp (the seed's pinch of the bowl's rim)
             closes = g.metrics["force_closure"]
-            values = {k: v for k, v in g.metrics.items()
-                      if not (k == "friction_score" and v is None and not closes)}
+            values = {
+                k: v
+                for k, v in g.metrics.items()
+                if not (k == "friction_score" and v is None and not closes)
+            }
             assert np.isfinite(list(values.values())).all(), g.metrics
 
 
@@ -133,15 +145,18 @@ def banana_contact_distances(scene) -> np.ndarray:
     return nn_distance(obj.grasps[0].contacts, banana)
 
 
-@pytest.mark.parametrize("setting", [
-    ("grasp.method=seed", "hull.backend=concave", "hull.ratio=0.1"), ("grasp.method=seed",), ()],
-    ids=["seed-concave", "seed-pcl", "default"])
+@pytest.mark.parametrize(
+    "setting",
+    [("grasp.method=seed", "hull.backend=concave", "hull.ratio=0.1"), ("grasp.method=seed",), ()],
+    ids=["seed-concave", "seed-pcl", "default"],
+)
 def test_banana_grasp_contacts_touch_the_banana(setting):
     scene = run(BANANA_WORLD, None, setting)
     d = banana_contact_distances(scene)
     assert bool((d <= CONTACT_RADIUS).all()), (
         f"banana contacts {np.round(d * 1e3, 2).tolist()} mm from the nearest banana point; "
-        f"both must be within {CONTACT_RADIUS * 1e3:g} mm")
+        f"both must be within {CONTACT_RADIUS * 1e3:g} mm"
+    )
 
 
 def test_report_convex_banana_outline_puts_a_contact_in_the_air():
@@ -151,7 +166,8 @@ def test_report_convex_banana_outline_puts_a_contact_in_the_air():
     d = banana_contact_distances(scene)
     assert bool((d > CONTACT_RADIUS).any()), (
         f"expected the report's failure (a contact off the banana), got contacts "
-        f"{np.round(d * 1e3, 2).tolist()} mm from it")
+        f"{np.round(d * 1e3, 2).tolist()} mm from it"
+    )
 
 
 def test_default_banana_grasps_are_in_force_closure_on_the_banana():

@@ -13,8 +13,9 @@ from topgrasp.algorithms.rings import SMOOTHING, outline_normals
 from topgrasp.model import Failed
 
 ON = 1e-9  # metres: a contact this close to the boundary is on it
-ANTIPODAL, PRINCIPAL_AXIS, RIM = (CANDIDATE_KINDS.index(k)
-                                  for k in ("antipodal", "principal_axis", "rim"))
+ANTIPODAL, PRINCIPAL_AXIS, RIM = (
+    CANDIDATE_KINDS.index(k) for k in ("antipodal", "principal_axis", "rim")
+)
 
 
 def angle_deg(a, b):
@@ -95,6 +96,7 @@ L_SHAPE = shapely.union(box(0, 0, 0.1, 0.02), box(0, 0, 0.02, 0.1))
 
 # --- a box top from a noisy point cloud -------------------------------------------------
 
+
 @pytest.mark.parametrize("yaw", [23.0, 67.0, 141.0])
 def test_noisy_box_is_grasped_across_its_narrow_side(yaw):
     centre = np.array([0.31, -0.12])
@@ -142,19 +144,21 @@ def test_noisy_box_is_grasped_across_its_narrow_side(yaw):
 
 def test_noisy_box_normals_are_jagged_unsmoothed():
     # The test above is not easy: raw edge normals of the same outline are far off.
-    pts, long_axis, short_axis = noisy_box_points(0.06, 0.1, 23.0, np.zeros(2), noise=6e-4,
-                                                  seed=3)
+    pts, long_axis, short_axis = noisy_box_points(0.06, 0.1, 23.0, np.zeros(2), noise=6e-4, seed=3)
     poly = outline(pts, "pcl", radius=0.006)
     raw = candidates(poly, smoothing=0.0, max_angle_deg=90.0)
     smooth = candidates(poly, max_angle_deg=90.0)
 
     def side_errors(c):
         u = closing(c)
-        across = ((np.degrees(np.arccos(np.clip(np.abs(u @ short_axis), 0, 1))) < 3.0)
-                  & (np.abs(midpoints(c) @ long_axis) < 0.025))
+        across = (np.degrees(np.arccos(np.clip(np.abs(u @ short_axis), 0, 1))) < 3.0) & (
+            np.abs(midpoints(c) @ long_axis) < 0.025
+        )
         sign = np.sign(u[across] @ short_axis)[:, None]
-        return np.r_[angle_deg(c.normals[across, 0], -sign * short_axis),
-                     angle_deg(c.normals[across, 1], sign * short_axis)]
+        return np.r_[
+            angle_deg(c.normals[across, 0], -sign * short_axis),
+            angle_deg(c.normals[across, 1], sign * short_axis),
+        ]
 
     raw_err, smooth_err = side_errors(raw), side_errors(smooth)
     assert np.percentile(raw_err, 90) > 10.0
@@ -162,8 +166,9 @@ def test_noisy_box_normals_are_jagged_unsmoothed():
 
 
 def test_principal_axes_from_the_outline_alone():
-    rect = shapely.affinity.rotate(shapely.segmentize(box(-0.05, -0.02, 0.05, 0.02), 0.002),
-                                   30.0, origin=(0, 0))
+    rect = shapely.affinity.rotate(
+        shapely.segmentize(box(-0.05, -0.02, 0.05, 0.02), 0.002), 30.0, origin=(0, 0)
+    )
     rect = shapely.affinity.translate(rect, 0.2, 0.1)
     c = candidates(rect, max_width=0.2)
     pa = c.kind == PRINCIPAL_AXIS
@@ -177,6 +182,7 @@ def test_principal_axes_from_the_outline_alone():
 
 
 # --- disks and rims -------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("r", [0.02, 0.035])
 def test_disk_through_the_centre_is_its_diameter(r):
@@ -192,8 +198,7 @@ def test_disk_through_the_centre_is_its_diameter(r):
     radial = (c.contacts[through, 0] - centre) / r
     assert np.all(angle_deg(c.normals[through, 0], radial) < 1.0)
     # Closing directions cover [0, pi) evenly.
-    angles = np.sort(np.degrees(np.arctan2(closing(c)[through, 1],
-                                           closing(c)[through, 0])) % 180.0)
+    angles = np.sort(np.degrees(np.arctan2(closing(c)[through, 1], closing(c)[through, 0])) % 180.0)
     assert np.max(np.diff(np.r_[angles, angles[0] + 180.0])) <= 5.0 + 1e-6
 
 
@@ -212,8 +217,9 @@ def test_big_disk_gives_nothing():
 
 def test_annulus_pinches_the_wall():
     r_out, r_in = 0.098, 0.088
-    ring = Point(0, 0).buffer(r_out, quad_segs=64).difference(
-        Point(0, 0).buffer(r_in, quad_segs=64))
+    ring = (
+        Point(0, 0).buffer(r_out, quad_segs=64).difference(Point(0, 0).buffer(r_in, quad_segs=64))
+    )
     assert len(ring.interiors) == 1
     c = candidates(ring)
     assert_well_formed(ring, c)
@@ -222,8 +228,7 @@ def test_annulus_pinches_the_wall():
     assert rim.sum() > 100
     # Radial pinches (the line through the centre): the wall's thickness.
     mid = midpoints(c)
-    radial = rim & (np.abs(np.sum(closing(c) * mid, axis=1))
-                    > 0.999 * np.linalg.norm(mid, axis=1))
+    radial = rim & (np.abs(np.sum(closing(c) * mid, axis=1)) > 0.999 * np.linalg.norm(mid, axis=1))
     assert radial.sum() >= 36
     assert np.allclose(c.widths[radial], 0.01, atol=2e-3)
     for k in np.flatnonzero(radial):
@@ -249,8 +254,9 @@ def test_annulus_pinches_the_wall():
 
 
 def test_annulus_winding_and_normal_function_agree():
-    ring = Point(0, 0).buffer(0.098, quad_segs=32).difference(
-        Point(0, 0).buffer(0.088, quad_segs=32))
+    ring = (
+        Point(0, 0).buffer(0.098, quad_segs=32).difference(Point(0, 0).buffer(0.088, quad_segs=32))
+    )
     ccw, cw = orient(ring, 1.0), orient(ring, -1.0)
     a, b = candidates(ccw), candidates(cw)
     assert len(a) == len(b) > 0
@@ -264,6 +270,7 @@ def test_annulus_winding_and_normal_function_agree():
 
 
 # --- concave outlines -----------------------------------------------------------------
+
 
 def test_banana_is_grasped_across_its_thickness():
     banana = thick_arc()  # 30 mm thick, radii 80 and 110 mm, 20..160 deg
@@ -296,9 +303,9 @@ def test_u_shape_cut_across_both_arms_gives_each_arm():
     y0 = y[np.argmin(np.abs(y))]
     assert abs(y0) < 0.002
     level = horizontal & (np.abs(midpoints(c)[:, 1] - y0) < 1e-9)
-    arm = np.sqrt(0.07 ** 2 - y0 ** 2) - np.sqrt(0.05 ** 2 - y0 ** 2)
+    arm = np.sqrt(0.07**2 - y0**2) - np.sqrt(0.05**2 - y0**2)
     widths = np.sort(c.widths[level])
-    assert widths == pytest.approx([arm, arm, 2 * np.sqrt(0.07 ** 2 - y0 ** 2)], abs=1e-4)
+    assert widths == pytest.approx([arm, arm, 2 * np.sqrt(0.07**2 - y0**2)], abs=1e-4)
     arms = level & (c.widths < 0.05)
     assert np.all(c.kind[arms] == ANTIPODAL)
     assert shapely.covers(u_shape.buffer(ON), shapely.linestrings(c.contacts[arms])).all()
@@ -342,6 +349,7 @@ def test_contacts_on_vertices_and_edges_along_lines():
 
 # --- smoothing ------------------------------------------------------------------------
 
+
 def test_smoothing_steadies_normals_on_a_jagged_circle():
     centre = np.array([0.1, 0.2])
     poly = jagged_circle(0.05, 200, noise=1e-3, seed=5, centre=centre)  # 1.6 mm edges, +-1 mm
@@ -381,16 +389,22 @@ def test_smoothed_normal_is_the_chord_normal():
 
 # --- what must never raise ------------------------------------------------------------
 
-@pytest.mark.parametrize("bad", [
-    Polygon(),
-    Polygon([(0, 0), (1, 1), (1, 0), (0, 1)]),  # a bow-tie: invalid
-    Polygon([(0, 0), (1, 0), (2, 0)]),  # no area
-    MultiPolygon([box(0, 0, 0.02, 0.02), box(0.1, 0, 0.12, 0.02)]),
-    LineString([(0, 0), (1, 0)]),
-    None,
-    Failed("no outline"),
-    Polygon(box(0, 0, 0.02, 0.02).exterior, [box(0.05, 0, 0.06, 0.01).exterior]),  # hole outside
-])
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        Polygon(),
+        Polygon([(0, 0), (1, 1), (1, 0), (0, 1)]),  # a bow-tie: invalid
+        Polygon([(0, 0), (1, 0), (2, 0)]),  # no area
+        MultiPolygon([box(0, 0, 0.02, 0.02), box(0.1, 0, 0.12, 0.02)]),
+        LineString([(0, 0), (1, 0)]),
+        None,
+        Failed("no outline"),
+        Polygon(
+            box(0, 0, 0.02, 0.02).exterior, [box(0.05, 0, 0.06, 0.01).exterior]
+        ),  # hole outside
+    ],
+)
 def test_unusable_outlines_give_empty_candidates(bad):
     c = candidates(bad)
     assert isinstance(c, Candidates) and len(c) == 0

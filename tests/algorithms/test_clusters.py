@@ -26,9 +26,10 @@ def test_same_clusters_as_all_pairs(seed):
     # Random blobs, chains and scattered points at scales around the tolerance, where a
     # shortcut that missed a pair would split or merge something.
     rng = np.random.default_rng(seed)
-    parts = [rng.normal(rng.uniform(-0.3, 0.3, 3), rng.uniform(0.005, 0.05),
-                        (rng.integers(5, 400), 3))
-             for _ in range(rng.integers(1, 8))]
+    parts = [
+        rng.normal(rng.uniform(-0.3, 0.3, 3), rng.uniform(0.005, 0.05), (rng.integers(5, 400), 3))
+        for _ in range(rng.integers(1, 8))
+    ]
     chain = np.cumsum(rng.normal(0, 0.006, (200, 3)), axis=0)
     points = np.concatenate(parts + [chain, rng.uniform(-0.4, 0.4, (300, 3))])
     tolerance = rng.uniform(0.005, 0.03)
@@ -40,8 +41,10 @@ def test_same_clusters_as_all_pairs(seed):
 
 def test_clusters_largest_first_and_size_limits():
     rng = np.random.default_rng(2)
-    blobs = [rng.normal(c, 0.01, size=(n, 3)) for c, n in
-             [((0, 0, 0), 300), ((0.5, 0, 0), 500), ((0, 0.5, 0), 200)]]
+    blobs = [
+        rng.normal(c, 0.01, size=(n, 3))
+        for c, n in [((0, 0, 0), 300), ((0.5, 0, 0), 500), ((0, 0.5, 0), 200)]
+    ]
     pts = np.concatenate(blobs + [np.array([[2.0, 2, 2]])])
     groups = euclidean_clusters(pts, 0.05, 10, 10000)
     assert [len(g) for g in groups] == [500, 300, 200]
@@ -88,8 +91,17 @@ def split(points, clusters=None):
 
     clusters = [np.arange(len(points))] if clusters is None else clusters
     no_table = np.zeros((0, 2))  # no table seen: nothing floats
-    return split_at_creases(points, clusters, TABLE, no_table, tolerance=0.015, radius=0.008,
-                            max_angle=25.0, min_points=100, min_share=0.1)
+    return split_at_creases(
+        points,
+        clusters,
+        TABLE,
+        no_table,
+        tolerance=0.015,
+        radius=0.008,
+        max_angle=25.0,
+        min_points=100,
+        min_share=0.1,
+    )
 
 
 def test_a_concave_crease_is_cut_and_a_convex_edge_is_not():
@@ -102,9 +114,9 @@ def test_a_concave_crease_is_cut_and_a_convex_edge_is_not():
     pairs = cKDTree(points).query_pairs(0.008, output_type="ndarray")
     piece, across = crease_pieces(points, normals, pairs, 25.0)
     assert len(set(piece[piece >= 0].tolist())) == 2 and len(across) == 1
-    assert len(set(piece[:len(floor)][piece[:len(floor)] >= 0].tolist())) == 1
+    assert len(set(piece[: len(floor)][piece[: len(floor)] >= 0].tolist())) == 1
     down = face(0, 0.0, (0.0, -0.05), (0.05, -0.003))  # falling from the edge: convex
-    normals = np.r_[normals[:len(floor)], np.tile([-1.0, 0, 0], (len(down), 1))]
+    normals = np.r_[normals[: len(floor)], np.tile([-1.0, 0, 0], (len(down), 1))]
     points = np.r_[floor, down]
     pairs = cKDTree(points).query_pairs(0.008, output_type="ndarray")
     piece, across = crease_pieces(points, normals, pairs, 25.0)
@@ -126,8 +138,12 @@ def test_a_box_standing_on_a_box_is_two_objects():
     lower = box(-0.1, 0.1, 0.0, 0.2, 0.0, 0.1)
     upper = box(-0.04, 0.04, 0.06, 0.14, 0.1, 0.16)
     y = lower[:, 1] - OFFSET[1]
-    seen_top = ~((np.abs(lower[:, 0]) < 0.04) & (y > 0.06) & (y < 0.14)
-                 & np.isclose(lower[:, 2], 0.1 + OFFSET[2]))  # the lower top under the upper
+    seen_top = ~(
+        (np.abs(lower[:, 0]) < 0.04)
+        & (y > 0.06)
+        & (y < 0.14)
+        & np.isclose(lower[:, 2], 0.1 + OFFSET[2])
+    )  # the lower top under the upper
     points = np.r_[lower[seen_top], upper]
     truth = np.r_[np.zeros(seen_top.sum(), int), np.ones(len(upper), int)]
     objects = split(points)
@@ -151,10 +167,11 @@ def test_each_cluster_is_split_on_its_own():
 
 # --------------------------------------------------------------------------- footprints
 
+
 def disc_wall(cx, cy, radius, height, step=0.003):
     """The top disc and the whole round side of an upright cylinder (table frame, z up)."""
     xx, yy = np.meshgrid(np.arange(-radius, radius, step), np.arange(-radius, radius, step))
-    inside = xx ** 2 + yy ** 2 <= radius ** 2
+    inside = xx**2 + yy**2 <= radius**2
     top = np.c_[xx[inside] + cx, yy[inside] + cy, np.full(inside.sum(), height)]
     a, z = np.meshgrid(np.arange(0, 2 * np.pi, step / radius), np.arange(0.0, height, step))
     side = np.c_[cx + radius * np.cos(a.ravel()), cy + radius * np.sin(a.ravel()), z.ravel()]
@@ -193,8 +210,10 @@ def bowl_rim(radius=0.08, height=0.05):
 
 ONE_OBJECT = {
     "box": lambda: box(-0.05, 0.05, -0.03, 0.03, 0.0, 0.06) - OFFSET,
-    "L": lambda: np.r_[box(-0.06, 0.06, -0.05, -0.01, 0.0, 0.04),
-                       box(-0.06, -0.02, -0.01, 0.06, 0.0, 0.04)] - OFFSET,
+    "L": lambda: (
+        np.r_[box(-0.06, 0.06, -0.05, -0.01, 0.0, 0.04), box(-0.06, -0.02, -0.01, 0.06, 0.0, 0.04)]
+        - OFFSET
+    ),
     "bowl": bowl_rim,
 }
 

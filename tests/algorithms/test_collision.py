@@ -21,8 +21,7 @@ from topgrasp.errors import ConfigError
 from topgrasp.gripper import Gripper
 
 G = Gripper()
-L, H, F, T, M = (G.finger_length, G.hand_depth, G.finger_width, G.finger_thickness,
-                 G.max_opening)
+L, H, F, T, M = (G.finger_length, G.hand_depth, G.finger_width, G.finger_thickness, G.max_opening)
 
 # A top grasp on an object whose top is 0.1 m above the table: approach straight down,
 # closing along world x, so the grasp frame's z is world -y.
@@ -40,8 +39,18 @@ def world(local, center=CENTER, approach=APPROACH, closing=CLOSING):
 
 def count(points, width=WIDTH, depth=DEPTH, clearance=0.0, gripper=G):
     """Collisions of the one standard grasp with (N, 3) world points."""
-    return int(collisions(points, CENTER[None], APPROACH[None], CLOSING[None], [width],
-                          [depth], gripper, clearance)[0])
+    return int(
+        collisions(
+            points,
+            CENTER[None],
+            APPROACH[None],
+            CLOSING[None],
+            [width],
+            [depth],
+            gripper,
+            clearance,
+        )[0]
+    )
 
 
 def grown(box, c):
@@ -54,10 +63,12 @@ def reference(obstacles, centers, approaches, closings, widths, depths, gripper,
     for center, a, cl, w, d in zip(centers, approaches, closings, widths, depths):
         p = to_grasp_frame(obstacles, center, a, cl)
         boxes = gripper_boxes(gripper, w, d)
-        inside = [np.all((p >= grown(b, clearance)[0]) & (p <= grown(b, clearance)[1]), axis=1)
-                  for b in boxes]
+        inside = [
+            np.all((p >= grown(b, clearance)[0]) & (p <= grown(b, clearance)[1]), axis=1)
+            for b in boxes
+        ]
         ay = np.abs(p[:, 1])
-        inner = ay > w / 2 + FACE_TOLERANCE      # the fingers' inner faces are not grown
+        inner = ay > w / 2 + FACE_TOLERANCE  # the fingers' inner faces are not grown
         gap = (p[:, 0] > d - gripper.finger_length) & ~inner
         out.append(np.count_nonzero(((inside[0] | inside[1]) & inner) | (inside[2] & ~gap)))
     return np.array(out)
@@ -71,6 +82,7 @@ def random_axes(rng, k):
 
 
 # --- the fingers -------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("side", [1, -1])
 def test_point_just_outside_a_fingers_outer_face_needs_clearance_to_count(side):
@@ -86,14 +98,17 @@ def test_point_just_outside_a_fingers_outer_face_needs_clearance_to_count(side):
 def test_points_between_the_fingers_never_count(clearance):
     rng = np.random.default_rng(1)
     n = 5000
-    local = np.c_[rng.uniform(DEPTH - L + 1e-6, DEPTH + 0.02, n),      # up to the palm
-                  rng.uniform(-WIDTH / 2, WIDTH / 2, n),
-                  rng.uniform(-0.1, 0.1, n)]                            # any z
+    local = np.c_[
+        rng.uniform(DEPTH - L + 1e-6, DEPTH + 0.02, n),  # up to the palm
+        rng.uniform(-WIDTH / 2, WIDTH / 2, n),
+        rng.uniform(-0.1, 0.1, n),
+    ]  # any z
     # The contacts themselves, exactly on the inner faces, and a top surface at x = 0.
     contacts = world([[0.0, -WIDTH / 2, 0.0], [0.0, WIDTH / 2, 0.0]])
     assert np.allclose(contacts.mean(axis=0), CENTER)
-    top = world(np.c_[np.zeros(400), rng.uniform(-WIDTH / 2, WIDTH / 2, 400),
-                      rng.uniform(-0.05, 0.05, 400)])
+    top = world(
+        np.c_[np.zeros(400), rng.uniform(-WIDTH / 2, WIDTH / 2, 400), rng.uniform(-0.05, 0.05, 400)]
+    )
     assert count(np.vstack([world(local), contacts, top]), clearance=clearance) == 0
 
 
@@ -120,6 +135,7 @@ def test_point_below_the_fingertips_does_not_count():
 
 # --- the hand ----------------------------------------------------------------------------
 
+
 def test_point_in_the_hand_counts():
     assert count(world([DEPTH - L - H / 2, 0.0, 0.0])) == 1
     assert count(world([DEPTH - L - H - 0.001, 0.0, 0.0]), clearance=0.0) == 0
@@ -135,8 +151,8 @@ def test_hand_keeps_its_width_when_the_fingers_close():
 
 def test_palm_is_grown_downwards_only_outside_the_gap():
     below_palm = DEPTH - L + 0.001
-    outside = world([below_palm, WIDTH / 2 + F + 0.005, 0.0])   # beside the fingers
-    inside = world([below_palm, 0.0, 0.0])                       # between them
+    outside = world([below_palm, WIDTH / 2 + F + 0.005, 0.0])  # beside the fingers
+    inside = world([below_palm, 0.0, 0.0])  # between them
     assert count(outside, clearance=0.0) == 0
     assert count(outside, clearance=0.002) == 1
     assert count(inside, clearance=0.002) == 0
@@ -146,6 +162,7 @@ def test_palm_is_grown_downwards_only_outside_the_gap():
 
 # --- the table ---------------------------------------------------------------------------
 
+
 def table_grid(z, half=0.2, spacing=0.002):
     xs = np.arange(-half, half + 1e-12, spacing)
     x, y = np.meshgrid(xs + CENTER[0], xs + CENTER[1])
@@ -153,13 +170,13 @@ def table_grid(z, half=0.2, spacing=0.002):
 
 
 def test_table_below_the_fingertips_is_free_and_above_them_is_not():
-    tips = CENTER[2] - DEPTH                          # fingertips' height above the table
+    tips = CENTER[2] - DEPTH  # fingertips' height above the table
     assert count(table_grid(tips - 0.01), clearance=0.002) == 0
     raised = count(table_grid(tips + 0.001), clearance=0.002)
     # Both fingers' footprints (grown by the clearance) on a 2 mm grid, none of the gap.
     assert raised > 0
     footprint = 2 * (F + 0.002) * (T + 0.004)
-    assert raised == pytest.approx(footprint / 0.002 ** 2, rel=0.5)
+    assert raised == pytest.approx(footprint / 0.002**2, rel=0.5)
 
 
 def test_reach_depth_keeps_the_fingertips_above_the_table():
@@ -174,19 +191,25 @@ def test_reach_depth_keeps_the_fingertips_above_the_table():
 
 # --- the frame -----------------------------------------------------------------------------
 
+
 def test_to_grasp_frame_axes():
-    pts = np.vstack([CENTER, CENTER + APPROACH, CENTER + CLOSING,
-                     CENTER + np.cross(APPROACH, CLOSING)])
-    assert np.allclose(to_grasp_frame(pts, CENTER, APPROACH, CLOSING),
-                       [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    pts = np.vstack(
+        [CENTER, CENTER + APPROACH, CENTER + CLOSING, CENTER + np.cross(APPROACH, CLOSING)]
+    )
+    assert np.allclose(
+        to_grasp_frame(pts, CENTER, APPROACH, CLOSING), [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]]
+    )
     local = np.random.default_rng(0).normal(size=(10, 3))
     assert np.allclose(to_grasp_frame(world(local), CENTER, APPROACH, CLOSING), local)
 
 
-@pytest.mark.parametrize("approach, closing", [
-    ([0, 0, -2.0], [1.0, 0, 0]),        # not unit
-    ([0, 0, -1.0], [0.8, 0, 0.6]),      # not orthogonal
-])
+@pytest.mark.parametrize(
+    "approach, closing",
+    [
+        ([0, 0, -2.0], [1.0, 0, 0]),  # not unit
+        ([0, 0, -1.0], [0.8, 0, 0.6]),  # not orthogonal
+    ],
+)
 def test_non_orthonormal_axes_are_refused(approach, closing):
     with pytest.raises(ValueError):
         to_grasp_frame(np.zeros((1, 3)), CENTER, approach, closing)
@@ -207,10 +230,12 @@ def test_bad_arguments_are_refused():
 
 
 def test_empty_inputs():
-    assert collisions(np.zeros((0, 3)), CENTER[None], APPROACH[None], CLOSING[None], [WIDTH],
-                      [DEPTH], G).tolist() == [0]
-    out = collisions(np.ones((5, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)),
-                     [], [], G)
+    assert collisions(
+        np.zeros((0, 3)), CENTER[None], APPROACH[None], CLOSING[None], [WIDTH], [DEPTH], G
+    ).tolist() == [0]
+    out = collisions(
+        np.ones((5, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), [], [], G
+    )
     assert out.shape == (0,) and out.dtype == np.int64
 
 
@@ -221,11 +246,12 @@ def test_nan_obstacle_rows_are_ignored():
 
 # --- the scene as a whole --------------------------------------------------------------------
 
+
 def random_scene(seed, k=40, n=20000):
     rng = np.random.default_rng(seed)
     centers = rng.uniform(-0.15, 0.15, (k, 3))
     approaches, closings = random_axes(rng, k)
-    widths = rng.uniform(0.0, 0.1, k)            # some wider than max_opening
+    widths = rng.uniform(0.0, 0.1, k)  # some wider than max_opening
     depths = rng.uniform(0.0, L, k)
     obstacles = rng.uniform(-0.25, 0.25, (n, 3))
     return obstacles, centers, approaches, closings, widths, depths
@@ -236,7 +262,7 @@ def test_counts_match_brute_force(clearance):
     scene = random_scene(3)
     got = collisions(*scene, G, clearance)
     assert got.dtype == np.int64
-    assert np.count_nonzero(got) > len(got) // 2          # the test means something
+    assert np.count_nonzero(got) > len(got) // 2  # the test means something
     assert np.array_equal(got, reference(*scene, G, clearance))
 
 
@@ -247,27 +273,46 @@ def test_rigid_motion_of_the_whole_scene_gives_identical_counts():
     rot = Rotation.from_rotvec([0.4, -1.1, 2.0]).as_matrix()
     shift = np.array([1.5, -0.7, 0.3])
     moved = lambda p: p @ rot.T + shift
-    after = collisions(moved(obstacles), moved(centers), approaches @ rot.T, closings @ rot.T,
-                       widths, depths, G, 0.002)
+    after = collisions(
+        moved(obstacles),
+        moved(centers),
+        approaches @ rot.T,
+        closings @ rot.T,
+        widths,
+        depths,
+        G,
+        0.002,
+    )
     assert np.array_equal(before, after)
 
 
 def test_each_grasp_is_counted_on_its_own():
     obstacles, centers, approaches, closings, widths, depths = random_scene(5, k=12)
     together = collisions(obstacles, centers, approaches, closings, widths, depths, G)
-    alone = [collisions(obstacles, centers[i:i + 1], approaches[i:i + 1], closings[i:i + 1],
-                        widths[i:i + 1], depths[i:i + 1], G)[0] for i in range(12)]
+    alone = [
+        collisions(
+            obstacles,
+            centers[i : i + 1],
+            approaches[i : i + 1],
+            closings[i : i + 1],
+            widths[i : i + 1],
+            depths[i : i + 1],
+            G,
+        )[0]
+        for i in range(12)
+    ]
     assert together.tolist() == alone
 
 
 def test_fingers_opened_past_max_opening_are_still_tested():
-    wide = 0.2                                   # far outside the hand; opening_ok refuses it
+    wide = 0.2  # far outside the hand; opening_ok refuses it
     point = world([DEPTH - L / 2, wide / 2 + F / 2, 0.0])
     assert count(point, width=wide) == 1
     assert not opening_ok([wide], G)[0]
 
 
 # --- the boxes -------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("width, depth", [(WIDTH, DEPTH), (0.0, 0.0), (M, L), (0.01, 0.035)])
 def test_gripper_boxes_match_what_collisions_tests(width, depth):
@@ -296,10 +341,11 @@ def test_gripper_box_volumes_match_counts_on_a_dense_grid():
     local = np.stack(np.meshgrid(xs, ys, zs, indexing="ij"), axis=-1).reshape(-1, 3)
     boxes = gripper_boxes(G, WIDTH, DEPTH)
     volume = np.prod(boxes[:, 1] - boxes[:, 0], axis=1).sum()
-    assert count(world(local)) == pytest.approx(volume / step ** 3, rel=0.02)
+    assert count(world(local)) == pytest.approx(volume / step**3, rel=0.02)
 
 
 # --- opening and reach -----------------------------------------------------------------------
+
 
 def test_opening_ok():
     widths = [-0.001, 0.0, 0.04, M, M + 1e-4, np.nan]
@@ -309,12 +355,12 @@ def test_opening_ok():
 
 
 def test_reach_depth_clamps():
-    assert reach_depth(0.2, G, desired=0.03) == pytest.approx(0.03)        # as asked
-    assert reach_depth(0.2, G, desired=0.3) == pytest.approx(L)            # finger length
+    assert reach_depth(0.2, G, desired=0.03) == pytest.approx(0.03)  # as asked
+    assert reach_depth(0.2, G, desired=0.3) == pytest.approx(L)  # finger length
     assert reach_depth(0.2, G, desired=np.inf) == pytest.approx(L)
-    assert reach_depth(0.03, G, desired=0.04) == pytest.approx(0.025)      # table clearance
+    assert reach_depth(0.03, G, desired=0.04) == pytest.approx(0.025)  # table clearance
     assert reach_depth(0.03, G, 0.04, table_clearance=0.01) == pytest.approx(0.02)
-    assert reach_depth(0.003, G, desired=0.04) == 0.0                      # never below 0
+    assert reach_depth(0.003, G, desired=0.04) == 0.0  # never below 0
     assert reach_depth(0.2, G, desired=-0.01) == 0.0
     with pytest.raises(ValueError):
         reach_depth(np.nan, G, 0.02)

@@ -16,6 +16,7 @@ SHADE = {"top": 1.0, "front": 0.7, "left": 0.5}  # faces lit differently
 def box_surface(x0, y0, z0, sx, sy, sz):
     """(P, 3) points of a box's top, front (y = y0) and left (x = x0) faces, and each
     point's face."""
+
     def grid(a, b):
         xy = np.meshgrid(np.arange(0, a, STEP), np.arange(0, b, STEP))
         return np.stack(xy, -1).reshape(-1, 2)
@@ -23,9 +24,13 @@ def box_surface(x0, y0, z0, sx, sy, sz):
     top = grid(sx, sy)
     front = grid(sx, sz)
     left = grid(sy, sz)
-    points = np.vstack([np.c_[x0 + top[:, 0], y0 + top[:, 1], np.full(len(top), z0 + sz)],
-                        np.c_[x0 + front[:, 0], np.full(len(front), y0), z0 + front[:, 1]],
-                        np.c_[np.full(len(left), x0), y0 + left[:, 0], z0 + left[:, 1]]])
+    points = np.vstack(
+        [
+            np.c_[x0 + top[:, 0], y0 + top[:, 1], np.full(len(top), z0 + sz)],
+            np.c_[x0 + front[:, 0], np.full(len(front), y0), z0 + front[:, 1]],
+            np.c_[np.full(len(left), x0), y0 + left[:, 0], z0 + left[:, 1]],
+        ]
+    )
     faces = np.repeat(["top", "front", "left"], [len(top), len(front), len(left)])
     return points, faces
 
@@ -50,8 +55,10 @@ def test_two_boxes_flush_side_by_side_of_two_colours_come_apart():
     got = pieces(points, colors)
     assert len(got) == 2
     truth = np.r_[np.zeros(len(a), bool), np.ones(len(b), bool)]
-    assert all(truth[p].mean() in (0.0, 1.0) or min(truth[p].mean(), 1 - truth[p].mean()) < 0.02
-               for p in got)
+    assert all(
+        truth[p].mean() in (0.0, 1.0) or min(truth[p].mean(), 1 - truth[p].mean()) < 0.02
+        for p in got
+    )
 
 
 def test_a_box_stacked_flush_on_another_of_another_colour_comes_off():
@@ -75,8 +82,9 @@ def test_one_colour_lit_differently_on_each_face_stays_whole():
 def test_what_is_printed_on_one_box_does_not_cut_it(pattern):
     points, faces = box_surface(0.0, 0.0, 0.0, 0.12, 0.07, 0.1)
     colors = painted(faces, (200, 190, 170))
-    printed = PRINTS[pattern](points - [0.06, 0.035, 0.0], np.array([-0.06, -0.035, 0.0]),
-                              np.array([0.06, 0.035, 0.1]))
+    printed = PRINTS[pattern](
+        points - [0.06, 0.035, 0.0], np.array([-0.06, -0.035, 0.0]), np.array([0.06, 0.035, 0.1])
+    )
     assert 0 < printed.mean() < 1
     colors[printed] = painted(faces[printed], (30, 60, 170))
     assert len(pieces(points, colors)) == 1

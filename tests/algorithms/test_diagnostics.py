@@ -12,8 +12,9 @@ OBLIQUE = Path(__file__).resolve().parents[2] / "data" / "samples" / "seed_world
 # A table seen obliquely: the plane y = 0 (up is -y, towards a sensor above it), stretching
 # from z = 0.5 to 1.5 m away, so a crop at z <= 1 m cuts it.
 UP, OFFSET = np.array([0.0, -1.0, 0.0]), 0.0
-CLUSTER = dict(tolerance=0.015, min_height=0.01, max_height=0.5, min_points=100,
-               where="0 <= z <= 1 m")
+CLUSTER = dict(
+    tolerance=0.015, min_height=0.01, max_height=0.5, min_points=100, where="0 <= z <= 1 m"
+)
 
 
 def _grid(x, y, z, step=0.005):
@@ -38,12 +39,15 @@ def test_a_cluster_standing_on_the_table_beyond_the_crop_is_warned_about():
     assert "0.06 m tall" in warning
 
 
-@pytest.mark.parametrize("beyond", [
-    TABLE_BEYOND,  # only the table goes on: nothing lost
-    np.concatenate([TABLE_BEYOND, _box(1.2, lift=0.2)]),  # floats above it (a robot's arm)
-    np.concatenate([TABLE_BEYOND, _box(1.2, size=0.02)[:60]]),  # fewer than min_points
-    np.zeros((0, 3)),
-])
+@pytest.mark.parametrize(
+    "beyond",
+    [
+        TABLE_BEYOND,  # only the table goes on: nothing lost
+        np.concatenate([TABLE_BEYOND, _box(1.2, lift=0.2)]),  # floats above it (a robot's arm)
+        np.concatenate([TABLE_BEYOND, _box(1.2, size=0.02)[:60]]),  # fewer than min_points
+        np.zeros((0, 3)),
+    ],
+)
 def test_nothing_standing_on_the_table_beyond_the_crop_is_no_warning(beyond):
     assert diagnostics.cropped_objects(beyond, UP, OFFSET, **CLUSTER) is None
 
@@ -87,7 +91,8 @@ def test_the_warnings_reach_the_document_and_stderr(tmp_path):
     loud = runner.invoke(app, args)
     assert loud.exit_code == 0
     lines = [line for line in loud.stderr.splitlines() if "warning" in line]
-    assert len(lines) == 2 and all(line.startswith(f"topgrasp: warning: {OBLIQUE}: ")
-                                   for line in lines)
+    assert len(lines) == 2 and all(
+        line.startswith(f"topgrasp: warning: {OBLIQUE}: ") for line in lines
+    )
     quiet = runner.invoke(app, args + ["-q"])
     assert quiet.exit_code == 0 and quiet.stderr == ""

@@ -35,8 +35,11 @@ def pair(a=0.03, off_deg=0.0, tilt="in_plane"):
     when tilt is "skew")."""
     th = np.radians(off_deg)
     n1 = np.array([np.cos(th), np.sin(th), 0.0])
-    n2 = (np.array([-np.cos(th), 0.0, np.sin(th)]) if tilt == "skew"
-          else np.array([-np.cos(th), np.sin(th), 0.0]))
+    n2 = (
+        np.array([-np.cos(th), 0.0, np.sin(th)])
+        if tilt == "skew"
+        else np.array([-np.cos(th), np.sin(th), 0.0])
+    )
     return np.array([[-a, 0.0, 0.0], [a, 0.0, 0.0]]), np.array([n1, n2]), np.zeros(3)
 
 
@@ -51,6 +54,7 @@ def random_grasps(rng, k, spread=0.4):
 
 
 # --- closure ------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("mu", [1e-3, 0.5])
 def test_antipodal_pair_closes_for_any_friction(mu):
@@ -83,7 +87,7 @@ def test_thirty_degrees_off_closes_at_0_6_not_0_5(tilt):
     p, n, c = pair(off_deg=30.0, tilt=tilt)
     assert closure_angles(p, n) == pytest.approx(np.radians(30.0), rel=1e-12)
     assert not force_closure(p, n, 0.5)  # atan(0.5) = 26.6 deg
-    assert force_closure(p, n, 0.6)      # atan(0.6) = 31.0 deg (tan 30 deg = 0.577)
+    assert force_closure(p, n, 0.6)  # atan(0.6) = 31.0 deg (tan 30 deg = 0.577)
     assert closure_margin(p, n, 0.6) == pytest.approx(np.arctan(0.6) - np.radians(30), rel=1e-9)
     assert friction_score(p, n) == 0.6
     assert ferrari_canny_l1(p, n, c, 0.5, LAM) == 0.0
@@ -113,6 +117,7 @@ def test_friction_score_takes_other_levels():
 
 # --- grasp matrix and SVD metrics ---------------------------------------------------------
 
+
 def test_soft_finger_matrix_of_an_antipodal_pair():
     # r_1 = -a x, r_2 = a x: G G^T = diag(2 I, 2 lambda^2 a^2 (I - x x^T) + 2 x x^T), so the
     # singular values are sqrt2 (forces, three times), sqrt2 lambda a (twice, the torques
@@ -126,8 +131,8 @@ def test_soft_finger_matrix_of_an_antipodal_pair():
     expected = np.sqrt(2.0) * np.array([1, 1, 1, 1, LAM * a, LAM * a])
     assert np.allclose(np.sort(sigma), np.sort(expected), rtol=1e-12)
     m = svd_metrics(g)
-    assert m["msv"] == pytest.approx(np.sqrt(2.0) * LAM * a, rel=1e-12)       # lambda a = 0.5
-    assert m["vew"] == pytest.approx(8.0 * (LAM * a) ** 2, rel=1e-12)        # plain product
+    assert m["msv"] == pytest.approx(np.sqrt(2.0) * LAM * a, rel=1e-12)  # lambda a = 0.5
+    assert m["vew"] == pytest.approx(8.0 * (LAM * a) ** 2, rel=1e-12)  # plain product
     assert m["gii"] == pytest.approx(LAM * a, rel=1e-12)
 
 
@@ -137,12 +142,11 @@ def test_soft_finger_matrix_columns():
     p, n, c = p[0], n[0], c[0]
     g = soft_finger_grasp_matrix(p, n, c, LAM)
     for i in range(2):
-        rot = g[:3, 4 * i:4 * i + 3]
-        assert np.allclose(rot.T @ rot, np.eye(3), atol=1e-12)   # [n t b] orthonormal
+        rot = g[:3, 4 * i : 4 * i + 3]
+        assert np.allclose(rot.T @ rot, np.eye(3), atol=1e-12)  # [n t b] orthonormal
         assert np.linalg.det(rot) == pytest.approx(1.0, abs=1e-12)
         assert np.allclose(rot[:, 0], n[i], atol=1e-12)
-        assert np.allclose(g[3:, 4 * i:4 * i + 3],
-                           LAM * np.cross(p[i] - c, rot.T).T, atol=1e-12)
+        assert np.allclose(g[3:, 4 * i : 4 * i + 3], LAM * np.cross(p[i] - c, rot.T).T, atol=1e-12)
         assert np.allclose(g[:, 4 * i + 3], np.r_[0, 0, 0, n[i]], atol=1e-15)  # no lambda
 
 
@@ -161,6 +165,7 @@ def test_svd_metrics_known_values():
 
 # --- Ferrari-Canny epsilon ----------------------------------------------------------------
 
+
 def test_epsilon_zero_when_not_closing():
     p, n, c = pair(off_deg=60.0)
     assert ferrari_canny_l1(p, n, c, 0.5, LAM) == 0.0
@@ -174,7 +179,8 @@ def test_epsilon_of_an_antipodal_pair_is_its_torsion_limit():
     for mu in (0.2, 0.5, 1.0):
         expected = LAM * mu * 0.005 / np.sqrt(1.0 + mu * mu)
         assert ferrari_canny_l1(p, n, c, mu, LAM, contact_radius=0.005) == pytest.approx(
-            expected, rel=1e-9)
+            expected, rel=1e-9
+        )
 
 
 def test_epsilon_grows_with_friction():
@@ -206,12 +212,16 @@ def test_hard_contacts_give_a_flat_hull_and_epsilon_zero():
 
 # --- invariance and batch agreement --------------------------------------------------------
 
+
 def test_all_metrics_invariant_under_rigid_motions():
     rng = np.random.default_rng(6)
     p, n, c = random_grasps(rng, 30)
     cases = [(p[k], n[k], c[k]) for k in range(30)]
-    cases += [pair(), pair(off_deg=30.0, tilt="skew"),
-              (pair()[0], pair()[1], np.array([0.0, 0.01, 0.02]))]  # centre off the axis
+    cases += [
+        pair(),
+        pair(off_deg=30.0, tilt="skew"),
+        (pair()[0], pair()[1], np.array([0.0, 0.01, 0.02])),
+    ]  # centre off the axis
     for pk, nk, ck in cases:
         rot, shift = rotation(rng), rng.normal(0.0, 0.5, 3)
         before = grasp_metrics(pk, nk, ck, 0.6, LAM)
@@ -250,6 +260,7 @@ def test_grasp_metrics_is_json_ready():
 
 
 # --- degenerate inputs --------------------------------------------------------------------
+
 
 def degenerate_cases():
     p, n, c = pair()

@@ -39,8 +39,12 @@ def annulus(seed=0, r_in=0.06, r_out=0.09):
 
 
 def l_shape(seed=0):
-    return grid(lambda p: ((p[:, 0] <= 0.1) & (p[:, 1] <= 0.02))
-                | ((p[:, 0] <= 0.02) & (p[:, 1] <= 0.1)), 0.0, 0.1, seed)
+    return grid(
+        lambda p: ((p[:, 0] <= 0.1) & (p[:, 1] <= 0.02)) | ((p[:, 0] <= 0.02) & (p[:, 1] <= 0.1)),
+        0.0,
+        0.1,
+        seed,
+    )
 
 
 # Parameters that follow concavities and holes; the defaults (the report's radius and alpha, the
@@ -63,14 +67,14 @@ def test_disk_area(backend, seed):
     shape = outline(disk(seed, r), backend)
     assert shape.is_valid and not shape.interiors
     # Grid points stop up to half a spacing inside the circle; the hull cannot be larger.
-    assert shape.area == pytest.approx(np.pi * r ** 2, rel=0.05)
+    assert shape.area == pytest.approx(np.pi * r**2, rel=0.05)
 
 
 @pytest.mark.parametrize("backend", ["pcl", "concave"])
 def test_small_concave_alpha_matches_square_and_disk(backend):
     kw = {"radius": 0.006} if backend == "pcl" else {}
     assert outline(square(3), backend, **kw).area == pytest.approx(0.01, rel=0.03)
-    assert outline(disk(3), backend, **kw).area == pytest.approx(np.pi * 0.05 ** 2, rel=0.05)
+    assert outline(disk(3), backend, **kw).area == pytest.approx(np.pi * 0.05**2, rel=0.05)
 
 
 @pytest.mark.parametrize("backend", ["pcl", "concave"])
@@ -79,9 +83,9 @@ def test_annulus_keeps_its_hole(backend):
     assert shape.is_valid
     assert len(shape.interiors) == 1
     hole = Polygon(shape.interiors[0])
-    assert hole.area == pytest.approx(np.pi * 0.06 ** 2, rel=0.06)
+    assert hole.area == pytest.approx(np.pi * 0.06**2, rel=0.06)
     assert not shape.covers(Point(0, 0))
-    assert shape.area == pytest.approx(np.pi * (0.09 ** 2 - 0.06 ** 2), rel=0.06)
+    assert shape.area == pytest.approx(np.pi * (0.09**2 - 0.06**2), rel=0.06)
 
 
 def test_thin_bowl_rim_keeps_its_hole_with_a_small_pcl_radius():
@@ -90,19 +94,21 @@ def test_thin_bowl_rim_keeps_its_hole_with_a_small_pcl_radius():
     shape = outline(rim, "pcl", radius=0.006)
     assert len(shape.interiors) == 1
     # Up to half a spacing is lost on each side of a 1 cm band: about 15% of its area.
-    assert shape.area == pytest.approx(np.pi * (0.098 ** 2 - 0.088 ** 2), rel=0.15)
+    assert shape.area == pytest.approx(np.pi * (0.098**2 - 0.088**2), rel=0.15)
     # The report's radius (PCL's alpha) of 0.1 m exceeds the hollow's: the bowl becomes a disk.
     assert not outline(rim, "pcl", radius=0.1).interiors
 
 
-@pytest.mark.parametrize("backend,kw", [("convex", {}), ("alphashape", {"alpha": 0.01}),
-                                        ("alphashape", {"alpha": 200.0})])
+@pytest.mark.parametrize(
+    "backend,kw",
+    [("convex", {}), ("alphashape", {"alpha": 0.01}), ("alphashape", {"alpha": 200.0})],
+)
 def test_convex_and_alphashape_fill_the_annulus(backend, kw):
     # alphashape fills holes whatever its alpha: it unions every face polygonize finds.
     shape = outline(annulus(), backend, **kw)
     assert shape.is_valid and not shape.interiors
     assert shape.covers(Point(0, 0))
-    assert shape.area == pytest.approx(np.pi * 0.09 ** 2, rel=0.05)
+    assert shape.area == pytest.approx(np.pi * 0.09**2, rel=0.05)
 
 
 @pytest.mark.parametrize("backend", ["pcl", "concave"])
@@ -164,7 +170,7 @@ def test_several_pieces_keep_the_largest():
     small = disk(1, 0.015) + [0.1, 0.0]
     shape = outline(np.r_[big, small], "pcl", radius=0.006)
     assert isinstance(shape, Polygon)
-    assert shape.area == pytest.approx(np.pi * 0.04 ** 2, rel=0.06)
+    assert shape.area == pytest.approx(np.pi * 0.04**2, rel=0.06)
     assert not shape.covers(Point(0.1, 0.0))
 
 
@@ -175,8 +181,12 @@ def kept_triangles_union(pts, radius):
     a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
     ab, ac = b - a, c - a
     area2 = np.abs(ab[:, 0] * ac[:, 1] - ab[:, 1] * ac[:, 0])
-    r = (np.linalg.norm(b - c, axis=1) * np.linalg.norm(c - a, axis=1)
-         * np.linalg.norm(a - b, axis=1) / (2 * area2))
+    r = (
+        np.linalg.norm(b - c, axis=1)
+        * np.linalg.norm(c - a, axis=1)
+        * np.linalg.norm(a - b, axis=1)
+        / (2 * area2)
+    )
     return shapely.union_all(shapely.polygons(corners[r <= radius]))
 
 
@@ -202,8 +212,13 @@ def test_results_are_always_valid_polygons(seed):
     base = [square, disk, annulus, l_shape][seed % 4](seed)
     outliers = rng.uniform(base.min(0) - 0.02, base.max(0) + 0.02, (20, 2))
     pts = np.r_[base, outliers]
-    for backend, kw in [("pcl", {"radius": 0.006}), ("pcl", {}), ("concave", {}),
-                        ("concave", {"ratio": 0.05}), ("convex", {})]:
+    for backend, kw in [
+        ("pcl", {"radius": 0.006}),
+        ("pcl", {}),
+        ("concave", {}),
+        ("concave", {"ratio": 0.05}),
+        ("convex", {}),
+    ]:
         shape = outline(pts, backend, **kw)
         assert isinstance(shape, Polygon), (backend, kw, shape)
         assert shape.is_valid and not shape.is_empty and shape.exterior.is_ccw

@@ -55,8 +55,15 @@ def test_frame_round_trip_and_axes():
 
 
 def top(pts, up=np.array([0, 0, 1.0]), **kw):
-    args = dict(threshold=0.001, band=0.003, search_depth=None, max_tilt_deg=30,
-                iterations=200, seed=0, min_points=20)
+    args = dict(
+        threshold=0.001,
+        band=0.003,
+        search_depth=None,
+        max_tilt_deg=30,
+        iterations=200,
+        seed=0,
+        min_points=20,
+    )
     return find_top_plane(pts, up, 0.0, **{**args, **kw})
 
 

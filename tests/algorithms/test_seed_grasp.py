@@ -51,8 +51,9 @@ def thick_arc(r_in=0.08, r_out=0.11, start=20.0, stop=160.0, n=120):
 
 L_SHAPE = shapely.union(box(0, 0, 0.1, 0.02), box(0, 0, 0.02, 0.1))
 RING = Point(0, 0).buffer(0.09, quad_segs=64).difference(Point(0, 0).buffer(0.06, quad_segs=64))
-COMB = shapely.union_all([box(0, 0, 0.1, 0.02)] + [box(x, 0, x + 0.02, 0.1)
-                                                   for x in (0.0, 0.04, 0.08)])
+COMB = shapely.union_all(
+    [box(0, 0, 0.1, 0.02)] + [box(x, 0, x + 0.02, 0.1) for x in (0.0, 0.04, 0.08)]
+)
 
 
 def centroid(poly):
@@ -115,8 +116,9 @@ def test_bare_square_ray_contact_0_is_mid_edge_but_nearest_vertex_takes_corners(
     assert_outward(square, vertex)
 
 
-@pytest.mark.parametrize("poly", [L_SHAPE, shapely.segmentize(L_SHAPE, 0.001)],
-                         ids=["sparse", "dense"])
+@pytest.mark.parametrize(
+    "poly", [L_SHAPE, shapely.segmentize(L_SHAPE, 0.001)], ids=["sparse", "dense"]
+)
 @pytest.mark.parametrize("opposite", OPPOSITE_MODES)
 def test_l_shape_centroid_outside_fails_but_auto_grasps(poly, opposite):
     c = centroid(poly)
@@ -180,8 +182,9 @@ def test_ray_crossing_the_boundary_several_times_takes_the_first_exit():
 
 def test_ray_grazing_a_vertex_does_not_stop_there():
     # A V-notch from the top whose tip touches the ray: the ray stays in the material.
-    notched = Polygon([(0, 0), (0.1, 0), (0.1, 0.1), (0.08, 0.1), (0.07, 0.05), (0.06, 0.1),
-                       (0, 0.1)])
+    notched = Polygon(
+        [(0, 0), (0.1, 0), (0.1, 0.1), (0.08, 0.1), (0.07, 0.05), (0.06, 0.1), (0, 0.1)]
+    )
     g = seed_grasp(notched, [0.02, 0.05], "ray")
     assert np.allclose(g.contacts, [[0.0, 0.05], [0.1, 0.05]])
 
@@ -212,8 +215,10 @@ def test_degenerate_cases_fail_with_a_reason(opposite):
 
 
 def test_ray_on_the_edge_coincides():
-    assert seed_grasp(box(0, 0, 0.1, 0.1), [0.1, 0.05], "ray").reason == \
-        "contact 0 coincides with centre"
+    assert (
+        seed_grasp(box(0, 0, 0.1, 0.1), [0.1, 0.05], "ray").reason
+        == "contact 0 coincides with centre"
+    )
 
 
 def test_unknown_modes_raise():

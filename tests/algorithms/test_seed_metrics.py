@@ -23,15 +23,13 @@ def test_hand_computed_case():
     contacts = np.array([[0.03, 0.0], [0.0, 0.04]])
     normals = np.array([[1.0, 0.0], [0.0, 1.0]])
     g = seed_grasp_matrix(contacts, normals, np.zeros(2))
-    expected = np.array([[1, 0, 0, 1, 0, 0],
-                         [0, 1, 0, 0, 1, 0],
-                         [0, 0.03, 0, -0.04, 0, 0]])
+    expected = np.array([[1, 0, 0, 1, 0, 0], [0, 1, 0, 0, 1, 0], [0, 0.03, 0, -0.04, 0, 0]])
     assert g.shape == (3, 6)
     assert np.allclose(g, expected, atol=1e-15)
     # G G^T = [[2, 0, -0.04], [0, 2, 0.03], [-0.04, 0.03, 0.0025]]: eigenvalue 2 (the vector
     # (0.03, 0.04, 0)), and the roots of l^2 - 2.0025 l + 0.0025 = 0.
-    small = (2.0025 - np.sqrt(2.0025 ** 2 - 0.01)) / 2
-    large = (2.0025 + np.sqrt(2.0025 ** 2 - 0.01)) / 2
+    small = (2.0025 - np.sqrt(2.0025**2 - 0.01)) / 2
+    large = (2.0025 + np.sqrt(2.0025**2 - 0.01)) / 2
     m = seed_metrics(contacts, normals, np.zeros(2))
     assert set(m) == {"seed_msv", "seed_vew", "seed_gii"}
     assert m["seed_msv"] == pytest.approx(np.sqrt(small), rel=1e-12)
@@ -55,7 +53,7 @@ def test_antipodal_contacts_reduce_to_q(a, angle):
     contacts, normals, com = antipodal(a, angle, com=(0.2, -0.4))
     q = np.sum((contacts - com) ** 2)
     sigma = np.linalg.svd(seed_grasp_matrix(contacts, normals, com), compute_uv=False)
-    assert np.allclose(np.sort(sigma), np.sort([SQRT2, SQRT2, np.sqrt(2 * a ** 2)]), rtol=1e-12)
+    assert np.allclose(np.sort(sigma), np.sort([SQRT2, SQRT2, np.sqrt(2 * a**2)]), rtol=1e-12)
     m = seed_metrics(contacts, normals, com)
     assert m["seed_msv"] == pytest.approx(np.sqrt(q), rel=1e-12)
     assert m["seed_vew"] == pytest.approx(2 * np.sqrt(q), rel=1e-12)
@@ -78,12 +76,16 @@ def test_normal_angles_cancel_out(seed):
 
 
 # The report's printed values (Fig. 14, PCL implementation), docs/grasp-quality.md.
-REPORT = {"cube": (0.070018, 0.140037, 0.049511), "can": (0.037392, 0.074785, 0.026440),
-          "bowl": (0.136918, 0.273837, 0.096815)}
+REPORT = {
+    "cube": (0.070018, 0.140037, 0.049511),
+    "can": (0.037392, 0.074785, 0.026440),
+    "bowl": (0.136918, 0.273837, 0.096815),
+}
 
 
-@pytest.mark.parametrize("name,a,approx_msv", [("cube", 0.05, 0.0707), ("can", 0.0265, 0.0375),
-                                               ("bowl", 0.098, 0.1386)])
+@pytest.mark.parametrize(
+    "name,a,approx_msv", [("cube", 0.05, 0.0707), ("can", 0.0265, 0.0375), ("bowl", 0.098, 0.1386)]
+)
 def test_report_scale(name, a, approx_msv):
     m = seed_metrics(*antipodal(a))
     assert m["seed_msv"] == pytest.approx(a * SQRT2, rel=1e-12)

@@ -43,8 +43,9 @@ def test_a_round_top_is_grasped_along_its_reference_direction_whatever_the_noise
     rng = np.random.default_rng(3)
     for _ in range(20):
         margins = np.arctan(0.5) - np.radians(rng.uniform(0, 4, len(angles)))
-        scores = S.grasp_scores(margins, 0.5, contacts, np.zeros(2), 0.03, 0.085,
-                                reference2d=reference, symmetry=1.0)
+        scores = S.grasp_scores(
+            margins, 0.5, contacts, np.zeros(2), 0.03, 0.085, reference2d=reference, symmetry=1.0
+        )
         assert np.degrees(angles[np.argmax(scores)]) == pytest.approx(61.0)
         assert ((scores >= 0) & (scores <= 1)).all()
     # without the preference, the noise decides
@@ -58,8 +59,9 @@ def test_of_two_rim_pinches_the_one_facing_the_reference_wins():
     far = -near[:, ::-1]
     contacts = np.concatenate([far, near])
     margins = np.array([np.arctan(0.5), np.arctan(0.5) - np.radians(3)])
-    scores = S.grasp_scores(margins, 0.5, contacts, np.zeros(2), 0.05, 0.085,
-                            reference2d=reference, symmetry=1.0)
+    scores = S.grasp_scores(
+        margins, 0.5, contacts, np.zeros(2), 0.05, 0.085, reference2d=reference, symmetry=1.0
+    )
     assert scores[1] > scores[0]
 
 
@@ -67,17 +69,33 @@ def test_an_elongated_top_still_ranks_by_quality():
     # a 10 x 4 cm box: across its narrow side beats along the reference across its long one
     contacts = np.array([[[0.0, -0.02], [0.0, 0.02]], [[-0.05, 0.0], [0.05, 0.0]]])
     margins = np.full(2, np.arctan(0.5))
-    scores = S.grasp_scores(margins, 0.5, contacts, np.zeros(2), 0.054, 0.12,
-                            reference2d=np.array([1.0, 0.0]), symmetry=0.0)
+    scores = S.grasp_scores(
+        margins,
+        0.5,
+        contacts,
+        np.zeros(2),
+        0.054,
+        0.12,
+        reference2d=np.array([1.0, 0.0]),
+        symmetry=0.0,
+    )
     assert scores[0] > scores[1]
     # and a grasp 5 degrees off its sides loses to the square one, preference or not
     skew = np.radians(5)
-    off = np.array([[[-0.02 * np.sin(skew), -0.02 * np.cos(skew)],
-                     [0.02 * np.sin(skew), 0.02 * np.cos(skew)]]])
+    off = np.array(
+        [[[-0.02 * np.sin(skew), -0.02 * np.cos(skew)], [0.02 * np.sin(skew), 0.02 * np.cos(skew)]]]
+    )
     towards = np.array([np.sin(skew), np.cos(skew)])
-    two = S.grasp_scores(np.array([np.arctan(0.5), np.arctan(0.5) - skew]), 0.5,
-                         np.concatenate([contacts[:1], off]), np.zeros(2), 0.054, 0.085,
-                         reference2d=towards, symmetry=0.0)
+    two = S.grasp_scores(
+        np.array([np.arctan(0.5), np.arctan(0.5) - skew]),
+        0.5,
+        np.concatenate([contacts[:1], off]),
+        np.zeros(2),
+        0.054,
+        0.085,
+        reference2d=towards,
+        symmetry=0.0,
+    )
     assert two[0] > two[1]
 
 
@@ -96,7 +114,8 @@ def test_the_score_is_the_one_the_shown_closure_margin_gives():
         for g in obj.grasps:
             margin = np.radians(g.metrics["closure_margin_deg"])
             again = scorer(obj.top, cfg.gripper, reference)(
-                g.contacts2d[None], g.normals2d[None], margins=np.array([margin]))[0]
+                g.contacts2d[None], g.normals2d[None], margins=np.array([margin])
+            )[0]
             assert again == pytest.approx(g.score, abs=1e-6), (obj.id, g.method)
             checked += 1
     assert checked >= 20

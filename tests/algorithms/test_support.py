@@ -47,8 +47,11 @@ def test_a_book_s_top_has_the_table_just_behind_it():
     table = sheet(-0.4, 0.4, -0.3, 0.3, 0.0)
     book = sheet(-0.1, 0.1, -0.08, 0.08, 0.03, seed=2)
     points = np.r_[table, book]
-    top = next(p for p in support.level_planes(points, first_plane(points), 0.01,
-                                               500, 4) if SENSOR_HEIGHT - p.offset > 0.02)
+    top = next(
+        p
+        for p in support.level_planes(points, first_plane(points), 0.01, 500, 4)
+        if SENSOR_HEIGHT - p.offset > 0.02
+    )
     assert support.behind_share(points, top, 0.01) > support.BEHIND_SHARE
 
 
@@ -106,8 +109,9 @@ def test_a_box_on_the_table_stands_and_a_box_beyond_its_edge_does_not():
     on = box_points(-0.05, 0.05, -0.05, 0.05, 0.0, 0.08)
     beyond = box_points(0.5, 0.6, -0.05, 0.05, 0.0, 0.08)
     points, clusters, h, rows, where = _scene_with(on, beyond)
-    objects, excluded = support.standing_objects(points, clusters, h, _xy(points, rows, where),
-                                                 where, 0.015)
+    objects, excluded = support.standing_objects(
+        points, clusters, h, _xy(points, rows, where), where, 0.015
+    )
     assert [len(o) for o in objects] == [len(on)]
     assert len(excluded) == 1 and "beyond the table's edge" in excluded[0][1]
 
@@ -115,8 +119,9 @@ def test_a_box_on_the_table_stands_and_a_box_beyond_its_edge_does_not():
 def test_an_arm_hanging_over_the_table_floats_when_the_table_is_seen_beneath_it():
     arm = box_points(-0.2, 0.1, 0.1, 0.18, 0.12, 0.2)
     points, clusters, h, rows, where = _scene_with(arm)  # the table is seen under it
-    objects, excluded = support.standing_objects(points, clusters, h, _xy(points, rows, where),
-                                                 where, 0.015)
+    objects, excluded = support.standing_objects(
+        points, clusters, h, _xy(points, rows, where), where, 0.015
+    )
     assert objects == [] and "floats above the table" in excluded[0][1]
 
 
@@ -124,8 +129,9 @@ def test_a_loose_wall_within_an_object_s_footprint_is_part_of_it():
     body = box_points(-0.05, 0.05, -0.05, 0.05, 0.0, 0.08)
     wall = box_points(-0.04, 0.04, -0.04, -0.03, 0.04, 0.07)  # nothing of it near the table
     points, clusters, h, rows, where = _scene_with(body, wall)
-    objects, excluded = support.standing_objects(points, clusters, h, _xy(points, rows, where),
-                                                 where, 0.015)
+    objects, excluded = support.standing_objects(
+        points, clusters, h, _xy(points, rows, where), where, 0.015
+    )
     assert excluded == [] and [len(o) for o in objects] == [len(body) + len(wall)]
 
 
@@ -159,14 +165,21 @@ def _ring_on_table(inside_height):
     points = np.r_[table, inside, wall]
     rows = np.arange(len(table) + len(inside))
     frame = plane_frame(UP, np.array([0.0, 0.0, -SENSOR_HEIGHT]), np.array([1.0, 0, 0]))
-    return points, rows, support.heights(points, UP, SENSOR_HEIGHT), frame, np.arange(
-        len(rows), len(points)), slice(len(table), len(rows))
+    return (
+        points,
+        rows,
+        support.heights(points, UP, SENSOR_HEIGHT),
+        frame,
+        np.arange(len(rows), len(points)),
+        slice(len(table), len(rows)),
+    )
 
 
 def test_a_container_s_floor_a_few_millimetres_up_is_the_container_s():
     points, rows, h, frame, wall, floor = _ring_on_table(0.004)
-    [grown] = support.container_floors(points, [wall], h, rows,
-                                         in_frame(points[rows], frame), frame)
+    [grown] = support.container_floors(
+        points, [wall], h, rows, in_frame(points[rows], frame), frame
+    )
     gained = np.setdiff1d(grown, wall)
     # Nothing of the table; of the floor, all but its edge in the cells it shares with the
     # wall (a 5 mm ring of a 5 cm disc: up to 19 % of it).
@@ -176,6 +189,7 @@ def test_a_container_s_floor_a_few_millimetres_up_is_the_container_s():
 
 def test_the_table_seen_through_a_ring_stays_the_table_s():
     points, rows, h, frame, wall, _ = _ring_on_table(0.0)
-    [grown] = support.container_floors(points, [wall], h, rows,
-                                         in_frame(points[rows], frame), frame)
+    [grown] = support.container_floors(
+        points, [wall], h, rows, in_frame(points[rows], frame), frame
+    )
     assert np.array_equal(grown, wall)

@@ -63,8 +63,7 @@ SAMPLES = command.ROOT / "data" / "samples"
 MEMORY_CAP = 500 * 2**20  # bytes of resident memory
 TIME_CAP = 30.0  # seconds
 WORKERS = 2
-KEYS = {"why", "argv", "exit", "stderr", "before", "writes", "signal", "after", "fsize",
-        "xfail"}
+KEYS = {"why", "argv", "exit", "stderr", "before", "writes", "signal", "after", "fsize", "xfail"}
 REQUIRED = {"why", "argv", "exit"}
 
 
@@ -75,8 +74,11 @@ def case_names() -> list[str]:
 def load_case(name: str) -> dict:
     case = yaml.safe_load((CASES / name / "case.yaml").read_text())
     assert isinstance(case, dict), f"{name}/case.yaml: not a mapping"
-    assert REQUIRED <= set(case) <= KEYS, (name, sorted(set(case) - KEYS),
-                                           sorted(REQUIRED - set(case)))
+    assert REQUIRED <= set(case) <= KEYS, (
+        name,
+        sorted(set(case) - KEYS),
+        sorted(REQUIRED - set(case)),
+    )
     return case
 
 
@@ -111,11 +113,15 @@ def snapshot(folder: Path) -> dict[str, tuple]:
 def differences(before: dict, after: dict, allowed=()) -> list[str]:
     """The entries that appeared, vanished or changed, but those `allowed` (glob patterns;
     a folder holding an allowed path may appear too)."""
+
     def ok(rel: str) -> bool:
         return any(fnmatch.fnmatch(rel, p) or p.startswith(rel + "/") for p in allowed)
 
-    return [rel for rel in sorted(set(before) | set(after))
-            if before.get(rel) != after.get(rel) and not ok(rel)]
+    return [
+        rel
+        for rel in sorted(set(before) | set(after))
+        if before.get(rel) != after.get(rel) and not ok(rel)
+    ]
 
 
 def has_handler(pid: int, sig: signal.Signals) -> bool:
@@ -148,19 +154,33 @@ def run_case(name: str) -> Outcome:
             (out / rel).parent.mkdir(parents=True, exist_ok=True)
             (out / rel).write_text(text)
         if (copy / "make.py").exists():
-            subprocess.run([sys.executable, "make.py", str(out), str(SAMPLES)], cwd=copy,
-                           env=command.env(), check=True, timeout=60)
+            subprocess.run(
+                [sys.executable, "make.py", str(out), str(SAMPLES)],
+                cwd=copy,
+                env=command.env(),
+                check=True,
+                timeout=60,
+            )
         before = {"case": snapshot(copy), "out": snapshot(out)}
-        args = [str(a).replace("{case}", str(copy)).replace("{out}", str(out))
-                .replace("{samples}", str(SAMPLES)) for a in case["argv"]]
-        setup = ("" if "fsize" not in case else
-                 f"import resource\nresource.setrlimit(resource.RLIMIT_FSIZE, "
-                 f"({case['fsize']}, {case['fsize']}))")
+        args = [
+            str(a)
+            .replace("{case}", str(copy))
+            .replace("{out}", str(out))
+            .replace("{samples}", str(SAMPLES))
+            for a in case["argv"]
+        ]
+        setup = (
+            ""
+            if "fsize" not in case
+            else f"import resource\nresource.setrlimit(resource.RLIMIT_FSIZE, "
+            f"({case['fsize']}, {case['fsize']}))"
+        )
         stop = None if "signal" not in case else signal.Signals[f"SIG{case['signal']}"]
         with open(Path(tmp) / "stdout", "w+") as o, open(Path(tmp) / "stderr", "w+") as e:
             start = time.monotonic()
-            child = subprocess.Popen([*command.argv(setup), *args], cwd=out,
-                                     env=command.env(), stdout=o, stderr=e)
+            child = subprocess.Popen(
+                [*command.argv(setup), *args], cwd=out, env=command.env(), stdout=o, stderr=e
+            )
             status, usage, killed, ready = None, None, None, None
             while status is None:
                 pid, wait_status, ru = os.wait4(child.pid, os.WNOHANG)
@@ -176,8 +196,11 @@ def run_case(name: str) -> Outcome:
                     child.kill()
                 if stop is not None and ready is None and has_handler(child.pid, stop):
                     ready = elapsed
-                if stop is not None and ready is not None and (
-                        elapsed > ready + float(case.get("after", 1.0))):
+                if (
+                    stop is not None
+                    and ready is not None
+                    and (elapsed > ready + float(case.get("after", 1.0)))
+                ):
                     child.send_signal(stop)
                     stop = None
                 time.sleep(0.02)
@@ -186,11 +209,12 @@ def run_case(name: str) -> Outcome:
             o.seek(0)
             e.seek(0)
             stdout, stderr = o.read(), e.read()
-        changed = (["case/" + r for r in differences(before["case"], snapshot(copy))]
-                   + ["out/" + r for r in differences(before["out"], snapshot(out),
-                                                      case.get("writes") or ())])
-        return Outcome(child.returncode, stdout, stderr, seconds, usage.ru_maxrss * 1024,
-                       killed, changed)
+        changed = ["case/" + r for r in differences(before["case"], snapshot(copy))] + [
+            "out/" + r for r in differences(before["out"], snapshot(out), case.get("writes") or ())
+        ]
+        return Outcome(
+            child.returncode, stdout, stderr, seconds, usage.ru_maxrss * 1024, killed, changed
+        )
 
 
 class Runs:
@@ -210,9 +234,13 @@ class Runs:
 def outcomes(request):
     """Every case this pytest run tests (all, or those -k picks), started at once; a test
     waits for its own."""
-    names = [item.callspec.params["name"] for item in request.session.items
-             if item.module is sys.modules[__name__] and hasattr(item, "callspec")
-             and "name" in item.callspec.params]
+    names = [
+        item.callspec.params["name"]
+        for item in request.session.items
+        if item.module is sys.modules[__name__]
+        and hasattr(item, "callspec")
+        and "name" in item.callspec.params
+    ]
     runs = Runs(names)
     yield runs
     runs.pool.shutdown(cancel_futures=True)
@@ -226,8 +254,7 @@ def test_case(name, outcomes, request):
     if "signal" in case and not Path("/proc/self/status").exists():
         pytest.skip("needs /proc to see when the command's signal handlers are in place")
     got = outcomes[name]
-    shown = (f"{case['why']}\nexit {got.code}\nstderr: {got.stderr!r}\n"
-             f"stdout: {got.stdout[-500:]!r}")
+    shown = f"{case['why']}\nexit {got.code}\nstderr: {got.stderr!r}\nstdout: {got.stdout[-500:]!r}"
     assert got.killed is None, f"killed: {got.killed}\n{shown}"
     assert got.code == case["exit"], shown
     assert "Traceback" not in got.stderr and "internal error" not in got.stderr, shown
@@ -245,8 +272,9 @@ def test_case(name, outcomes, request):
 def test_the_corpus_has_every_exit_code_of_the_table():
     from cli.app import EXIT_CODES
 
-    expected = {load_case(name)["exit"] for name in case_names()
-                if not load_case(name).get("xfail")}
+    expected = {
+        load_case(name)["exit"] for name in case_names() if not load_case(name).get("xfail")
+    }
     assert set(EXIT_CODES) <= expected, sorted(set(EXIT_CODES) - expected)
     assert expected <= set(EXIT_CODES), sorted(expected - set(EXIT_CODES))  # documented
 
@@ -264,6 +292,7 @@ def test_the_corpus_runs_every_command():
                 yield prefix + (name,)
 
     run = {tuple(load_case(name)["argv"][:2]) for name in case_names()} | {
-        tuple(load_case(name)["argv"][:1]) for name in case_names()}
+        tuple(load_case(name)["argv"][:1]) for name in case_names()
+    }
     missing = [" ".join(p) for p in paths(get_command(app)) if p not in run]
     assert not missing, missing

@@ -35,9 +35,11 @@ def test_a_report_against_itself_changes_nothing(mixed_report):
 
 def test_another_config_shows_its_key_and_the_score_changes(mixed_report, merged_report):
     diff = compare(mixed_report, merged_report)
-    assert diff["config"] == {"cluster.tolerance": {"a": 0.015, "b": 0.1},
-                              "cluster.footprint_split": {"a": True, "b": False},
-                              "cluster.colour_split": {"a": True, "b": False}}
+    assert diff["config"] == {
+        "cluster.tolerance": {"a": 0.015, "b": 0.1},
+        "cluster.footprint_split": {"a": True, "b": False},
+        "cluster.colour_split": {"a": True, "b": False},
+    }
     for key in SCORE_KEYS:
         d = diff["overall"][key]
         assert (d["a"], d["b"]) == (mixed_report["summary"][key], merged_report["summary"][key])
@@ -88,11 +90,16 @@ def test_cli_compare_spells_config_values_as_yaml(tmp_path, mixed_report):
     # issue 11: an option left at null printed as Python's None
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     a.write_text(json.dumps(mixed_report))
-    config = {**mixed_report["config"], "robot": {**mixed_report["config"]["robot"],
-                                                  "sensor_to_robot": [[1, 0], [0, 1]]}}
+    config = {
+        **mixed_report["config"],
+        "robot": {**mixed_report["config"]["robot"], "sensor_to_robot": [[1, 0], [0, 1]]},
+    }
     b.write_text(json.dumps({**mixed_report, "config": config}))
-    out = CliRunner().invoke(app, ["eval", "--compare", str(a), str(b)],
-                             env={"COLUMNS": "200"}).stdout
+    out = (
+        CliRunner()
+        .invoke(app, ["eval", "--compare", str(a), str(b)], env={"COLUMNS": "200"})
+        .stdout
+    )
     assert "robot.sensor_to_robot null → [[1, 0], [0, 1]]" in out and "None" not in out
 
 
@@ -119,16 +126,18 @@ def _broken(doc):
     return json.dumps(doc)
 
 
-@pytest.mark.parametrize("content, words", [
-    (None, ["no such file"]),
-    ("{\"schema\": ", ["not valid JSON"]),
-    ("{\"schema\": \"topgrasp.grasps\", \"version\": 1}",
-     ["not a topgrasp.eval_report document"]),
-    ("{\"schema\": \"topgrasp.eval_report\", \"version\": 7}", ["version 7"]),
-    (_broken, ["not a valid topgrasp.eval_report document", "f_measure", "1.5"]),
-], ids=["missing", "not json", "grasps document", "newer version", "score above 1"])
-def test_cli_compare_a_bad_file_is_one_line_naming_it(report_files, mixed_report, content,
-                                                      words):
+@pytest.mark.parametrize(
+    "content, words",
+    [
+        (None, ["no such file"]),
+        ('{"schema": ', ["not valid JSON"]),
+        ('{"schema": "topgrasp.grasps", "version": 1}', ["not a topgrasp.eval_report document"]),
+        ('{"schema": "topgrasp.eval_report", "version": 7}', ["version 7"]),
+        (_broken, ["not a valid topgrasp.eval_report document", "f_measure", "1.5"]),
+    ],
+    ids=["missing", "not json", "grasps document", "newer version", "score above 1"],
+)
+def test_cli_compare_a_bad_file_is_one_line_naming_it(report_files, mixed_report, content, words):
     a, b = report_files
     if content is None:
         b.unlink()

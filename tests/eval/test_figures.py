@@ -39,8 +39,9 @@ def test_without_scores_only_the_timing_figure(unscored_report, tmp_path):
     assert_picture(tmp_path / "stages.png")
 
 
-def test_a_rerun_without_scores_removes_the_earlier_score_figures(mixed_report,
-                                                                  unscored_report, tmp_path):
+def test_a_rerun_without_scores_removes_the_earlier_score_figures(
+    mixed_report, unscored_report, tmp_path
+):
     write_figures(mixed_report, tmp_path)
     (tmp_path / "notes.png").write_bytes(b"the user's")
     write_figures(unscored_report, tmp_path)
@@ -56,8 +57,9 @@ def test_scans_without_categories_are_one_group(mixed_report, tmp_path):
     doc = copy.deepcopy(mixed_report)
     for row in doc["scans"]:
         row["category"] = ""
-    doc["summary"]["per_category"] = {"": {**doc["summary"]["per_category"]["world"],
-                                           "n_scenes": 2}}
+    doc["summary"]["per_category"] = {
+        "": {**doc["summary"]["per_category"]["world"], "n_scenes": 2}
+    }
     for path in write_figures(doc, tmp_path):
         assert_picture(path)
 

@@ -25,24 +25,38 @@ def _first(report, kind):
     return next(row for row in report["scans"] if kind in row)
 
 
-@pytest.mark.parametrize("break_it, where", [
-    (lambda r: _first(r, "scores")["scores"].update(f_measure=1.5), "f_measure"),
-    (lambda r: _first(r, "scores")["scores"].pop("grasp_validity"), "scans"),
-    (lambda r: _first(r, "status").pop("status"), "scans"),  # neither status nor error
-    (lambda r: _first(r, "status").update(error="both"), "scans"),
-    (lambda r: _first(r, "error").pop("error"), "failures"),
-    (lambda r: _first(r, "stages")["stages"].update(load=-1.0), "scans"),
-    (lambda r: r["summary"].update(grasp_coverage=1.2), "summary"),
-    (lambda r: r["summary"]["per_category"]["world"].pop("n_scenes"), "summary"),
-    (lambda r: r.pop("config"), "config"),
-    (lambda r: r.update(schema="topgrasp.grasps"), "schema"),
-], ids=["f_measure 1.5", "a score missing", "no status nor error", "status and error",
-        "a failure without error", "negative time", "mean above 1", "category without count",
-        "no config", "another schema"])
+@pytest.mark.parametrize(
+    "break_it, where",
+    [
+        (lambda r: _first(r, "scores")["scores"].update(f_measure=1.5), "f_measure"),
+        (lambda r: _first(r, "scores")["scores"].pop("grasp_validity"), "scans"),
+        (lambda r: _first(r, "status").pop("status"), "scans"),  # neither status nor error
+        (lambda r: _first(r, "status").update(error="both"), "scans"),
+        (lambda r: _first(r, "error").pop("error"), "failures"),
+        (lambda r: _first(r, "stages")["stages"].update(load=-1.0), "scans"),
+        (lambda r: r["summary"].update(grasp_coverage=1.2), "summary"),
+        (lambda r: r["summary"]["per_category"]["world"].pop("n_scenes"), "summary"),
+        (lambda r: r.pop("config"), "config"),
+        (lambda r: r.update(schema="topgrasp.grasps"), "schema"),
+    ],
+    ids=[
+        "f_measure 1.5",
+        "a score missing",
+        "no status nor error",
+        "status and error",
+        "a failure without error",
+        "negative time",
+        "mean above 1",
+        "category without count",
+        "no config",
+        "another schema",
+    ],
+)
 def test_a_broken_report_fails_validation(validator, mixed_report, break_it, where):
     doc = copy.deepcopy(mixed_report)
     break_it(doc)
     errors = list(validator.iter_errors(doc))
     assert errors
-    assert any(where in e.json_path or where in e.message for e in errors), \
-        [(e.json_path, e.message[:80]) for e in errors]
+    assert any(where in e.json_path or where in e.message for e in errors), [
+        (e.json_path, e.message[:80]) for e in errors
+    ]

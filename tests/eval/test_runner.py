@@ -23,8 +23,7 @@ def test_mixed_folder_completes_and_lists_the_failures(mixed, tmp_path):
     jsonschema.Draft202012Validator(schema("eval_report")).validate(report)
     assert report["n_scans"] == 4 and report["n_scored"] == 2
     assert sorted(f["path"] for f in report["failures"]) == ["cut.ply", "notes.pcd"]
-    assert all("truncated" in f["error"] or "not a PCD" in f["error"]
-               for f in report["failures"])
+    assert all("truncated" in f["error"] or "not a PCD" in f["error"] for f in report["failures"])
     summary = report["summary"]
     assert set(summary["per_category"]) == {"world", "banana"}
     assert summary["f_measure"] > 0.95  # measured 0.99 (0.86 before the bowls' floors were theirs)
@@ -43,11 +42,13 @@ def test_mixed_folder_completes_and_lists_the_failures(mixed, tmp_path):
 
 def test_fail_under_turns_a_low_score_into_exit_4(mixed, tmp_path):
     runner = CliRunner()
-    high = runner.invoke(app, ["eval", str(mixed), "-o", str(tmp_path), "--fail-under",
-                               "f_measure=1.01"])
+    high = runner.invoke(
+        app, ["eval", str(mixed), "-o", str(tmp_path), "--fail-under", "f_measure=1.01"]
+    )
     assert high.exit_code == 4 and "below the bar: f_measure" in high.stderr
-    bad = runner.invoke(app, ["eval", str(mixed), "-o", str(tmp_path), "--fail-under",
-                              "accuracy=0.5"])
+    bad = runner.invoke(
+        app, ["eval", str(mixed), "-o", str(tmp_path), "--fail-under", "accuracy=0.5"]
+    )
     assert bad.exit_code == 2 and "--fail-under 'accuracy=0.5'" in bad.stderr
 
 
@@ -57,21 +58,32 @@ def test_two_workers_give_the_same_scores_as_one(mixed, mixed_report):
     assert serial["summary"] == parallel["summary"]
 
 
-def test_a_local_dask_cluster_gives_the_same_scores_as_one_process(mixed, mixed_report,
-                                                                    tmp_path):
+def test_a_local_dask_cluster_gives_the_same_scores_as_one_process(mixed, mixed_report, tmp_path):
     distributed = pytest.importorskip("distributed")
     cfg, serial = resolve(), mixed_report
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
         on_dask = run_eval(mixed, cfg, executor="dask", scheduler=cluster.scheduler_address)
-        result = CliRunner().invoke(app, ["eval", str(mixed), "-o", str(tmp_path),
-                                          "--executor", "dask", "--scheduler",
-                                          cluster.scheduler_address])
+        result = CliRunner().invoke(
+            app,
+            [
+                "eval",
+                str(mixed),
+                "-o",
+                str(tmp_path),
+                "--executor",
+                "dask",
+                "--scheduler",
+                cluster.scheduler_address,
+            ],
+        )
     assert _untimed(serial["scans"]) == _untimed(on_dask["scans"])
     assert serial["summary"] == on_dask["summary"]
     assert result.exit_code == 1, result.stderr  # the two bad files, as in the serial run
-    assert _untimed(json.loads((tmp_path / "report.json").read_text())["scans"]) == \
-        _untimed(serial["scans"])
+    assert _untimed(json.loads((tmp_path / "report.json").read_text())["scans"]) == _untimed(
+        serial["scans"]
+    )
 
 
 def test_executor_options_are_checked_before_anything_runs(mixed, tmp_path, monkeypatch):
@@ -82,8 +94,19 @@ def test_executor_options_are_checked_before_anything_runs(mixed, tmp_path, monk
     assert lone.exit_code == 2 and "--scheduler" in lone.stderr
     odd = runner.invoke(app, ["eval", str(mixed), "-o", str(out), "--executor", "ray"])
     assert odd.exit_code == 2 and "'--executor': 'ray' is not one of" in odd.stderr
-    nobody = runner.invoke(app, ["eval", str(mixed), "-o", str(out), "--executor", "dask",
-                                 "--scheduler", "tcp://127.0.0.1:9"])
+    nobody = runner.invoke(
+        app,
+        [
+            "eval",
+            str(mixed),
+            "-o",
+            str(out),
+            "--executor",
+            "dask",
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+        ],
+    )
     assert nobody.exit_code == 1 and "--scheduler tcp://127.0.0.1:9" in nobody.stderr
     assert len(nobody.stderr.strip().splitlines()) == 1
     assert not (out / "report.json").exists()
@@ -139,8 +162,10 @@ def test_an_output_that_cannot_be_a_folder_is_refused_before_anything_runs(mixed
     runner = CliRunner()
     afile = tmp_path / "report.txt"
     afile.write_text("the user's")
-    for out, words in ((afile, "is a file; eval writes a folder"),
-                       (afile / "sub", "is a file, not a directory")):
+    for out, words in (
+        (afile, "is a file; eval writes a folder"),
+        (afile / "sub", "is a file, not a directory"),
+    ):
         result = runner.invoke(app, ["eval", str(mixed), "-o", str(out)])
         assert result.exit_code == 2 and words in result.stderr, result.stderr
         assert len(result.stderr.strip().splitlines()) == 1
@@ -148,8 +173,9 @@ def test_an_output_that_cannot_be_a_folder_is_refused_before_anything_runs(mixed
 
 
 def test_a_failed_run_leaves_no_output_folder(tmp_path):
-    result = CliRunner().invoke(app, ["eval", str(tmp_path / "nowhere"), "-o",
-                                      str(tmp_path / "out")])
+    result = CliRunner().invoke(
+        app, ["eval", str(tmp_path / "nowhere"), "-o", str(tmp_path / "out")]
+    )
     assert result.exit_code == 1 and "not a directory of scans" in result.stderr
     assert not (tmp_path / "out").exists()
 
@@ -199,7 +225,8 @@ def test_a_bug_on_one_scan_is_recorded_and_the_others_are_scored(mixed, monkeypa
     report = run_eval(mixed, resolve())
     failed = {f["path"]: f["error"] for f in report["failures"]}
     assert failed["banana/seed_world_banana.ply"].startswith(
-        "internal error: ZeroDivisionError: division by zero (topgrasp detect ")
+        "internal error: ZeroDivisionError: division by zero (topgrasp detect "
+    )
     assert report["n_scored"] == 1 and len(failed) == 3
 
 
@@ -220,8 +247,12 @@ def test_workers_with_another_topgrasp_are_refused():
 
     check_worker_versions(Client({"tcp://a:1": None, "tcp://b:1": None}), "tcp://s:1")
     with pytest.raises(ConfigError) as e:
-        check_worker_versions(Client({"tcp://a:1": None, "tcp://b:1": "0.0.9",
-                                      "tcp://c:1": ImportError("no module")}), "tcp://s:1")
+        check_worker_versions(
+            Client(
+                {"tcp://a:1": None, "tcp://b:1": "0.0.9", "tcp://c:1": ImportError("no module")}
+            ),
+            "tcp://s:1",
+        )
     message = str(e.value)  # the library names its parameter; the CLI, its flag
     assert "\n" not in message and message.startswith("scheduler tcp://s:1: 2 of 3 workers")
     assert str(e.value.named({"scheduler": "--scheduler"})).startswith("--scheduler tcp://s:1:")

@@ -26,6 +26,7 @@ def labels(*runs):
 
 # --------------------------------------------------------------------------- per scene
 
+
 def test_perfect_segmentation_any_ids_and_order():
     gt = labels((0, 5), (21, 10), (0, 3), (34, 7), (35, 4))
     pred = labels((0, 5), (3, 10), (0, 3), (1, 7), (2, 4))
@@ -143,27 +144,37 @@ def test_table_iou():
 
 # --------------------------------------------------------------------------- mapping back
 
+
 def tiny_scene():
     """10 original points; rows 1, 3, 5, 7 kept; objects on rows (1, 3) and (7); table on 5."""
     nan = np.nan
-    original = np.array([
-        [nan, nan, nan],          # 0 invalid
-        [0.00, 0.0, 1.0],         # 1 kept, object 0
-        [0.001, 0.0, 1.0],        # 2 dropped, 1 mm from 1        -> object 0
-        [0.10, 0.0, 1.0],         # 3 kept, object 0
-        [0.105, 0.0, 1.0],        # 4 dropped, 5 mm from 3        -> too far
-        [0.20, 0.0, 1.0],         # 5 kept, table, no object
-        [0.201, 0.0, 1.0],        # 6 dropped, 1 mm from 5 (2.5 mm from 7) -> background/table
-        [0.2035, 0.0, 1.0],       # 7 kept, object 1
-        [0.2045, 0.0, 1.0],       # 8 dropped, 1 mm from 7        -> object 1
-        [nan, nan, nan],          # 9 invalid
-    ])
+    original = np.array(
+        [
+            [nan, nan, nan],  # 0 invalid
+            [0.00, 0.0, 1.0],  # 1 kept, object 0
+            [0.001, 0.0, 1.0],  # 2 dropped, 1 mm from 1        -> object 0
+            [0.10, 0.0, 1.0],  # 3 kept, object 0
+            [0.105, 0.0, 1.0],  # 4 dropped, 5 mm from 3        -> too far
+            [0.20, 0.0, 1.0],  # 5 kept, table, no object
+            [0.201, 0.0, 1.0],  # 6 dropped, 1 mm from 5 (2.5 mm from 7) -> background/table
+            [0.2035, 0.0, 1.0],  # 7 kept, object 1
+            [0.2045, 0.0, 1.0],  # 8 dropped, 1 mm from 7        -> object 1
+            [nan, nan, nan],  # 9 invalid
+        ]
+    )
     kept = np.array([1, 3, 5, 7])
-    plane = Plane(normal=np.array([0.0, 0.0, 1.0]), offset=-1.0, frame=np.eye(4),
-                  inliers=np.array([2]))
-    scene = Scene(source=Source(path="x"), cloud=Cloud(original[kept], kept), table=plane,
-                  objects=(ObjectCluster(id=0, index=np.array([0, 1])),
-                           ObjectCluster(id=1, index=np.array([3]))))
+    plane = Plane(
+        normal=np.array([0.0, 0.0, 1.0]), offset=-1.0, frame=np.eye(4), inliers=np.array([2])
+    )
+    scene = Scene(
+        source=Source(path="x"),
+        cloud=Cloud(original[kept], kept),
+        table=plane,
+        objects=(
+            ObjectCluster(id=0, index=np.array([0, 1])),
+            ObjectCluster(id=1, index=np.array([3])),
+        ),
+    )
     return original, scene
 
 
@@ -225,14 +236,42 @@ def test_end_to_end_on_tiny_scene():
 
 # --------------------------------------------------------------------------- data set
 
+
 def test_dataset_scores_means_f_not_recomputed_and_per_category():
     rows = [
-        {"name": "a", "category": "boxes", "precision": 1.0, "recall": 0.0, "f_measure": 0.0,
-         "share_f75": 0.0, "n_gt": 2, "matched": [], "over_segmented": 1},
-        {"name": "b", "category": "boxes", "precision": 0.0, "recall": 1.0, "f_measure": 0.0,
-         "share_f75": 0.5, "n_gt": 4, "matched": [(20, 1, 0.9)], "over_segmented": 0},
-        {"name": "c", "category": "cylinders", "precision": 0.5, "recall": 0.5,
-         "f_measure": 0.5, "share_f75": 1.0, "n_gt": 3, "matched": [], "over_segmented": 3},
+        {
+            "name": "a",
+            "category": "boxes",
+            "precision": 1.0,
+            "recall": 0.0,
+            "f_measure": 0.0,
+            "share_f75": 0.0,
+            "n_gt": 2,
+            "matched": [],
+            "over_segmented": 1,
+        },
+        {
+            "name": "b",
+            "category": "boxes",
+            "precision": 0.0,
+            "recall": 1.0,
+            "f_measure": 0.0,
+            "share_f75": 0.5,
+            "n_gt": 4,
+            "matched": [(20, 1, 0.9)],
+            "over_segmented": 0,
+        },
+        {
+            "name": "c",
+            "category": "cylinders",
+            "precision": 0.5,
+            "recall": 0.5,
+            "f_measure": 0.5,
+            "share_f75": 1.0,
+            "n_gt": 3,
+            "matched": [],
+            "over_segmented": 3,
+        },
     ]
     d = dataset_scores(rows)
     assert d["n_scenes"] == 3
@@ -250,8 +289,10 @@ def test_dataset_scores_means_f_not_recomputed_and_per_category():
 
 
 def test_dataset_scores_from_real_rows_without_category():
-    rows = [segmentation_scores(labels((20, 10)), labels((1, 10))),
-            segmentation_scores(labels((20, 10)), np.zeros(10, np.int64))]
+    rows = [
+        segmentation_scores(labels((20, 10)), labels((1, 10))),
+        segmentation_scores(labels((20, 10)), np.zeros(10, np.int64)),
+    ]
     d = dataset_scores(rows)
     assert d["f_measure"] == pytest.approx(0.5) and d["precision"] == 1.0
     assert d["recall"] == pytest.approx(0.5) and d["per_category"] == {}
@@ -260,9 +301,10 @@ def test_dataset_scores_from_real_rows_without_category():
 
 # --------------------------------------------------------------------------- boundaries
 
+
 def square(shape=(40, 60), top=10, left=10, size=12, label=1, image=None):
     image = np.zeros(shape, np.int64) if image is None else image
-    image[top:top + size, left:left + size] = label
+    image[top : top + size, left : left + size] = label
     return image
 
 
@@ -286,8 +328,7 @@ def test_boundary_radius_is_three_pixels_at_vga():
 def test_boundaries_within_the_radius_match_and_farther_ones_do_not():
     gt = square()
     perfect = boundary_scores(gt, gt, matched(gt, gt), radius=3)
-    assert perfect == {"boundary_precision": 1.0, "boundary_recall": 1.0,
-                       "boundary_f_measure": 1.0}
+    assert perfect == {"boundary_precision": 1.0, "boundary_recall": 1.0, "boundary_f_measure": 1.0}
     near = square(left=12)  # 2 px to the right: every boundary pixel within 3 px
     assert boundary_scores(gt, near, matched(gt, near), radius=3)["boundary_f_measure"] == 1.0
     far = square(left=16)  # 6 px: only the top and bottom rows' overlapping parts match

@@ -57,28 +57,41 @@ def test_a_known_pair_of_results_gives_the_right_numbers():
     axis = np.array([1.0, 0.0, 0.0])
     five = np.radians(5)
     tops = [(np.zeros(3), axis), (np.ones(3), axis), None]
-    others = [(np.ones(3) + [0.008, 0, 0], axis),
-              (np.array([0.002, 0, 0]), np.array([np.cos(five), np.sin(five), 0.0])),
-              (np.zeros(3), axis)]
+    others = [
+        (np.ones(3) + [0.008, 0, 0], axis),
+        (np.array([0.002, 0, 0]), np.array([np.cos(five), np.sin(five), 0.0])),
+        (np.zeros(3), axis),
+    ]
     moves = st.movements(reference, tops, other, others)
     assert set(moves) == {0, 1}  # object 2 has no top grasp to follow
     assert moves[0] == pytest.approx((2.0, 5.0)) and moves[1] == pytest.approx((8.0, 0.0))
     # a run where object 1's counterpart got no grasp, and one where it has none at all
     no_grasp = st.movements(reference, tops, other, [None] + others[1:])
-    merged = st.movements(reference, tops, np.array([1, 1, 1, 1, 1, 1, 3, 3, 0, 0]),
-                          [others[1], None, others[2]])
-    assert no_grasp[1] is None and merged[0] == pytest.approx((2.0, 5.0)) \
-        and merged[1] is None  # 2 * 3 / (3 + 6) < MIN_DICE: no counterpart
+    merged = st.movements(
+        reference, tops, np.array([1, 1, 1, 1, 1, 1, 3, 3, 0, 0]), [others[1], None, others[2]]
+    )
+    assert (
+        no_grasp[1] is None and merged[0] == pytest.approx((2.0, 5.0)) and merged[1] is None
+    )  # 2 * 3 / (3 + 6) < MIN_DICE: no counterpart
     report = st.scan_stability([moves, no_grasp, merged], sigma=0.001)
-    assert (report["n_grasps"], report["n_pairs"], report["n_stable"], report["n_lost"]) == \
-        (2, 6, 3, 2)
+    assert (report["n_grasps"], report["n_pairs"], report["n_stable"], report["n_lost"]) == (
+        2,
+        6,
+        3,
+        2,
+    )
     assert report["share"] == pytest.approx(0.5)
     assert report["median_mm"] == pytest.approx(np.median([2, 2, 2, 8]))
-    assert report["objects"][1] == {"object": 1, "moved_mm": [8.0, None, None],
-                                    "turned_deg": [0.0, None, None]}
-    rows = [{"category": "a", "stability": report},
-            {"category": "b", "stability": st.scan_stability([{0: (1.0, 1.0)}], 0.001)},
-            {"category": "b", "error": "unreadable"}]
+    assert report["objects"][1] == {
+        "object": 1,
+        "moved_mm": [8.0, None, None],
+        "turned_deg": [0.0, None, None],
+    }
+    rows = [
+        {"category": "a", "stability": report},
+        {"category": "b", "stability": st.scan_stability([{0: (1.0, 1.0)}], 0.001)},
+        {"category": "b", "error": "unreadable"},
+    ]
     pooled = st.summary(rows, sigma=0.001, seeds=3)
     assert (pooled["n_pairs"], pooled["n_stable"], pooled["n_scans"]) == (7, 4, 2)
     assert pooled["share"] == pytest.approx(4 / 7)
@@ -87,8 +100,9 @@ def test_a_known_pair_of_results_gives_the_right_numbers():
 
 
 def test_no_noise_moves_nothing():
-    row = evaluate_scan(SAMPLES / "seed_world.ply", SAMPLES, resolve(), noise_seeds=2,
-                        noise_sigma=0.0)
+    row = evaluate_scan(
+        SAMPLES / "seed_world.ply", SAMPLES, resolve(), noise_seeds=2, noise_sigma=0.0
+    )
     stability = row["stability"]
     assert stability["n_grasps"] == sum(1 for _ in stability["objects"]) >= 2
     assert stability["share"] == 1.0 and stability["n_lost"] == 0
@@ -109,32 +123,43 @@ def test_eval_reports_the_stability_per_scan_and_pooled(noisy_report, mixed, mix
     assert pooled["n_pairs"] == sum(r["stability"]["n_pairs"] for r in rows) > 0
     assert pooled["n_stable"] == sum(r["stability"]["n_stable"] for r in rows)
     # the check leaves the noise-free results alone, and a run without it reports none
-    untimed = lambda r: {k: v for k, v in r.items() if k not in ("seconds", "stages",  # noqa
-                                                                  "stability")}
-    assert list(map(untimed, rows)) == list(map(untimed, (r for r in mixed_report["scans"]
-                                                          if "error" not in r)))
+    untimed = lambda r: {
+        k: v
+        for k, v in r.items()
+        if k
+        not in (
+            "seconds",
+            "stages",  # noqa
+            "stability",
+        )
+    }
+    assert list(map(untimed, rows)) == list(
+        map(untimed, (r for r in mixed_report["scans"] if "error" not in r))
+    )
     assert "stability" not in mixed_report and "stability" not in mixed_report["scans"][0]
     md = markdown(noisy_report)
     assert "## Noise stability" in md and "| **all** | 2 |" in md
     diff = compare(mixed_report, noisy_report)
     assert diff["stability"]["share"] == {"a": None, "b": pooled["share"], "delta": None}
-    assert diff["scans"] and all(s["changes"]["stable_share"]["a"] is None
-                                 for s in diff["scans"])
+    assert diff["scans"] and all(s["changes"]["stable_share"]["a"] is None for s in diff["scans"])
 
 
 def test_two_workers_give_the_same_stability(mixed, noisy_report):
     parallel = run_eval(mixed, resolve(), workers=2, noise_seeds=2)
     assert parallel["stability"] == noisy_report["stability"]
-    assert [r.get("stability") for r in parallel["scans"]] == \
-        [r.get("stability") for r in noisy_report["scans"]]
+    assert [r.get("stability") for r in parallel["scans"]] == [
+        r.get("stability") for r in noisy_report["scans"]
+    ]
 
 
 def test_a_local_dask_cluster_gives_the_same_stability(mixed, noisy_report):
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
-        on_dask = run_eval(mixed, resolve(), executor="dask",
-                           scheduler=cluster.scheduler_address, noise_seeds=2)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        on_dask = run_eval(
+            mixed, resolve(), executor="dask", scheduler=cluster.scheduler_address, noise_seeds=2
+        )
     assert on_dask["stability"] == noisy_report["stability"]
 
 
@@ -143,8 +168,9 @@ def test_cli_noise_options(mixed, tmp_path, noisy_report):
     bad = runner.invoke(app, ["eval", str(mixed), "-o", str(tmp_path), "--noise-seeds", "-1"])
     assert bad.exit_code == 2 and "--noise-seeds -1" in bad.stderr
     assert not (tmp_path / "report.json").exists()
-    result = runner.invoke(app, ["eval", str(mixed), "-o", str(tmp_path / "a"),
-                                 "--noise-seeds", "1"])
+    result = runner.invoke(
+        app, ["eval", str(mixed), "-o", str(tmp_path / "a"), "--noise-seeds", "1"]
+    )
     assert result.exit_code == 1, result.stderr  # the two bad files of the mixed folder
     assert "noise stability (1 mm along the rays, 1 seeds)" in result.stdout
     assert "least stable first" in result.stdout
@@ -154,8 +180,9 @@ def test_cli_noise_options(mixed, tmp_path, noisy_report):
     assert "](stability.png)" in (tmp_path / "a" / "report.md").read_text()
     # compare prints the stability totals
     (tmp_path / "b.json").write_text(json.dumps(noisy_report))
-    shown = runner.invoke(app, ["eval", "--compare", str(tmp_path / "a" / "report.json"),
-                                str(tmp_path / "b.json")])
+    shown = runner.invoke(
+        app, ["eval", "--compare", str(tmp_path / "a" / "report.json"), str(tmp_path / "b.json")]
+    )
     assert shown.exit_code == 0 and "stable share" in shown.stdout
     assert "median moved, mm" in shown.stdout
 
@@ -175,8 +202,9 @@ def test_coverage_leaves_out_objects_the_sidecar_calls_ungraspable(tmp_path):
     after = evaluate_scan(tmp_path / "seed_world.ply", tmp_path, cfg)["scores"]
     assert after["n_ungraspable"] == 1 and after["grasp_coverage"] == 1.0
     assert after["n_gt_objects"] == before["n_gt_objects"] == 3  # still segmented
-    assert {k: v for k, v in after.items() if k not in ("grasp_coverage", "n_ungraspable")} \
-        == {k: v for k, v in before.items() if k not in ("grasp_coverage", "n_ungraspable")}
+    assert {k: v for k, v in after.items() if k not in ("grasp_coverage", "n_ungraspable")} == {
+        k: v for k, v in before.items() if k not in ("grasp_coverage", "n_ungraspable")
+    }
     # without a sidecar nothing is left out; a broken one is an error of that scan
     (tmp_path / "seed_world.gt.json").unlink()
     assert evaluate_scan(tmp_path / "seed_world.ply", tmp_path, cfg)["scores"] == before
@@ -185,12 +213,20 @@ def test_coverage_leaves_out_objects_the_sidecar_calls_ungraspable(tmp_path):
     assert "seed_world.gt.json" in row["error"] and "scores" not in row
 
 
-MUG = SAMPLES.parents[1] / ".." / "shared" / "data" / "real" / "pcl" / \
-    "table_scene_mug_stereo_textured.pcd"
+MUG = (
+    SAMPLES.parents[1]
+    / ".."
+    / "shared"
+    / "data"
+    / "real"
+    / "pcl"
+    / "table_scene_mug_stereo_textured.pcd"
+)
 
 
-@pytest.mark.parametrize("path, share", [(SAMPLES / "clutter.ply", 0.85), (MUG, 1.0)],
-                         ids=["clutter", "pcl_mug"])
+@pytest.mark.parametrize(
+    "path, share", [(SAMPLES / "clutter.ply", 0.85), (MUG, 1.0)], ids=["clutter", "pcl_mug"]
+)
 def test_top_grasps_stay_put_under_a_millimetre_of_noise(path, share):
     # issue 9: a robot re-planning every frame must not chase a different grasp each time.
     # The goal is 0.9 on both; clutter measured 35 of 39 (0.897): its flat box's grasp is

@@ -111,8 +111,11 @@ def test_a_read_only_target_is_refused(tmp_path, monkeypatch):
     target = tmp_path / "x.json"
     target.write_text("mine")
     real_access = os.access
-    monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if Path(p) == target
-                        else real_access(p, mode, **kw))
+    monkeypatch.setattr(
+        os,
+        "access",
+        lambda p, mode, **kw: False if Path(p) == target else real_access(p, mode, **kw),
+    )
     with pytest.raises(OutputError, match="read-only"):
         with atomic_output(target) as tmp:
             tmp.write_text("new")
@@ -197,8 +200,11 @@ def fail_nth_replace(monkeypatch, n: int, code: int) -> None:
 def test_a_rename_refused_half_way_puts_the_old_set_back(tmp_path, monkeypatch, links):
     before = old_set(tmp_path)
     if not links:  # FAT and some network file systems: the old files are renamed aside
-        monkeypatch.setattr(os, "link", lambda *a, **k: (_ for _ in ()).throw(
-            OSError(errno.EPERM, "Operation not permitted")))
+        monkeypatch.setattr(
+            os,
+            "link",
+            lambda *a, **k: (_ for _ in ()).throw(OSError(errno.EPERM, "Operation not permitted")),
+        )
     fail_nth_replace(monkeypatch, 2, errno.EIO)
     with pytest.raises(OutputError, match="a.md: cannot write: Input/output error"):
         write_set(tmp_path, "new")
@@ -309,8 +315,10 @@ def test_concurrent_runs_never_leave_a_mixed_set(tmp_path):
 
     start = time.time() + 1.5  # both processes have imported by then
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    rivals = [subprocess.Popen([sys.executable, "-c", RIVAL, str(tmp_path), me, str(start)],
-                               env=env) for me in ("first", "second")]
+    rivals = [
+        subprocess.Popen([sys.executable, "-c", RIVAL, str(tmp_path), me, str(start)], env=env)
+        for me in ("first", "second")
+    ]
     assert [p.wait(timeout=60) for p in rivals] == [0, 0]
     left = contents(tmp_path)
     assert sorted(left) == ["a.json", "a.md", "a.npy"]
@@ -318,7 +326,10 @@ def test_concurrent_runs_never_leave_a_mixed_set(tmp_path):
 
 
 def test_commit_without_a_lockable_folder_still_works(tmp_path, monkeypatch):
-    monkeypatch.setattr(atomic.fcntl, "flock", lambda *a: (_ for _ in ()).throw(
-        OSError(errno.ENOLCK, "No locks available")))
+    monkeypatch.setattr(
+        atomic.fcntl,
+        "flock",
+        lambda *a: (_ for _ in ()).throw(OSError(errno.ENOLCK, "No locks available")),
+    )
     write_set(tmp_path, "new")
     assert contents(tmp_path) == {n: f"new {n}" for n in ("a.json", "a.md", "a.npy")}

@@ -24,33 +24,63 @@ REAL = SHARED / "data" / "real"
 # ----------------------------------------------------------------------------- helpers
 
 
-def make_cloud(n: int = 50, *, colors: bool = True, labels: bool = True, seed: int = 0,
-               width: int = 0, height: int = 1, nan_rows=(3, 7)) -> Cloud:
+def make_cloud(
+    n: int = 50,
+    *,
+    colors: bool = True,
+    labels: bool = True,
+    seed: int = 0,
+    width: int = 0,
+    height: int = 1,
+    nan_rows=(3, 7),
+) -> Cloud:
     rng = np.random.default_rng(seed)
     points = rng.normal(size=(n, 3))
     points[[r for r in nan_rows if r < n]] = np.nan
-    return Cloud(points=points,
-                 index=np.arange(n, dtype=np.int64),
-                 colors=rng.integers(0, 256, size=(n, 3), dtype=np.uint8) if colors else None,
-                 labels=rng.integers(-1, 40, size=n).astype(np.int64) if labels else None,
-                 width=width or n, height=height)
+    return Cloud(
+        points=points,
+        index=np.arange(n, dtype=np.int64),
+        colors=rng.integers(0, 256, size=(n, 3), dtype=np.uint8) if colors else None,
+        labels=rng.integers(-1, 40, size=n).astype(np.int64) if labels else None,
+        width=width or n,
+        height=height,
+    )
 
 
-def write_ply_raw(path: Path, fields: dict[str, np.ndarray], *, text: bool = False,
-                  byte_order: str = "<", comments=(), obj_info=()) -> Path:
+def write_ply_raw(
+    path: Path,
+    fields: dict[str, np.ndarray],
+    *,
+    text: bool = False,
+    byte_order: str = "<",
+    comments=(),
+    obj_info=(),
+) -> Path:
     """A PLY with exactly the given vertex properties, written by plyfile itself."""
     n = len(next(iter(fields.values())))
     vertex = np.empty(n, dtype=[(k, v.dtype) for k, v in fields.items()])
     for k, v in fields.items():
         vertex[k] = v
-    plyfile.PlyData([plyfile.PlyElement.describe(vertex, "vertex")], text=text,
-                    byte_order=byte_order, comments=list(comments),
-                    obj_info=list(obj_info)).write(str(path))
+    plyfile.PlyData(
+        [plyfile.PlyElement.describe(vertex, "vertex")],
+        text=text,
+        byte_order=byte_order,
+        comments=list(comments),
+        obj_info=list(obj_info),
+    ).write(str(path))
     return path
 
 
-def write_pcd_raw(path: Path, arrays, fields, types, *, encoding: str = "binary",
-                  width: int | None = None, height: int | None = None) -> Path:
+def write_pcd_raw(
+    path: Path,
+    arrays,
+    fields,
+    types,
+    *,
+    encoding: str = "binary",
+    width: int | None = None,
+    height: int | None = None,
+) -> Path:
     """A PCD with exactly the given fields, written by pypcd4 itself."""
     pc = PointCloud.from_points(arrays, fields, types)
     if width is not None:
@@ -90,7 +120,8 @@ def assert_input_error(path: Path, *fragments: str) -> str:
 
 def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and np.array_equal(
-        np.ascontiguousarray(a).view(np.uint64), np.ascontiguousarray(b).view(np.uint64))
+        np.ascontiguousarray(a).view(np.uint64), np.ascontiguousarray(b).view(np.uint64)
+    )
 
 
 # ----------------------------------------------------------------------------- atomic
@@ -150,9 +181,11 @@ def test_atomic_output_file_gets_normal_permissions(tmp_path):
 
 def test_ply_round_trip_is_exact(tmp_path):
     cloud = make_cloud(200)
-    columns = {"object": np.arange(200, dtype=np.int32) % 5,
-               "intensity": np.linspace(0, 1, 200),
-               "inlier": np.arange(200) % 3 == 0}
+    columns = {
+        "object": np.arange(200, dtype=np.int32) % 5,
+        "intensity": np.linspace(0, 1, 200),
+        "inlier": np.arange(200) % 3 == 0,
+    }
     doc = json.dumps({"config": {"stage": "crop", "values": list(range(2000))}, "x": "ü"})
     comments = ["made by topgrasp", "", "  indented", doc]
     path = tmp_path / "scene.ply"
@@ -179,8 +212,18 @@ def test_ply_round_trip_is_exact(tmp_path):
     assert s.sha256 == hashlib.sha256(path.read_bytes()).hexdigest()
     assert s.n_points == 200 and (s.width, s.height) == (200, 1)
     # an index that is just 0..N-1 is not written: read_cloud assumes it
-    assert s.fields == ("x", "y", "z", "red", "green", "blue", "label",
-                        "object", "intensity", "inlier")
+    assert s.fields == (
+        "x",
+        "y",
+        "z",
+        "red",
+        "green",
+        "blue",
+        "label",
+        "object",
+        "intensity",
+        "inlier",
+    )
 
 
 def test_ply_writes_index_when_not_identity_and_float_coordinates(tmp_path):
@@ -268,19 +311,33 @@ def test_write_cloud_into_missing_directory_is_output_error(tmp_path):
 # ----------------------------------------------------------------------------- PLY reading
 
 
-@pytest.mark.parametrize("text,byte_order,fmt", [
-    (True, "=", "ply ascii"),
-    (False, "<", "ply binary_little_endian"),
-    (False, ">", "ply binary_big_endian"),
-])
+@pytest.mark.parametrize(
+    "text,byte_order,fmt",
+    [
+        (True, "=", "ply ascii"),
+        (False, "<", "ply binary_little_endian"),
+        (False, ">", "ply binary_big_endian"),
+    ],
+)
 def test_ply_encodings(tmp_path, text, byte_order, fmt):
     x, y, z = xyz(8)
     rgb = np.arange(24, dtype=np.uint8).reshape(8, 3) * 10
-    path = write_ply_raw(tmp_path / "e.ply",
-                         {"x": x, "y": y, "z": z, "red": rgb[:, 0], "green": rgb[:, 1],
-                          "blue": rgb[:, 2], "alpha": np.full(8, 255, np.uint8),
-                          "intensity": np.arange(8, dtype=np.float32)},
-                         text=text, byte_order=byte_order, comments=["hello world"])
+    path = write_ply_raw(
+        tmp_path / "e.ply",
+        {
+            "x": x,
+            "y": y,
+            "z": z,
+            "red": rgb[:, 0],
+            "green": rgb[:, 1],
+            "blue": rgb[:, 2],
+            "alpha": np.full(8, 255, np.uint8),
+            "intensity": np.arange(8, dtype=np.float32),
+        },
+        text=text,
+        byte_order=byte_order,
+        comments=["hello world"],
+    )
     got = read_cloud(path)
     assert got.source.format == fmt
     assert np.array_equal(got.cloud.points, np.stack([x, y, z], axis=1).astype(np.float64))
@@ -294,8 +351,9 @@ def test_ply_encodings(tmp_path, text, byte_order, fmt):
 
 def test_ply_index_column_is_honoured(tmp_path):
     x, y, z = xyz(4)
-    path = write_ply_raw(tmp_path / "i.ply", {"x": x, "y": y, "z": z,
-                                              "index": np.array([9, 2, 7, 0], np.int32)})
+    path = write_ply_raw(
+        tmp_path / "i.ply", {"x": x, "y": y, "z": z, "index": np.array([9, 2, 7, 0], np.int32)}
+    )
     got = read_cloud(path)
     assert got.cloud.index.dtype == np.int64
     assert np.array_equal(got.cloud.index, [9, 2, 7, 0])
@@ -304,8 +362,9 @@ def test_ply_index_column_is_honoured(tmp_path):
 
 def test_ply_float_labels_with_nan(tmp_path):
     x, y, z = xyz(3)
-    path = write_ply_raw(tmp_path / "l.ply", {"x": x, "y": y, "z": z,
-                                              "label": np.array([1.0, np.nan, 3.0])})
+    path = write_ply_raw(
+        tmp_path / "l.ply", {"x": x, "y": y, "z": z, "label": np.array([1.0, np.nan, 3.0])}
+    )
     labels = read_cloud(path).cloud.labels
     assert labels.dtype == np.int64 and labels.tolist() == [1, -1, 3]
 
@@ -357,17 +416,30 @@ def test_write_pcd_rejects_unknown_encoding(tmp_path):
 def test_pcd_rgb_packed_float_decodes(tmp_path):
     rgb = np.array([[255, 0, 0], [0, 128, 0], [1, 2, 3], [250, 251, 252]], np.uint8)
     packed = PointCloud.encode_rgb(rgb)  # float32 bits 0x00RRGGBB, PCL's convention
-    path = write_pcd_raw(tmp_path / "f.pcd", xyz(4) + [packed], ("x", "y", "z", "rgb"),
-                         [np.float32] * 4)
+    path = write_pcd_raw(
+        tmp_path / "f.pcd", xyz(4) + [packed], ("x", "y", "z", "rgb"), [np.float32] * 4
+    )
     assert np.array_equal(read_cloud(path).cloud.colors, rgb)
 
 
-@pytest.mark.parametrize("dtype,encoding", [(np.uint32, "binary"), (np.uint32, "ascii"),
-                                            (np.int32, "ascii"), (np.int32, "binary_compressed")])
+@pytest.mark.parametrize(
+    "dtype,encoding",
+    [
+        (np.uint32, "binary"),
+        (np.uint32, "ascii"),
+        (np.int32, "ascii"),
+        (np.int32, "binary_compressed"),
+    ],
+)
 def test_pcd_rgba_packed_integer_decodes(tmp_path, dtype, encoding):
     values = np.array([0xFF102030, 0x80FFFFFF, 0x00000000, 0x7F0A0B0C], np.uint32)
-    path = write_pcd_raw(tmp_path / "u.pcd", xyz(4) + [values.view(dtype)],
-                         ("x", "y", "z", "rgba"), [np.float32] * 3 + [dtype], encoding=encoding)
+    path = write_pcd_raw(
+        tmp_path / "u.pcd",
+        xyz(4) + [values.view(dtype)],
+        ("x", "y", "z", "rgba"),
+        [np.float32] * 3 + [dtype],
+        encoding=encoding,
+    )
     colors = read_cloud(path).cloud.colors
     assert colors.tolist() == [[0x10, 0x20, 0x30], [255, 255, 255], [0, 0, 0], [10, 11, 12]]
 
@@ -375,11 +447,13 @@ def test_pcd_rgba_packed_integer_decodes(tmp_path, dtype, encoding):
 def test_ascii_pcd_rgb_float_written_as_integer_like_pcl(tmp_path):
     # PCL's ascii writer prints a TYPE F rgb as the integer value of its bits.
     path = tmp_path / "pcl.pcd"
-    path.write_text("# .PCD v0.7\nVERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F F\n"
-                    "COUNT 1 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\n"
-                    "DATA ascii\n"
-                    f"0.1 0.2 0.3 {0xFF0A0B0C}\n"
-                    f"nan nan nan {0x00FFFEFD}\n")
+    path.write_text(
+        "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F F\n"
+        "COUNT 1 1 1 1\nWIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\n"
+        "DATA ascii\n"
+        f"0.1 0.2 0.3 {0xFF0A0B0C}\n"
+        f"nan nan nan {0x00FFFEFD}\n"
+    )
     c = read_cloud(path).cloud
     assert c.colors.tolist() == [[10, 11, 12], [255, 254, 253]]
     assert np.isnan(c.points[1]).all()
@@ -390,9 +464,12 @@ def test_pcd_label_and_index_and_extra_columns(tmp_path):
     label = np.array([0, 1, 20, 21, 30], np.uint32)
     index = np.array([10, 11, 12, 40, 41], np.uint32)
     intensity = np.arange(5, dtype=np.float32)
-    path = write_pcd_raw(tmp_path / "l.pcd", [label, x, y, z, intensity, index],
-                         ("label", "x", "y", "z", "intensity", "index"),
-                         [np.uint32, np.float32, np.float32, np.float32, np.float32, np.uint32])
+    path = write_pcd_raw(
+        tmp_path / "l.pcd",
+        [label, x, y, z, intensity, index],
+        ("label", "x", "y", "z", "intensity", "index"),
+        [np.uint32, np.float32, np.float32, np.float32, np.float32, np.uint32],
+    )
     got = read_cloud(path)
     assert got.cloud.labels.dtype == np.int64 and got.cloud.labels.tolist() == label.tolist()
     assert got.cloud.index.tolist() == index.tolist()
@@ -403,8 +480,14 @@ def test_pcd_label_and_index_and_extra_columns(tmp_path):
 
 def test_pcd_columns_survive_ply_round_trip(tmp_path):
     x, y, z = xyz(5)
-    first = read_cloud(write_pcd_raw(tmp_path / "a.pcd", [x, y, z, np.arange(5, dtype=np.int16)],
-                                     ("x", "y", "z", "ring"), [np.float32] * 3 + [np.int16]))
+    first = read_cloud(
+        write_pcd_raw(
+            tmp_path / "a.pcd",
+            [x, y, z, np.arange(5, dtype=np.int16)],
+            ("x", "y", "z", "ring"),
+            [np.float32] * 3 + [np.int16],
+        )
+    )
     write_cloud(tmp_path / "b.ply", first.cloud, columns=first.columns)
     second = read_cloud(tmp_path / "b.ply")
     assert np.array_equal(second.columns["ring"], np.arange(5))
@@ -438,17 +521,23 @@ def test_error_unknown_extension(tmp_path, name):
     assert_input_error(path, ".ply", ".pcd")
 
 
-@pytest.mark.parametrize("name,content", [
-    ("text.ply", b"hello world\nthis is not a cloud\n"),
-    ("binary.ply", bytes(range(256)) * 20),
-    ("header.ply", b"ply\nformat ascii 1.0\nelement vertex three\nend_header\n"),
-    ("text.pcd", b"hello world\nthis is not a cloud\n"),
-    ("binary.pcd", bytes(range(256)) * 20),
-    ("noline.pcd", b"\x00\x01\x02" * 100),
-    ("header.pcd", b"VERSION 0.7\nFIELDS x y z\nDATA binary\n"),
-    ("types.pcd", b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F Q\nCOUNT 1 1 1\n"
-                  b"WIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n"),
-])
+@pytest.mark.parametrize(
+    "name,content",
+    [
+        ("text.ply", b"hello world\nthis is not a cloud\n"),
+        ("binary.ply", bytes(range(256)) * 20),
+        ("header.ply", b"ply\nformat ascii 1.0\nelement vertex three\nend_header\n"),
+        ("text.pcd", b"hello world\nthis is not a cloud\n"),
+        ("binary.pcd", bytes(range(256)) * 20),
+        ("noline.pcd", b"\x00\x01\x02" * 100),
+        ("header.pcd", b"VERSION 0.7\nFIELDS x y z\nDATA binary\n"),
+        (
+            "types.pcd",
+            b"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F Q\nCOUNT 1 1 1\n"
+            b"WIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n",
+        ),
+    ],
+)
 def test_error_not_a_cloud(tmp_path, name, content):
     path = tmp_path / name
     path.write_bytes(content)
@@ -466,8 +555,9 @@ def test_error_truncated_binary_ply(tmp_path):
     path = tmp_path / "scene.ply"
     write_cloud(path, make_cloud(100, colors=False, labels=False))  # 3*8 bytes a vertex
     cut(path, 24 * 10 + 5)
-    assert_input_error(path, "truncated binary_little_endian PLY",
-                       "header declares 100 vertices", "file holds 89")
+    assert_input_error(
+        path, "truncated binary_little_endian PLY", "header declares 100 vertices", "file holds 89"
+    )
 
 
 def test_error_truncated_big_endian_ply(tmp_path):
@@ -488,50 +578,70 @@ def test_error_truncated_ascii_ply_mid_line(tmp_path):
     x, y, z = xyz(10)
     path = write_ply_raw(tmp_path / "a.ply", {"x": x, "y": y, "z": z}, text=True)
     data = path.read_bytes()
-    path.write_bytes(data[:data.rindex(b" ")])  # last row loses its z
+    path.write_bytes(data[: data.rindex(b" ")])  # last row loses its z
     assert_input_error(path, "truncated ascii PLY", "declares 10", "holds 9")
 
 
 def test_error_truncated_ascii_pcd(tmp_path):
-    path = write_pcd_raw(tmp_path / "a.pcd", xyz(10), ("x", "y", "z"), [np.float32] * 3,
-                         encoding="ascii")
+    path = write_pcd_raw(
+        tmp_path / "a.pcd", xyz(10), ("x", "y", "z"), [np.float32] * 3, encoding="ascii"
+    )
     lines = path.read_bytes().splitlines(keepends=True)
     path.write_bytes(b"".join(lines[:-4]))
     assert_input_error(path, "truncated ascii PCD", "declares 10", "holds 6")
     data = b"".join(lines)
-    path.write_bytes(data[:data.rindex(b" ")])
+    path.write_bytes(data[: data.rindex(b" ")])
     assert_input_error(path, "truncated ascii PCD", "declares 10", "holds 9")
 
 
 @pytest.mark.parametrize("nbytes,holds", [(12, 9), (12 * 4, 6), (5, 9)])
 def test_error_truncated_binary_pcd(tmp_path, nbytes, holds):
     # Cutting whole points is the case np.frombuffer would silently accept.
-    path = cut(write_pcd_raw(tmp_path / "b.pcd", xyz(10), ("x", "y", "z"), [np.float32] * 3),
-               nbytes)
+    path = cut(
+        write_pcd_raw(tmp_path / "b.pcd", xyz(10), ("x", "y", "z"), [np.float32] * 3), nbytes
+    )
     assert_input_error(path, "truncated binary PCD", "declares 10", f"holds {holds}")
 
 
 @pytest.mark.parametrize("nbytes", [1, 40])
 def test_error_truncated_binary_compressed_pcd(tmp_path, nbytes):
-    path = cut(write_pcd_raw(tmp_path / "c.pcd", compressible(1000), ("x", "y", "z"),
-                             [np.float32] * 3, encoding="binary_compressed"), nbytes)
+    path = cut(
+        write_pcd_raw(
+            tmp_path / "c.pcd",
+            compressible(1000),
+            ("x", "y", "z"),
+            [np.float32] * 3,
+            encoding="binary_compressed",
+        ),
+        nbytes,
+    )
     assert_input_error(path, "truncated binary_compressed PCD", "declares 1000")
 
 
 def test_error_binary_compressed_pcd_cut_before_data(tmp_path):
-    path = write_pcd_raw(tmp_path / "c.pcd", compressible(10), ("x", "y", "z"),
-                         [np.float32] * 3, encoding="binary_compressed")
+    path = write_pcd_raw(
+        tmp_path / "c.pcd",
+        compressible(10),
+        ("x", "y", "z"),
+        [np.float32] * 3,
+        encoding="binary_compressed",
+    )
     data = path.read_bytes()
-    path.write_bytes(data[:data.index(b"DATA binary_compressed\n") + 26])
+    path.write_bytes(data[: data.index(b"DATA binary_compressed\n") + 26])
     assert_input_error(path, "truncated binary_compressed PCD")
 
 
 def test_error_corrupt_binary_compressed_pcd(tmp_path):
-    path = write_pcd_raw(tmp_path / "c.pcd", compressible(1000), ("x", "y", "z"),
-                         [np.float32] * 3, encoding="binary_compressed")
+    path = write_pcd_raw(
+        tmp_path / "c.pcd",
+        compressible(1000),
+        ("x", "y", "z"),
+        [np.float32] * 3,
+        encoding="binary_compressed",
+    )
     data = bytearray(path.read_bytes())
     start = data.index(b"DATA binary_compressed\n") + len(b"DATA binary_compressed\n") + 8
-    data[start:start + 64] = bytes([0xFF]) * 64
+    data[start : start + 64] = bytes([0xFF]) * 64
     path.write_bytes(bytes(data))
     assert_input_error(path, "binary_compressed PCD")
 
@@ -563,22 +673,27 @@ def test_error_no_finite_points(tmp_path):
     cloud = make_cloud(6, nan_rows=range(6))
     write_cloud(tmp_path / "nan.ply", cloud)
     assert_input_error(tmp_path / "nan.ply", "no finite points")
-    inf = [np.array([np.inf, np.nan, 1.0], np.float32), np.ones(3, np.float32),
-           np.array([1.0, 1.0, -np.inf], np.float32)]
+    inf = [
+        np.array([np.inf, np.nan, 1.0], np.float32),
+        np.ones(3, np.float32),
+        np.array([1.0, 1.0, -np.inf], np.float32),
+    ]
     pcd = write_pcd_raw(tmp_path / "inf.pcd", inf, ("x", "y", "z"), [np.float32] * 3)
     assert_input_error(pcd, "no finite points")
 
 
 def test_error_width_height_mismatch(tmp_path):
-    path = write_pcd_raw(tmp_path / "g.pcd", xyz(10), ("x", "y", "z"), [np.float32] * 3,
-                         width=4, height=3)
+    path = write_pcd_raw(
+        tmp_path / "g.pcd", xyz(10), ("x", "y", "z"), [np.float32] * 3, width=4, height=3
+    )
     assert_input_error(path, "WIDTH*HEIGHT", "4*3 = 12", "POINTS = 10")
 
 
 def test_error_ply_grid_mismatch_without_index(tmp_path):
     x, y, z = xyz(10)
-    path = write_ply_raw(tmp_path / "g.ply", {"x": x, "y": y, "z": z},
-                         obj_info=["width 4", "height 3"])
+    path = write_ply_raw(
+        tmp_path / "g.ply", {"x": x, "y": y, "z": z}, obj_info=["width 4", "height 3"]
+    )
     assert_input_error(path, "obj_info grid 4x3")
 
 
@@ -588,13 +703,26 @@ def test_errors_print_and_warn_nothing(tmp_path, capfd, recwarn):
     write_pcd_raw(path, xyz(10), ("x", "y", "z"), [np.float32] * 3, encoding="ascii")
     path.write_bytes(path.read_bytes().split(b"DATA ascii\n")[0] + b"DATA ascii\n")
     cases.append(path)
-    cases.append(cut(write_pcd_raw(tmp_path / "c.pcd", compressible(100), ("x", "y", "z"),
-                                   [np.float32] * 3, encoding="binary_compressed"), 3))
+    cases.append(
+        cut(
+            write_pcd_raw(
+                tmp_path / "c.pcd",
+                compressible(100),
+                ("x", "y", "z"),
+                [np.float32] * 3,
+                encoding="binary_compressed",
+            ),
+            3,
+        )
+    )
     (tmp_path / "g.ply").write_bytes(b"ply\n\xff\xfe garbage\n")
     cases.append(tmp_path / "g.ply")
     x, y, z = xyz(3)
-    cases.append(write_ply_raw(tmp_path / "l.ply", {"x": x, "y": y, "z": z,
-                                                   "label": np.array([np.nan, np.inf, 1.0])}))
+    cases.append(
+        write_ply_raw(
+            tmp_path / "l.ply", {"x": x, "y": y, "z": z, "label": np.array([np.nan, np.inf, 1.0])}
+        )
+    )
     for case in cases[:3]:
         assert_input_error(case)
     read_cloud(cases[3])

@@ -17,8 +17,9 @@ def test_one_row_per_grasp_in_graspnets_column_order(antipodal):
     assert array.dtype == np.float64
     for row, (obj, g) in zip(array, pairs):
         pose = np.array(g["pose"])
-        np.testing.assert_allclose(row[:4], [g["score"], g["width"],
-                                             config["gripper"]["finger_thickness"], g["depth"]])
+        np.testing.assert_allclose(
+            row[:4], [g["score"], g["width"], config["gripper"]["finger_thickness"], g["depth"]]
+        )
         np.testing.assert_allclose(row[4:13].reshape(3, 3), pose[:3, :3])
         np.testing.assert_allclose(row[13:16], pose[:3, 3])
         assert row[16] == obj["id"]

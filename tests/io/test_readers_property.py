@@ -25,6 +25,7 @@ from topgrasp.registry import STAGES
 CORPUS = Path(__file__).resolve().parents[2] / "fuzz" / "corpus"
 SEEDS = {name: [p.read_bytes() for p in sorted((CORPUS / name).iterdir())] for name in TARGETS}
 
+
 #: What a reader may allocate for an input of n bytes: 64 n + 16 MB (float64 points from
 #: one-byte coordinates are 8 n; plyfile's rows with lists ~140 bytes each, a few thousand
 #: here).
@@ -33,8 +34,12 @@ def allowance(n: int) -> int:
 
 
 # deadline=None: a reader's first call imports pypcd4 or jsonschema (no flaky deadlines)
-FEW = settings(max_examples=120, deadline=None, database=None,
-               suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FEW = settings(
+    max_examples=120,
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 
 def bounded(target: str, data: bytes) -> None:
@@ -65,11 +70,11 @@ def mutated(draw, target: str) -> bytes:
         elif what == "insert":
             data[i:i] = draw(st.binary(min_size=1, max_size=8))
         elif what == "delete":
-            del data[i:i + draw(st.integers(1, 16))]
+            del data[i : i + draw(st.integers(1, 16))]
         elif what == "digits":  # a count or size in a header becomes another number
             data[i:i] = str(draw(st.sampled_from([0, -1, 10**9, 2**31, 2**64, 10**30]))).encode()
         elif what == "repeat":
-            data[i:i] = data[i:i + draw(st.integers(1, 64))] * draw(st.integers(2, 50))
+            data[i:i] = data[i : i + draw(st.integers(1, 64))] * draw(st.integers(2, 50))
         else:
             del data[i:]
     return bytes(data)
@@ -96,11 +101,16 @@ def test_grasps_reader_on_random_and_mutated_files(raw):
 # ----------------------------------------------------------------------------- JSON values
 
 JSON = st.recursive(
-    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False, allow_infinity=False)
+    st.none()
+    | st.booleans()
+    | st.integers()
+    | st.floats(allow_nan=False, allow_infinity=False)
     | st.text(max_size=10),
-    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner,
-                                                                 max_size=4),
-    max_leaves=30)
+    lambda inner: (
+        st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4)
+    ),
+    max_leaves=30,
+)
 
 
 def edit(doc, path: list, value):
@@ -120,8 +130,11 @@ def edit(doc, path: list, value):
 
 
 @FEW
-@given(path=st.lists(st.integers(0, 50), min_size=1, max_size=7), value=JSON,
-       seed=st.sampled_from(SEEDS["grasps"]))
+@given(
+    path=st.lists(st.integers(0, 50), min_size=1, max_size=7),
+    value=JSON,
+    seed=st.sampled_from(SEEDS["grasps"]),
+)
 def test_a_grasps_document_with_any_value_anywhere(path, value, seed):
     bounded("grasps", json.dumps(edit(json.loads(seed), path, value)).encode())
 
@@ -147,19 +160,34 @@ def test_parse_json_raises_only_input_errors(text):
 # ----------------------------------------------------------------------------- config
 
 NAMES = sorted(STAGES) + ["seed", "gripper", "nope"]
-OPTIONS = sorted({name for info in STAGES.values()
-                  for name in info.Config.__dataclass_fields__}) + ["max_opening", "nope"]
-SCALAR = (st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8)
-          | st.sampled_from(["pcl", "antipodal", "5e-3", ".inf"]))
-VALUE = st.recursive(SCALAR, lambda inner: st.lists(inner, max_size=4)
-                     | st.dictionaries(st.sampled_from(OPTIONS), inner, max_size=3),
-                     max_leaves=12)
+OPTIONS = sorted(
+    {name for info in STAGES.values() for name in info.Config.__dataclass_fields__}
+) + ["max_opening", "nope"]
+SCALAR = (
+    st.none()
+    | st.booleans()
+    | st.integers()
+    | st.floats()
+    | st.text(max_size=8)
+    | st.sampled_from(["pcl", "antipodal", "5e-3", ".inf"])
+)
+VALUE = st.recursive(
+    SCALAR,
+    lambda inner: (
+        st.lists(inner, max_size=4) | st.dictionaries(st.sampled_from(OPTIONS), inner, max_size=3)
+    ),
+    max_leaves=12,
+)
 
 
 @FEW
-@given(raw=st.dictionaries(st.sampled_from(NAMES) | st.text(max_size=5),
-                           st.dictionaries(st.sampled_from(OPTIONS) | st.text(max_size=5),
-                                           VALUE, max_size=4) | VALUE, max_size=4))
+@given(
+    raw=st.dictionaries(
+        st.sampled_from(NAMES) | st.text(max_size=5),
+        st.dictionaries(st.sampled_from(OPTIONS) | st.text(max_size=5), VALUE, max_size=4) | VALUE,
+        max_size=4,
+    )
+)
 def test_any_mapping_is_a_config_or_a_config_error(raw):
     try:
         from_mapping(raw, "c.yaml")
@@ -168,9 +196,18 @@ def test_any_mapping_is_a_config_or_a_config_error(raw):
 
 
 @FEW
-@given(items=st.lists(st.builds("{}.{}={}".format, st.sampled_from(NAMES), st.sampled_from(
-    OPTIONS), st.text(max_size=30) | VALUE.map(json.dumps)) | st.text(max_size=30),
-    max_size=3))
+@given(
+    items=st.lists(
+        st.builds(
+            "{}.{}={}".format,
+            st.sampled_from(NAMES),
+            st.sampled_from(OPTIONS),
+            st.text(max_size=30) | VALUE.map(json.dumps),
+        )
+        | st.text(max_size=30),
+        max_size=3,
+    )
+)
 def test_any_override_is_a_config_or_a_config_error(items):
     try:
         resolve(None, items)
@@ -179,7 +216,8 @@ def test_any_override_is_a_config_or_a_config_error(items):
 
 
 @FEW
-@given(raw=st.one_of(st.binary(max_size=300), mutated("config"),
-                     st.text(max_size=300).map(str.encode)))
+@given(
+    raw=st.one_of(st.binary(max_size=300), mutated("config"), st.text(max_size=300).map(str.encode))
+)
 def test_config_files_random_and_mutated(raw):
     bounded("config", raw)

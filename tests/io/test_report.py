@@ -29,8 +29,9 @@ def test_the_report_heads_with_the_file_its_points_and_counts(antipodal):
     lines = markdown(doc).splitlines()
     assert lines[0] == f"# topgrasp quality report: {doc['input']['path']}"
     assert f"- status: {doc['status']}" in lines
-    assert (f"- points: {doc['input']['n_points']} in the file, {doc['n_points']} after "
-            f"filtering") in lines
+    assert (
+        f"- points: {doc['input']['n_points']} in the file, {doc['n_points']} after filtering"
+    ) in lines
     n_grasps = sum(len(o["grasps"]) for o in doc["objects"])
     assert f"- objects: {len(doc['objects'])}, grasps: {n_grasps}" in lines
     assert any(line.startswith("- time: ") and "table " in line for line in lines)

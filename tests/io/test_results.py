@@ -33,14 +33,17 @@ def test_rows_decode_to_the_sorted_rows_encoded(seed):
     assert decode_rows(counts, n).tolist() == sorted(rows.tolist())
 
 
-@pytest.mark.parametrize("counts, words", [
-    ([1, 2, 3], "an even number of counts"),
-    ("12", "an even number of counts"),
-    ([1, -2], "counts >= 0"),
-    ([1, True], "counts >= 0"),
-    ([1, 2.0], "counts >= 0"),
-    ([5, 6], "past the 10 rows of the file"),
-])
+@pytest.mark.parametrize(
+    "counts, words",
+    [
+        ([1, 2, 3], "an even number of counts"),
+        ("12", "an even number of counts"),
+        ([1, -2], "counts >= 0"),
+        ([1, True], "counts >= 0"),
+        ([1, 2.0], "counts >= 0"),
+        ([5, 6], "past the 10 rows of the file"),
+    ],
+)
 def test_rows_that_are_no_rows_of_the_file_are_refused(counts, words):
     with pytest.raises(ValueError, match=words):
         rows_count(counts, 10)
@@ -50,8 +53,12 @@ def test_rows_that_are_no_rows_of_the_file_are_refused(counts, words):
 
 def test_the_document_describes_the_scene(antipodal):
     scene, config, doc = antipodal
-    assert (doc["schema"], doc["version"], doc["frame"], doc["units"]) == \
-        ("topgrasp.grasps", 1, "input", "metres")
+    assert (doc["schema"], doc["version"], doc["frame"], doc["units"]) == (
+        "topgrasp.grasps",
+        1,
+        "input",
+        "metres",
+    )
     assert doc["generator"] == f"topgrasp {__version__}"
     assert doc["input"]["path"] == scene.source.path
     assert doc["input"]["sha256"] == scene.source.sha256
@@ -72,8 +79,9 @@ def test_each_object_names_the_file_rows_of_its_points(antipodal):
     for entry, obj in zip(doc["objects"], scene.objects):
         n_rows = doc["input"]["n_points"]
         assert entry["n_points"] == len(obj.index)
-        assert decode_rows(entry["rows"], n_rows).tolist() == \
-            sorted(scene.cloud.index[obj.index].tolist())
+        assert decode_rows(entry["rows"], n_rows).tolist() == sorted(
+            scene.cloud.index[obj.index].tolist()
+        )
         assert len(entry["grasps"]) == len(obj.grasps)
         assert entry["status"] == obj.status
 
@@ -84,8 +92,16 @@ def test_grasps_come_back_from_the_document(antipodal):
         for d, g in zip(entry["grasps"], obj.grasps):
             back = grasp_from(d)
             assert back.method == g.method == d["method"]
-            for name in ("contacts", "normals", "center", "approach", "closing", "pose",
-                         "contacts2d", "normals2d"):
+            for name in (
+                "contacts",
+                "normals",
+                "center",
+                "approach",
+                "closing",
+                "pose",
+                "contacts2d",
+                "normals2d",
+            ):
                 np.testing.assert_allclose(getattr(back, name), getattr(g, name), atol=1e-12)
             assert back.width == pytest.approx(g.width)
             assert back.metrics == pytest.approx(g.metrics)
@@ -110,8 +126,7 @@ def test_planes_topgrasp_could_not_have_written_are_refused():
     with pytest.raises(ValueError, match="the table's normal .* is not a unit vector"):
         plane_from({**good, "normal": [0.0, 0.0, 2.0]}, np.arange(3))
     with pytest.raises(ValueError, match="object 3's top surface's offset or frame is beyond"):
-        plane_from({**good, "offset": 10 * MAX_COORDINATE}, np.arange(3),
-                   "object 3's top surface")
+        plane_from({**good, "offset": 10 * MAX_COORDINATE}, np.arange(3), "object 3's top surface")
 
 
 def _written(tmp_path, doc, name="g.json"):
@@ -125,14 +140,21 @@ def test_read_document_gives_back_what_was_written(tmp_path, antipodal):
     assert read_document(_written(tmp_path, doc)) == json.loads(json.dumps(doc))
 
 
-@pytest.mark.parametrize("edit, words", [
-    (lambda d: {**d, "schema": "topgrasp.ground_truth"},
-     "not a topgrasp.grasps document (schema: 'topgrasp.ground_truth')"),
-    (lambda d: [d], "not a topgrasp.grasps document (schema: 'list')"),
-    (lambda d: {**d, "version": 2}, "topgrasp.grasps version 2; this topgrasp reads version 1"),
-    (lambda d: {**d, "objects": "none"},
-     "not a valid topgrasp.grasps document: objects: 'none' is not of type 'array'"),
-])
+@pytest.mark.parametrize(
+    "edit, words",
+    [
+        (
+            lambda d: {**d, "schema": "topgrasp.ground_truth"},
+            "not a topgrasp.grasps document (schema: 'topgrasp.ground_truth')",
+        ),
+        (lambda d: [d], "not a topgrasp.grasps document (schema: 'list')"),
+        (lambda d: {**d, "version": 2}, "topgrasp.grasps version 2; this topgrasp reads version 1"),
+        (
+            lambda d: {**d, "objects": "none"},
+            "not a valid topgrasp.grasps document: objects: 'none' is not of type 'array'",
+        ),
+    ],
+)
 def test_documents_of_another_kind_are_refused_naming_the_file(tmp_path, antipodal, edit, words):
     _, _, doc = antipodal
     path = _written(tmp_path, edit(doc))

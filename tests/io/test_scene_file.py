@@ -51,8 +51,9 @@ def test_the_stage_file_is_a_ply_with_its_columns_and_the_document(antipodal, sa
     ids = loaded.columns["object"]
     assert sorted(set(ids.tolist()) - {-1}) == [o.id for o in scene.objects]
     assert [c for c in loaded.comments if c.startswith(MARKER)] == list(loaded.comments[:1])
-    assert json.loads(loaded.comments[0][len(MARKER):])["objects"][0]["id"] == \
-        doc["objects"][0]["id"]
+    assert (
+        json.loads(loaded.comments[0][len(MARKER) :])["objects"][0]["id"] == doc["objects"][0]["id"]
+    )
 
 
 def test_only_a_ply_with_the_scene_comment_is_a_stage_file(tmp_path, antipodal, saved):
@@ -72,8 +73,11 @@ def test_a_file_that_is_no_stage_file_is_refused_naming_it(tmp_path, antipodal):
     scene, _, _ = antipodal
     plain = tmp_path / "plain.ply"
     write_cloud(plain, scene.cloud)
-    with pytest.raises(InputError, match=f"^{plain}: not a readable topgrasp stage file "
-                                         f"\\(no 'topgrasp-scene' header comment\\)"):
+    with pytest.raises(
+        InputError,
+        match=f"^{plain}: not a readable topgrasp stage file "
+        f"\\(no 'topgrasp-scene' header comment\\)",
+    ):
         load_scene(plain)
     broken = tmp_path / "broken.ply"
     write_cloud(broken, scene.cloud, comments=[MARKER + '{"schema":'])

@@ -19,7 +19,7 @@ QUALITY = Path(__file__).resolve().parents[2] / "fuzz" / "corpus" / "stage" / "q
 
 def edited(tmp_path: Path, doc_edit=None, columns_edit=None) -> Path:
     loaded = read_cloud(QUALITY, allow_empty=True)
-    doc = json.loads(loaded.comments[0][len(MARKER):])
+    doc = json.loads(loaded.comments[0][len(MARKER) :])
     columns = dict(loaded.columns)
     if doc_edit:
         doc_edit(doc)
@@ -43,18 +43,34 @@ def top(doc):
     return doc["objects"][0]["top_surface"]
 
 
-@pytest.mark.parametrize("doc_edit, columns_edit, words", [
-    (None, zero_top, "object 0's top surface has no points in the file's 'top' column"),
-    (lambda d: d["objects"][0].update(n_points=5), None,
-     "points in the file's 'object' column, its document says 5"),
-    (lambda d: top(d).update(normal=[0.0, 0.0, 0.0]), None,
-     "object 0's top surface's normal [0.0, 0.0, 0.0] is not a unit vector"),
-    (lambda d: top(d).update(offset=1e300), None, "offset or frame is beyond +-1e+06"),
-    (lambda d: d["table"].update(normal=[0.0, 2.0, 0.0]), None,
-     "the table's normal [0.0, 2.0, 0.0] is not a unit vector"),
-    (lambda d: d["table"].update(normal=[1e308, 1e308, 0.0]), None, "is not a unit vector"),
-    (lambda d: d.update(table=None), None, "object 0 has a top surface, but the scene no table"),
-])
+@pytest.mark.parametrize(
+    "doc_edit, columns_edit, words",
+    [
+        (None, zero_top, "object 0's top surface has no points in the file's 'top' column"),
+        (
+            lambda d: d["objects"][0].update(n_points=5),
+            None,
+            "points in the file's 'object' column, its document says 5",
+        ),
+        (
+            lambda d: top(d).update(normal=[0.0, 0.0, 0.0]),
+            None,
+            "object 0's top surface's normal [0.0, 0.0, 0.0] is not a unit vector",
+        ),
+        (lambda d: top(d).update(offset=1e300), None, "offset or frame is beyond +-1e+06"),
+        (
+            lambda d: d["table"].update(normal=[0.0, 2.0, 0.0]),
+            None,
+            "the table's normal [0.0, 2.0, 0.0] is not a unit vector",
+        ),
+        (lambda d: d["table"].update(normal=[1e308, 1e308, 0.0]), None, "is not a unit vector"),
+        (
+            lambda d: d.update(table=None),
+            None,
+            "object 0 has a top surface, but the scene no table",
+        ),
+    ],
+)
 def test_inconsistent_stage_files_are_refused(tmp_path, recwarn, doc_edit, columns_edit, words):
     path = edited(tmp_path, doc_edit, columns_edit)
     with pytest.raises(InputError) as e:

@@ -70,8 +70,9 @@ def test_lr_errors_are_those_of_each_fold_fit():
 
 
 @pytest.mark.parametrize("kind", ["planar", "ellipsoid"])
-@pytest.mark.parametrize("model, weights", [("lr", "gaussian"), ("lwr", "gaussian"),
-                                            ("lwr", "boundary")])
+@pytest.mark.parametrize(
+    "model, weights", [("lr", "gaussian"), ("lwr", "gaussian"), ("lwr", "boundary")]
+)
 def test_cross_validation_is_deterministic(kind, model, weights):
     X, y, p = _data(80, 2, kind, noise=0.3)
     a = cross_validate(X, y, p, model=model, weights=weights, seed=5)

@@ -87,8 +87,7 @@ def test_robot_base_and_up_are_recorded(loaded):
     cam = G.camera()
     expected = cam.to_camera(np.array([G.ROBOT_BASE]))[0]
     np.testing.assert_allclose(loaded.robot_base, np.tile(expected, (3, 1)), atol=1e-8)
-    np.testing.assert_allclose(loaded.up, np.tile(cam.rotation.T @ [0, 0, 1], (3, 1)),
-                               atol=1e-8)
+    np.testing.assert_allclose(loaded.up, np.tile(cam.rotation.T @ [0, 0, 1], (3, 1)), atol=1e-8)
 
 
 def test_distances_span_both_sides_of_the_reach_boundary(made, loaded):
@@ -191,21 +190,36 @@ def test_shipped_set_is_what_generate_writes(tmp_path):
     for p in sorted(SHIPPED.iterdir()):
         assert p.read_bytes() == (tmp_path / p.name).read_bytes(), (
             f"{p} differs from generate(seed=0): regenerate it with "
-            "`topgrasp learn generate data/samples/grasp_labels`")
+            "`topgrasp learn generate data/samples/grasp_labels`"
+        )
 
 
 # ---------------------------------------------------------------- the format by hand
 
 
 def test_a_hand_written_folder_with_only_the_required_fields(tmp_path):
-    pts = np.array([[0.0, 0.0, 1.0], [0.01, 0.0, 1.0], [np.nan, np.nan, np.nan],
-                    [0.0, 0.01, 1.0]])
+    pts = np.array([[0.0, 0.0, 1.0], [0.01, 0.0, 1.0], [np.nan, np.nan, np.nan], [0.0, 0.01, 1.0]])
     write_pcd(tmp_path / "desk.pcd", Cloud(points=pts, index=np.arange(4)))
-    doc = {"schema": "topgrasp.grasp_labels", "version": 1, "frame": "cloud",
-           "scenes": [{"cloud": "desk.pcd", "grasps": [
-               {"point": [0.0, 0.0, 1.01], "label": [0, 3, 4]},
-               {"point": [0.01, 0.0, 1.0], "label": [-2, 0, 0], "object": "mug", "kind": "cup",
-                "comment": "by hand"}]}]}
+    doc = {
+        "schema": "topgrasp.grasp_labels",
+        "version": 1,
+        "frame": "cloud",
+        "scenes": [
+            {
+                "cloud": "desk.pcd",
+                "grasps": [
+                    {"point": [0.0, 0.0, 1.01], "label": [0, 3, 4]},
+                    {
+                        "point": [0.01, 0.0, 1.0],
+                        "label": [-2, 0, 0],
+                        "object": "mug",
+                        "kind": "cup",
+                        "comment": "by hand",
+                    },
+                ],
+            }
+        ],
+    }
     (tmp_path / LABELS_FILE).write_text(json.dumps(doc))
     import jsonschema
 
@@ -276,8 +290,9 @@ BAD_FIELDS = [
 ]
 
 
-@pytest.mark.parametrize("where, value, needle", BAD_FIELDS,
-                         ids=[f"{w}={v!r}"[:50] for w, v, _ in BAD_FIELDS])
+@pytest.mark.parametrize(
+    "where, value, needle", BAD_FIELDS, ids=[f"{w}={v!r}"[:50] for w, v, _ in BAD_FIELDS]
+)
 def test_bad_fields_are_input_errors_naming_file_and_field(small, tmp_path, where, value, needle):
     folder = tmp_path / "set"
     shutil.copytree(small, folder)
@@ -324,8 +339,18 @@ def test_a_grasp_point_just_beyond_2_cm_is_refused_and_within_it_accepted(small,
                 load_dataset(folder)
 
 
-@pytest.mark.parametrize("case", ["no folder", "not a folder", "no labels.json", "not json",
-                                  "NaN", "not an object", "not utf-8"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        "no folder",
+        "not a folder",
+        "no labels.json",
+        "not json",
+        "NaN",
+        "not an object",
+        "not utf-8",
+    ],
+)
 def test_bad_files_are_input_errors_naming_the_file(small, tmp_path, case):
     folder = tmp_path / "set"
     shutil.copytree(small, folder)

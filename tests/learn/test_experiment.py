@@ -40,8 +40,11 @@ def test_examples_shapes_and_oracle_orientation(data):
 def test_table_has_every_cell_and_is_deterministic(data, table_doc):
     names = [r["row"] for r in table_doc["rows"]]
     assert names[0].startswith("No learning") and names[1:5] == [
-        "LR", "LR (modified PCA)", "LWR (modified PCA, standard weights)",
-        "LWR (modified PCA, special weights)"]
+        "LR",
+        "LR (modified PCA)",
+        "LWR (modified PCA, standard weights)",
+        "LWR (modified PCA, special weights)",
+    ]
     assert any(r["orientation"] == "label-free" for r in table_doc["rows"])
     for r in table_doc["rows"]:
         for f in FEATURES:
@@ -87,8 +90,9 @@ def test_the_baseline_row_is_the_best_constant_principal_component(data, table_d
     for f in FEATURES:
         assert baseline[f] == pytest.approx(per.min(), abs=1e-9)
     assert 40 < per.min() < 50  # the 45.0: about what a random direction gives
-    assert "| No learning: principal component 2 for every example | 45.0 |" in \
-        table_markdown(table_doc)
+    assert "| No learning: principal component 2 for every example | 45.0 |" in table_markdown(
+        table_doc
+    )
 
 
 def test_a_label_free_row_beats_the_oracle_rows(table_doc):
@@ -102,16 +106,19 @@ def test_a_label_free_row_beats_the_oracle_rows(table_doc):
     assert best["planar"] < min(oracle) - 5
     assert best["planar"] < table_doc["rows"][0]["planar"] - 20
     # the frame alone already helps: sign-free LR beats every row that reads no label
-    label_free = [r[f] for r in table_doc["rows"] if r["orientation"] in ("none", "label-free")
-                  for f in FEATURES]
+    label_free = [
+        r[f]
+        for r in table_doc["rows"]
+        if r["orientation"] in ("none", "label-free")
+        for f in FEATURES
+    ]
     assert rows["LR (sign-free)"]["planar"] < min(label_free) - 10
 
 
 def test_learn_commands(tmp_path):
     runner = CliRunner()
     cv = runner.invoke(app, ["learn", "cv", str(LABELS), "--orient", "oracle", "--folds", "5"])
-    assert cv.exit_code == 0 and "5-fold: mean error" in cv.stdout and "reads the test" in \
-        cv.stdout
+    assert cv.exit_code == 0 and "5-fold: mean error" in cv.stdout and "reads the test" in cv.stdout
     out = runner.invoke(app, ["learn", "table", str(LABELS), "-o", str(tmp_path)])
     assert out.exit_code == 0
     doc = json.loads((tmp_path / "table.json").read_text())
@@ -119,13 +126,28 @@ def test_learn_commands(tmp_path):
     assert (tmp_path / "table.md").read_text() == out.stdout
     bad = runner.invoke(app, ["learn", "cv", str(LABELS), "--model", "svm"])
     assert bad.exit_code == 2 and bad.stderr.startswith(
-        "topgrasp: invalid value for '--model': 'svm' is not one of 'lr', 'lwr'")
-    sign_free = runner.invoke(app, ["learn", "cv", str(LABELS), "--orient", "sign-free",
-                                    "--model", "lwr", "--weights", "geometry"])
-    assert sign_free.exit_code == 0 and "80 examples, 20-fold: mean error 16.3 deg" in \
-        sign_free.stdout
-    planar_only = runner.invoke(app, ["learn", "cv", str(LABELS), "--orient", "sign-free",
-                                      "--features", "ellipsoid"])
+        "topgrasp: invalid value for '--model': 'svm' is not one of 'lr', 'lwr'"
+    )
+    sign_free = runner.invoke(
+        app,
+        [
+            "learn",
+            "cv",
+            str(LABELS),
+            "--orient",
+            "sign-free",
+            "--model",
+            "lwr",
+            "--weights",
+            "geometry",
+        ],
+    )
+    assert (
+        sign_free.exit_code == 0 and "80 examples, 20-fold: mean error 16.3 deg" in sign_free.stdout
+    )
+    planar_only = runner.invoke(
+        app, ["learn", "cv", str(LABELS), "--orient", "sign-free", "--features", "ellipsoid"]
+    )
     assert planar_only.exit_code == 2 and "planar" in planar_only.stderr
     missing = runner.invoke(app, ["learn", "table", str(tmp_path / "nope")])
     assert missing.exit_code == 1 and "nope" in missing.stderr
@@ -169,18 +191,29 @@ def test_train_then_detect_reports_the_learned_orientation(tmp_path):
     jsonschema.validate(doc, schema("orientation_model"))
     out = tmp_path / "g.json"
     scene = LABELS.parents[0] / "clutter.ply"
-    unplaced = runner.invoke(app, ["detect", str(scene), "-o", str(out), "-q",
-                                   "--orientation-model", str(model)])
+    unplaced = runner.invoke(
+        app, ["detect", str(scene), "-o", str(out), "-q", "--orientation-model", str(model)]
+    )
     assert unplaced.exit_code == 2 and not out.exists()
     assert unplaced.stderr.count("\n") == 1 and "robot.sensor_to_robot" in unplaced.stderr
     plain = runner.invoke(app, ["detect", str(scene), "-o", str(out), "-q"])
     assert plain.exit_code == 0, plain.stderr
     T, base = _robot_beside(json.loads(out.read_text()))
     # a terminal wide enough for every column (a narrow one drops the last ones, learned's)
-    detected = runner.invoke(app, ["detect", str(scene), "-o", str(out),
-                                   "--orientation-model", str(model),
-                                   "--set", f"robot.sensor_to_robot={json.dumps(T)}"],
-                             env={"COLUMNS": "200"})
+    detected = runner.invoke(
+        app,
+        [
+            "detect",
+            str(scene),
+            "-o",
+            str(out),
+            "--orientation-model",
+            str(model),
+            "--set",
+            f"robot.sensor_to_robot={json.dumps(T)}",
+        ],
+        env={"COLUMNS": "200"},
+    )
     assert detected.exit_code == 0, detected.stderr
     assert any("learn" in line for line in detected.stdout.splitlines()[:4])  # its column
     grasps = json.loads(out.read_text())
@@ -215,8 +248,9 @@ def test_a_model_measures_from_the_base_it_was_trained_with(tmp_path, data):
     model.write_text(json.dumps(doc))
     out = tmp_path / "g.json"
     scene = LABELS.parents[0] / "seed_world.ply"
-    detected = CliRunner().invoke(app, ["detect", str(scene), "-o", str(out), "-q",
-                                        "--orientation-model", str(model)])
+    detected = CliRunner().invoke(
+        app, ["detect", str(scene), "-o", str(out), "-q", "--orientation-model", str(model)]
+    )
     assert detected.exit_code == 0, detected.stderr
     mixed = data.robot_base.copy()
     mixed[0] = np.nan
@@ -235,14 +269,24 @@ def test_the_sign_free_mean_ignores_signs():
 
 def test_oracle_cannot_be_trained_and_bad_models_are_refused(tmp_path):
     runner = CliRunner()
-    oracle = runner.invoke(app, ["learn", "train", str(LABELS), "-o", str(tmp_path / "m.json"),
-                                 "--orient", "oracle"])
+    oracle = runner.invoke(
+        app, ["learn", "train", str(LABELS), "-o", str(tmp_path / "m.json"), "--orient", "oracle"]
+    )
     assert oracle.exit_code == 2 and "oracle" in oracle.stderr
     assert not (tmp_path / "m.json").exists()
     (tmp_path / "bad.json").write_text("[]")
     scene = LABELS.parents[0] / "seed_world.ply"
-    bad = runner.invoke(app, ["detect", str(scene), "-o", str(tmp_path / "g.json"),
-                              "--orientation-model", str(tmp_path / "bad.json")])
+    bad = runner.invoke(
+        app,
+        [
+            "detect",
+            str(scene),
+            "-o",
+            str(tmp_path / "g.json"),
+            "--orientation-model",
+            str(tmp_path / "bad.json"),
+        ],
+    )
     # read before any scene is, so a usage error (it was exit 1, after the whole pipeline)
     assert bad.exit_code == 2 and "not a topgrasp orientation model" in bad.stderr
     assert not (tmp_path / "g.json").exists()
@@ -253,14 +297,17 @@ def test_model_files_are_checked(tmp_path, data):
     from topgrasp.learn.experiment import load_model, train
 
     doc = train(data)
-    for change, message in (({"orientation": "upside-down"}, "orientation: 'upside-down' is "
-                                                               "not one of"),
-                            ({"train": {k: v for k, v in doc["train"].items()
-                                        if k != "descriptors"}}, "'descriptors' is a required"),
-                            ({"base": "table"}, "base: 'table' is not one of"),
-                            ({"neighbours": 2.5}, "neighbours: 2.5 is not of type 'integer'"),
-                            ({"version": 1}, "a version 1 model"),
-                            ({"spare": 1}, "'spare' was unexpected")):
+    for change, message in (
+        ({"orientation": "upside-down"}, "orientation: 'upside-down' is not one of"),
+        (
+            {"train": {k: v for k, v in doc["train"].items() if k != "descriptors"}},
+            "'descriptors' is a required",
+        ),
+        ({"base": "table"}, "base: 'table' is not one of"),
+        ({"neighbours": 2.5}, "neighbours: 2.5 is not of type 'integer'"),
+        ({"version": 1}, "a version 1 model"),
+        ({"spare": 1}, "'spare' was unexpected"),
+    ):
         path = tmp_path / "m.json"
         path.write_text(json.dumps({**doc, **change}))
         with pytest.raises(InputError, match=message):
@@ -307,13 +354,28 @@ def test_approach_lies_in_the_vertical_plane_through_the_base():
 
 def test_generate_writes_a_set_every_learn_command_reads(tmp_path):
     runner = CliRunner()
-    made = runner.invoke(app, ["learn", "generate", str(tmp_path / "set"), "--grasps", "16",
-                               "--seed", "3"])
+    made = runner.invoke(
+        app, ["learn", "generate", str(tmp_path / "set"), "--grasps", "16", "--seed", "3"]
+    )
     assert made.exit_code == 0, made.stderr
     data = load_dataset(tmp_path / "set")
     assert len(data) == 16
-    cv = runner.invoke(app, ["learn", "cv", str(tmp_path / "set"), "--folds", "4", "--model",
-                             "lwr", "--weights", "boundary", "--boundary-k", "10"])
+    cv = runner.invoke(
+        app,
+        [
+            "learn",
+            "cv",
+            str(tmp_path / "set"),
+            "--folds",
+            "4",
+            "--model",
+            "lwr",
+            "--weights",
+            "boundary",
+            "--boundary-k",
+            "10",
+        ],
+    )
     assert cv.exit_code == 0 and "16 examples, 4-fold" in cv.stdout
     bad = runner.invoke(app, ["learn", "cv", str(tmp_path / "set"), "--tau", "0"])
     assert bad.exit_code == 2 and "--tau" in bad.stderr

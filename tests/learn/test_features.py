@@ -88,8 +88,9 @@ def test_grid_is_the_papers_26_parameter_points():
     np.testing.assert_allclose(np.linalg.norm(ELLIPSOID_GRID, axis=1), 1.0)
     # theta-major: theta = pi/4 (second theta), phi = -pi/4 (first phi) is column 3.
     t, p = np.pi / 4, -np.pi / 4
-    np.testing.assert_allclose(ELLIPSOID_GRID[3], [np.cos(t) * np.cos(p), np.cos(t) * np.sin(p),
-                                                   np.sin(t)])
+    np.testing.assert_allclose(
+        ELLIPSOID_GRID[3], [np.cos(t) * np.cos(p), np.cos(t) * np.sin(p), np.sin(t)]
+    )
     np.testing.assert_array_equal(ELLIPSOID_GRID[24:], [[0, 0, -1], [0, 0, 1]])
 
 
@@ -117,16 +118,18 @@ def test_ellipsoid_normals_are_perpendicular_to_the_surface_and_poles_as_written
         return vectors[0] @ local
 
     h = 1e-6
-    for j, (t, p) in enumerate((t, p) for t in np.arange(8) * np.pi / 4
-                               for p in (-np.pi / 4, 0.0, np.pi / 4)):
+    for j, (t, p) in enumerate(
+        (t, p) for t in np.arange(8) * np.pi / 4 for p in (-np.pi / 4, 0.0, np.pi / 4)
+    ):
         for dt, dp in ((h, 0.0), (0.0, h)):
             tangent = surface(t + dt, p + dp) - surface(t - dt, p - dp)
             if np.linalg.norm(tangent) > 1e-12:  # d/dphi vanishes at theta = pi/2
                 assert abs(_unit(tangent) @ _unit(feats[0, :, j])) < 1e-6
         # and it is the gradient of the implicit equation there, outward
         x = vectors[0].T @ surface(t, p)
-        np.testing.assert_allclose(vectors[0].T @ feats[0, :, j], 2 * x / values[0] ** 2,
-                                   rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(
+            vectors[0].T @ feats[0, :, j], 2 * x / values[0] ** 2, rtol=1e-10, atol=1e-9
+        )
     # the poles, the paper's convention as written: [0 0 -+l1] in the eigenbasis
     np.testing.assert_allclose(feats[0, :, 24], -values[0, 0] * vectors[0, :, 2])
     np.testing.assert_allclose(feats[0, :, 25], values[0, 0] * vectors[0, :, 2])

@@ -125,7 +125,7 @@ def test_descent_converges_to_the_closed_form():
     np.testing.assert_allclose(theta, closed, rtol=1e-9)
     # the paper's step on orthonormal (planar) features of 80 examples converges too
     frames = Rotation.random(80, random_state=6).as_matrix()
-    labels = _unit(frames @ [0.2, 0.3, 0.9] + np.random.default_rng(7).normal(0, .1, (80, 3)))
+    labels = _unit(frames @ [0.2, 0.3, 0.9] + np.random.default_rng(7).normal(0, 0.1, (80, 3)))
     theta, info = fit_gradient_descent(frames, labels, alpha=PAPER_ALPHA, full_output=True)
     assert info["converged"]
     np.testing.assert_allclose(theta, fit_linear(frames, labels), rtol=1e-9)
@@ -169,7 +169,9 @@ def test_boundary_weights_favour_the_querys_side():
     p = np.array([[0.1, 0, 0], [0.34, 0, 0], [0.36, 0, 0], [0.6, 0, 0]])
     inside = boundary_weights(p, np.array([0.2, 0, 0]), k=30)
     outside = boundary_weights(p, np.array([0, 0.5, 0]), k=30)
-    np.testing.assert_allclose(inside, 1 / (1 + np.exp(30 * (np.array([.1, .34, .36, .6]) - .35))))
+    np.testing.assert_allclose(
+        inside, 1 / (1 + np.exp(30 * (np.array([0.1, 0.34, 0.36, 0.6]) - 0.35)))
+    )
     np.testing.assert_allclose(outside, 1 - inside)
     assert np.all(inside[:2] > 0.5) and np.all(inside[2:] < 0.5)
     np.testing.assert_array_equal(boundary_weights(p, np.array([0.35, 0, 0]), k=30), 0.5)
@@ -181,8 +183,7 @@ def test_weighted_fit_with_zero_one_weights_is_the_fit_of_the_subset():
     X, _, y = _linear_data(m=40, n=4, seed=12)
     y = y + np.random.default_rng(13).normal(0, 0.1, y.shape)
     w = (np.arange(40) % 3 == 0).astype(float)
-    np.testing.assert_allclose(fit_weighted(X, y, w), fit_linear(X[w > 0], y[w > 0]),
-                               rtol=1e-10)
+    np.testing.assert_allclose(fit_weighted(X, y, w), fit_linear(X[w > 0], y[w > 0]), rtol=1e-10)
     Xe, ye, _ = _ellipsoid_data(60, seed=14, unit=True)
     theta, info = fit_weighted(Xe, ye, np.ones(60), full_output=True)
     assert info["method"] == "gradient descent"
@@ -199,8 +200,11 @@ def _planar_data(m, seed):
 
 @pytest.mark.parametrize("kind", ["planar", "ellipsoid", "unit ellipsoid"])
 def test_lwr_with_a_huge_bandwidth_is_plain_regression(kind):
-    X, y, p = (_planar_data(80, 15) if kind == "planar" else
-               _ellipsoid_data(80, 15, unit=kind == "unit ellipsoid"))
+    X, y, p = (
+        _planar_data(80, 15)
+        if kind == "planar"
+        else _ellipsoid_data(80, 15, unit=kind == "unit ellipsoid")
+    )
     train, query = slice(0, 60), slice(60, 80)
     expected = predict(X[query], fit(X[train], y[train]))
     got = lwr_predict(X[train], y[train], p[train], X[query], p[query], tau=1e6)
@@ -211,19 +215,29 @@ def test_lwr_with_a_huge_bandwidth_is_plain_regression(kind):
 def test_vectorised_lwr_is_one_weighted_fit_per_query(weights, monkeypatch):
     X, y, p = _ellipsoid_data(70, 16, unit=True)
     train, query = slice(0, 50), slice(50, 70)
-    w = (gaussian_weights(p[train], p[query], 0.3) if weights == "gaussian"
-         else boundary_weights(p[train], p[query], k=30))
-    expected = np.array([predict(X[query][i:i + 1], fit_weighted(X[train], y[train], w[i]))[0]
-                         for i in range(20)])
-    got = lwr_predict(X[train], y[train], p[train], X[query], p[query], weights=weights,
-                      tau=0.3, k=30)
+    w = (
+        gaussian_weights(p[train], p[query], 0.3)
+        if weights == "gaussian"
+        else boundary_weights(p[train], p[query], k=30)
+    )
+    expected = np.array(
+        [predict(X[query][i : i + 1], fit_weighted(X[train], y[train], w[i]))[0] for i in range(20)]
+    )
+    got = lwr_predict(
+        X[train], y[train], p[train], X[query], p[query], weights=weights, tau=0.3, k=30
+    )
     np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-12)
     given = lwr_predict(X[train], y[train], p[train], X[query], p[query], weights=w)
     np.testing.assert_array_equal(given, got)
     monkeypatch.setattr(models, "_CHUNK_ENTRIES", 3 * 26 * 26)  # several chunks of 3 queries
-    np.testing.assert_allclose(lwr_predict(X[train], y[train], p[train], X[query], p[query],
-                                           weights=weights, tau=0.3, k=30), got,
-                               rtol=1e-9, atol=1e-12)  # chunks change BLAS's summation order
+    np.testing.assert_allclose(
+        lwr_predict(
+            X[train], y[train], p[train], X[query], p[query], weights=weights, tau=0.3, k=30
+        ),
+        got,
+        rtol=1e-9,
+        atol=1e-12,
+    )  # chunks change BLAS's summation order
 
 
 def test_lwr_follows_a_mapping_that_changes_with_position():
@@ -238,8 +252,12 @@ def test_lwr_follows_a_mapping_that_changes_with_position():
     X = orient(frames, "oracle", labels=y)
     train, query = slice(0, 300), slice(300, m)
     lr = angle_error_deg(predict(X[query], fit(X[train], y[train])), y[query])
-    lwr = angle_error_deg(lwr_predict(X[train], y[train], points[train], X[query],
-                                      points[query], weights="boundary", k=200), y[query])
+    lwr = angle_error_deg(
+        lwr_predict(
+            X[train], y[train], points[train], X[query], points[query], weights="boundary", k=200
+        ),
+        y[query],
+    )
     assert np.median(lwr) < 5 < np.median(lr)
 
 

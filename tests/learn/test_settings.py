@@ -30,7 +30,8 @@ def test_a_bad_setting_names_itself_and_the_cli_names_its_flag():
 def test_settings_load_from_a_mapping_as_stage_options_do():
     """What a YAML section would hold: the option machinery builds and checks it."""
     assert build(LearnSettings, "learn", {"model": "lwr", "tau": 0.5}) == LearnSettings(
-        model="lwr", tau=0.5)
+        model="lwr", tau=0.5
+    )
     with pytest.raises(ConfigError, match="unknown option 'k'; valid options: features"):
         build(LearnSettings, "learn", {"k": 3})
 
@@ -47,12 +48,26 @@ def test_every_default_is_allowed():
 
 def test_the_flags_defaults_are_the_settings():
     defaults = {p.name: p.default for p in _params("cv")}
-    assert {k: defaults[k] for k in ("features", "model", "weights", "orientation", "folds",
-                                     "neighbours", "tau", "boundary_k", "seed")} == \
-        LearnSettings().__dict__
+    assert {
+        k: defaults[k]
+        for k in (
+            "features",
+            "model",
+            "weights",
+            "orientation",
+            "folds",
+            "neighbours",
+            "tau",
+            "boundary_k",
+            "seed",
+        )
+    } == LearnSettings().__dict__
     trained = {p.name: p.default for p in _params("train")}
     assert (trained["model"], trained["weights"], trained["orientation"]) == (
-        TRAINING.model, TRAINING.weights, TRAINING.orientation)
+        TRAINING.model,
+        TRAINING.weights,
+        TRAINING.orientation,
+    )
 
 
 def _params(name: str):

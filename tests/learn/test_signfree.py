@@ -36,8 +36,9 @@ def test_svec_is_an_isometry_and_smat_its_inverse():
     B = rng.normal(size=(20, 3, 3))
     B = B + B.transpose(0, 2, 1)
     np.testing.assert_allclose(smat(svec(A)), A, atol=1e-12)
-    np.testing.assert_allclose(np.linalg.norm(svec(A) - svec(B), axis=1),
-                               np.linalg.norm(A - B, axis=(1, 2)), rtol=1e-12)
+    np.testing.assert_allclose(
+        np.linalg.norm(svec(A) - svec(B), axis=1), np.linalg.norm(A - B, axis=(1, 2)), rtol=1e-12
+    )
 
 
 def test_outer_targets_have_no_sign_and_give_back_the_direction():
@@ -67,11 +68,13 @@ def _geometry(m, seed):
 def test_edge_frame_takes_its_signs_from_the_geometry_not_from_pca():
     rng, vectors, to_sensor, positions, _ = _geometry(100, 2)
     F = edge_frame(vectors, to_sensor, -positions)
-    np.testing.assert_allclose(np.einsum("gia,gib->gab", F, F), np.broadcast_to(np.eye(3),
-                               (100, 3, 3)), atol=1e-12)
+    np.testing.assert_allclose(
+        np.einsum("gia,gib->gab", F, F), np.broadcast_to(np.eye(3), (100, 3, 3)), atol=1e-12
+    )
     np.testing.assert_allclose(np.linalg.det(F), 1.0, atol=1e-12)  # right-handed
-    np.testing.assert_allclose(np.abs(np.einsum("gi,gi->g", F[:, :, 0], vectors[:, :, 0])), 1.0,
-                               atol=1e-12)  # t is the first component
+    np.testing.assert_allclose(
+        np.abs(np.einsum("gi,gi->g", F[:, :, 0], vectors[:, :, 0])), 1.0, atol=1e-12
+    )  # t is the first component
     assert (np.einsum("gi,gi->g", F[:, :, 1], to_sensor) > 0).all()  # e2 faces the sensor
     assert (np.einsum("gi,gi->g", F[:, :, 2], -positions) >= 0).all()  # e3: the base's side
     flipped = vectors * _random_signs(rng, (100, 1, 3))
@@ -86,12 +89,16 @@ def test_sign_free_features_write_a_local_matrix_in_world_coordinates():
     F = edge_frame(vectors, to_sensor, -positions)
     X = sign_free_features(F)
     assert X.shape == (30, 6, 6)
-    np.testing.assert_allclose(np.einsum("gki,gkj->gij", X, X),
-                               np.broadcast_to(np.eye(6), (30, 6, 6)), atol=1e-12)
+    np.testing.assert_allclose(
+        np.einsum("gki,gkj->gij", X, X), np.broadcast_to(np.eye(6), (30, 6, 6)), atol=1e-12
+    )
     theta = np.array([0.3, -1.0, 2.0, 0.5, -0.2, 0.7])
     local = smat(theta)
-    np.testing.assert_allclose(np.einsum("gij,j->gi", X, theta),
-                               svec(np.einsum("gia,ab,gjb->gij", F, local, F)), atol=1e-12)
+    np.testing.assert_allclose(
+        np.einsum("gij,j->gi", X, theta),
+        svec(np.einsum("gia,ab,gjb->gij", F, local, F)),
+        atol=1e-12,
+    )
 
 
 def _rule_set(m, seed, angle_deg, noise_deg=2.0):
@@ -114,8 +121,13 @@ def _rule_set(m, seed, angle_deg, noise_deg=2.0):
     F = edge_frame(vectors, to_sensor, -positions)
     y = _unit(y + np.radians(noise_deg) * rng.normal(size=y.shape) / np.sqrt(3))
     y *= _random_signs(rng, (m, 1))
-    return {"vectors": vectors, "y": y, "positions": positions, "X": sign_free_features(F),
-            "descriptors": descriptors(values, F, positions)}
+    return {
+        "vectors": vectors,
+        "y": y,
+        "positions": positions,
+        "X": sign_free_features(F),
+        "descriptors": descriptors(values, F, positions),
+    }
 
 
 def test_a_fixed_rule_is_recovered_and_the_papers_regression_cannot_learn_it():
@@ -133,25 +145,47 @@ def test_a_fixed_rule_is_recovered_and_the_papers_regression_cannot_learn_it():
 def test_a_rule_that_changes_at_the_reach_boundary_needs_the_geometry_weights():
     s = _rule_set(300, 5, lambda reach: np.where(reach < 0.35, 20.0, 75.0))
     lr = cross_validate(s["X"], s["y"], s["positions"], model="lr", sign_free=True)
-    lwr = cross_validate(s["X"], s["y"], s["positions"], model="lwr", weights="geometry",
-                         sign_free=True, descriptors=s["descriptors"])
+    lwr = cross_validate(
+        s["X"],
+        s["y"],
+        s["positions"],
+        model="lwr",
+        weights="geometry",
+        sign_free=True,
+        descriptors=s["descriptors"],
+    )
     assert lr["mean_error_deg"] > 15.0  # one local matrix cannot turn both ways
     assert np.median(lwr["errors_deg"]) < 3.0 and lwr["mean_error_deg"] < 6.0
 
 
-@pytest.mark.parametrize("model, weights", [("lr", "gaussian"), ("lwr", "gaussian"),
-                                            ("lwr", "boundary"), ("lwr", "geometry")])
+@pytest.mark.parametrize(
+    "model, weights",
+    [("lr", "gaussian"), ("lwr", "gaussian"), ("lwr", "boundary"), ("lwr", "geometry")],
+)
 def test_flipping_labels_changes_no_sign_free_prediction(model, weights):
     s = _rule_set(80, 6, lambda reach: np.full_like(reach, 50.0), noise_deg=10.0)
     flips = _random_signs(np.random.default_rng(7), (80, 1))
-    a, b = (cross_validate(s["X"], y, s["positions"], model=model, weights=weights,
-                           sign_free=True, descriptors=s["descriptors"])
-            for y in (s["y"], flips * s["y"]))
+    a, b = (
+        cross_validate(
+            s["X"],
+            y,
+            s["positions"],
+            model=model,
+            weights=weights,
+            sign_free=True,
+            descriptors=s["descriptors"],
+        )
+        for y in (s["y"], flips * s["y"])
+    )
     np.testing.assert_allclose(a["errors_deg"], b["errors_deg"], atol=1e-9)
     # the paper's regression does depend on the stored signs
     X = planar_features(s["vectors"])
-    c, d = (cross_validate(X, y, s["positions"], model=model, weights=weights,
-                           descriptors=s["descriptors"]) for y in (s["y"], flips * s["y"]))
+    c, d = (
+        cross_validate(
+            X, y, s["positions"], model=model, weights=weights, descriptors=s["descriptors"]
+        )
+        for y in (s["y"], flips * s["y"])
+    )
     assert np.abs(c["errors_deg"] - d["errors_deg"]).max() > 1.0
 
 
@@ -172,7 +206,8 @@ def test_geometry_weights_are_gaussian_up_to_a_row_scale_and_never_all_zero():
 def test_geometry_weights_need_descriptors():
     s = _rule_set(30, 9, lambda reach: np.full_like(reach, 10.0))
     with pytest.raises(ValueError, match="need descriptors"):
-        cross_validate(s["X"], s["y"], s["positions"], model="lwr", weights="geometry",
-                       sign_free=True)
+        cross_validate(
+            s["X"], s["y"], s["positions"], model="lwr", weights="geometry", sign_free=True
+        )
     fit = models.fit(s["X"], outer_targets(s["y"]))
     assert fit.shape == (6,)

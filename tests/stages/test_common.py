@@ -35,8 +35,13 @@ from topgrasp.registry import STAGES
 
 ROOT = Path(__file__).resolve().parents[2]
 SEED_WORLD = ROOT / "data" / "samples" / "seed_world.ply"
-KINDS = {float: "float", int: "integer", bool: "boolean", str: "string",
-         list: "4x4 rigid transform (four rows of four numbers)"}
+KINDS = {
+    float: "float",
+    int: "integer",
+    bool: "boolean",
+    str: "string",
+    list: "4x4 rigid transform (four rows of four numbers)",
+}
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -47,8 +52,9 @@ def fingerprint(value):
     if isinstance(value, np.ndarray):
         return ("array", value.dtype.str, value.shape, value.tobytes())
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return (type(value).__name__,) + tuple((f.name, fingerprint(getattr(value, f.name)))
-                                               for f in dataclasses.fields(value))
+        return (type(value).__name__,) + tuple(
+            (f.name, fingerprint(getattr(value, f.name))) for f in dataclasses.fields(value)
+        )
     if isinstance(value, (tuple, list)):
         return tuple(fingerprint(v) for v in value)
     if isinstance(value, dict):
@@ -128,8 +134,11 @@ def run(name: str, scene: Scene, overrides: dict, output: Path):
         del doc["total_seconds"]
         report = output.with_suffix(".md")
         lines = report.read_text().splitlines() if report.exists() else None
-        return (fingerprint(out), doc,
-                lines and [line for line in lines if not line.startswith("- time: ")])
+        return (
+            fingerprint(out),
+            doc,
+            lines and [line for line in lines if not line.startswith("- time: ")],
+        )
     return fingerprint(out)
 
 
@@ -187,8 +196,9 @@ def bad_values():
 
 @pytest.mark.parametrize("name, key, value", list(bad_values()))
 def test_bad_value_gives_the_standard_error(name, key, value):
-    (c, base, optional), = [(c, base, opt) for k, _, base, opt, c in
-                            fields_of(STAGES[name].Config) if k == key]
+    ((c, base, optional),) = [
+        (c, base, opt) for k, _, base, opt, c in fields_of(STAGES[name].Config) if k == key
+    ]
     expected = c.describe(KINDS[base]) + (" or null" if optional else "")
     with pytest.raises(ConfigError) as e:
         from_mapping({name: {key: value}})
@@ -214,8 +224,7 @@ def _cloud(points) -> Cloud:
 
 def _with_points(scene: Scene, points) -> Scene:
     """`scene` with its cloud replaced (table inliers emptied, objects dropped)."""
-    table = None if scene.table is None else replace(scene.table,
-                                                     inliers=np.empty(0, np.int64))
+    table = None if scene.table is None else replace(scene.table, inliers=np.empty(0, np.int64))
     objects = None if scene.objects is None else ()
     return replace(scene, cloud=_cloud(points), table=table, objects=objects)
 
@@ -256,20 +265,32 @@ def _moved_object(scene: Scene, line: bool) -> Scene:
 
 def _tops(scene: Scene, points2d) -> Scene:
     """Every top surface with its 2-D points replaced by `points2d(old)`."""
-    return replace(scene, objects=tuple(
-        o if o.top is None else replace(o, top=replace(o.top, points2d=points2d(o.top.points2d)))
-        for o in scene.objects))
+    return replace(
+        scene,
+        objects=tuple(
+            o
+            if o.top is None
+            else replace(o, top=replace(o.top, points2d=points2d(o.top.points2d)))
+            for o in scene.objects
+        ),
+    )
 
 
 def _outlines(scene: Scene, polygon) -> Scene:
-    return replace(scene, objects=tuple(
-        o if o.top is None else replace(o, top=replace(o.top, outline=polygon))
-        for o in scene.objects))
+    return replace(
+        scene,
+        objects=tuple(
+            o if o.top is None else replace(o, top=replace(o.top, outline=polygon))
+            for o in scene.objects
+        ),
+    )
 
 
 def _grasps(scene: Scene, change) -> Scene:
-    return replace(scene, objects=tuple(replace(o, grasps=tuple(change(g) for g in o.grasps))
-                                        for o in scene.objects))
+    return replace(
+        scene,
+        objects=tuple(replace(o, grasps=tuple(change(g) for g in o.grasps)) for o in scene.objects),
+    )
 
 
 def _write_file(folder: Path, name: str, points) -> Path:
@@ -291,15 +312,18 @@ def status_starts(prefix: str):
     def check(out, name, scene):
         assert isinstance(out, Scene), out
         assert out.status.startswith(prefix + ": "), out.status
+
     return check
 
 
 def ok_or_status(prefix: str):
     """A scene whose status is ok, or `prefix: reason`."""
+
     def check(out, name, scene):
         assert isinstance(out, Scene), out
         assert out.status == "ok" or out.status.startswith(prefix + ": "), out.status
         assert len(out.cloud) <= len(scene.cloud)
+
     return check
 
 
@@ -310,6 +334,7 @@ def no_objects(out, name, scene):
 
 def objects_status(prefix: str, only_first: bool = False):
     """The degenerate objects get `prefix: reason` and no result; the scene itself goes on."""
+
     def check(out, name, scene):
         assert isinstance(out, Scene), out
         assert out.status == "ok"
@@ -324,6 +349,7 @@ def objects_status(prefix: str, only_first: bool = False):
                 assert obj.top is None
             if prefix == "no_outline":
                 assert obj.top.outline is None
+
     return check
 
 
@@ -354,6 +380,7 @@ def input_error_naming(fragment: str):
         assert isinstance(out, InputError), out
         assert str(out).startswith(str(scene.source.path)) and fragment in str(out)
         assert "\n" not in str(out)
+
     return check
 
 
@@ -366,6 +393,7 @@ def model_error(fragment: str):
     def check(out, name, scene):
         assert isinstance(out, InputError) and fragment in str(out), out
         assert "\n" not in str(out)
+
     return check
 
 
@@ -383,10 +411,19 @@ def valid_document(out, name, scene):
 
 # -- the cases: stage -> label -> (build(chain, folder) -> (scene, overrides, output), check)
 
+
 def _cloud_cases(check, overrides=None):
-    return {kind: (lambda c, d, name, kind=kind: (_with_points(c[name], _shape(kind)),
-                                                  overrides or {}, None), check)
-            for kind in ("empty", "one", "coincident", "collinear")}
+    return {
+        kind: (
+            lambda c, d, name, kind=kind: (
+                _with_points(c[name], _shape(kind)),
+                overrides or {},
+                None,
+            ),
+            check,
+        )
+        for kind in ("empty", "one", "coincident", "collinear")
+    }
 
 
 def _load_case(filename, points):
@@ -396,112 +433,190 @@ def _load_case(filename, points):
         else:
             _write_file(d, filename, points)
         return raw_scene(d / filename), {}, None
+
     return build
 
 
 def _hull_cases():
     cases = {}
     for backend in ("pcl", "alphashape", "concave", "convex"):
-        for label, points2d in [("0pts", lambda p: p[:0]), ("1pt", lambda p: p[:1]),
-                                ("2pts", lambda p: p[:2]),
-                                ("collinear", lambda p: np.c_[p[:, 0], np.zeros(len(p))]),
-                                ("coincident", lambda p: np.repeat(p[:1], len(p), axis=0))]:
+        for label, points2d in [
+            ("0pts", lambda p: p[:0]),
+            ("1pt", lambda p: p[:1]),
+            ("2pts", lambda p: p[:2]),
+            ("collinear", lambda p: np.c_[p[:, 0], np.zeros(len(p))]),
+            ("coincident", lambda p: np.repeat(p[:1], len(p), axis=0)),
+        ]:
             cases[f"{label}-{backend}"] = (
-                lambda c, d, name, f=points2d, b=backend: (_tops(c[name], f),
-                                                           {"hull": {"backend": b}}, None),
-                objects_status("no_outline"))
+                lambda c, d, name, f=points2d, b=backend: (
+                    _tops(c[name], f),
+                    {"hull": {"backend": b}},
+                    None,
+                ),
+                objects_status("no_outline"),
+            )
     return cases
 
 
 def _grasp_cases():
     cases = {}
-    outlines = {"empty": Polygon(),
-                "far_away": Polygon([(10, 10), (10.1, 10), (10, 10.1)]),
-                "sliver": Polygon([(-0.05, 0), (0.05, 0), (0.05, 1e-12), (-0.05, 1e-12)]),
-                "speck": Polygon([(0, 0), (1e-9, 0), (0, 1e-9)]),
-                "ring": Polygon([(-1, -1), (1, -1), (1, 1), (-1, 1)],
-                                [[(-.5, -.5), (.5, -.5), (.5, .5), (-.5, .5)]])}
+    outlines = {
+        "empty": Polygon(),
+        "far_away": Polygon([(10, 10), (10.1, 10), (10, 10.1)]),
+        "sliver": Polygon([(-0.05, 0), (0.05, 0), (0.05, 1e-12), (-0.05, 1e-12)]),
+        "speck": Polygon([(0, 0), (1e-9, 0), (0, 1e-9)]),
+        "ring": Polygon(
+            [(-1, -1), (1, -1), (1, 1), (-1, 1)],
+            [[(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)]],
+        ),
+    }
     for label, polygon in outlines.items():
         for center in ("centroid", "auto"):
             for opposite in ("ray", "nearest_vertex"):
                 cases[f"{label}-seed-{center}-{opposite}"] = (
                     lambda c, d, name, p=polygon, ce=center, op=opposite: (
                         _outlines(c[name], p),
-                        {"grasp": {"method": "seed", "center": ce, "opposite": op}}, None),
-                    objects_status("no_grasp") if label in ("empty", "far_away") and
-                    center == "centroid" or label == "empty" else finite_grasps_or_no_grasp)
+                        {"grasp": {"method": "seed", "center": ce, "opposite": op}},
+                        None,
+                    ),
+                    objects_status("no_grasp")
+                    if label in ("empty", "far_away") and center == "centroid" or label == "empty"
+                    else finite_grasps_or_no_grasp,
+                )
         cases[f"{label}-antipodal"] = (
             lambda c, d, name, p=polygon: (_outlines(c[name], p), {}, None),
-            objects_status("no_grasp") if label == "empty" else finite_grasps_or_no_grasp)
+            objects_status("no_grasp") if label == "empty" else finite_grasps_or_no_grasp,
+        )
     return cases
 
 
 def _write_case(c, d, name):
     # A scene that stopped at crop (nothing in range) still gets its document.
-    scene = run_stages(raw_scene(_write_file(d, "far.ply", _shape("collinear") + [0, 0, 5])),
-                       ["load", "crop"], Context(resolve()))
+    scene = run_stages(
+        raw_scene(_write_file(d, "far.ply", _shape("collinear") + [0, 0, 5])),
+        ["load", "crop"],
+        Context(resolve()),
+    )
     return scene, {}, Path(str(scene.source.path) + ".grasps.json")
 
 
 DEGENERATE = {
     "load": {
         "empty_file": (_load_case("empty.ply", None), input_error_naming("empty file")),
-        "all_nan": (_load_case("nan.ply", np.full((50, 3), np.nan)),
-                    input_error_naming("no finite points")),
+        "all_nan": (
+            _load_case("nan.ply", np.full((50, 3), np.nan)),
+            input_error_naming("no finite points"),
+        ),
     },
     "crop": {
-        "empty": (lambda c, d, name: (_with_points(c[name], _shape("empty")), {}, None),
-                  status_starts("no_points")),
-        "all_nan": (lambda c, d, name: (_with_points(c[name], np.full((50, 3), np.nan)), {},
-                                        None), status_starts("no_points")),
-        "out_of_range": (lambda c, d, name: (_with_points(c[name], _shape("collinear") + 5), {},
-                                             None), status_starts("no_points")),
-        "one_point": (lambda c, d, name: (_with_points(c[name], _shape("one")), {}, None),
-                      ok_or_status("no_points")),
+        "empty": (
+            lambda c, d, name: (_with_points(c[name], _shape("empty")), {}, None),
+            status_starts("no_points"),
+        ),
+        "all_nan": (
+            lambda c, d, name: (_with_points(c[name], np.full((50, 3), np.nan)), {}, None),
+            status_starts("no_points"),
+        ),
+        "out_of_range": (
+            lambda c, d, name: (_with_points(c[name], _shape("collinear") + 5), {}, None),
+            status_starts("no_points"),
+        ),
+        "one_point": (
+            lambda c, d, name: (_with_points(c[name], _shape("one")), {}, None),
+            ok_or_status("no_points"),
+        ),
     },
-    "denoise": _cloud_cases(ok_or_status("no_points"), {"denoise": {"enabled": True,
-                                                                    "neighbors": 5}}),
+    "denoise": _cloud_cases(
+        ok_or_status("no_points"), {"denoise": {"enabled": True, "neighbors": 5}}
+    ),
     "downsample": _cloud_cases(ok_or_status("no_points")),
     "table": _cloud_cases(status_starts("no_table")),
     "cluster": {
-        **{kind: (lambda c, d, name, kind=kind: (
-            _with_points(c[name], _on_table(c[name], 0 if kind == "empty" else
-                                            1 if kind == "one" else 500,
-                                            line=kind == "collinear")), {}, None), no_objects)
-           for kind in ("empty", "one", "coincident", "collinear")},
-        "min_points_1": (lambda c, d, name: (_with_points(c[name], _on_table(c[name], 3, 0.05,
-                                                                           line=True)),
-                                             {"cluster": {"min_points": 1}}, None),
-                         ok_or_status("no_objects")),
+        **{
+            kind: (
+                lambda c, d, name, kind=kind: (
+                    _with_points(
+                        c[name],
+                        _on_table(
+                            c[name],
+                            0 if kind == "empty" else 1 if kind == "one" else 500,
+                            line=kind == "collinear",
+                        ),
+                    ),
+                    {},
+                    None,
+                ),
+                no_objects,
+            )
+            for kind in ("empty", "one", "coincident", "collinear")
+        },
+        "min_points_1": (
+            lambda c, d, name: (
+                _with_points(c[name], _on_table(c[name], 3, 0.05, line=True)),
+                {"cluster": {"min_points": 1}},
+                None,
+            ),
+            ok_or_status("no_objects"),
+        ),
     },
     "top_surface": {
-        "1pt_objects": (lambda c, d, name: (_objects_of(c[name], 1), {}, None),
-                        objects_status("no_top_surface")),
-        "3pt_objects": (lambda c, d, name: (_objects_of(c[name], 3),
-                                            {"top_surface": {"min_points": 3}}, None),
-                        objects_status("no_top_surface")),
-        "coincident_object": (lambda c, d, name: (_moved_object(c[name], False), {}, None),
-                              objects_status("no_top_surface", only_first=True)),
-        "collinear_object": (lambda c, d, name: (_moved_object(c[name], True), {}, None),
-                             objects_status("no_top_surface", only_first=True)),
+        "1pt_objects": (
+            lambda c, d, name: (_objects_of(c[name], 1), {}, None),
+            objects_status("no_top_surface"),
+        ),
+        "3pt_objects": (
+            lambda c, d, name: (_objects_of(c[name], 3), {"top_surface": {"min_points": 3}}, None),
+            objects_status("no_top_surface"),
+        ),
+        "coincident_object": (
+            lambda c, d, name: (_moved_object(c[name], False), {}, None),
+            objects_status("no_top_surface", only_first=True),
+        ),
+        "collinear_object": (
+            lambda c, d, name: (_moved_object(c[name], True), {}, None),
+            objects_status("no_top_surface", only_first=True),
+        ),
     },
     "hull": _hull_cases(),
     "grasp": _grasp_cases(),
     "quality": {
-        "coincident_contacts": (lambda c, d, name: (_grasps(c[name], lambda g: replace(
-            g, contacts2d=np.repeat(g.contacts2d[:1], 2, axis=0))), {}, None), finite_metrics),
-        "zero_normals": (lambda c, d, name: (_grasps(c[name], lambda g: replace(
-            g, normals2d=np.zeros((2, 2)))), {}, None), finite_metrics),
-        "polygon_com": (lambda c, d, name: (c[name], {"quality": {"centre_of_mass": "polygon"}},
-                                            None), finite_metrics),
+        "coincident_contacts": (
+            lambda c, d, name: (
+                _grasps(
+                    c[name], lambda g: replace(g, contacts2d=np.repeat(g.contacts2d[:1], 2, axis=0))
+                ),
+                {},
+                None,
+            ),
+            finite_metrics,
+        ),
+        "zero_normals": (
+            lambda c, d, name: (
+                _grasps(c[name], lambda g: replace(g, normals2d=np.zeros((2, 2)))),
+                {},
+                None,
+            ),
+            finite_metrics,
+        ),
+        "polygon_com": (
+            lambda c, d, name: (c[name], {"quality": {"centre_of_mass": "polygon"}}, None),
+            finite_metrics,
+        ),
     },
     "orientation": {
         "no_model": (lambda c, d, name: (c[name], {}, None), unchanged_grasps),
-        "missing_model": (lambda c, d, name: (c[name], {"orientation": {
-            "model": str(d / "none.json")}}, None), model_error("no such model file")),
-        "not_a_model": (lambda c, d, name: (c[name], {"orientation": {
-            "model": str(_write_text(d, "other.json", "{}"))}}, None),
-            model_error("not a topgrasp orientation model")),
+        "missing_model": (
+            lambda c, d, name: (c[name], {"orientation": {"model": str(d / "none.json")}}, None),
+            model_error("no such model file"),
+        ),
+        "not_a_model": (
+            lambda c, d, name: (
+                c[name],
+                {"orientation": {"model": str(_write_text(d, "other.json", "{}"))}},
+                None,
+            ),
+            model_error("not a topgrasp orientation model"),
+        ),
     },
     "write": {
         "no_output": (lambda c, d, name: (c[name], {}, None), stage_error),
@@ -515,8 +630,9 @@ def test_every_stage_has_degenerate_cases():
     assert all(DEGENERATE.values())
 
 
-@pytest.mark.parametrize("name, label", [(n, label) for n, cases in DEGENERATE.items()
-                                         for label in cases])
+@pytest.mark.parametrize(
+    "name, label", [(n, label) for n, cases in DEGENERATE.items() for label in cases]
+)
 def test_degenerate_input_gives_status_or_error_never_a_crash(chain, tmp_path, name, label):
     build_case, check = DEGENERATE[name][label]
     scene, overrides, output = build_case(chain, tmp_path, name)
@@ -542,8 +658,9 @@ def test_input_scene_not_mutated(first_runs, name, label):
 @pytest.mark.parametrize("name, label", list(VARIANTS))
 def test_deterministic_under_the_seed(chain, first_runs, name, label):
     _, _, first = first_runs(name, label)
-    again = run(name, chain[name], VARIANTS[name, label],
-                first_runs.folder / f"{name}-{label}-2.json")
+    again = run(
+        name, chain[name], VARIANTS[name, label], first_runs.folder / f"{name}-{label}-2.json"
+    )
     assert again == first
 
 
@@ -569,7 +686,8 @@ def test_result_round_trips_through_its_stage_file(chain, tmp_path, name):
     # objects the crop cut off needs them: `detect` gives it, a cluster stage file run alone
     # cannot) and which the cluster stage lets go.
     assert loaded.beyond is None and (after.beyond is None) == (
-        name not in stages_after("load", before="cluster"))
+        name not in stages_after("load", before="cluster")
+    )
     assert fingerprint(loaded) == fingerprint(dataclasses.replace(after, beyond=None))
 
 
@@ -582,4 +700,6 @@ def test_write_output_validates(chain, tmp_path):
     assert doc["timings"][-1]["stage"] == "write"  # its own time: building the document
     expected = json.loads(json.dumps(scene_document(chain["write"], cfg.as_dict())))
     assert {**doc, "timings": doc["timings"][:-1], "total_seconds": None} == {
-        **expected, "total_seconds": None}
+        **expected,
+        "total_seconds": None,
+    }

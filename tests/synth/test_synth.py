@@ -40,8 +40,16 @@ def _angle_deg(a, b):
 # ---------------------------------------------------------------- shapes
 
 
-ALL_SHAPES = [S.cylinder(), S.can(), S.box(0.1, 0.06, 0.04), S.bowl(), S.mug(), S.banana(),
-              S.lshape(), S.table()]
+ALL_SHAPES = [
+    S.cylinder(),
+    S.can(),
+    S.box(0.1, 0.06, 0.04),
+    S.bowl(),
+    S.mug(),
+    S.banana(),
+    S.lshape(),
+    S.table(),
+]
 
 
 @pytest.mark.parametrize("shape", ALL_SHAPES, ids=lambda s: s.type)
@@ -99,14 +107,15 @@ def test_lshape_outline_is_concave_with_its_origin_outside():
 
 def test_straight_down_camera_convention():
     cam = Camera.looking_down(1.0)
-    np.testing.assert_allclose(cam.to_camera(np.array([[0.1, 0.2, 0.3]])), [[0.1, -0.2, 0.7]],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        cam.to_camera(np.array([[0.1, 0.2, 0.3]])), [[0.1, -0.2, 0.7]], atol=1e-12
+    )
     np.testing.assert_allclose(cam.to_world(cam.to_camera(np.array([[1.0, 2, 3]]))), [[1, 2, 3]])
 
 
 def test_empty_table_straight_down_lies_at_the_camera_height():
     cam = Camera.looking_down(H_SEED)
-    sigma = 0.0015 * H_SEED ** 2
+    sigma = 0.0015 * H_SEED**2
     cloud, gt = render_scene([], cam, Noise(0.0015, 0.0), seed=3)
     assert cloud.width == 640 and cloud.height == 480 and len(cloud) == 640 * 480
     np.testing.assert_array_equal(cloud.index, np.arange(640 * 480))
@@ -136,7 +145,7 @@ def test_noiseless_can_lid_is_exactly_the_analytic_disc():
     assert r.max() < 0.0265 + 1e-6
     assert r.max() > 0.0265 - 0.002  # the lid's pixels reach its edge
     pixel = (H_SEED - 0.123) / cam.fx  # metres per pixel on the lid
-    assert len(lid) == pytest.approx(np.pi * 0.0265 ** 2 / pixel ** 2, rel=0.03)
+    assert len(lid) == pytest.approx(np.pi * 0.0265**2 / pixel**2, rel=0.03)
     top = gt["objects"][0]["top"]
     assert top["height"] == 0.123 and top["circle"]["radius"] == 0.0265
     assert top["circle"]["center"] == [0.02, -0.01]
@@ -164,8 +173,10 @@ def test_box_of_known_size_and_yaw_matches_its_outline():
     top = w[(cloud.labels == 20) & (np.abs(w[:, 2] - 0.04) < 1e-9)]
     outline = shapely.Polygon(gt["objects"][0]["top"]["outline"]["exterior"])
     assert outline.area == pytest.approx(0.12 * 0.05)
-    corner = np.array([0.05, 0.03]) + [0.06 * np.cos(yaw) - 0.025 * np.sin(yaw),
-                                       0.06 * np.sin(yaw) + 0.025 * np.cos(yaw)]
+    corner = np.array([0.05, 0.03]) + [
+        0.06 * np.cos(yaw) - 0.025 * np.sin(yaw),
+        0.06 * np.sin(yaw) + 0.025 * np.cos(yaw),
+    ]
     assert np.min(np.linalg.norm(np.array(outline.exterior.coords) - corner, axis=1)) < 1e-12
     assert np.all(shapely.contains_xy(outline.buffer(1e-9), top[:, 0], top[:, 1]))
     hull = shapely.MultiPoint(top[:, :2]).convex_hull
@@ -284,9 +295,10 @@ def test_clutter_layout(bundled):
     cloud, gt = bundled["clutter"]
     assert len(gt["objects"]) >= 10
     assert {"box", "cylinder", "bowl", "mug", "banana", "lshape", "can"} <= {
-        o["type"] for o in gt["objects"]}
+        o["type"] for o in gt["objects"]
+    }
     fps = [shapely.Polygon(o["footprint"]["exterior"]) for o in gt["objects"]]
-    gaps = [a.distance(b) for i, a in enumerate(fps) for b in fps[i + 1:]]
+    gaps = [a.distance(b) for i, a in enumerate(fps) for b in fps[i + 1 :]]
     assert min(gaps) > 0.015  # nothing touches
     assert sum(g < 0.03 for g in gaps) >= 3  # but some are too close for a finger
     table = shapely.box(-0.5, -0.4, 0.5, 0.4)
@@ -340,4 +352,5 @@ def test_the_bundled_samples_are_what_synth_writes_now(tmp_path):
     samples = Path(__file__).resolve().parents[2] / "data" / "samples"
     for path in write_samples(tmp_path, seed=0):
         assert path.read_bytes() == (samples / path.name).read_bytes(), (
-            f"data/samples/{path.name} is out of date: run `make samples`")
+            f"data/samples/{path.name} is out of date: run `make samples`"
+        )

@@ -28,8 +28,9 @@ def assert_png(path: Path) -> None:
 def detected(tmp_path_factory):
     """`detect data/samples/seed_world.ply -o seed_world.json --viz seed_world.png`, once."""
     folder = tmp_path_factory.mktemp("viz")
-    result = cli("detect", SEED_WORLD, "-o", folder / "seed_world.json", "--viz",
-                 folder / "seed_world.png")
+    result = cli(
+        "detect", SEED_WORLD, "-o", folder / "seed_world.json", "--viz", folder / "seed_world.png"
+    )
     return result, folder
 
 
@@ -61,8 +62,9 @@ def test_view_draws_the_json_beside_it(detected, tmp_path):
     assert result.stdout.strip() == f"wrote {tmp_path / 'seed_world.grasps.png'}"
     assert_png(tmp_path / "seed_world.grasps.png")
     # The same document and cloud make the same picture as detect --viz drew.
-    assert (tmp_path / "seed_world.grasps.png").read_bytes() == \
-        (folder / "seed_world.png").read_bytes()
+    assert (tmp_path / "seed_world.grasps.png").read_bytes() == (
+        folder / "seed_world.png"
+    ).read_bytes()
 
 
 def test_view_html(detected, tmp_path):
@@ -91,8 +93,7 @@ def test_view_with_the_cloud_moved_needs_cloud(detected, tmp_path):
     doc = json.loads((folder / "seed_world.json").read_text())
     doc["input"]["path"] = "gone/seed_world.ply"
     (tmp_path / "r.json").write_text(json.dumps(doc))
-    assert_fails(cli("view", tmp_path / "r.json"), 1, "r.json", "gone/seed_world.ply",
-                 "--cloud")
+    assert_fails(cli("view", tmp_path / "r.json"), 1, "r.json", "gone/seed_world.ply", "--cloud")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]
     shutil.copy(SEED_WORLD, tmp_path / "renamed.ply")
     result = cli("view", tmp_path / "r.json", "--cloud", tmp_path / "renamed.ply")
@@ -104,18 +105,28 @@ def test_view_refuses_a_cloud_with_another_sha256(detected, tmp_path):
     _, folder = detected
     out = tmp_path / "out.png"
     out.write_bytes(PRECIOUS)
-    assert_fails(cli("view", folder / "seed_world.json", "--cloud", BANANA, "-o", out), 1,
-                 "seed_world_banana.ply", "not the cloud", "sha256")
+    assert_fails(
+        cli("view", folder / "seed_world.json", "--cloud", BANANA, "-o", out),
+        1,
+        "seed_world_banana.ply",
+        "not the cloud",
+        "sha256",
+    )
     assert out.read_bytes() == PRECIOUS
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.png"]
 
 
-@pytest.mark.parametrize("text, words", [
-    ("{", ["not valid JSON"]),
-    ('{"schema": "topgrasp.eval_report"}', ["not a topgrasp.grasps document"]),
-    ('{"schema": "topgrasp.grasps", "version": 1}', ["not a valid topgrasp.grasps document",
-                                                     "required"]),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("{", ["not valid JSON"]),
+        ('{"schema": "topgrasp.eval_report"}', ["not a topgrasp.grasps document"]),
+        (
+            '{"schema": "topgrasp.grasps", "version": 1}',
+            ["not a valid topgrasp.grasps document", "required"],
+        ),
+    ],
+)
 def test_view_of_a_file_that_is_not_a_grasps_json(tmp_path, text, words):
     (tmp_path / "bad.json").write_text(text)
     assert_fails(cli("view", tmp_path / "bad.json"), 1, "bad.json", *words)
@@ -132,31 +143,51 @@ def test_view_of_a_document_without_rows(detected, tmp_path):
 
 def test_view_bad_suffix_exits_2(detected, tmp_path):
     _, folder = detected
-    assert_fails(cli("view", folder / "seed_world.json", "-o", tmp_path / "v.jpg"), 2,
-                 "--output", "v.jpg", ".png", ".html")
+    assert_fails(
+        cli("view", folder / "seed_world.json", "-o", tmp_path / "v.jpg"),
+        2,
+        "--output",
+        "v.jpg",
+        ".png",
+        ".html",
+    )
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("viz, words", [
-    ("out.jpg", ["--viz", "out.jpg", ".png", ".html"]),
-    ("/dev/null/out.png", ["--viz", "/dev/null", "not a directory"]),  # cannot be made
-    ("out.json", ["--viz", "out.json", ".png"]),
-])
+@pytest.mark.parametrize(
+    "viz, words",
+    [
+        ("out.jpg", ["--viz", "out.jpg", ".png", ".html"]),
+        ("/dev/null/out.png", ["--viz", "/dev/null", "not a directory"]),  # cannot be made
+        ("out.json", ["--viz", "out.json", ".png"]),
+    ],
+)
 def test_detect_bad_viz_exits_2_before_running(tmp_path, viz, words):
-    assert_fails(cli("detect", SEED_WORLD, "-o", tmp_path / "out.json", "--viz",
-                     tmp_path / viz), 2, *words)
+    assert_fails(
+        cli("detect", SEED_WORLD, "-o", tmp_path / "out.json", "--viz", tmp_path / viz), 2, *words
+    )
     assert list(tmp_path.iterdir()) == []
 
 
 def test_detect_viz_onto_its_own_json_exits_2(tmp_path):
-    assert_fails(cli("detect", SEED_WORLD, "-o", tmp_path / "x.png", "--viz", tmp_path / "x.png"),
-                 2, "--viz", "x.png", "grasps JSON")
+    assert_fails(
+        cli("detect", SEED_WORLD, "-o", tmp_path / "x.png", "--viz", tmp_path / "x.png"),
+        2,
+        "--viz",
+        "x.png",
+        "grasps JSON",
+    )
     assert list(tmp_path.iterdir()) == []
 
 
 def test_detect_several_scenes_with_viz_exits_2(tmp_path):
-    assert_fails(cli("detect", SEED_WORLD, BANANA, "-o", tmp_path, "--viz", tmp_path / "v.png"),
-                 2, "--viz", "one scene", "got 2")
+    assert_fails(
+        cli("detect", SEED_WORLD, BANANA, "-o", tmp_path, "--viz", tmp_path / "v.png"),
+        2,
+        "--viz",
+        "one scene",
+        "got 2",
+    )
     assert list(tmp_path.iterdir()) == []
 
 

@@ -55,12 +55,15 @@ def unorganized(cloud: Cloud) -> Cloud:
 # ----------------------------------------------------------------------------- rows
 
 
-@pytest.mark.parametrize("rows, counts", [
-    ([2, 3, 4, 6], [2, 3, 1, 1]),
-    ([0, 1, 5], [0, 2, 3, 1]),
-    ([7], [7, 1]),
-    ([], []),
-])
+@pytest.mark.parametrize(
+    "rows, counts",
+    [
+        ([2, 3, 4, 6], [2, 3, 1, 1]),
+        ([0, 1, 5], [0, 2, 3, 1]),
+        ([7], [7, 1]),
+        ([], []),
+    ],
+)
 def test_rows_encode_as_alternating_counts(rows, counts):
     assert encode_rows(np.array(rows, dtype=np.int64)) == counts
     assert decode_rows(counts, 10**6).tolist() == rows
@@ -85,8 +88,11 @@ def test_document_rows_are_the_kept_file_rows(seed_world):
 # ----------------------------------------------------------------------------- labels
 
 
-@pytest.mark.parametrize("config, voxel", [(None, 0.003), (SEED_PCL, None)],
-                         ids=["default (3 mm voxels)", "seed-pcl (no downsampling)"])
+@pytest.mark.parametrize(
+    "config, voxel",
+    [(None, 0.003), (SEED_PCL, None)],
+    ids=["default (3 mm voxels)", "seed-pcl (no downsampling)"],
+)
 def test_labels_from_the_document_are_evaluations(config, voxel):
     scene, doc, cloud = document(SEED_WORLD, config)
     labelled = label_cloud(*document_scene(doc, cloud))
@@ -155,8 +161,10 @@ def test_png_shows_each_object_in_its_colour_where_the_sensor_saw_it(seed_world,
     assert png.shape[:2] == (round(SIZE[1] * DPI), round(SIZE[0] * DPI))
     sensor = fig.axes[0]
     base = point_colours(cloud, np.zeros(len(cloud), np.int64))
-    tinted = {k: (1 - OBJECT_MIX) * base + OBJECT_MIX * object_colour(k)
-              for k in range(len(doc["objects"]))}
+    tinted = {
+        k: (1 - OBJECT_MIX) * base + OBJECT_MIX * object_colour(k)
+        for k in range(len(doc["objects"]))
+    }
 
     def png_at(u, v):
         x, y = sensor.transData.transform((u, v))
@@ -183,7 +191,8 @@ def test_png_shows_each_object_in_its_colour_where_the_sensor_saw_it(seed_world,
 
 
 def test_the_sensor_view_shows_ids_the_closing_line_in_the_legend_and_no_depth_as_missing(
-        seed_world):
+    seed_world,
+):
     _, doc, cloud, labelled = seed_world
     fig = scene_figure(doc, labelled)
     texts = {t.get_text() for t in fig.axes[0].texts}
@@ -241,4 +250,4 @@ def test_html_has_a_trace_per_object_and_the_grippers(seed_world, tmp_path):
     text = out.read_text()
     assert all(f'"name":"object {o["id"]}"' in text for o in doc["objects"])
     # plotly.js is embedded (the page works offline), not loaded from its CDN
-    assert "src=\"https://cdn.plot.ly" not in text and len(text) > 3_000_000
+    assert 'src="https://cdn.plot.ly' not in text and len(text) > 3_000_000

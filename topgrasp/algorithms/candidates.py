@@ -46,6 +46,7 @@ ANTIPODAL, PRINCIPAL_AXIS, RIM = range(len(CANDIDATE_KINDS))
 # cell of this size (metres) are the same candidate.
 DUPLICATE = 1e-3
 
+
 @dataclass(frozen=True, eq=False)
 class Candidates:
     """Grasp candidates on one outline.
@@ -71,14 +72,23 @@ class Candidates:
 
 def empty_candidates() -> Candidates:
     """Candidates with K = 0."""
-    return Candidates(contacts=np.empty((0, 2, 2)), normals=np.empty((0, 2, 2)),
-                      kind=np.empty(0, dtype=np.int64))
+    return Candidates(
+        contacts=np.empty((0, 2, 2)), normals=np.empty((0, 2, 2)), kind=np.empty(0, dtype=np.int64)
+    )
 
 
-def candidates(outline, *, directions: int = 36, spacing: float = 0.004,
-               smoothing: float = SMOOTHING, min_width: float = 0.0, max_width: float = 0.085,
-               max_angle_deg: float = 75.0, points2d: np.ndarray | None = None,
-               through: np.ndarray | None = None) -> Candidates:
+def candidates(
+    outline,
+    *,
+    directions: int = 36,
+    spacing: float = 0.004,
+    smoothing: float = SMOOTHING,
+    min_width: float = 0.0,
+    max_width: float = 0.085,
+    max_angle_deg: float = 75.0,
+    points2d: np.ndarray | None = None,
+    through: np.ndarray | None = None,
+) -> Candidates:
     """All candidates of every kind on an outline, deduplicated.
 
     outline       : shapely Polygon (holes allowed), metres; anything else (empty, invalid,
@@ -135,8 +145,9 @@ def candidates(outline, *, directions: int = 36, spacing: float = 0.004,
     if through is not None and len(through):
         extra = np.asarray(through, dtype=np.float64).reshape(-1, 2)
         extra = extra[np.isfinite(extra).all(axis=1) & (np.hypot(*extra.T) > 0)]
-        groups.append(_line_pairs(table, np.arctan2(extra[:, 1], extra[:, 0]) % np.pi,
-                                  centre, far, ANTIPODAL))
+        groups.append(
+            _line_pairs(table, np.arctan2(extra[:, 1], extra[:, 0]) % np.pi, centre, far, ANTIPODAL)
+        )
     groups.append(_line_pairs(table, sweep, centre, float(spacing), ANTIPODAL))
     # Crossing rows of the second group follow those of the first.
     shift = np.cumsum([0] + [len(g.edge) for g in groups[:-1]])
@@ -172,10 +183,13 @@ def candidates(outline, *, directions: int = 36, spacing: float = 0.004,
     if not keep.any():
         return empty_candidates()
     f, s_ = first[keep], second[keep]
-    contacts = np.stack([np.column_stack([x[f], y[f]]), np.column_stack([x[s_], y[s_]])],
-                        axis=1) + table.origin
-    normals = np.stack([np.column_stack([n0x[keep], n0y[keep]]),
-                        np.column_stack([n1x[keep], n1y[keep]])], axis=1)
+    contacts = (
+        np.stack([np.column_stack([x[f], y[f]]), np.column_stack([x[s_], y[s_]])], axis=1)
+        + table.origin
+    )
+    normals = np.stack(
+        [np.column_stack([n0x[keep], n0y[keep]]), np.column_stack([n1x[keep], n1y[keep]])], axis=1
+    )
     kind = kind[keep]
 
     keep = _first_of_duplicates(contacts, DUPLICATE)
@@ -200,8 +214,9 @@ class _Pairs:
     y: np.ndarray
 
 
-def _line_pairs(table: RingTable, angles: np.ndarray, through: np.ndarray, spacing: float,
-                kind: int) -> _Pairs:
+def _line_pairs(
+    table: RingTable, angles: np.ndarray, through: np.ndarray, spacing: float, kind: int
+) -> _Pairs:
     """Candidate pairs on families of parallel lines.
 
     angles  : (D,) closing directions, radians; family d holds the lines along
@@ -217,8 +232,11 @@ def _line_pairs(table: RingTable, angles: np.ndarray, through: np.ndarray, spaci
     rel = np.asarray(through, dtype=np.float64) - table.origin
     # Line index as a continuous coordinate per vertex, computed once per vertex so that the
     # two edges meeting at it classify it identically (the parity argument needs that).
-    f = (np.multiply.outer(table.y, cos) - np.multiply.outer(table.x, sin)
-         - (rel[1] * cos - rel[0] * sin)) / spacing  # (E, D)
+    f = (
+        np.multiply.outer(table.y, cos)
+        - np.multiply.outer(table.x, sin)
+        - (rel[1] * cos - rel[0] * sin)
+    ) / spacing  # (E, D)
     fb = np.take(f, table.end, axis=0)
     # Edge e crosses line k iff min(fa, fb) <= k < max(fa, fb): lines ceil(lo) .. ceil(hi)-1.
     k_lo = np.ceil(np.minimum(f, fb))
@@ -248,7 +266,7 @@ def _line_pairs(table: RingTable, angles: np.ndarray, through: np.ndarray, spaci
     line = d * (int(k_int.max() - k_int.min()) + 1) + (k_int - k_int.min())
     span = 2.0 * (table.size + float(np.hypot(*rel))) + 1e-12
     key = line * span + (s - s.min())
-    narrow = np.int16 if line.max() < 2 ** 15 else np.int64
+    narrow = np.int16 if line.max() < 2**15 else np.int64
     order = np.argsort(line.astype(narrow), kind="stable")
     order = order[np.argsort(key[order], kind="stable")]
     line, e, x, y, t = line[order], e[order], x[order], y[order], t[order]
@@ -266,8 +284,9 @@ def _line_pairs(table: RingTable, angles: np.ndarray, through: np.ndarray, spaci
     piece_second = piece_first + 1
     ring = table.ring[e]
     on_hole = (ring[piece_first] > 0) | (ring[piece_second] > 0)
-    piece_kind = np.where(on_hole, RIM, ANTIPODAL) if kind == ANTIPODAL else \
-        np.full(len(piece_first), kind)
+    piece_kind = (
+        np.where(on_hole, RIM, ANTIPODAL) if kind == ANTIPODAL else np.full(len(piece_first), kind)
+    )
 
     first = np.concatenate([outer_first, piece_first])
     second = np.concatenate([outer_second, piece_second])
@@ -321,8 +340,7 @@ def _first_of_duplicates(contacts: np.ndarray, cell: float) -> np.ndarray:
     dx, dy = bx - ax, by - ay
     length = np.maximum(np.sqrt(dx * dx + dy * dy), 1e-300)
     # Columns, not a (K, 4) array: numpy reduces and combines 1-D arrays several times faster.
-    z = [0.5 * (ax + bx), 0.5 * (ay + by), (dx * dx - dy * dy) / (2.0 * length),
-         dx * dy / length]
+    z = [0.5 * (ax + bx), 0.5 * (ay + by), (dx * dx - dy * dy) / (2.0 * length), dx * dy / length]
     z = [(col - col.min()) / cell for col in z]
     keep = _first_in_cells([np.floor(col + 0.5).astype(np.int64) for col in z])
     rows = np.flatnonzero(keep)
@@ -335,7 +353,7 @@ def _first_in_cells(key: list[np.ndarray]) -> np.ndarray:
     """(K,) bool: True for the first row of each distinct cell; key: 4 columns (K,) of ints
     >= 0."""
     extent = [int(col.max()) + 1 for col in key]
-    if float(np.prod(np.array(extent, dtype=np.float64))) < 2.0 ** 62:  # one int per cell
+    if float(np.prod(np.array(extent, dtype=np.float64))) < 2.0**62:  # one int per cell
         packed = ((key[0] * extent[1] + key[1]) * extent[2] + key[2]) * extent[3] + key[3]
         order = np.argsort(packed, kind="stable")  # stable: the earliest row first
         packed = packed[order]

@@ -29,8 +29,9 @@ from topgrasp.algorithms.sorting import stable_argsort
 from topgrasp.algorithms.support import bounds, hull_cells, seen_beneath, table_cells
 
 
-def euclidean_clusters(points: np.ndarray, tolerance: float, min_points: int,
-                       max_points: int) -> list[np.ndarray]:
+def euclidean_clusters(
+    points: np.ndarray, tolerance: float, min_points: int, max_points: int
+) -> list[np.ndarray]:
     """Groups of (N, 3) points connected by gaps of at most `tolerance` metres.
 
     Returns the rows of each cluster with min_points <= size <= max_points, sorted, largest
@@ -42,8 +43,9 @@ def euclidean_clusters(points: np.ndarray, tolerance: float, min_points: int,
     span = column_max(cells) + 1  # one key per cell, ordered as the cells' rows: 1-D unique
     keys = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]  # is 5x faster
     _, first, cell_of = np.unique(keys, return_index=True, return_inverse=True)
-    part = _components(len(first), cKDTree(points[first]).query_pairs(tolerance,
-                                                                         output_type="ndarray"))
+    part = _components(
+        len(first), cKDTree(points[first]).query_pairs(tolerance, output_type="ndarray")
+    )
     labels = _join_close_groups(points, part[cell_of], tolerance)
     kept = [g for g in _groups(labels) if min_points <= len(g) <= max_points]
     kept.sort(key=lambda g: (-len(g), g[0]))
@@ -76,7 +78,7 @@ def _join_close_groups(points, labels, tolerance) -> np.ndarray:
     flat = [np.take(points, g, axis=0) for g in groups]
     lo, hi = np.array([column_min(p) for p in flat]), np.array([column_max(p) for p in flat])
     gap = np.maximum(0.0, np.maximum(lo[:, None] - hi[None], lo[None] - hi[:, None]))
-    near = np.triu((gap ** 2).sum(axis=2) <= tolerance ** 2, k=1)
+    near = np.triu((gap**2).sum(axis=2) <= tolerance**2, k=1)
     parent = np.arange(len(groups))
 
     def root(i):
@@ -126,8 +128,9 @@ HANG_GAP = 0.01  # metres
 HANG_SHARE = 0.5
 
 
-def crease_pieces(points: np.ndarray, normals: np.ndarray, pairs: np.ndarray,
-                  max_angle: float) -> tuple[np.ndarray, np.ndarray]:
+def crease_pieces(
+    points: np.ndarray, normals: np.ndarray, pairs: np.ndarray, max_angle: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The pieces of (N, 3) points once their sharp concave creases are cut out.
 
     Two neighbours (a row of `pairs`, (M, 2)) whose normals (unit, towards the sensor) differ
@@ -162,9 +165,17 @@ def crease_pieces(points: np.ndarray, normals: np.ndarray, pairs: np.ndarray,
     return piece, np.unique(across[across[:, 0] < across[:, 1]], axis=0)
 
 
-def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame: np.ndarray,
-                     table_xy: np.ndarray, tolerance: float, radius: float,
-                     max_angle: float, min_points: int, min_share: float) -> list[np.ndarray]:
+def split_at_creases(
+    points: np.ndarray,
+    clusters: list[np.ndarray],
+    table_frame: np.ndarray,
+    table_xy: np.ndarray,
+    tolerance: float,
+    radius: float,
+    max_angle: float,
+    min_points: int,
+    min_share: float,
+) -> list[np.ndarray]:
     """The objects in Euclidean `clusters` (rows of (N, 3) points standing on the table,
     `table_frame` 4x4 with z up, `table_xy` its points in it, found with `tolerance`): each
     cluster, or its pieces.
@@ -187,9 +198,8 @@ def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame
     wide = cKDTree(on).query_pairs(max(radius, NORMAL_RADIUS), output_type="ndarray")
     step = on[wide[:, 0]] - on[wide[:, 1]]
     length2 = np.einsum("ij,ij->i", step, step)
-    normals = surface_normals(on, wide[length2 <= NORMAL_RADIUS ** 2])
-    piece_of[grid], across = crease_pieces(on, normals, wide[length2 <= radius ** 2],
-                                           max_angle)
+    normals = surface_normals(on, wide[length2 <= NORMAL_RADIUS**2])
+    piece_of[grid], across = crease_pieces(on, normals, wide[length2 <= radius**2], max_angle)
     cut = {tuple(pair) for pair in across.tolist()}
     on_grid = np.zeros(len(points), bool)
     on_grid[grid] = True
@@ -218,13 +228,15 @@ def split_at_creases(points: np.ndarray, clusters: list[np.ndarray], table_frame
             continue
         core = grid_rows[np.isin(piece_of[grid_rows], large)]
         owner = piece_of[core][cKDTree(local[core]).query(local[cluster])[1]]
-        out += _objects_of({k: cluster[owner == k] for k in large}, local, hangs, cut,
-                           tolerance, radius)
+        out += _objects_of(
+            {k: cluster[owner == k] for k in large}, local, hangs, cut, tolerance, radius
+        )
     return out
 
 
-def _objects_of(pieces: dict, local: np.ndarray, hangs, cut: set, tolerance: float,
-                radius: float) -> list[np.ndarray]:
+def _objects_of(
+    pieces: dict, local: np.ndarray, hangs, cut: set, tolerance: float, radius: float
+) -> list[np.ndarray]:
     """A cluster's objects (sorted rows) from its large pieces {piece id: rows}: pieces that
     are one object (`_one_object`) joined, one pair at a time, until none is left to join."""
     objects = [(rows, {k}) for k, rows in pieces.items()]  # rows, and the pieces in them
@@ -249,16 +261,17 @@ def _joinable(objects, local, hangs, cut, tolerance, radius) -> tuple[int, int] 
         for b in range(len(objects)):
             if b == a:
                 continue
-            creased = any((min(x, y), max(x, y)) in cut
-                          for x in objects[a][1] for y in objects[b][1])
-            if _one_object(local[objects[a][0]], local[objects[b][0]], creased, tolerance,
-                           radius):
+            creased = any(
+                (min(x, y), max(x, y)) in cut for x in objects[a][1] for y in objects[b][1]
+            )
+            if _one_object(local[objects[a][0]], local[objects[b][0]], creased, tolerance, radius):
                 return a, b
     return None
 
 
-def _one_object(a: np.ndarray, b: np.ndarray, creased: bool, tolerance: float,
-                radius: float) -> bool:
+def _one_object(
+    a: np.ndarray, b: np.ndarray, creased: bool, tolerance: float, radius: float
+) -> bool:
     """Whether piece `a` (table-frame points, z up) belongs to piece `b`'s object: no crease
     lies between them (`creased`) and a gap of at most `tolerance` does (a stripe the sensor
     missed); or `a` is the inside of container `b` (within its footprint, not above its
@@ -328,16 +341,19 @@ def _least_axis(cov: np.ndarray) -> np.ndarray:
     (a, b, c), (_, d, e), (_, _, f) = (cov[:, i].T for i in range(3))
     rows = ((a - smallest, b, c), (b, d - smallest, e), (c, e, f - smallest))
     best, length = np.zeros((len(cov), 3)), np.zeros(len(cov))
-    for (u0, u1, u2), (v0, v1, v2) in ((rows[0], rows[1]), (rows[0], rows[2]),
-                                       (rows[1], rows[2])):
+    for (u0, u1, u2), (v0, v1, v2) in ((rows[0], rows[1]), (rows[0], rows[2]), (rows[1], rows[2])):
         cross = np.stack([u1 * v2 - u2 * v1, u2 * v0 - u0 * v2, u0 * v1 - u1 * v0], axis=1)
-        norm = np.sqrt((cross[:, 0] * cross[:, 0] + cross[:, 1] * cross[:, 1])
-                       + cross[:, 2] * cross[:, 2])
+        norm = np.sqrt(
+            (cross[:, 0] * cross[:, 0] + cross[:, 1] * cross[:, 1]) + cross[:, 2] * cross[:, 2]
+        )
         longer = norm > length  # of equally long ones, the first
         best[longer], length[longer] = cross[longer], norm[longer]
     # no plane (a point alone, or all neighbours on a line): no direction; say "up the view"
-    return np.where(length[:, None] > 0, best / np.where(length > 0, length, 1.0)[:, None],
-                    np.array([0.0, 0.0, -1.0]))
+    return np.where(
+        length[:, None] > 0,
+        best / np.where(length > 0, length, 1.0)[:, None],
+        np.array([0.0, 0.0, -1.0]),
+    )
 
 
 # --------------------------------------------------------------------------- footprints
@@ -357,8 +373,9 @@ NECK_RATIO = 0.6  # a neck narrower than this share of both sides' widths joins 
 #                   (touching circles: the grid and the sensor fill the cusp between them)
 
 
-def split_footprints(points: np.ndarray, clusters: list[np.ndarray], table_frame: np.ndarray,
-                     min_points: int) -> list[np.ndarray]:
+def split_footprints(
+    points: np.ndarray, clusters: list[np.ndarray], table_frame: np.ndarray, min_points: int
+) -> list[np.ndarray]:
     """Each cluster (rows of (N, 3) points standing on the table, `table_frame` 4x4 with z
     up; all the scan's points in the sensor's frame), or its parts where its footprint is
     pinched (above), each of `min_points` or more.
@@ -384,7 +401,7 @@ def split_footprints(points: np.ndarray, clusters: list[np.ndarray], table_frame
     out = []
     for rows, cell in zip(clusters, cells):
         first, last = cell.min(axis=0) - 1, cell.max(axis=0) + 2
-        window = covered[first[0]:last[0], first[1]:last[1]]
+        window = covered[first[0] : last[0], first[1] : last[1]]
         part = _footprint_parts(cell - first, window, size)
         if part.max() > 0 and _rim(cell - first, window.shape, size):
             part[:] = 0
@@ -450,8 +467,9 @@ class _Sight:
         u = points[rows, (axis + 1) % 3] / np.where(major != 0, np.abs(major), 1.0)
         v = points[rows, (axis + 2) % 3] / np.where(major != 0, np.abs(major), 1.0)
         face = 2 * axis + (major < 0)
-        return ((face * 4096 + np.floor(u / SIGHT_BIN).astype(np.int64)) * 4096
-                + np.floor(v / SIGHT_BIN).astype(np.int64))
+        return (face * 4096 + np.floor(u / SIGHT_BIN).astype(np.int64)) * 4096 + np.floor(
+            v / SIGHT_BIN
+        ).astype(np.int64)
 
     def hidden(self, points: np.ndarray) -> np.ndarray:
         """(N,) bool: the sensor saw something nearer than each point, or nothing at all

@@ -70,15 +70,19 @@ def gripper_boxes(gripper: GripperSizes, width: float, depth: float) -> np.ndarr
     half_w, half_t = width / 2.0, g.finger_thickness / 2.0
     half_hand = g.max_opening / 2.0 + g.finger_width
     root = depth - g.finger_length  # where the fingers meet the hand
-    return np.array([
-        [[root, -half_w - g.finger_width, -half_t], [depth, -half_w, half_t]],
-        [[root, half_w, -half_t], [depth, half_w + g.finger_width, half_t]],
-        [[root - g.hand_depth, -half_hand, -half_t], [root, half_hand, half_t]],
-    ], dtype=float)
+    return np.array(
+        [
+            [[root, -half_w - g.finger_width, -half_t], [depth, -half_w, half_t]],
+            [[root, half_w, -half_t], [depth, half_w + g.finger_width, half_t]],
+            [[root - g.hand_depth, -half_hand, -half_t], [root, half_hand, half_t]],
+        ],
+        dtype=float,
+    )
 
 
-def to_grasp_frame(points: np.ndarray, center: np.ndarray, approach: np.ndarray,
-                   closing: np.ndarray) -> np.ndarray:
+def to_grasp_frame(
+    points: np.ndarray, center: np.ndarray, approach: np.ndarray, closing: np.ndarray
+) -> np.ndarray:
     """(N, 3) points from the input frame into one grasp's frame.
 
     points  : (N, 3) input frame
@@ -91,9 +95,16 @@ def to_grasp_frame(points: np.ndarray, center: np.ndarray, approach: np.ndarray,
     return (np.asarray(points, float) - np.asarray(center, float)) @ rot.T
 
 
-def collisions(obstacles: np.ndarray, centers: np.ndarray, approaches: np.ndarray,
-               closings: np.ndarray, widths: np.ndarray, depths: np.ndarray,
-               gripper: GripperSizes, clearance: float = 0.002) -> np.ndarray:
+def collisions(
+    obstacles: np.ndarray,
+    centers: np.ndarray,
+    approaches: np.ndarray,
+    closings: np.ndarray,
+    widths: np.ndarray,
+    depths: np.ndarray,
+    gripper: GripperSizes,
+    clearance: float = 0.002,
+) -> np.ndarray:
     """How many obstacle points each grasp's gripper would hit.
 
     obstacles  : (N, 3) points, input frame (the scene, the table included; the grasped
@@ -134,11 +145,16 @@ def collisions(obstacles: np.ndarray, centers: np.ndarray, approaches: np.ndarra
     depths = np.broadcast_to(np.asarray(depths, float), (k,))
     if not clearance >= 0:
         raise ValueError(f"clearance must be >= 0, got {clearance}")
-    if not (np.isfinite(centers).all() and np.isfinite(depths).all()
-            and np.isfinite(widths).all() and (widths >= 0).all()):
+    if not (
+        np.isfinite(centers).all()
+        and np.isfinite(depths).all()
+        and np.isfinite(widths).all()
+        and (widths >= 0).all()
+    ):
         raise ValueError("centres, depths and widths must be finite, widths >= 0")
-    rot = _rotations(np.asarray(approaches, float).reshape(-1, 3),
-                     np.asarray(closings, float).reshape(-1, 3))
+    rot = _rotations(
+        np.asarray(approaches, float).reshape(-1, 3), np.asarray(closings, float).reshape(-1, 3)
+    )
     if len(rot) != k:
         raise ValueError(f"{k} centres but {len(rot)} axis pairs")
     counts = np.zeros(k, np.int64)
@@ -151,16 +167,19 @@ def collisions(obstacles: np.ndarray, centers: np.ndarray, approaches: np.ndarra
     # three tight balls hold ~60% of the pairs of one ball about the whole gripper (a
     # cluttered 150k-point scene). (A finger opened wider than max_opening, which
     # opening_ok refuses, just moves its ball: it is still tested.)
-    root = depths - g.finger_length               # where the fingers meet the hand
+    root = depths - g.finger_length  # where the fingers meet the hand
     half_z = g.finger_thickness / 2.0 + c
-    hand_half = np.array([g.hand_depth / 2.0 + c, g.max_opening / 2.0 + g.finger_width + c,
-                          half_z])
+    hand_half = np.array([g.hand_depth / 2.0 + c, g.max_opening / 2.0 + g.finger_width + c, half_z])
     finger_half = np.array([g.finger_length / 2.0 + c, (g.finger_width + c) / 2.0, half_z])
     hand_mid = centers + (root - g.hand_depth / 2.0)[:, None] * rot[:, 0]
     finger_y = (widths + g.finger_width + c) / 2.0  # the inner face is not grown
     finger_x = (depths - g.finger_length / 2.0)[:, None] * rot[:, 0]
-    finger_mid = np.concatenate([centers + finger_x - finger_y[:, None] * rot[:, 1],
-                                 centers + finger_x + finger_y[:, None] * rot[:, 1]])
+    finger_mid = np.concatenate(
+        [
+            centers + finger_x - finger_y[:, None] * rot[:, 1],
+            centers + finger_x + finger_y[:, None] * rot[:, 1],
+        ]
+    )
     hand_r, finger_r = float(np.linalg.norm(hand_half)), float(np.linalg.norm(finger_half))
 
     # A plain comparison first: building a tree over 2e5 points costs more than testing
@@ -201,16 +220,25 @@ def collisions(obstacles: np.ndarray, centers: np.ndarray, approaches: np.ndarra
     def in_hand(grasp, x, y, z):
         ay, top = np.abs(y), root[grasp]
         gap = (x > top) & (ay <= widths[grasp] / 2.0 + FACE_TOLERANCE)
-        return ((x >= top - g.hand_depth - c) & (x <= top + c) & (ay <= hand_half[1])
-                & (np.abs(z) <= half_z) & ~gap)
+        return (
+            (x >= top - g.hand_depth - c)
+            & (x <= top + c)
+            & (ay <= hand_half[1])
+            & (np.abs(z) <= half_z)
+            & ~gap
+        )
 
     def in_finger(side, grasp, x, y, z):
         # side * y: a ball may reach the other finger too (they touch when w is small), and
         # it must count only its own.
         sy, half_w = side * y, widths[grasp] / 2.0
-        return ((x >= root[grasp] - c) & (x <= depths[grasp] + c)
-                & (sy > half_w + FACE_TOLERANCE) & (sy <= half_w + g.finger_width + c)
-                & (np.abs(z) <= half_z))
+        return (
+            (x >= root[grasp] - c)
+            & (x <= depths[grasp] + c)
+            & (sy > half_w + FACE_TOLERANCE)
+            & (sy <= half_w + g.finger_width + c)
+            & (np.abs(z) <= half_z)
+        )
 
     ids = np.arange(k)
     hand = near(hand_mid, hand_r, ids)
@@ -233,8 +261,7 @@ def opening_ok(widths: np.ndarray, gripper: GripperSizes) -> np.ndarray:
     return (widths >= gripper.min_opening) & (widths <= gripper.max_opening)
 
 
-def reach_depth(top_height, gripper: GripperSizes, desired: float,
-                table_clearance: float = 0.005):
+def reach_depth(top_height, gripper: GripperSizes, desired: float, table_clearance: float = 0.005):
     """How far (m) the fingertips may go below a grasp's contacts.
 
     top_height      : (m) the contacts above the table (float or (K,) array)
@@ -251,10 +278,13 @@ def reach_depth(top_height, gripper: GripperSizes, desired: float,
     """
     heights = np.asarray(top_height, float)
     if np.isnan(heights).any() or np.isnan([desired, table_clearance]).any():
-        raise ValueError(f"NaN in reach_depth({top_height}, desired={desired}, "
-                         f"table_clearance={table_clearance})")
-    depth = np.maximum(0.0, np.minimum(min(float(desired), gripper.finger_length),
-                                       heights - table_clearance))
+        raise ValueError(
+            f"NaN in reach_depth({top_height}, desired={desired}, "
+            f"table_clearance={table_clearance})"
+        )
+    depth = np.maximum(
+        0.0, np.minimum(min(float(desired), gripper.finger_length), heights - table_clearance)
+    )
     return float(depth) if depth.ndim == 0 else depth
 
 
@@ -262,10 +292,14 @@ def _rotations(approaches: np.ndarray, closings: np.ndarray) -> np.ndarray:
     """(K, 3, 3) input -> grasp frame rotations: rows approach, closing, approach x closing."""
     if approaches.shape != closings.shape or approaches.shape[-1:] != (3,):
         raise ValueError(f"axes must be (K, 3), got {approaches.shape} and {closings.shape}")
-    bad = ((np.abs(np.linalg.norm(approaches, axis=1) - 1) > _AXIS_TOLERANCE)
-           | (np.abs(np.linalg.norm(closings, axis=1) - 1) > _AXIS_TOLERANCE)
-           | (np.abs(np.einsum("ij,ij->i", approaches, closings)) > _AXIS_TOLERANCE))
+    bad = (
+        (np.abs(np.linalg.norm(approaches, axis=1) - 1) > _AXIS_TOLERANCE)
+        | (np.abs(np.linalg.norm(closings, axis=1) - 1) > _AXIS_TOLERANCE)
+        | (np.abs(np.einsum("ij,ij->i", approaches, closings)) > _AXIS_TOLERANCE)
+    )
     if bad.any():
-        raise ValueError(f"approach and closing must be unit and orthogonal "
-                         f"(grasps {np.flatnonzero(bad)[:5].tolist()}...)")
+        raise ValueError(
+            f"approach and closing must be unit and orthogonal "
+            f"(grasps {np.flatnonzero(bad)[:5].tolist()}...)"
+        )
     return np.stack([approaches, closings, np.cross(approaches, closings)], axis=1)

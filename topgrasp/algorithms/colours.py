@@ -36,8 +36,13 @@ CUTS = 41  # cut positions tried along each direction
 MAX_PIECES = 4
 
 
-def split_by_colour(points: np.ndarray, colors: np.ndarray, clusters: list[np.ndarray],
-                    table_frame: np.ndarray, min_points: int) -> list[np.ndarray]:
+def split_by_colour(
+    points: np.ndarray,
+    colors: np.ndarray,
+    clusters: list[np.ndarray],
+    table_frame: np.ndarray,
+    min_points: int,
+) -> list[np.ndarray]:
     """Each cluster (rows of (N, 3) points, `colors` (N, 3) uint8; `table_frame` 4x4, z up),
     or its pieces where a level or upright plane has colours in common on neither side
     (above), each piece of at least `min_points` points."""
@@ -76,19 +81,29 @@ def _cut(local: np.ndarray, colors: np.ndarray, smallest: int) -> np.ndarray | N
         t = local @ normal
         cuts = np.quantile(t, np.linspace(MIN_SHARE, 1 - MIN_SHARE, CUTS))
         # each colour's points at or below each cut (row j: t <= cuts[j]), and above it
-        below = np.cumsum(np.bincount(
-            np.searchsorted(cuts, t[bright]) * n_colours + colour,
-            minlength=(CUTS + 1) * n_colours).reshape(CUTS + 1, n_colours), axis=0)[:-1]
+        below = np.cumsum(
+            np.bincount(
+                np.searchsorted(cuts, t[bright]) * n_colours + colour,
+                minlength=(CUTS + 1) * n_colours,
+            ).reshape(CUTS + 1, n_colours),
+            axis=0,
+        )[:-1]
         above = np.bincount(colour, minlength=n_colours) - below
         n_below = np.searchsorted(np.sort(t), cuts, side="right")
-        ok = ((n_below >= smallest) & (len(t) - n_below >= smallest)
-              & (np.minimum(t.max() - cuts, cuts - t.min()) >= MIN_THICKNESS)
-              & (below.sum(axis=1) > 0) & (above.sum(axis=1) > 0))
+        ok = (
+            (n_below >= smallest)
+            & (len(t) - n_below >= smallest)
+            & (np.minimum(t.max() - cuts, cuts - t.min()) >= MIN_THICKNESS)
+            & (below.sum(axis=1) > 0)
+            & (above.sum(axis=1) > 0)
+        )
         if not ok.any():
             continue
         # histogram intersection: 0 when no colour is on both sides
-        shared = np.minimum(below / np.maximum(below.sum(axis=1, keepdims=True), 1),
-                            above / np.maximum(above.sum(axis=1, keepdims=True), 1)).sum(axis=1)
+        shared = np.minimum(
+            below / np.maximum(below.sum(axis=1, keepdims=True), 1),
+            above / np.maximum(above.sum(axis=1, keepdims=True), 1),
+        ).sum(axis=1)
         j = np.flatnonzero(ok)[np.argmin(shared[ok])]
         if shared[j] < best:
             best, side = shared[j], t > cuts[j]

@@ -23,14 +23,24 @@ def crop_share(n_finite: int, n_kept: int, where: str) -> str | None:
     """A warning when the crop kept fewer than half of the `n_finite` finite points."""
     if n_finite == 0 or 2 * n_kept >= n_finite:
         return None
-    return (f"the crop ({where}) dropped {n_finite - n_kept} of the {n_finite} finite points "
-            f"({100 * (n_finite - n_kept) / n_finite:.0f} %): most of the scan lies outside "
-            f"the working range")
+    return (
+        f"the crop ({where}) dropped {n_finite - n_kept} of the {n_finite} finite points "
+        f"({100 * (n_finite - n_kept) / n_finite:.0f} %): most of the scan lies outside "
+        f"the working range"
+    )
 
 
-def cropped_objects(beyond: np.ndarray, normal: np.ndarray, offset: float, *,
-                    tolerance: float, min_height: float, max_height: float | None,
-                    min_points: int, where: str) -> str | None:
+def cropped_objects(
+    beyond: np.ndarray,
+    normal: np.ndarray,
+    offset: float,
+    *,
+    tolerance: float,
+    min_height: float,
+    max_height: float | None,
+    min_points: int,
+    where: str,
+) -> str | None:
     """A warning when the finite points the crop dropped (`beyond`, (M, 3)) hold a cluster
     standing on the table's plane (normal . p + offset = 0): points from min_height up to
     max_height above it, connected by gaps of at most `tolerance`, at least `min_points` of
@@ -52,19 +62,24 @@ def cropped_objects(beyond: np.ndarray, normal: np.ndarray, offset: float, *,
     for g in euclidean_clusters(beyond[up], tolerance, min_points, len(up)):
         rows = up[g]
         foot = rows[h[rows] <= min_height + tolerance]
-        if len(foot) and np.isfinite(plane_tree.query(beyond[foot], distance_upper_bound=
-                                                      tolerance)[0]).any():
+        if (
+            len(foot)
+            and np.isfinite(plane_tree.query(beyond[foot], distance_upper_bound=tolerance)[0]).any()
+        ):
             lost.append((len(rows), float(h[rows].max())))
     if not lost:
         return None
     n, top = max(lost)
-    return (f"the crop ({where}) dropped {len(lost)} cluster{'s' if len(lost) > 1 else ''} "
-            f"standing on the table's plane beyond it (the largest {n} points, "
-            f"{top:.2f} m tall): an object may be lost; widen the range to keep it")
+    return (
+        f"the crop ({where}) dropped {len(lost)} cluster{'s' if len(lost) > 1 else ''} "
+        f"standing on the table's plane beyond it (the largest {n} points, "
+        f"{top:.2f} m tall): an object may be lost; widen the range to keep it"
+    )
 
 
-def small_table(points: np.ndarray, table_rows: np.ndarray, objects: list[np.ndarray],
-                frame: np.ndarray) -> str | None:
+def small_table(
+    points: np.ndarray, table_rows: np.ndarray, objects: list[np.ndarray], frame: np.ndarray
+) -> str | None:
     """A warning when the convex hull of the table's points, seen from above, is smaller
     than the sum of the objects' footprints' convex hulls (areas in the table's plane)."""
     if not objects or len(table_rows) < 3:
@@ -80,7 +95,8 @@ def small_table(points: np.ndarray, table_rows: np.ndarray, objects: list[np.nda
     stood = sum(extent(points, g, frame).hull.area for g in objects)
     if table >= stood:
         return None
-    return (f"the table seen ({table:.4f} m2) is smaller than the footprints of what stands "
-            f"on it ({stood:.4f} m2): is there a table in this scan? (its plane may be a face "
-            f"of an object)")
-
+    return (
+        f"the table seen ({table:.4f} m2) is smaller than the footprints of what stands "
+        f"on it ({stood:.4f} m2): is there a table in this scan? (its plane may be a face "
+        f"of an object)"
+    )

@@ -34,16 +34,17 @@ from scipy.spatial import ConvexHull, QhullError
 from topgrasp.algorithms.columns import column_max, column_min
 
 FRICTION_LEVELS = (0.2, 0.4, 0.6, 0.8, 1.0, 1.2)  # graspnetAPI's sweep
-DEFAULT_EDGES = 8            # friction-cone edges per contact (customary)
-CONTACT_RADIUS = 0.005       # m, effective torsional-friction radius of a finger pad
+DEFAULT_EDGES = 8  # friction-cone edges per contact (customary)
+CONTACT_RADIUS = 0.005  # m, effective torsional-friction radius of a finger pad
 
-_EPS_LEN = 1e-9    # m: contacts closer than a nanometre are one point
+_EPS_LEN = 1e-9  # m: contacts closer than a nanometre are one point
 _EPS_UNIT = 1e-12  # a normal shorter than this is no normal
-_EPS_REL = 1e-6    # fraction of the grasp width below which a tangent reference is noise
+_EPS_REL = 1e-6  # fraction of the grasp width below which a tangent reference is noise
 
 
 # ---------------------------------------------------------------------------------------
 # Batch closure tests: (..., 2, 3) in, (...) out.
+
 
 def closure_angles(contacts: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """Nguyen's closure angle of each candidate.
@@ -65,10 +66,15 @@ def closure_angles(contacts: np.ndarray, normals: np.ndarray) -> np.ndarray:
     d = p[..., 1, :] - p[..., 0, :]
     n1, n2 = n[..., 0, :], n[..., 1, :]
     # |n_2 x (p_1 - p_2)| = |n_2 x d|, so one cross-norm routine serves both contacts.
-    angle = np.maximum(np.arctan2(_cross_norm(n1, d), _dot(n1, d)),
-                       np.arctan2(_cross_norm(n2, d), -_dot(n2, d)))
-    bad = (~finite | (_dot(d, d) <= _EPS_LEN ** 2)
-           | (_dot(n1, n1) <= _EPS_UNIT ** 2) | (_dot(n2, n2) <= _EPS_UNIT ** 2))
+    angle = np.maximum(
+        np.arctan2(_cross_norm(n1, d), _dot(n1, d)), np.arctan2(_cross_norm(n2, d), -_dot(n2, d))
+    )
+    bad = (
+        ~finite
+        | (_dot(d, d) <= _EPS_LEN**2)
+        | (_dot(n1, n1) <= _EPS_UNIT**2)
+        | (_dot(n2, n2) <= _EPS_UNIT**2)
+    )
     return np.where(bad, np.pi, angle)[()]
 
 
@@ -92,8 +98,7 @@ def closure_margin(contacts: np.ndarray, normals: np.ndarray, mu: float) -> np.n
     return (np.arctan(_mu(mu)) - closure_angles(contacts, normals))[()]
 
 
-def friction_score(contacts: np.ndarray, normals: np.ndarray,
-                   mus=FRICTION_LEVELS) -> np.ndarray:
+def friction_score(contacts: np.ndarray, normals: np.ndarray, mus=FRICTION_LEVELS) -> np.ndarray:
     """GraspNet-style score: the least friction at which the grasp closes.
 
     contacts, normals : (K, 2, 3) or (2, 3); mus : (L,) friction levels (sorted here)
@@ -119,8 +124,10 @@ def _score(angle, levels: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 # Single-grasp metrics.
 
-def soft_finger_grasp_matrix(contacts: np.ndarray, normals: np.ndarray, center: np.ndarray,
-                             torque_scale: float) -> np.ndarray:
+
+def soft_finger_grasp_matrix(
+    contacts: np.ndarray, normals: np.ndarray, center: np.ndarray, torque_scale: float
+) -> np.ndarray:
     """The soft-finger grasp matrix of two contacts.
 
     contacts : (2, 3); normals : (2, 3) inward (normalised here); center : (3,) torque
@@ -142,16 +149,23 @@ def soft_finger_grasp_matrix(contacts: np.ndarray, normals: np.ndarray, center: 
     return _soft_finger_matrix(p, c, lam, *_contact_frames(p, n_raw, c))
 
 
-def _soft_finger_matrix(p: np.ndarray, c: np.ndarray, lam: float, n: np.ndarray,
-                        valid: np.ndarray, t: np.ndarray, b: np.ndarray) -> np.ndarray:
+def _soft_finger_matrix(
+    p: np.ndarray,
+    c: np.ndarray,
+    lam: float,
+    n: np.ndarray,
+    valid: np.ndarray,
+    t: np.ndarray,
+    b: np.ndarray,
+) -> np.ndarray:
     """`soft_finger_grasp_matrix` of checked inputs and their `_contact_frames`."""
     g = np.zeros((6, 8))
     for i in range(2):
         if not valid[i]:
             continue
         rot = np.column_stack([n[i], t[i], b[i]])
-        g[:3, 4 * i:4 * i + 3] = rot
-        g[3:, 4 * i:4 * i + 3] = lam * _cross(p[i] - c, rot.T).T  # S(r) R, column-wise
+        g[:3, 4 * i : 4 * i + 3] = rot
+        g[3:, 4 * i : 4 * i + 3] = lam * _cross(p[i] - c, rot.T).T  # S(r) R, column-wise
         g[3:, 4 * i + 3] = n[i]
     return g
 
@@ -171,13 +185,19 @@ def svd_metrics(g: np.ndarray) -> dict[str, float]:
         raise ValueError("g has non-finite entries")
     sigma = np.linalg.svd(g, compute_uv=False)
     smin, smax = float(sigma.min()), float(sigma.max())
-    return {"msv": smin, "vew": float(np.prod(sigma)),
-            "gii": smin / smax if smax > 0.0 else 0.0}
+    return {"msv": smin, "vew": float(np.prod(sigma)), "gii": smin / smax if smax > 0.0 else 0.0}
 
 
-def ferrari_canny_l1(contacts: np.ndarray, normals: np.ndarray, center: np.ndarray,
-                     mu: float, torque_scale: float, edges: int = DEFAULT_EDGES, *,
-                     contact_radius: float = CONTACT_RADIUS) -> float:
+def ferrari_canny_l1(
+    contacts: np.ndarray,
+    normals: np.ndarray,
+    center: np.ndarray,
+    mu: float,
+    torque_scale: float,
+    edges: int = DEFAULT_EDGES,
+    *,
+    contact_radius: float = CONTACT_RADIUS,
+) -> float:
     """Ferrari-Canny epsilon (L1) of a two-finger soft-contact grasp.
 
     contacts : (2, 3); normals : (2, 3) inward; center : (3,); mu : friction coefficient;
@@ -212,14 +232,23 @@ def _check_cones(edges, contact_radius) -> None:
         raise ValueError(f"contact_radius must be finite and >= 0, got {contact_radius!r}")
 
 
-def _ferrari_canny(p: np.ndarray, c: np.ndarray, mu: float, lam: float, n: np.ndarray,
-                   t: np.ndarray, b: np.ndarray, edges: int, contact_radius: float) -> float:
+def _ferrari_canny(
+    p: np.ndarray,
+    c: np.ndarray,
+    mu: float,
+    lam: float,
+    n: np.ndarray,
+    t: np.ndarray,
+    b: np.ndarray,
+    edges: int,
+    contact_radius: float,
+) -> float:
     """`ferrari_canny_l1` of checked inputs in force closure, with their `_contact_frames`."""
     a = 2.0 * np.pi * np.arange(edges) / edges
     gamma = mu * contact_radius
     wrenches = []
     for i in range(2):
-        f = (n[i] + mu * (np.cos(a)[:, None] * t[i] + np.sin(a)[:, None] * b[i]))
+        f = n[i] + mu * (np.cos(a)[:, None] * t[i] + np.sin(a)[:, None] * b[i])
         f /= np.sqrt(1.0 + mu * mu)
         torque = _cross(p[i] - c, f)
         torsion = gamma * (f @ n[i])[:, None] * n[i]
@@ -234,9 +263,16 @@ def _ferrari_canny(p: np.ndarray, c: np.ndarray, mu: float, lam: float, n: np.nd
     return float(max(0.0, -hull.equations[:, -1].max()))
 
 
-def grasp_metrics(contacts: np.ndarray, normals: np.ndarray, center: np.ndarray,
-                  mu: float, torque_scale: float, *, edges: int = DEFAULT_EDGES,
-                  contact_radius: float = CONTACT_RADIUS) -> dict[str, float | None]:
+def grasp_metrics(
+    contacts: np.ndarray,
+    normals: np.ndarray,
+    center: np.ndarray,
+    mu: float,
+    torque_scale: float,
+    *,
+    edges: int = DEFAULT_EDGES,
+    contact_radius: float = CONTACT_RADIUS,
+) -> dict[str, float | None]:
     """All metrics of one grasp, ready for JSON.
 
     contacts : (2, 3); normals : (2, 3) inward; center : (3,); mu; torque_scale : lambda;
@@ -263,12 +299,14 @@ def grasp_metrics(contacts: np.ndarray, normals: np.ndarray, center: np.ndarray,
     frames = _contact_frames(p, n, c)
     out.update(svd_metrics(_soft_finger_matrix(p, c, lam, *frames)))
     unit, _, t, b = frames
-    out["epsilon"] = (_ferrari_canny(p, c, mu, lam, unit, t, b, edges, contact_radius)
-                      if closes else 0.0)
+    out["epsilon"] = (
+        _ferrari_canny(p, c, mu, lam, unit, t, b, edges, contact_radius) if closes else 0.0
+    )
     return out
 
 
 # ---------------------------------------------------------------------------------------
+
 
 def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.einsum("...i,...i->...", u, v)
@@ -276,9 +314,14 @@ def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     # Components by hand: np.cross costs ~10 us a call, far more than the arithmetic.
-    return np.stack([u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1],
-                     u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2],
-                     u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]], axis=-1)
+    return np.stack(
+        [
+            u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1],
+            u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2],
+            u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0],
+        ],
+        axis=-1,
+    )
 
 
 def _cross_norm(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -365,8 +408,10 @@ def _grasp(contacts, normals, center):
     n = np.asarray(normals, dtype=np.float64)
     c = np.asarray(center, dtype=np.float64)
     if p.shape != (2, 3) or n.shape != (2, 3) or c.shape != (3,):
-        raise ValueError("contacts and normals must be (2, 3) and center (3,), got "
-                         f"{p.shape}, {n.shape}, {c.shape}")
+        raise ValueError(
+            "contacts and normals must be (2, 3) and center (3,), got "
+            f"{p.shape}, {n.shape}, {c.shape}"
+        )
     if not (np.isfinite(p).all() and np.isfinite(n).all() and np.isfinite(c).all()):
         raise ValueError("contacts, normals and center must be finite")
     return p, n, c

@@ -45,8 +45,9 @@ COLLISION_BATCH = 32  # candidates checked for collisions at a time, best first
 LEVEL_TOLERANCE = 0.003
 
 
-def reachable_points(points: np.ndarray, table, objects,
-                     clearance: float) -> tuple[np.ndarray, np.ndarray]:
+def reachable_points(
+    points: np.ndarray, table, objects, clearance: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Of the scene's (N, 3) `points`, with its `table` (a Plane) and `objects`, the points a
     hand could touch, sorted by x (for cheap crops), and their object ids (-1: no object):
     (P, 3) and (P,).
@@ -95,8 +96,9 @@ def table_middle(points: np.ndarray, table) -> tuple[np.ndarray, np.ndarray]:
             cx, cy = np.sum(w * (x0 + x1)) / (6 * area), np.sum(w * (y0 + y1)) / (6 * area)
             sxx = np.sum(w * (x0 * x0 + x0 * x1 + x1 * x1)) / (12 * area) - cx * cx
             syy = np.sum(w * (y0 * y0 + y0 * y1 + y1 * y1)) / (12 * area) - cy * cy
-            sxy = np.sum(w * (x0 * y1 + 2 * x0 * y0 + 2 * x1 * y1 + x1 * y0)) / (24 * area) \
-                - cx * cy
+            sxy = (
+                np.sum(w * (x0 * y1 + 2 * x0 * y0 + 2 * x1 * y1 + x1 * y0)) / (24 * area) - cx * cy
+            )
             _, vectors = np.linalg.eigh(np.array([[sxx, sxy], [sxy, syy]]))
             centre2d, axis2d = centre2d + [cx, cy], vectors[:, 1]
     return frame[:3, 3] + frame[:3, :2] @ centre2d, frame[:3, :2] @ axis2d
@@ -116,14 +118,16 @@ def reference_direction(up: np.ndarray, top, middle) -> np.ndarray:
     return flat / norm if norm > 1e-12 else np.array([1.0, 0.0])
 
 
-def seed_grasps(points: np.ndarray, table, top, gripper, *, center: str, centroid: str,
-                opposite: str) -> tuple[Grasp, ...] | Failed:
+def seed_grasps(
+    points: np.ndarray, table, top, gripper, *, center: str, centroid: str, opposite: str
+) -> tuple[Grasp, ...] | Failed:
     """The seed method's one grasp on `top` (a TopSurface with an outline, its plane's
     inliers rows of `points`) above `table`; `center`, `opposite`: the modes of
     algorithms/seed_grasp.py; `centroid`: 'points' (the top surface's points' mean) or
     'polygon' (its outline's centroid)."""
-    centroid2d = (top.centroid2d if centroid == "points"
-                  else np.array(top.outline.centroid.coords[0]))
+    centroid2d = (
+        top.centroid2d if centroid == "points" else np.array(top.outline.centroid.coords[0])
+    )
     centre = grasp_center(top.outline, centroid2d, center)
     if isinstance(centre, Failed):
         return centre
@@ -133,14 +137,29 @@ def seed_grasps(points: np.ndarray, table, top, gripper, *, center: str, centroi
     contacts2d, normals2d = pair.contacts[None], pair.normals[None]
     contacts = _lift(points, top, contacts2d)
     score = scorer(top, gripper)(contacts2d, normals2d)
-    return (_grasp("seed", contacts2d[0], normals2d[0], contacts[0], table, top, 0.0,
-                   float(score[0])),)
+    return (
+        _grasp("seed", contacts2d[0], normals2d[0], contacts[0], table, top, 0.0, float(score[0])),
+    )
 
 
-def antipodal_grasps(points: np.ndarray, table, obj, reachable, middle, gripper, *,
-                     top_k: int, min_width: float, directions: int, spacing: float,
-                     smoothing: float, depth: float, clearance: float, nms_distance: float,
-                     nms_angle_deg: float) -> tuple[Grasp, ...] | Failed:
+def antipodal_grasps(
+    points: np.ndarray,
+    table,
+    obj,
+    reachable,
+    middle,
+    gripper,
+    *,
+    top_k: int,
+    min_width: float,
+    directions: int,
+    spacing: float,
+    smoothing: float,
+    depth: float,
+    clearance: float,
+    nms_distance: float,
+    nms_angle_deg: float,
+) -> tuple[Grasp, ...] | Failed:
     """The best `top_k` grasps on `obj`'s top surface (it has an outline; its rows are rows
     of `points`) above `table`. `reachable`: `reachable_points` of the scene (with the same
     `clearance`); `middle`: `table_middle`'s. The options are the grasp stage's (its
@@ -151,13 +170,23 @@ def antipodal_grasps(points: np.ndarray, table, obj, reachable, middle, gripper,
     # direction: on a round top the grasp preferred (algorithms/selection.py) is exactly
     # there, not wherever the sweep's 5-degree grid happens to fall with the noise
     reference = reference_direction(table.normal, top, middle)
-    found = candidates(top.outline, directions=directions, spacing=spacing,
-                       smoothing=smoothing, min_width=narrowest,
-                       max_width=gripper.max_opening, points2d=top.points2d,
-                       through=reference[None])
+    found = candidates(
+        top.outline,
+        directions=directions,
+        spacing=spacing,
+        smoothing=smoothing,
+        min_width=narrowest,
+        max_width=gripper.max_opening,
+        points2d=top.points2d,
+        through=reference[None],
+    )
     if len(found) == 0:
-        return _why_none(top, gripper, f"no contact pair within the gripper's opening "
-                                       f"({narrowest:g} to {gripper.max_opening:g} m)")
+        return _why_none(
+            top,
+            gripper,
+            f"no contact pair within the gripper's opening "
+            f"({narrowest:g} to {gripper.max_opening:g} m)",
+        )
     # Lifting the contacts to the surface can only tilt the closing line against the (level)
     # contact normals, so the closure margin in 3-D is never more than in the plane (and the
     # same where `_lift` levels the pair): pairs that fail force closure in the plane fail
@@ -169,8 +198,9 @@ def antipodal_grasps(points: np.ndarray, table, obj, reachable, middle, gripper,
     ranked = np.argsort(-scores, kind="stable")
     ranked = ranked[scores[ranked] >= 0]
     if len(ranked) == 0:
-        return _why_none(top, gripper, f"no contact pair in force closure at friction "
-                                       f"{gripper.friction:g}")
+        return _why_none(
+            top, gripper, f"no contact pair in force closure at friction {gripper.friction:g}"
+        )
     approach = -table.normal
     obstacles = _obstacles(obj.id, reachable, top, gripper)
     # Lifting to 3-D and collisions are the costly steps, so candidates go through them
@@ -181,7 +211,7 @@ def antipodal_grasps(points: np.ndarray, table, obj, reachable, middle, gripper,
     closing_3d = reaching = 0
     highest = -np.inf  # the highest grasp centre above the table, of those in force closure
     for start in range(0, len(ranked), COLLISION_BATCH):
-        batch = ranked[start:start + COLLISION_BATCH]
+        batch = ranked[start : start + COLLISION_BATCH]
         lifted = _lift(points, top, found.contacts[batch], level=True)
         inward = -(found.normals[batch] @ top.plane.frame[:3, :2].T)
         margins = closure_margin(lifted, inward, gripper.friction)
@@ -189,8 +219,7 @@ def antipodal_grasps(points: np.ndarray, table, obj, reachable, middle, gripper,
         batch, lifted = batch[ok], lifted[ok]
         # scored again with the 3-D margin, the one the quality stage reports (the plane's
         # where the contacts were levelled; lower where they lie at different heights)
-        scores[batch] = score_of(found.contacts[batch], found.normals[batch],
-                                 margins=margins[ok])
+        scores[batch] = score_of(found.contacts[batch], found.normals[batch], margins=margins[ok])
         closing_3d += len(batch)
         if len(batch) == 0:
             continue
@@ -201,35 +230,58 @@ def antipodal_grasps(points: np.ndarray, table, obj, reachable, middle, gripper,
         if len(batch) == 0:
             continue
         axes = _closing_axes(lifted, approach)
-        hits = collisions(obstacles, lifted.mean(axis=1), np.broadcast_to(approach, axes.shape),
-                          axes, found.widths[batch], deep, gripper, clearance=clearance)
+        hits = collisions(
+            obstacles,
+            lifted.mean(axis=1),
+            np.broadcast_to(approach, axes.shape),
+            axes,
+            found.widths[batch],
+            deep,
+            gripper,
+            clearance=clearance,
+        )
         free.append(batch[hits == 0])
         contacts.append(lifted[hits == 0])
         closings.append(axes[hits == 0])
         depths.append(deep[hits == 0])
         rows = np.concatenate(free)
         centres = np.concatenate(contacts).mean(axis=1)
-        best = non_maximum_suppression(scores[rows], centres, np.concatenate(closings),
-                                       nms_distance, nms_angle_deg, top_k)
+        best = non_maximum_suppression(
+            scores[rows], centres, np.concatenate(closings), nms_distance, nms_angle_deg, top_k
+        )
         # the candidates not checked yet score at most their score in the plane
         rest = start + COLLISION_BATCH
         bound = scores[ranked[rest]] if rest < len(ranked) else -np.inf
         if len(best) == top_k and scores[rows[best]].min() >= bound:
             break
     if closing_3d == 0:
-        return _why_none(top, gripper, f"no contact pair in force closure at friction "
-                                       f"{gripper.friction:g}")
+        return _why_none(
+            top, gripper, f"no contact pair in force closure at friction {gripper.friction:g}"
+        )
     if reaching == 0:
-        return Failed(f"too low: the contacts are at most {highest:.3f} m above the table, "
-                      f"and fingertips kept {TABLE_CLEARANCE:g} m above it cannot reach "
-                      f"{MIN_DEPTH:g} m below them")
+        return Failed(
+            f"too low: the contacts are at most {highest:.3f} m above the table, "
+            f"and fingertips kept {TABLE_CLEARANCE:g} m above it cannot reach "
+            f"{MIN_DEPTH:g} m below them"
+        )
     if not free or len(best) == 0:
-        return Failed(f"all {reaching} force-closure candidates collide with the table or "
-                      f"other objects")
+        return Failed(
+            f"all {reaching} force-closure candidates collide with the table or other objects"
+        )
     lifted, depths = np.concatenate(contacts), np.concatenate(depths)
-    return tuple(_grasp(CANDIDATE_KINDS[found.kind[rows[k]]], found.contacts[rows[k]],
-                        found.normals[rows[k]], lifted[k], table, top, float(depths[k]),
-                        float(scores[rows[k]])) for k in best)
+    return tuple(
+        _grasp(
+            CANDIDATE_KINDS[found.kind[rows[k]]],
+            found.contacts[rows[k]],
+            found.normals[rows[k]],
+            lifted[k],
+            table,
+            top,
+            float(depths[k]),
+            float(scores[rows[k]]),
+        )
+        for k in best
+    )
 
 
 def _fingertip_depths(table, lifted: np.ndarray, gripper, desired: float):
@@ -254,12 +306,15 @@ def _why_none(top, gripper, reason: str) -> Failed:
     if top.outline.is_empty:
         return Failed(reason)
     corners = np.asarray(top.outline.minimum_rotated_rectangle.exterior.coords)[:3]
-    narrowest = float(min(np.linalg.norm(corners[1] - corners[0]),
-                          np.linalg.norm(corners[2] - corners[1])))
+    narrowest = float(
+        min(np.linalg.norm(corners[1] - corners[0]), np.linalg.norm(corners[2] - corners[1]))
+    )
     if narrowest <= gripper.max_opening:
         return Failed(reason)
-    return Failed(f"the top is {narrowest:.3f} m across at its narrowest, wider than the "
-                  f"gripper opens ({gripper.max_opening:g} m)")
+    return Failed(
+        f"the top is {narrowest:.3f} m across at its narrowest, wider than the "
+        f"gripper opens ({gripper.max_opening:g} m)"
+    )
 
 
 def _lift(points, top, contacts2d, level: bool = False) -> np.ndarray:
@@ -284,7 +339,7 @@ def _lift(points, top, contacts2d, level: bool = False) -> np.ndarray:
         mean, half = lift.mean(axis=1, keepdims=True), 0.5 * (lift[:, 1:] - lift[:, :1])
         half = np.sign(half) * np.maximum(np.abs(half) - 0.5 * LEVEL_TOLERANCE, 0.0)
         lift = mean + np.concatenate([-half, half], axis=1)
-    return (from_plane(flat, frame).reshape(-1, 2, 3) + lift[..., None] * normal)
+    return from_plane(flat, frame).reshape(-1, 2, 3) + lift[..., None] * normal
 
 
 def _closing_axes(contacts: np.ndarray, approach: np.ndarray) -> np.ndarray:
@@ -311,9 +366,16 @@ def scorer(top, gripper, reference2d=None):
     def scores(contacts2d, normals2d, margins=None) -> np.ndarray:
         if margins is None:
             margins = closure_margin(_in_3d(contacts2d), _in_3d(-normals2d), gripper.friction)
-        values = grasp_scores(np.maximum(margins, 0.0), gripper.friction, contacts2d,
-                              top.centroid2d, radius=radius, max_opening=gripper.max_opening,
-                              reference2d=reference2d, symmetry=top_symmetry)
+        values = grasp_scores(
+            np.maximum(margins, 0.0),
+            gripper.friction,
+            contacts2d,
+            top.centroid2d,
+            radius=radius,
+            max_opening=gripper.max_opening,
+            reference2d=reference2d,
+            symmetry=top_symmetry,
+        )
         return np.where(margins >= 0, values, -1.0)
 
     return scores
@@ -323,8 +385,13 @@ def _obstacles(obj_id: int, reachable, top, gripper) -> np.ndarray:
     """Points of the table and of other objects (of the `reachable` ones, sorted by x) that
     the hand could touch in any grasp on this top."""
     points, owner = reachable
-    reach = np.linalg.norm(top.points2d, axis=1).max() + gripper.max_opening / 2 \
-        + gripper.finger_width + gripper.finger_length + gripper.hand_depth
+    reach = (
+        np.linalg.norm(top.points2d, axis=1).max()
+        + gripper.max_opening / 2
+        + gripper.finger_width
+        + gripper.finger_length
+        + gripper.hand_depth
+    )
     lo, hi = top.plane.frame[:3, 3] - reach, top.plane.frame[:3, 3] + reach
     first, last = np.searchsorted(points[:, 0], [lo[0], hi[0]], side="left")
     points, owner = points[first:last], owner[first:last]
@@ -332,17 +399,31 @@ def _obstacles(obj_id: int, reachable, top, gripper) -> np.ndarray:
     return np.take(points, np.flatnonzero(near), axis=0)
 
 
-def _grasp(method: str, contacts2d, normals2d, contacts, table, top, depth: float,
-           score: float) -> Grasp:
+def _grasp(
+    method: str, contacts2d, normals2d, contacts, table, top, depth: float, score: float
+) -> Grasp:
     """A Grasp from its contacts: (2, 2) in the top surface's frame and (2, 3) lifted."""
     approach = -table.normal
     closing = _closing_axes(contacts[None], approach)[0]
     center = contacts.mean(axis=0)
     pose = np.eye(4)
-    pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = (approach, closing,
-                                                          np.cross(approach, closing), center)
-    return Grasp(method=method, contacts2d=np.asarray(contacts2d, float),
-                 normals2d=np.asarray(normals2d, float), contacts=contacts,
-                 normals=normals2d @ top.plane.frame[:3, :2].T, center=center,
-                 width=float(np.linalg.norm(contacts[1] - contacts[0])), approach=approach,
-                 closing=closing, pose=pose, depth=depth, score=score)
+    pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = (
+        approach,
+        closing,
+        np.cross(approach, closing),
+        center,
+    )
+    return Grasp(
+        method=method,
+        contacts2d=np.asarray(contacts2d, float),
+        normals2d=np.asarray(normals2d, float),
+        contacts=contacts,
+        normals=normals2d @ top.plane.frame[:3, :2].T,
+        center=center,
+        width=float(np.linalg.norm(contacts[1] - contacts[0])),
+        approach=approach,
+        closing=closing,
+        pose=pose,
+        depth=depth,
+        score=score,
+    )

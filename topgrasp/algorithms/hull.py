@@ -47,8 +47,14 @@ DEFAULT_RATIO = 0.3
 _DEGENERATE_AREA = 1e-9
 
 
-def outline(points2d: np.ndarray, backend: str, *, radius: float | None = None,
-            alpha: float | None = None, ratio: float = DEFAULT_RATIO) -> Polygon | Failed:
+def outline(
+    points2d: np.ndarray,
+    backend: str,
+    *,
+    radius: float | None = None,
+    alpha: float | None = None,
+    ratio: float = DEFAULT_RATIO,
+) -> Polygon | Failed:
     """The outline of a top surface.
 
     points2d : (K, 2) float64, the surface's points in its plane (metres)
@@ -90,7 +96,7 @@ def outline(points2d: np.ndarray, backend: str, *, radius: float | None = None,
     # points costs a tenth of a MultiPoint (one Point geometry per point).
     hull = shapely.convex_hull(shapely.linestrings(pts))
     extent = float(np.ptp(pts, axis=0).max())
-    if hull.geom_type != "Polygon" or hull.area <= _DEGENERATE_AREA * extent ** 2:
+    if hull.geom_type != "Polygon" or hull.area <= _DEGENERATE_AREA * extent**2:
         return Failed("degenerate points: collinear or coincident, they enclose no area")
 
     if backend == "convex":
@@ -140,8 +146,11 @@ def _pcl_concave_hull(pts: np.ndarray, radius: float):
     abx, aby, acx, acy = x[i1] - ax, y[i1] - ay, x[i2] - ax, y[i2] - ay
     bcx, bcy = x[i1] - x[i2], y[i1] - y[i2]
     cross = abx * acy - aby * acx
-    edge_product = (np.sqrt(bcx * bcx + bcy * bcy) * np.sqrt(acx * acx + acy * acy)
-                    * np.sqrt(abx * abx + aby * aby))
+    edge_product = (
+        np.sqrt(bcx * bcx + bcy * bcy)
+        * np.sqrt(acx * acx + acy * acy)
+        * np.sqrt(abx * abx + aby * aby)
+    )
     with np.errstate(divide="ignore", invalid="ignore"):
         circumradius = edge_product / (2.0 * np.abs(cross))  # R = abc / (4 * area)
     keep = (cross != 0) & (circumradius <= radius)
@@ -176,8 +185,16 @@ def _pcl_concave_hull(pts: np.ndarray, radius: float):
     material = []
     for face in faces:
         ring = shapely.get_coordinates(orient(face, sign=1.0).exterior)
-        material.append(bool(np.any((start_x == ring[0, 0]) & (start_y == ring[0, 1])
-                                    & (end_x == ring[1, 0]) & (end_y == ring[1, 1]))))
+        material.append(
+            bool(
+                np.any(
+                    (start_x == ring[0, 0])
+                    & (start_y == ring[0, 1])
+                    & (end_x == ring[1, 0])
+                    & (end_y == ring[1, 1])
+                )
+            )
+        )
     return shapely.multipolygons(faces[np.asarray(material, dtype=bool)])
 
 

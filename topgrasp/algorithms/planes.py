@@ -28,9 +28,15 @@ class PlaneFit:
     inliers: np.ndarray
 
 
-def fit_plane(points: np.ndarray, threshold: float, iterations: int, seed: int,
-              towards: np.ndarray | None = None, axis: np.ndarray | None = None,
-              max_angle_deg: float = 90.0) -> PlaneFit | Failed:
+def fit_plane(
+    points: np.ndarray,
+    threshold: float,
+    iterations: int,
+    seed: int,
+    towards: np.ndarray | None = None,
+    axis: np.ndarray | None = None,
+    max_angle_deg: float = 90.0,
+) -> PlaneFit | Failed:
     """The plane holding most of `points` (N, 3), within `threshold` metres.
 
     towards : (3,) a point the normal must face (the sensor), so the sign never depends on RANSAC.
@@ -42,8 +48,10 @@ def fit_plane(points: np.ndarray, threshold: float, iterations: int, seed: int,
     min_cos = None if axis is None else np.cos(np.radians(max_angle_deg))
     model = _ransac(points, threshold, iterations, np.random.default_rng(seed), axis, min_cos)
     if model is None:
-        return Failed("no three points span a plane" + ("" if axis is None else
-                      f" within {max_angle_deg:g} deg of the axis"))
+        return Failed(
+            "no three points span a plane"
+            + ("" if axis is None else f" within {max_angle_deg:g} deg of the axis")
+        )
     normal, offset = model
     inliers = np.flatnonzero(np.abs(points @ normal + offset) <= threshold)
     if len(inliers) >= 3:
@@ -62,8 +70,7 @@ SCORE_CHUNK = 128  # hypotheses scored at once: keeps the distance matrix in cac
 
 
 def _ransac(points, threshold, iterations, rng, axis, min_cos) -> tuple[np.ndarray, float] | None:
-    a, b, c = (np.take(points, rng.integers(0, len(points), iterations), axis=0)
-               for _ in range(3))
+    a, b, c = (np.take(points, rng.integers(0, len(points), iterations), axis=0) for _ in range(3))
     normals = np.cross(b - a, c - a)
     length = np.linalg.norm(normals, axis=1)
     good = length > 1e-12
@@ -73,11 +80,19 @@ def _ransac(points, threshold, iterations, rng, axis, min_cos) -> tuple[np.ndarr
         return None
     normals = normals[good] / length[good, None]
     offsets = -np.einsum("ij,ij->i", normals, a[good])
-    sample = points if len(points) <= SCORE_SAMPLE else np.take(
-        points, rng.choice(len(points), SCORE_SAMPLE, replace=False), axis=0)
-    scores = np.concatenate([_count_within(sample, normals[k:k + SCORE_CHUNK],
-                                           offsets[k:k + SCORE_CHUNK], threshold)
-                             for k in range(0, len(normals), SCORE_CHUNK)])
+    sample = (
+        points
+        if len(points) <= SCORE_SAMPLE
+        else np.take(points, rng.choice(len(points), SCORE_SAMPLE, replace=False), axis=0)
+    )
+    scores = np.concatenate(
+        [
+            _count_within(
+                sample, normals[k : k + SCORE_CHUNK], offsets[k : k + SCORE_CHUNK], threshold
+            )
+            for k in range(0, len(normals), SCORE_CHUNK)
+        ]
+    )
     finalists = np.argsort(-scores, kind="stable")[:FINALISTS]
     full = [(np.abs(points @ normals[k] + offsets[k]) <= threshold).sum() for k in finalists]
     best = finalists[int(np.argmax(full))]
@@ -107,8 +122,9 @@ def least_squares(points: np.ndarray, like: np.ndarray) -> tuple[np.ndarray, flo
     # The normal is the eigenvector of the smallest eigenvalue of the scatter matrix.
     offsets = column_minus(points, centre)
     # (the 3 x 3 scatter column by column: `offsets.T @ offsets` goes to BLAS's threads)
-    scatter = np.array([[np.einsum("i,i", offsets[:, a], offsets[:, b]) for b in range(3)]
-                        for a in range(3)])
+    scatter = np.array(
+        [[np.einsum("i,i", offsets[:, a], offsets[:, b]) for b in range(3)] for a in range(3)]
+    )
     _, vectors = np.linalg.eigh(scatter)
     normal = vectors[:, 0] if vectors[:, 0] @ like >= 0 else -vectors[:, 0]
     return normal, float(-normal @ centre)

@@ -123,9 +123,24 @@ class RingTable:
         ccw = np.bincount(ring, weights=x * dy - y * dx, minlength=len(coords)) > 0
         side = np.where(ccw, 1.0, -1.0) * np.where(np.arange(len(coords)) > 0, -1.0, 1.0)
         scale = side[ring] / np.where(length > 0, length, np.inf)
-        return cls(x=x, y=y, dx=dx, dy=dy, nx=dy * scale, ny=-dx * scale, end=end, ring=ring,
-                   arc0=arc0, length=length, global_arc0=global_arc0, ring_edges=ring_edges,
-                   perimeter=perimeter, side=side, origin=origin, size=size)
+        return cls(
+            x=x,
+            y=y,
+            dx=dx,
+            dy=dy,
+            nx=dy * scale,
+            ny=-dx * scale,
+            end=end,
+            ring=ring,
+            arc0=arc0,
+            length=length,
+            global_arc0=global_arc0,
+            ring_edges=ring_edges,
+            perimeter=perimeter,
+            side=side,
+            origin=origin,
+            size=size,
+        )
 
     def edge_at(self, ring: np.ndarray, arc: np.ndarray) -> np.ndarray:
         """(Q,) row of the edge holding arc length `arc` (Q,) along ring `ring` (Q,), wrapped."""
@@ -182,8 +197,9 @@ class RingTable:
         return self.x[edge] + t * self.dx[edge], self.y[edge] + t * self.dy[edge]
 
 
-def smoothed_normals(table: RingTable, edge: np.ndarray, into: np.ndarray,
-                      smoothing: float) -> tuple[np.ndarray, np.ndarray]:
+def smoothed_normals(
+    table: RingTable, edge: np.ndarray, into: np.ndarray, smoothing: float
+) -> tuple[np.ndarray, np.ndarray]:
     """x (Q,), y (Q,) of the outward unit normals at the points `into` (Q,) metres past the
     start of edges `edge` (Q,).
 
@@ -202,9 +218,10 @@ def smoothed_normals(table: RingTable, edge: np.ndarray, into: np.ndarray,
     ahead, ahead_offset = table.stretch_ends(h_ring)
     behind, behind_offset = table.stretch_ends(-h_ring)
     q = len(edge)
-    ends, offsets = table.walk(np.concatenate([ahead[edge], behind[edge]]),
-                               np.concatenate([ahead_offset[edge], behind_offset[edge]])
-                               + np.concatenate([into, into]))
+    ends, offsets = table.walk(
+        np.concatenate([ahead[edge], behind[edge]]),
+        np.concatenate([ahead_offset[edge], behind_offset[edge]]) + np.concatenate([into, into]),
+    )
     px, py = table.point_on(ends, offsets)
     side = table.side[ring]
     nx, ny = side * (py[:q] - py[q:]), side * (px[q:] - px[:q])

@@ -52,8 +52,9 @@ class SeedContacts:
         return float(np.linalg.norm(self.contacts[1] - self.contacts[0]))
 
 
-def grasp_center(outline: Polygon, centroid2d: np.ndarray, mode: str,
-                 tolerance: float = 5e-4) -> np.ndarray | Failed:
+def grasp_center(
+    outline: Polygon, centroid2d: np.ndarray, mode: str, tolerance: float = 5e-4
+) -> np.ndarray | Failed:
     """The point the grasp is built around.
 
     outline    : shapely Polygon (holes allowed)
@@ -132,8 +133,9 @@ def seed_grasp(outline: Polygon, center: np.ndarray, opposite: str) -> SeedConta
 
     n0 = outward_normal(outline.exterior.coords, p0)
     n1 = _polygon_normal(outline, p1)
-    return SeedContacts(contacts=np.array([p0, p1], dtype=np.float64),
-                        normals=np.array([n0, n1], dtype=np.float64))
+    return SeedContacts(
+        contacts=np.array([p0, p1], dtype=np.float64), normals=np.array([n0, n1], dtype=np.float64)
+    )
 
 
 def outward_normal(ring_coords, point, hole: bool = False) -> np.ndarray:
@@ -164,7 +166,7 @@ def outward_normal(ring_coords, point, hole: bool = False) -> np.ndarray:
         if np.linalg.norm(n) <= 1e-12:  # a spike folding back on itself: out is along it
             n = d[k - 1] / length[k - 1]
     else:
-        t = np.clip(np.einsum("ij,ij->i", p - start, d) / length ** 2, 0.0, 1.0)
+        t = np.clip(np.einsum("ij,ij->i", p - start, d) / length**2, 0.0, 1.0)
         n = normals[int(np.argmin(np.linalg.norm(start + t[:, None] * d - p, axis=1)))]
     return n / np.linalg.norm(n)
 
@@ -176,8 +178,9 @@ def _polygon_normal(outline: Polygon, point: np.ndarray) -> np.ndarray:
     return outward_normal(rings[k].coords, point, hole=k > 0)
 
 
-def _first_exit(outline: Polygon, c: np.ndarray, u: np.ndarray, length: float, step: float,
-                tol: float) -> np.ndarray | None:
+def _first_exit(
+    outline: Polygon, c: np.ndarray, u: np.ndarray, length: float, step: float, tol: float
+) -> np.ndarray | None:
     """Where the ray c + t u (t > 0) first leaves the polygon, or None.
 
     The ray may meet the boundary several times (a MultiPoint), run along an edge (a

@@ -22,8 +22,9 @@ import numpy as np
 _H = np.diag([1.0, 1.0, 0.0])  # planar point contact with friction: forces only
 
 
-def seed_grasp_matrix(contacts2d: np.ndarray, normals2d: np.ndarray,
-                      com2d: np.ndarray) -> np.ndarray:
+def seed_grasp_matrix(
+    contacts2d: np.ndarray, normals2d: np.ndarray, com2d: np.ndarray
+) -> np.ndarray:
     """The report's grasp matrix.
 
     contacts2d : (2, 2) contact points (rows)
@@ -45,8 +46,9 @@ def seed_grasp_matrix(contacts2d: np.ndarray, normals2d: np.ndarray,
     return np.vstack(blocks).T
 
 
-def seed_metrics(contacts2d: np.ndarray, normals2d: np.ndarray,
-                 com2d: np.ndarray) -> dict[str, float]:
+def seed_metrics(
+    contacts2d: np.ndarray, normals2d: np.ndarray, com2d: np.ndarray
+) -> dict[str, float]:
     """The report's Q_MSV, Q_VEW and Q_GII.
 
     contacts2d, normals2d : (2, 2); com2d : (2,), as for `seed_grasp_matrix`
@@ -57,9 +59,11 @@ def seed_metrics(contacts2d: np.ndarray, normals2d: np.ndarray,
     if not np.isfinite(g).all():
         return {"seed_msv": float("nan"), "seed_vew": float("nan"), "seed_gii": float("nan")}
     sigma = np.linalg.svd(g, compute_uv=False)
-    return {"seed_msv": float(sigma.min()),
-            "seed_vew": float(np.prod(sigma)),
-            "seed_gii": float(sigma.min() / sigma.max())}
+    return {
+        "seed_msv": float(sigma.min()),
+        "seed_vew": float(np.prod(sigma)),
+        "seed_gii": float(sigma.min() / sigma.max()),
+    }
 
 
 def _rz(theta: float) -> np.ndarray:

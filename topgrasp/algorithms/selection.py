@@ -81,9 +81,16 @@ def _between(pair: tuple[float, float], s: float) -> float:
     return pair[0] + (pair[1] - pair[0]) * s
 
 
-def grasp_scores(margins: np.ndarray, mu: float, contacts2d: np.ndarray, centre2d: np.ndarray,
-                 radius: float, max_opening: float, reference2d: np.ndarray | None = None,
-                 symmetry: float = 0.0) -> np.ndarray:
+def grasp_scores(
+    margins: np.ndarray,
+    mu: float,
+    contacts2d: np.ndarray,
+    centre2d: np.ndarray,
+    radius: float,
+    max_opening: float,
+    reference2d: np.ndarray | None = None,
+    symmetry: float = 0.0,
+) -> np.ndarray:
     """(K,) scores in [0, 1].
 
     margins     : (K,) closure margins, radians (atan(mu) - the larger contact angle; those
@@ -105,8 +112,11 @@ def grasp_scores(margins: np.ndarray, mu: float, contacts2d: np.ndarray, centre2
     radius = max(float(radius), 1e-9)
     centring = np.clip(1.0 - off_line / radius, 0.0, 1.0)
     narrowness = np.clip(1.0 - length / max_opening, 0.0, 1.0)
-    quality = (WEIGHTS["closure"] * closure + WEIGHTS["centring"] * centring
-               + WEIGHTS["narrowness"] * narrowness)
+    quality = (
+        WEIGHTS["closure"] * closure
+        + WEIGHTS["centring"] * centring
+        + WEIGHTS["narrowness"] * narrowness
+    )
     if reference2d is None:
         return quality
     r = np.asarray(reference2d, float)
@@ -119,8 +129,14 @@ def grasp_scores(margins: np.ndarray, mu: float, contacts2d: np.ndarray, centre2
     return (1.0 - p) * quality + p * preference
 
 
-def non_maximum_suppression(scores: np.ndarray, centres: np.ndarray, closings: np.ndarray,
-                            distance: float, angle_deg: float, keep: int) -> np.ndarray:
+def non_maximum_suppression(
+    scores: np.ndarray,
+    centres: np.ndarray,
+    closings: np.ndarray,
+    distance: float,
+    angle_deg: float,
+    keep: int,
+) -> np.ndarray:
     """Rows of the best grasps, at most `keep`, none two alike (as GraspNet's NMS).
 
     Two grasps are alike when their centres (K, 3) are within `distance` metres and their

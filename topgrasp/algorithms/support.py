@@ -73,8 +73,9 @@ def heights(points: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray
     return points[:, 0] * normal[0] + points[:, 1] * normal[1] + points[:, 2] * normal[2] + offset
 
 
-def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, min_points: int,
-                 most: int) -> list[PlaneFit]:
+def level_planes(
+    points: np.ndarray, first: PlaneFit, threshold: float, min_points: int, most: int
+) -> list[PlaneFit]:
     """Up to `most` planes level with `first` (the largest plane), the largest first, each
     holding at least `min_points` points: the levels where the heights above `first` pile up
     (on bins of a quarter of `threshold`, so that a board lying on a table, a centimetre
@@ -92,11 +93,12 @@ def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, min_poin
     counts = np.histogram(finite, edges)[0].astype(float)
     smooth = ndimage.convolve1d(counts, [0.25, 0.5, 0.25], mode="constant")
     mass = ndimage.convolve1d(counts, np.ones(9), mode="constant")  # within a threshold
-    peak = np.flatnonzero((smooth >= np.r_[0, smooth[:-1]]) & (smooth > np.r_[smooth[1:], 0])
-                          & (mass >= min_points))
+    peak = np.flatnonzero(
+        (smooth >= np.r_[0, smooth[:-1]]) & (smooth > np.r_[smooth[1:], 0]) & (mass >= min_points)
+    )
     levels: list[int] = []
     for k in peak:  # neighbouring maxima with no clear valley between them are one level
-        if levels and smooth[levels[-1]:k + 1].min() >= 0.5 * min(smooth[levels[-1]], smooth[k]):
+        if levels and smooth[levels[-1] : k + 1].min() >= 0.5 * min(smooth[levels[-1]], smooth[k]):
             levels[-1] = max(levels[-1], k, key=lambda b: smooth[b])
         else:
             levels.append(int(k))
@@ -108,8 +110,9 @@ def level_planes(points: np.ndarray, first: PlaneFit, threshold: float, min_poin
         band = min(threshold, others.min() / 2) if len(others) else threshold
         near = np.flatnonzero(np.abs(h - c) <= band)
         normal, offset = least_squares(np.take(points, near, axis=0), first.normal)
-        if (normal @ first.normal < np.cos(np.radians(LEVEL_DEG))
-                or any(abs(offset - p.offset) <= band for p in out)):
+        if normal @ first.normal < np.cos(np.radians(LEVEL_DEG)) or any(
+            abs(offset - p.offset) <= band for p in out
+        ):
             continue
         inliers = np.flatnonzero(np.abs(heights(points, normal, offset)) <= band)
         if len(inliers) >= min_points:
@@ -160,8 +163,9 @@ def extent(points: np.ndarray, inliers: np.ndarray, frame: np.ndarray) -> Extent
     import shapely
     from scipy.spatial import ConvexHull, QhullError
 
-    rows = inliers[np.linspace(0, len(inliers) - 1,
-                               min(len(inliers), HULL_SAMPLE)).astype(np.int64)]
+    rows = inliers[
+        np.linspace(0, len(inliers) - 1, min(len(inliers), HULL_SAMPLE)).astype(np.int64)
+    ]
     xy = in_frame(np.take(points, rows, axis=0), frame)
     try:
         hull = shapely.Polygon(xy[ConvexHull(xy).vertices])
@@ -186,9 +190,14 @@ def standing_points(points: np.ndarray, plane: PlaneFit, where: Extent) -> int:
     return int(np.count_nonzero(where.contains(np.take(points, above[object_like], axis=0))))
 
 
-def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
-                     table_heights: np.ndarray, table_xy: np.ndarray, where: Extent,
-                     tolerance: float) -> tuple[list[np.ndarray], list[tuple[np.ndarray, str]]]:
+def standing_objects(
+    points: np.ndarray,
+    clusters: list[np.ndarray],
+    table_heights: np.ndarray,
+    table_xy: np.ndarray,
+    where: Extent,
+    tolerance: float,
+) -> tuple[list[np.ndarray], list[tuple[np.ndarray, str]]]:
     """The clusters (rows of (N, 3) points) that stand on the table, and the others with
     the reason.
 
@@ -211,8 +220,9 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
         base = rows[h <= np.percentile(h, 20)]
         inside = float(np.mean(where.contains(np.take(points, base, axis=0))))
         if inside < INSIDE_SHARE:
-            excluded.append((rows, f"beyond the table's edge ({inside:.0%} of its base over "
-                                   f"the table)"))
+            excluded.append(
+                (rows, f"beyond the table's edge ({inside:.0%} of its base over the table)")
+            )
         elif h.min() <= FLOAT_GAP:
             objects.append(rows)
         else:
@@ -226,22 +236,40 @@ def standing_objects(points: np.ndarray, clusters: list[np.ndarray],
     boxes = np.array([[*column_min(xy), *column_max(xy)] for xy in flat]).reshape(-1, 4)
     for rows, xy in zip(loose, loose_xy):
         top = np.percentile(table_heights[rows], 98)
-        near = np.flatnonzero((boxes[:, :2] <= xy.max(axis=0) + tolerance).all(axis=1)
-                              & (boxes[:, 2:] >= xy.min(axis=0) - tolerance).all(axis=1))
-        host = next((k for k in near
-                     if top <= np.percentile(table_heights[objects[k]], 98) + LEVEL
-                     and np.mean(shapely.contains_xy(
-                         shapely.MultiPoint(flat[k]).convex_hull.buffer(tolerance),
-                         xy[:, 0], xy[:, 1])) >= PART_SHARE), None)
+        near = np.flatnonzero(
+            (boxes[:, :2] <= xy.max(axis=0) + tolerance).all(axis=1)
+            & (boxes[:, 2:] >= xy.min(axis=0) - tolerance).all(axis=1)
+        )
+        host = next(
+            (
+                k
+                for k in near
+                if top <= np.percentile(table_heights[objects[k]], 98) + LEVEL
+                and np.mean(
+                    shapely.contains_xy(
+                        shapely.MultiPoint(flat[k]).convex_hull.buffer(tolerance),
+                        xy[:, 0],
+                        xy[:, 1],
+                    )
+                )
+                >= PART_SHARE
+            ),
+            None,
+        )
         if host is not None:
             objects[host] = np.sort(np.concatenate([objects[host], rows]))
             flat[host] = np.r_[flat[host], xy]
             continue
         seen = seen_beneath(xy, table_heights[rows], cells)
         if seen >= FLOAT_SHARE:
-            excluded.append((rows, f"floats above the table (the table is seen beneath "
-                                   f"{seen:.0%} of it; its lowest point is "
-                                   f"{table_heights[rows].min() * 100:.0f} cm above the table)"))
+            excluded.append(
+                (
+                    rows,
+                    f"floats above the table (the table is seen beneath "
+                    f"{seen:.0%} of it; its lowest point is "
+                    f"{table_heights[rows].min() * 100:.0f} cm above the table)",
+                )
+            )
         else:
             objects.append(rows)
     return objects, excluded
@@ -260,19 +288,24 @@ def table_cells(xy: np.ndarray, within: np.ndarray) -> TableCells:
     """The FLOAT_CELL grid cells where the table's points, (T, 2) `xy` in its frame, are
     seen, in the box `within` (xmin, ymin, xmax, ymax in that frame)."""
     x, y = xy[:, 0], xy[:, 1]
-    inside = np.flatnonzero((x >= within[0]) & (y >= within[1]) & (x <= within[2])
-                            & (y <= within[3]))
+    inside = np.flatnonzero(
+        (x >= within[0]) & (y >= within[1]) & (x <= within[2]) & (y <= within[3])
+    )
     origin = np.floor(np.asarray(within[:2]) / FLOAT_CELL).astype(np.int64)
     shape = np.floor(np.asarray(within[2:]) / FLOAT_CELL).astype(np.int64) - origin + 1
-    i, j = (np.floor(np.take(c, inside) / FLOAT_CELL).astype(np.int64) - o
-            for c, o in zip((x, y), origin))
+    i, j = (
+        np.floor(np.take(c, inside) / FLOAT_CELL).astype(np.int64) - o
+        for c, o in zip((x, y), origin)
+    )
     return TableCells(origin, grid_of(i * shape[1] + j, shape))
 
 
 def bounds(*xys: np.ndarray) -> np.ndarray:
     """(4,) xmin, ymin, xmax, ymax of (P, 2) point sets."""
-    return np.r_[np.min([column_min(xy) for xy in xys], axis=0),
-                 np.max([column_max(xy) for xy in xys], axis=0)]
+    return np.r_[
+        np.min([column_min(xy) for xy in xys], axis=0),
+        np.max([column_max(xy) for xy in xys], axis=0),
+    ]
 
 
 def seen_beneath(xy: np.ndarray, h: np.ndarray, cells: TableCells) -> float:
@@ -280,8 +313,9 @@ def seen_beneath(xy: np.ndarray, h: np.ndarray, cells: TableCells) -> float:
     (`cells`, from `table_cells`) although the cluster's lowest point there is more than
     FLOAT_GAP above the table: xy (P, 2), h (P,) its points in the table's frame."""
     cell = np.floor(xy / FLOAT_CELL).astype(np.int64) - cells.origin
-    keys, one, first = np.unique(cell[:, 0] * 1_000_003 + cell[:, 1], return_index=True,
-                                 return_inverse=True)
+    keys, one, first = np.unique(
+        cell[:, 0] * 1_000_003 + cell[:, 1], return_index=True, return_inverse=True
+    )
     lowest = np.full(len(keys), np.inf)
     np.minimum.at(lowest, first, h)
     at = cell[one]
@@ -298,12 +332,18 @@ NOISE_SAMPLE = 20000  # points the noise is measured on (evenly spread over the 
 def table_noise(table_heights: np.ndarray, table_rows: np.ndarray) -> float:
     """The sigma of the table's points about its plane, robustly (1.4826 x their median
     absolute deviation, on NOISE_SAMPLE of them): the sensor's noise there."""
-    h = table_heights[table_rows[::max(1, len(table_rows) // NOISE_SAMPLE)]]
+    h = table_heights[table_rows[:: max(1, len(table_rows) // NOISE_SAMPLE)]]
     return float(1.4826 * np.median(np.abs(h - np.median(h)))) if len(h) else 0.0
 
 
-def grow_down(points: np.ndarray, objects: list[np.ndarray], table_heights: np.ndarray,
-              low: float, high: float, radius: float) -> list[np.ndarray]:
+def grow_down(
+    points: np.ndarray,
+    objects: list[np.ndarray],
+    table_heights: np.ndarray,
+    low: float,
+    high: float,
+    radius: float,
+) -> list[np.ndarray]:
     """Each object (rows of (N, 3) points) with the points between `low` and `high` above
     the table that lie within `radius` of it, each to its nearest object: an object's foot,
     and the whole of a clamp or a marker a centimetre or two tall, lie below the height
@@ -319,11 +359,11 @@ def grow_down(points: np.ndarray, objects: list[np.ndarray], table_heights: np.n
     if not foot.any():
         return objects
     distance, nearest = cKDTree(np.take(points, rows[foot], axis=0)).query(
-        np.take(points, band, axis=0), distance_upper_bound=radius)
+        np.take(points, band, axis=0), distance_upper_bound=radius
+    )
     near = np.isfinite(distance)
     gained = owner[foot][nearest[near]]
-    return [np.sort(np.concatenate([o, band[near][gained == k]]))
-            for k, o in enumerate(objects)]
+    return [np.sort(np.concatenate([o, band[near][gained == k]])) for k, o in enumerate(objects)]
 
 
 def hull_cells(mask: np.ndarray) -> np.ndarray:
@@ -336,8 +376,7 @@ def hull_cells(mask: np.ndarray) -> np.ndarray:
     last = mask.shape[1] - 1 - mask[rows, ::-1].argmax(axis=1)
     # the hull of each row's first and last cells is the hull of all (GEOS's: Qhull's
     # set-up alone takes longer on these grids)
-    hull = shapely.convex_hull(shapely.multipoints(np.r_[np.c_[rows, first],
-                                                         np.c_[rows, last]]))
+    hull = shapely.convex_hull(shapely.multipoints(np.r_[np.c_[rows, first], np.c_[rows, last]]))
     if shapely.get_type_id(hull) != shapely.GeometryType.POLYGON:  # a line, a point
         return np.zeros(mask.shape, bool)
     i, j = np.indices(mask.shape)
@@ -357,9 +396,14 @@ FLOOR_RISE = 0.001  # metres: a container's floor stands at least this far above
 FLOOR_POINTS = 10  # a part of a floor holds at least this many points
 
 
-def container_floors(points: np.ndarray, objects: list[np.ndarray], table_heights: np.ndarray,
-                     table_rows: np.ndarray, table_xy: np.ndarray, frame: np.ndarray
-                     ) -> list[np.ndarray]:
+def container_floors(
+    points: np.ndarray,
+    objects: list[np.ndarray],
+    table_heights: np.ndarray,
+    table_rows: np.ndarray,
+    table_xy: np.ndarray,
+    frame: np.ndarray,
+) -> list[np.ndarray]:
     """Each object (rows of (N, 3) points) with the table's points (`table_rows`, and
     `table_xy` in the table's `frame`) that lie inside it: a bowl's or a tray's floor, a few
     millimetres above the table, is within the table's inlier distance, and is the
@@ -379,16 +423,17 @@ def container_floors(points: np.ndarray, objects: list[np.ndarray], table_height
     if not objects or len(table_rows) == 0:
         return objects
     # Each object's footprint cells, and its box of them with a margin of two cells.
-    cells = [np.floor(in_frame(np.take(points, rows, axis=0), frame)
-                      / FLOOR_CELL).astype(np.int64) for rows in objects]
+    cells = [
+        np.floor(in_frame(np.take(points, rows, axis=0), frame) / FLOOR_CELL).astype(np.int64)
+        for rows in objects
+    ]
     lows = [column_min(cell) - 2 for cell in cells]
     shapes = [column_max(cell) + 3 - lo for cell, lo in zip(cells, lows)]
     # The table's points in the objects' boxes, in cells of the same grid, sorted by x: each
     # object takes its box's slice.
     first, last = np.min(lows, axis=0), np.max([lo + n for lo, n in zip(lows, shapes)], axis=0)
     cx, cy = (np.floor(table_xy[:, a] / FLOOR_CELL).astype(np.int64) for a in range(2))
-    boxed = np.flatnonzero((cx >= first[0]) & (cx < last[0]) & (cy >= first[1])
-                           & (cy < last[1]))
+    boxed = np.flatnonzero((cx >= first[0]) & (cx < last[0]) & (cy >= first[1]) & (cy < last[1]))
     by_x = boxed[stable_argsort(cx[boxed])]
     table_rows, table_i, table_j = (np.take(a, by_x) for a in (table_rows, cx, cy))
     free = np.ones(len(table_rows), bool)
@@ -408,16 +453,16 @@ def container_floors(points: np.ndarray, objects: list[np.ndarray], table_height
         if n == 0:
             continue
         part = parts.ravel()[t]
-        around = table_heights[table_rows[near[
-            ~ndimage.binary_dilation(wall | inside).ravel()[t]]]]
+        around = table_heights[table_rows[near[~ndimage.binary_dilation(wall | inside).ravel()[t]]]]
         if len(around) == 0:
             continue
         big = np.flatnonzero(np.bincount(part, minlength=n + 1) >= FLOOR_POINTS)
         for j in big[big > 0]:
             floor = near[(part == j) & free[near]]
             h = table_heights[table_rows[floor]]
-            error = 1.2533 * np.hypot(np.std(h) / np.sqrt(len(h)),
-                                      np.std(around) / np.sqrt(len(around)))
+            error = 1.2533 * np.hypot(
+                np.std(h) / np.sqrt(len(h)), np.std(around) / np.sqrt(len(around))
+            )
             rise = np.median(h) - np.median(around)
             if rise > max(FLOOR_RISE, 3 * error):
                 # Of the part, the cells nearer the floor's height than the table's: where

@@ -26,8 +26,15 @@ from topgrasp.model import Failed, Plane
 SENSOR = np.zeros(3)  # clouds are in the sensor's frame: it sits at the origin
 
 
-def find_table(points: np.ndarray, *, distance_threshold: float, iterations: int,
-               min_fraction: float, planes: int, seed: int) -> Plane | Failed:
+def find_table(
+    points: np.ndarray,
+    *,
+    distance_threshold: float,
+    iterations: int,
+    min_fraction: float,
+    planes: int,
+    seed: int,
+) -> Plane | Failed:
     """The table among (N, 3) `points`, its inliers rows of them, or a Failed saying why
     there is none. The options are the table stage's (its Config documents them); `seed`
     seeds RANSAC."""
@@ -37,21 +44,37 @@ def find_table(points: np.ndarray, *, distance_threshold: float, iterations: int
     enough = int(np.ceil(min_fraction * len(points)))
     if len(fit.inliers) < enough:
         share = len(fit.inliers) / len(points)
-        return Failed(f"the largest plane holds {share:.1%} of the points, less than "
-                      f"min_fraction {min_fraction:g}")
+        return Failed(
+            f"the largest plane holds {share:.1%} of the points, less than "
+            f"min_fraction {min_fraction:g}"
+        )
     if planes > 1:
-        candidates = [p for p in level_planes(points, fit, distance_threshold, enough, planes)
-                      if behind_share(points, p, distance_threshold) <= BEHIND_SHARE]
+        candidates = [
+            p
+            for p in level_planes(points, fit, distance_threshold, enough, planes)
+            if behind_share(points, p, distance_threshold) <= BEHIND_SHARE
+        ]
         if not candidates:
             share = behind_share(points, fit, distance_threshold)
-            return Failed(f"no surface in view (the largest plane has {share:.0%} as many "
-                          f"points just behind it as on it)")
+            return Failed(
+                f"no surface in view (the largest plane has {share:.0%} as many "
+                f"points just behind it as on it)"
+            )
         candidates = [p for p, floor in zip(candidates, floors(candidates)) if not floor]
         frames = [_frame(points, p) for p in candidates]
-        best = 0 if len(candidates) == 1 else max(range(len(candidates)), key=lambda k: (
-            standing_points(points, candidates[k], extent(points, candidates[k].inliers,
-                                                          frames[k])),
-            len(candidates[k].inliers)))
+        best = (
+            0
+            if len(candidates) == 1
+            else max(
+                range(len(candidates)),
+                key=lambda k: (
+                    standing_points(
+                        points, candidates[k], extent(points, candidates[k].inliers, frames[k])
+                    ),
+                    len(candidates[k].inliers),
+                ),
+            )
+        )
         fit = _one_surface(points, candidates[best], frames[best], distance_threshold)
     return Plane(fit.normal, fit.offset, _frame(points, fit), fit.inliers)
 

@@ -8,10 +8,19 @@ from topgrasp.algorithms.planes import PlaneFit, fit_plane, plane_frame, to_plan
 from topgrasp.model import Failed, Plane, TopSurface
 
 
-def find_top_plane(points: np.ndarray, up: np.ndarray, table_offset: float, *,
-                   threshold: float, band: float, search_depth: float | None,
-                   max_tilt_deg: float, iterations: int, seed: int,
-                   min_points: int) -> PlaneFit | Failed:
+def find_top_plane(
+    points: np.ndarray,
+    up: np.ndarray,
+    table_offset: float,
+    *,
+    threshold: float,
+    band: float,
+    search_depth: float | None,
+    max_tilt_deg: float,
+    iterations: int,
+    seed: int,
+    min_points: int,
+) -> PlaneFit | Failed:
     """The top plane of one object and the rows of its top band.
 
     points : (M, 3) the object's points
@@ -33,12 +42,19 @@ def find_top_plane(points: np.ndarray, up: np.ndarray, table_offset: float, *,
         rows = rows[heights >= top - search_depth]
     if len(rows) < min_points:
         return Failed(f"only {len(rows)} points near the top, need {min_points}")
-    fit = fit_plane(np.take(points, rows, axis=0), threshold, iterations, seed, axis=up,
-                    max_angle_deg=max_tilt_deg)
+    fit = fit_plane(
+        np.take(points, rows, axis=0),
+        threshold,
+        iterations,
+        seed,
+        axis=up,
+        max_angle_deg=max_tilt_deg,
+    )
     if not fit:
         return fit
-    normal, offset = (fit.normal, fit.offset) if fit.normal @ up >= 0 else (-fit.normal,
-                                                                           -fit.offset)
+    normal, offset = (
+        (fit.normal, fit.offset) if fit.normal @ up >= 0 else (-fit.normal, -fit.offset)
+    )
     inband = np.flatnonzero(points @ normal + offset >= -band)
     if len(inband) < min_points:
         return Failed(f"only {len(inband)} points in the top band, need {min_points}")
@@ -56,9 +72,12 @@ def top_surface(band_points, rows, normal, offset, table) -> TopSurface:
     origin = centre - (centre @ normal + offset) * normal
     frame = plane_frame(normal, origin, x_hint=_major_axis(band_points - centre, normal))
     points2d = to_plane(band_points, frame)
-    return TopSurface(plane=Plane(normal, offset, frame, rows), points2d=points2d,
-                      centroid2d=points2d.mean(axis=0),
-                      height=float(table.height(origin[None])[0]))
+    return TopSurface(
+        plane=Plane(normal, offset, frame, rows),
+        points2d=points2d,
+        centroid2d=points2d.mean(axis=0),
+        height=float(table.height(origin[None])[0]),
+    )
 
 
 def _major_axis(offsets: np.ndarray, normal: np.ndarray) -> np.ndarray:

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def in_working_range(points: np.ndarray, z_min: float, z_max: float,
-                     max_distance: float | None) -> tuple[np.ndarray, np.ndarray]:
+def in_working_range(
+    points: np.ndarray, z_min: float, z_max: float, max_distance: float | None
+) -> tuple[np.ndarray, np.ndarray]:
     """(N,) bool each: the finite rows of (N, 3) `points`, and those with z_min <= z <= z_max
     and (unless `max_distance` is None) at most `max_distance` from the origin (the sensor)."""
     finite = np.isfinite(points)
@@ -15,5 +16,5 @@ def in_working_range(points: np.ndarray, z_min: float, z_max: float,
     with np.errstate(invalid="ignore"):
         keep = finite & (z >= z_min) & (z <= z_max)
         if max_distance is not None:
-            keep &= np.einsum("ij,ij->i", points, points) <= max_distance ** 2
+            keep &= np.einsum("ij,ij->i", points, points) <= max_distance**2
     return finite, keep

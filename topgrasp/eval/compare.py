@@ -44,29 +44,44 @@ def compare(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
     overall_b = {**overall_scores(b), "n_scenes": b["summary"].get("n_scenes")}
     categories_a = a["summary"].get("per_category", {})
     categories_b = b["summary"].get("per_category", {})
-    changed = [{"path": path, "category": rows_b[path]["category"],
-                "changes": _deltas(_scan_values(rows_a[path]), _scan_values(rows_b[path]),
-                                   SCAN_KEYS)}
-               for path in common if "error" not in rows_a[path] and "error" not in rows_b[path]]
-    changed = sorted((c for c in changed if any(map(_differs, c["changes"].values()))),
-                     key=_largest_first)
+    changed = [
+        {
+            "path": path,
+            "category": rows_b[path]["category"],
+            "changes": _deltas(_scan_values(rows_a[path]), _scan_values(rows_b[path]), SCAN_KEYS),
+        }
+        for path in common
+        if "error" not in rows_a[path] and "error" not in rows_b[path]
+    ]
+    changed = sorted(
+        (c for c in changed if any(map(_differs, c["changes"].values()))), key=_largest_first
+    )
     median_a, median_b = _median_seconds(a), _median_seconds(b)
     return {
         "overall": _deltas(overall_a, overall_b, keys),
-        "stability": _deltas(a.get("stability") or {}, b.get("stability") or {},
-                             STABILITY_KEYS),
-        "per_category": {name: _deltas(categories_a.get(name, {}), categories_b.get(name, {}),
-                                       keys)
-                         for name in sorted(set(categories_a) | set(categories_b))},
+        "stability": _deltas(a.get("stability") or {}, b.get("stability") or {}, STABILITY_KEYS),
+        "per_category": {
+            name: _deltas(categories_a.get(name, {}), categories_b.get(name, {}), keys)
+            for name in sorted(set(categories_a) | set(categories_b))
+        },
         "only_in_a": sorted(set(rows_a) - set(rows_b)),
         "only_in_b": sorted(set(rows_b) - set(rows_a)),
         "scans": changed,
-        "new_failures": [{"path": p, "error": rows_b[p]["error"]} for p in common
-                         if "error" in rows_b[p] and "error" not in rows_a[p]],
-        "fixed": [{"path": p, "error": rows_a[p]["error"]} for p in common
-                  if "error" in rows_a[p] and "error" not in rows_b[p]],
-        "timing": {"a": median_a, "b": median_b,
-                   "ratio": median_b / median_a if (median_a and median_b is not None) else None},
+        "new_failures": [
+            {"path": p, "error": rows_b[p]["error"]}
+            for p in common
+            if "error" in rows_b[p] and "error" not in rows_a[p]
+        ],
+        "fixed": [
+            {"path": p, "error": rows_a[p]["error"]}
+            for p in common
+            if "error" in rows_a[p] and "error" not in rows_b[p]
+        ],
+        "timing": {
+            "a": median_a,
+            "b": median_b,
+            "ratio": median_b / median_a if (median_a and median_b is not None) else None,
+        },
         "config": _config_differences(a["config"], b["config"]),
         "datasets": {"a": a["dataset"], "b": b["dataset"]},
         "same_dataset": a["dataset"] == b["dataset"],
@@ -79,16 +94,24 @@ def _by_path(report) -> dict[str, dict]:
 
 def _scan_values(row) -> dict[str, Any]:
     scores = row.get("scores", {})  # an unlabelled scan has its grasp count only
-    return {"f_measure": scores.get("f_measure"), "grasp_coverage": scores.get("grasp_coverage"),
-            "grasp_validity": scores.get("grasp_validity"), "n_grasps": row["n_grasps"],
-            "stable_share": row.get("stability", {}).get("share")}
+    return {
+        "f_measure": scores.get("f_measure"),
+        "grasp_coverage": scores.get("grasp_coverage"),
+        "grasp_validity": scores.get("grasp_validity"),
+        "n_grasps": row["n_grasps"],
+        "stable_share": row.get("stability", {}).get("share"),
+    }
 
 
 def _deltas(a: dict, b: dict, keys) -> dict[str, dict]:
-    return {key: {"a": a.get(key), "b": b.get(key),
-                  "delta": None if a.get(key) is None or b.get(key) is None
-                  else b[key] - a[key]}
-            for key in keys}
+    return {
+        key: {
+            "a": a.get(key),
+            "b": b.get(key),
+            "delta": None if a.get(key) is None or b.get(key) is None else b[key] - a[key],
+        }
+        for key in keys
+    }
 
 
 def _largest_first(change: dict):

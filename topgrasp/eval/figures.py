@@ -16,9 +16,14 @@ from topgrasp.eval.runner import overall_scores, stage_seconds
 from topgrasp.io.atomic import atomic_output, remove_output
 
 #: the scores drawn, with their axis labels (precision and recall are folded into F)
-METRICS = (("f_measure", "F-measure"), ("share_f75", "share F > 0.75"),
-           ("boundary_f_measure", "boundary F"), ("table_iou", "table IoU"),
-           ("grasp_coverage", "grasp coverage"), ("grasp_validity", "grasp validity"))
+METRICS = (
+    ("f_measure", "F-measure"),
+    ("share_f75", "share F > 0.75"),
+    ("boundary_f_measure", "boundary F"),
+    ("table_iou", "table IoU"),
+    ("grasp_coverage", "grasp coverage"),
+    ("grasp_validity", "grasp validity"),
+)
 DPI = 120
 FIGURES = ("scores.png", "categories.png", "stages.png", "stability.png")
 SIZE = (10, 5.2)  # inches: 1200 x 624 pixels at DPI
@@ -72,35 +77,53 @@ def _scores(report):
     scores pile up at 0, 0.5 and 1, which a histogram or a box alone would hide."""
     scored = [r for r in report["scans"] if "scores" in r]
     categories = sorted({r["category"] for r in scored})
-    figure, ax = _figure(f"Per-scan scores: {len(scored)} scored scans of "
-                         f"{Path(report['dataset']).name or report['dataset']}")
+    figure, ax = _figure(
+        f"Per-scan scores: {len(scored)} scored scans of "
+        f"{Path(report['dataset']).name or report['dataset']}"
+    )
     metrics = _drawn(report)
     rows = np.arange(len(metrics))[::-1]  # the first metric on top
     # NaN where a scan lacks the score (boundaries of an unorganized scan): not drawn
     values = [np.array([r["scores"].get(key, np.nan) for r in scored]) for key, _ in metrics]
     # drawn by hand, not with Axes.boxplot, whose orientation argument changed in 3.10
     q1, median, q3 = np.nanpercentile(values, [25, 50, 75], axis=1)
-    box = ax.barh(rows, q3 - q1, left=q1, height=0.6, color="0.92", edgecolor="0.5",
-                  label="middle half")
+    box = ax.barh(
+        rows, q3 - q1, left=q1, height=0.6, color="0.92", edgecolor="0.5", label="middle half"
+    )
     line = ax.vlines(median, rows - 0.3, rows + 0.3, color="0.3", linewidth=2, label="median")
     jitter = np.random.default_rng(0).uniform(-0.22, 0.22, len(scored))  # fixed: same picture
     dots = []
     for category, colour in zip(categories, _colours(len(categories))):
         mine = np.array([r["category"] == category for r in scored])
-        dots.append(ax.scatter(np.concatenate([v[mine] for v in values]),
-                   np.concatenate([row + jitter[mine] for row in rows]), s=22, color=colour,
-                   alpha=0.75, edgecolors="white", linewidths=0.4, zorder=3,
-                   label=f"{_label(category)} ({mine.sum()})"))
+        dots.append(
+            ax.scatter(
+                np.concatenate([v[mine] for v in values]),
+                np.concatenate([row + jitter[mine] for row in rows]),
+                s=22,
+                color=colour,
+                alpha=0.75,
+                edgecolors="white",
+                linewidths=0.4,
+                zorder=3,
+                label=f"{_label(category)} ({mine.sum()})",
+            )
+        )
     means = [np.nanmean(v) for v in values]
     diamond = ax.scatter(means, rows, marker="D", s=55, color="black", zorder=4, label="mean")
-    ax.set_yticks(rows, [f"{label}\nmean {mean:.3f}" for (_, label), mean in zip(metrics, means)],
-                  fontsize=11)
+    ax.set_yticks(
+        rows, [f"{label}\nmean {mean:.3f}" for (_, label), mean in zip(metrics, means)], fontsize=11
+    )
     ax.set_xlim(-0.03, 1.03)
     ax.set_ylim(-0.6, len(metrics) - 0.35)
     ax.set_xlabel("per-scan score (0 to 1, higher is better)")
     ax.grid(axis="x", alpha=0.3)
-    ax.legend(handles=[*dots, diamond, line, box], title="scans (per category)",
-              loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
+    ax.legend(
+        handles=[*dots, diamond, line, box],
+        title="scans (per category)",
+        loc="center left",
+        bbox_to_anchor=(1.01, 0.5),
+        frameon=False,
+    )
     return figure
 
 
@@ -117,16 +140,23 @@ def _categories(report):
     groups = [(f"all\n{summary['n_scenes']} scans", overall_scores(report))]
     per_category = summary["per_category"]
     if len(per_category) > 1:  # one category would only repeat "all"
-        groups += [(f"{_label(name)}\n{means['n_scenes']} scans", means)
-                   for name, means in per_category.items()]
+        groups += [
+            (f"{_label(name)}\n{means['n_scenes']} scans", means)
+            for name, means in per_category.items()
+        ]
     figure, ax = _figure("Mean scores per category")
     metrics = _drawn(report)
     width = 0.8 / len(metrics)
     x = np.arange(len(groups))
     for k, ((key, label), colour) in enumerate(zip(metrics, _colours(len(metrics)))):
         heights = [means.get(key, np.nan) for _, means in groups]
-        bars = ax.bar(x + (k - (len(metrics) - 1) / 2) * width, heights, width * 0.92,
-                      color=colour, label=label)
+        bars = ax.bar(
+            x + (k - (len(metrics) - 1) / 2) * width,
+            heights,
+            width * 0.92,
+            color=colour,
+            label=label,
+        )
         ax.bar_label(bars, fmt="%.2f", fontsize=7, padding=2, rotation=90)
     ax.set_xticks(x, [name for name, _ in groups], fontsize=10)
     ax.set_ylim(0, 1.12)  # room for the value labels above bars at 1
@@ -142,8 +172,9 @@ def _stages(report):
     right, the distribution of the scans' total time."""
     times = stage_seconds(report)
     totals = np.array([r["seconds"] for r in report["scans"] if "seconds" in r]) * 1000
-    figure, (left, right) = _figure(f"Time per scan, {len(totals)} scans",
-                                    ncols=2, width_ratios=(3, 2))
+    figure, (left, right) = _figure(
+        f"Time per scan, {len(totals)} scans", ncols=2, width_ratios=(3, 2)
+    )
     rows = np.arange(len(times))[::-1]
     means = [np.mean(t) * 1000 for t in times.values()]
     medians = [np.median(t) * 1000 for t in times.values()]
@@ -151,16 +182,20 @@ def _stages(report):
     left.scatter(medians, rows, marker="|", s=250, color="black", zorder=3, label="median")
     longest = max(max(means), max(medians))
     for row, mean, med in zip(rows, means, medians):  # the mean, past its bar and tick
-        left.text(max(mean, med) + longest * 0.02, row,
-                  f"{mean:.1f}" if mean >= 0.1 else "< 0.1", va="center", fontsize=9)
+        left.text(
+            max(mean, med) + longest * 0.02,
+            row,
+            f"{mean:.1f}" if mean >= 0.1 else "< 0.1",
+            va="center",
+            fontsize=9,
+        )
     left.set_yticks(rows, list(times), fontsize=10)
     left.set_xlim(0, longest * 1.18)  # room for the value labels
     left.set_xlabel("milliseconds per scan")
     left.set_title("per stage", fontsize=11)
     left.grid(axis="x", alpha=0.3)
     left.legend(loc="lower right", frameon=False)
-    right.hist(totals, bins=min(20, max(5, len(totals) // 2)), color="tab:gray",
-               edgecolor="white")
+    right.hist(totals, bins=min(20, max(5, len(totals) // 2)), color="tab:gray", edgecolor="white")
     median = np.median(totals)
     right.axvline(median, color="black", linestyle="--", label=f"median {median:.0f} ms")
     right.set_xlabel("milliseconds per scan, all stages")
@@ -185,22 +220,33 @@ def _stability(report):
     figure, (left, right) = _figure(
         f"Top grasps under {stability['sigma'] * 1000:g} mm of depth noise, "
         f"{stability['seeds']} seeds: {stability['n_stable']} of {stability['n_pairs']} "
-        f"stable ({share:.1%}), {stability['n_lost']} lost", ncols=2)
-    for ax, values, limit, unit, top in ((left, moved, STABLE_MM, "mm", None),
-                                         (right, turned, STABLE_DEG, "degrees", 90.0)):
+        f"stable ({share:.1%}), {stability['n_lost']} lost",
+        ncols=2,
+    )
+    for ax, values, limit, unit, top in (
+        (left, moved, STABLE_MM, "mm", None),
+        (right, turned, STABLE_DEG, "degrees", 90.0),
+    ):
         # a long tail (a grasp that jumped across the object) on a scale that keeps the
         # stable ones readable
-        cap = top if top is not None else max(4 * limit, float(np.percentile(values, 95))
-                                              if len(values) else limit)
+        cap = (
+            top
+            if top is not None
+            else max(4 * limit, float(np.percentile(values, 95)) if len(values) else limit)
+        )
         shown = np.minimum(values, cap)
         ax.hist(shown, bins=np.linspace(0, cap, 41), color="tab:blue", edgecolor="white")
-        ax.axvline(limit, color="black", linestyle="--",
-                   label=f"stable up to {limit:g} {unit}")
+        ax.axvline(limit, color="black", linestyle="--", label=f"stable up to {limit:g} {unit}")
         beyond = int(np.count_nonzero(values > limit))
-        ax.set_title(f"{'centre moved' if unit == 'mm' else 'closing axis turned'}: "
-                     f"{beyond} of {len(values)} beyond", fontsize=11)
-        ax.set_xlabel(f"{unit} (noise-free against each noisy copy"
-                      f"{'; the last bin holds the rest' if top is None else ''})")
+        ax.set_title(
+            f"{'centre moved' if unit == 'mm' else 'closing axis turned'}: "
+            f"{beyond} of {len(values)} beyond",
+            fontsize=11,
+        )
+        ax.set_xlabel(
+            f"{unit} (noise-free against each noisy copy"
+            f"{'; the last bin holds the rest' if top is None else ''})"
+        )
         ax.set_ylabel("top grasps")
         ax.yaxis.get_major_locator().set_params(integer=True)
         ax.legend(frameon=False)

@@ -26,9 +26,18 @@ SCAN_EXTENSIONS = (".ply", ".pcd")
 CONTACT_RADIUS = 0.005  # a contact is on an object when one of its points is this close
 DASK_CONNECT_SECONDS = 10  # then a scheduler address that answers nothing is an error
 NOISE_SIGMA = 0.001  # eval --noise-sigma's default: 1 mm of depth noise
-SCORE_KEYS = ("precision", "recall", "f_measure", "share_f75", "boundary_precision",
-              "boundary_recall", "boundary_f_measure", "table_iou", "grasp_coverage",
-              "grasp_validity")
+SCORE_KEYS = (
+    "precision",
+    "recall",
+    "f_measure",
+    "share_f75",
+    "boundary_precision",
+    "boundary_recall",
+    "boundary_f_measure",
+    "table_iou",
+    "grasp_coverage",
+    "grasp_validity",
+)
 
 
 def find_scans(folder: str | Path) -> list[Path]:
@@ -36,8 +45,7 @@ def find_scans(folder: str | Path) -> list[Path]:
     root = Path(folder)
     if not root.is_dir():
         raise InputError(f"{folder}: not a directory of scans")
-    return sorted(p for p in root.rglob("*") if p.is_file()
-                  and p.suffix.lower() in SCAN_EXTENSIONS)
+    return sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower() in SCAN_EXTENSIONS)
 
 
 def category_of(path: Path, root: Path) -> str:
@@ -46,16 +54,16 @@ def category_of(path: Path, root: Path) -> str:
     return parts[0] if len(parts) > 1 else ""
 
 
-def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
-                  noise_sigma: float = NOISE_SIGMA) -> dict[str, Any]:
+def evaluate_scan(
+    path: Path, root: Path, config, noise_seeds: int = 0, noise_sigma: float = NOISE_SIGMA
+) -> dict[str, Any]:
     """One row of the report: timings, the scores where the scan has ground truth, and with
     `noise_seeds` > 0 how far each object's top grasp moves under `noise_sigma` metres of
     depth noise (eval/stability.py)."""
     from topgrasp.io.scene_file import raw_scene
     from topgrasp.pipeline import Context, run_stages, stages_after
 
-    row: dict[str, Any] = {"path": str(path.relative_to(root)),
-                           "category": category_of(path, root)}
+    row: dict[str, Any] = {"path": str(path.relative_to(root)), "category": category_of(path, root)}
     try:
         ctx = Context(config)
         # The load stage's cloud is the scan every result refers to (in metres): the ground
@@ -63,25 +71,33 @@ def evaluate_scan(path: Path, root: Path, config, noise_seeds: int = 0,
         loaded = run_stages(raw_scene(path), ["load"], ctx)
         scene = run_stages(loaded, stages_after("load"), ctx)
         original = loaded.cloud.filled()
-        row.update(status=scene.status, n_objects=len(scene.objects or ()),
-                   n_grasps=sum(len(o.grasps) for o in scene.objects or ()),
-                   seconds=sum(r.seconds for r in scene.history),
-                   stages={r.name: r.seconds for r in scene.history})
+        row.update(
+            status=scene.status,
+            n_objects=len(scene.objects or ()),
+            n_grasps=sum(len(o.grasps) for o in scene.objects or ()),
+            seconds=sum(r.seconds for r in scene.history),
+            stages={r.name: r.seconds for r in scene.history},
+        )
         if original.labels is not None:
             row["scores"] = _scores(scene, original, config)
         if noise_seeds > 0:
             from topgrasp.eval.stability import noise_stability
 
             row["stability"] = noise_stability(
-                loaded, scene,
+                loaded,
+                scene,
                 lambda noisy: run_stages(noisy, stages_after("load"), Context(config)),
-                noise_sigma, noise_seeds, scene.voxel_size)
+                noise_sigma,
+                noise_seeds,
+                scene.voxel_size,
+            )
         return row
     except TopgraspError as e:
         error = str(e)
     except Exception as e:  # noqa: BLE001 - a bug on one scan must not cost the others
-        error = (f"internal error: {type(e).__name__}: {e} (topgrasp detect {path} --debug "
-                 f"shows where)")
+        error = (
+            f"internal error: {type(e).__name__}: {e} (topgrasp detect {path} --debug shows where)"
+        )
     return {"path": row["path"], "category": row["category"], "error": " ".join(error.split())}
 
 
@@ -100,21 +116,38 @@ def _scores(scene, original, config) -> dict[str, Any]:
     pred, table = on_original_points(original.points, scene, voxel=scene.voxel_size)
     seg = segmentation_scores(gt, pred)
     gt_table = (original.labels >= 1) & (original.labels <= 9)
-    scores = {k: seg[k] for k in ("precision", "recall", "f_measure", "share_f75", "n_gt",
-                                  "n_pred", "over_segmented", "under_segmented")}
-    scores["table_iou"] = (table_iou(gt_table, table) if scene.table is not None
-                           else float(not gt_table.any()))
+    scores = {
+        k: seg[k]
+        for k in (
+            "precision",
+            "recall",
+            "f_measure",
+            "share_f75",
+            "n_gt",
+            "n_pred",
+            "over_segmented",
+            "under_segmented",
+        )
+    }
+    scores["table_iou"] = (
+        table_iou(gt_table, table) if scene.table is not None else float(not gt_table.any())
+    )
     if original.organized:  # boundaries are the image's: organized scans only
-        scores.update(boundary_scores(_image(original, gt), _image(original, pred),
-                                      seg["matched"]))
+        scores.update(boundary_scores(_image(original, gt), _image(original, pred), seg["matched"]))
     # Grasps are scored per thing to pick up: a tin and its lid, two segments, are one object
     # (matched one-to-one to the predictions, as the segments are).
     objects = gt_physical_objects(original.labels)
     scores["n_gt_objects"] = len(np.unique(objects[objects > 0]))
-    scores.update(_grasp_scores(scene, original, objects,
-                                segmentation_scores(objects, pred)["matched"], config,
-                                ungraspable=_ungraspable(_ground_truth(
-                                    Path(scene.source.path)))))
+    scores.update(
+        _grasp_scores(
+            scene,
+            original,
+            objects,
+            segmentation_scores(objects, pred)["matched"],
+            config,
+            ungraspable=_ungraspable(_ground_truth(Path(scene.source.path))),
+        )
+    )
     return scores
 
 
@@ -135,8 +168,11 @@ def _ungraspable(sidecar: dict | None) -> set[int]:
     """The grasp scores' object ids (label // 10) of the sidecar's objects with
     `graspable: false`: wider than any gripper opens (a book, a tray, a board)."""
     objects = (sidecar or {}).get("objects") or []
-    return {int(o["label"]) // 10 for o in objects
-            if isinstance(o, dict) and o.get("graspable") is False and "label" in o}
+    return {
+        int(o["label"]) // 10
+        for o in objects
+        if isinstance(o, dict) and o.get("graspable") is False and "label" in o
+    }
 
 
 def _image(cloud, values: np.ndarray) -> np.ndarray:
@@ -146,8 +182,9 @@ def _image(cloud, values: np.ndarray) -> np.ndarray:
     return image.reshape(cloud.height, cloud.width)
 
 
-def _grasp_scores(scene, original, gt, matched, config, ungraspable: set[int] = frozenset()
-                  ) -> dict[str, Any]:
+def _grasp_scores(
+    scene, original, gt, matched, config, ungraspable: set[int] = frozenset()
+) -> dict[str, Any]:
     """Coverage: the share of GT objects (`gt`: ids per original point) whose matched
     prediction got a grasp, over the objects a top grasp can take (the ids in `ungraspable`,
     wider than any gripper opens, are left out; they still count for segmentation).
@@ -178,14 +215,26 @@ def _grasp_scores(scene, original, gt, matched, config, ungraspable: set[int] = 
         others = original.points[finite & (gt != gt_id) & (original.labels > 0)]
         on_object = (cKDTree(own).query(g.contacts)[0] <= CONTACT_RADIUS).all()
         fits = gripper.min_opening <= g.width <= gripper.max_opening
-        free = collisions(others, g.center[None], g.approach[None], g.closing[None],
-                          np.array([g.width]), np.array([g.depth]), gripper,
-                          clearance=0.0)[0] == 0
+        free = (
+            collisions(
+                others,
+                g.center[None],
+                g.approach[None],
+                g.closing[None],
+                np.array([g.width]),
+                np.array([g.depth]),
+                gripper,
+                clearance=0.0,
+            )[0]
+            == 0
+        )
         closes = bool(force_closure(g.contacts, -g.normals, 0.5))
         valid += bool(on_object and fits and free and closes)
-    return {"grasp_coverage": covered / n_gt if n_gt else 1.0,
-            "grasp_validity": valid / grasped if grasped else (1.0 if not n_gt else 0.0),
-            "n_ungraspable": len(left_out)}
+    return {
+        "grasp_coverage": covered / n_gt if n_gt else 1.0,
+        "grasp_validity": valid / grasped if grasped else (1.0 if not n_gt else 0.0),
+        "n_ungraspable": len(left_out),
+    }
 
 
 EXECUTORS = ("process", "dask")
@@ -196,12 +245,17 @@ def check_executor(workers: int, executor: str, scheduler: str | None) -> None:
     if workers < 1:
         raise ConfigError(naming=lambda n: f"{n('workers')} {workers}: at least 1")
     if executor not in EXECUTORS:
-        raise ConfigError(naming=lambda n: f"{n('executor')} {executor!r}: expected one of "
-                                           f"{', '.join(EXECUTORS)}")
+        raise ConfigError(
+            naming=lambda n: f"{n('executor')} {executor!r}: expected one of {', '.join(EXECUTORS)}"
+        )
     if (executor == "dask") != (scheduler is not None):
-        raise ConfigError(naming=lambda n: f"{n('scheduler')} goes with {n('executor')} dask, "
-                                           f"and {n('executor')} dask needs {n('scheduler')} "
-                                           f"ADDRESS")
+        raise ConfigError(
+            naming=lambda n: (
+                f"{n('scheduler')} goes with {n('executor')} dask, "
+                f"and {n('executor')} dask needs {n('scheduler')} "
+                f"ADDRESS"
+            )
+        )
 
 
 def check_noise(seeds: int, sigma: float) -> None:
@@ -212,10 +266,16 @@ def check_noise(seeds: int, sigma: float) -> None:
         raise ConfigError(naming=lambda n: f"{n('noise_sigma')} {sigma}: metres, 0 or more")
 
 
-def run_eval(folder: str | Path, config, workers: int = 1,
-             progress: Callable[[int, int], None] | None = None,
-             executor: str = "process", scheduler: str | None = None,
-             noise_seeds: int = 0, noise_sigma: float = NOISE_SIGMA) -> dict[str, Any]:
+def run_eval(
+    folder: str | Path,
+    config,
+    workers: int = 1,
+    progress: Callable[[int, int], None] | None = None,
+    executor: str = "process",
+    scheduler: str | None = None,
+    noise_seeds: int = 0,
+    noise_sigma: float = NOISE_SIGMA,
+) -> dict[str, Any]:
     """The report of `config` over every scan under `folder` (rows in path order).
 
     executor "process" runs `workers` local processes (1: in this one); "dask" sends each scan
@@ -245,9 +305,12 @@ def run_eval(folder: str | Path, config, workers: int = 1,
     else:
         # spawn, not fork: a forked child inherits the locks of the parent's threads (the
         # quality stage's pool) in whatever state they were, and can hang on them
-        with ProcessPoolExecutor(max_workers=workers,
-                                 mp_context=multiprocessing.get_context("spawn"),
-                                 initializer=share_cores, initargs=(workers,)) as pool:
+        with ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=share_cores,
+            initargs=(workers,),
+        ) as pool:
             futures = [pool.submit(evaluate_scan, p, root, config, **noise) for p in scans]
             try:
                 for k, _ in enumerate(as_completed(futures)):
@@ -258,13 +321,23 @@ def run_eval(folder: str | Path, config, workers: int = 1,
             rows = [f.result() for f in futures]
     scored = [{**r["scores"], "category": r["category"]} for r in rows if "scores" in r]
     # a score a scan lacks (boundaries of an unorganized scan) is averaged over those with it
-    summary = dataset_scores([{k: r.get(k) for k in SCORE_KEYS + ("category",)}
-                              for r in scored]) \
-        if scored else {}
-    report = {"schema": SCHEMA, "version": VERSION, "generator": f"topgrasp {__version__}",
-              "dataset": str(root), "config": config.as_dict(), "n_scans": len(rows),
-              "n_scored": len(scored), "failures": [r for r in rows if "error" in r],
-              "summary": summary, "scans": rows}
+    summary = (
+        dataset_scores([{k: r.get(k) for k in SCORE_KEYS + ("category",)} for r in scored])
+        if scored
+        else {}
+    )
+    report = {
+        "schema": SCHEMA,
+        "version": VERSION,
+        "generator": f"topgrasp {__version__}",
+        "dataset": str(root),
+        "config": config.as_dict(),
+        "n_scans": len(rows),
+        "n_scored": len(scored),
+        "failures": [r for r in rows if "error" in r],
+        "summary": summary,
+        "scans": rows,
+    }
     if noise_seeds > 0:
         report["stability"] = stability.summary(rows, noise_sigma, noise_seeds)
     return report
@@ -276,18 +349,21 @@ def _on_dask(scans, root, config, scheduler, progress, noise) -> list[dict]:
     try:
         from distributed import Client, as_completed as completed
     except ImportError:
-        raise ConfigError(naming=lambda n: f"{n('executor')} dask needs dask.distributed: "
-                                           f"pip install 'topgrasp[dask]'") from None
+        raise ConfigError(
+            naming=lambda n: (
+                f"{n('executor')} dask needs dask.distributed: pip install 'topgrasp[dask]'"
+            )
+        ) from None
     try:
         client = Client(scheduler, timeout=DASK_CONNECT_SECONDS)
     except (OSError, TimeoutError) as e:
-        raise InputError(naming=lambda n, e=e: f"{n('scheduler')} {scheduler}: no dask "
-                                               f"scheduler there ({e})") from None
+        raise InputError(
+            naming=lambda n, e=e: f"{n('scheduler')} {scheduler}: no dask scheduler there ({e})"
+        ) from None
     with client:
         check_worker_versions(client, scheduler)
         # pure=False: two scans with the same path and config still run (never deduplicated)
-        futures = client.map(evaluate_scan, scans, root=root, config=config, pure=False,
-                             **noise)
+        futures = client.map(evaluate_scan, scans, root=root, config=config, pure=False, **noise)
         for k, _ in enumerate(completed(futures)):
             progress(k + 1, len(scans))
         return client.gather(futures)
@@ -307,19 +383,32 @@ def check_worker_versions(client, scheduler: str) -> None:
 
     def probe():
         import topgrasp as worker_topgrasp
+
         return worker_topgrasp.__version__
 
     found = client.run(probe, on_error="return")
-    other = {address: ("no topgrasp" if isinstance(v, ImportError) else
-                       f"error {type(v).__name__}" if isinstance(v, BaseException) else v)
-             for address, v in sorted(found.items()) if v != topgrasp.__version__}
+    other = {
+        address: (
+            "no topgrasp"
+            if isinstance(v, ImportError)
+            else f"error {type(v).__name__}"
+            if isinstance(v, BaseException)
+            else v
+        )
+        for address, v in sorted(found.items())
+        if v != topgrasp.__version__
+    }
     if other:
         shown = ", ".join(f"{a} has {v}" for a, v in list(other.items())[:3])
-        raise ConfigError(naming=lambda n: f"{n('scheduler')} {scheduler}: {len(other)} of "
-                                           f"{len(found)} workers do not run topgrasp "
-                                           f"{topgrasp.__version__} ({shown}"
-                                           f"{', ...' if len(other) > 3 else ''}); install "
-                                           f"the same version on every worker")
+        raise ConfigError(
+            naming=lambda n: (
+                f"{n('scheduler')} {scheduler}: {len(other)} of "
+                f"{len(found)} workers do not run topgrasp "
+                f"{topgrasp.__version__} ({shown}"
+                f"{', ...' if len(other) > 3 else ''}); install "
+                f"the same version on every worker"
+            )
+        )
 
 
 def _bad_bar(bar: str, why: str) -> ConfigError:
@@ -333,8 +422,7 @@ def parse_bars(bars: list[str]) -> list[tuple[str, float]]:
     for bar in bars:
         name, sep, value = bar.partition("=")
         if not sep or name not in SCORE_KEYS:
-            raise _bad_bar(bar, f"expected METRIC=VALUE with METRIC one of "
-                                f"{', '.join(SCORE_KEYS)}")
+            raise _bad_bar(bar, f"expected METRIC=VALUE with METRIC one of {', '.join(SCORE_KEYS)}")
         try:
             parsed.append((name, float(value)))
         except ValueError:
@@ -372,25 +460,43 @@ def markdown(report: dict[str, Any], figures: list[str] = ()) -> str:
     """Summary, per category, the `figures` (PNG names next to report.md), time per stage,
     then the scans, worst F-measure first, and the failures."""
     overall = overall_scores(report)
-    lines = [f"# topgrasp eval: {report['dataset']}", "",
-             f"{report['n_scans']} scans, {report['n_scored']} with ground truth, "
-             f"{len(report['failures'])} failed.", "",
-             "| " + " | ".join(SCORE_KEYS) + " |", "|" + "---|" * len(SCORE_KEYS),
-             "| " + " | ".join(_fmt(overall.get(k)) for k in SCORE_KEYS) + " |", ""]
-    left_out = [(r["path"], r["scores"].get("n_ungraspable", 0)) for r in report["scans"]
-                if r.get("scores", {}).get("n_ungraspable")]
+    lines = [
+        f"# topgrasp eval: {report['dataset']}",
+        "",
+        f"{report['n_scans']} scans, {report['n_scored']} with ground truth, "
+        f"{len(report['failures'])} failed.",
+        "",
+        "| " + " | ".join(SCORE_KEYS) + " |",
+        "|" + "---|" * len(SCORE_KEYS),
+        "| " + " | ".join(_fmt(overall.get(k)) for k in SCORE_KEYS) + " |",
+        "",
+    ]
+    left_out = [
+        (r["path"], r["scores"].get("n_ungraspable", 0))
+        for r in report["scans"]
+        if r.get("scores", {}).get("n_ungraspable")
+    ]
     if left_out:
-        lines += [f"Left out of grasp coverage as no top grasp can take them (`graspable: "
-                  f"false` in the scan's ground-truth sidecar): "
-                  f"{sum(n for _, n in left_out)} objects in {len(left_out)} scans ("
-                  + ", ".join(f"{path} {n}" for path, n in left_out) + ").", ""]
+        lines += [
+            f"Left out of grasp coverage as no top grasp can take them (`graspable: "
+            f"false` in the scan's ground-truth sidecar): "
+            f"{sum(n for _, n in left_out)} objects in {len(left_out)} scans ("
+            + ", ".join(f"{path} {n}" for path, n in left_out)
+            + ").",
+            "",
+        ]
     categories = report["summary"].get("per_category", {})
     if categories:
-        lines += ["## Per category", "", "| category | scans | " + " | ".join(SCORE_KEYS) + " |",
-                  "|---|---|" + "---|" * len(SCORE_KEYS)]
-        lines += [f"| {name} | {v['n_scenes']} | "
-                  + " | ".join(_fmt(v.get(k)) for k in SCORE_KEYS) + " |"
-                  for name, v in sorted(categories.items())]
+        lines += [
+            "## Per category",
+            "",
+            "| category | scans | " + " | ".join(SCORE_KEYS) + " |",
+            "|---|---|" + "---|" * len(SCORE_KEYS),
+        ]
+        lines += [
+            f"| {name} | {v['n_scenes']} | " + " | ".join(_fmt(v.get(k)) for k in SCORE_KEYS) + " |"
+            for name, v in sorted(categories.items())
+        ]
         lines.append("")
     if figures:
         lines += ["## Figures", ""]
@@ -398,26 +504,43 @@ def markdown(report: dict[str, Any], figures: list[str] = ()) -> str:
             lines += [f"![{Path(name).stem}]({name})", ""]
     times = stage_seconds(report)
     if times:
-        lines += ["## Time per stage", "", "| stage | scans | mean ms | median ms |",
-                  "|---|---|---|---|"]
-        lines += [f"| {stage} | {len(t)} | {np.mean(t) * 1000:.1f} | {np.median(t) * 1000:.1f} |"
-                  for stage, t in times.items()]
+        lines += [
+            "## Time per stage",
+            "",
+            "| stage | scans | mean ms | median ms |",
+            "|---|---|---|---|",
+        ]
+        lines += [
+            f"| {stage} | {len(t)} | {np.mean(t) * 1000:.1f} | {np.median(t) * 1000:.1f} |"
+            for stage, t in times.items()
+        ]
         total = [r["seconds"] for r in report["scans"] if "seconds" in r]
-        lines += [f"| total | {len(total)} | {np.mean(total) * 1000:.1f} | "
-                  f"{np.median(total) * 1000:.1f} |", ""]
+        lines += [
+            f"| total | {len(total)} | {np.mean(total) * 1000:.1f} | "
+            f"{np.median(total) * 1000:.1f} |",
+            "",
+        ]
     lines += _stability_markdown(report)
-    scored = sorted((r for r in report["scans"] if "scores" in r),
-                    key=lambda r: r["scores"]["f_measure"])
-    lines += ["## Scans, worst first", "", "| scan | F | %75 | objects gt/found | grasps | "
-              "over/under | ms |", "|---|---|---|---|---|---|---|"]
+    scored = sorted(
+        (r for r in report["scans"] if "scores" in r), key=lambda r: r["scores"]["f_measure"]
+    )
+    lines += [
+        "## Scans, worst first",
+        "",
+        "| scan | F | %75 | objects gt/found | grasps | over/under | ms |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in scored:
         s = r["scores"]
-        lines.append(f"| {r['path']} | {s['f_measure']:.3f} | {s['share_f75']:.2f} | "
-                     f"{s['n_gt']}/{s['n_pred']} | {r['n_grasps']} | {s['over_segmented']}/"
-                     f"{s['under_segmented']} | {r['seconds'] * 1000:.0f} |")
+        lines.append(
+            f"| {r['path']} | {s['f_measure']:.3f} | {s['share_f75']:.2f} | "
+            f"{s['n_gt']}/{s['n_pred']} | {r['n_grasps']} | {s['over_segmented']}/"
+            f"{s['under_segmented']} | {r['seconds'] * 1000:.0f} |"
+        )
     if report["failures"]:
-        lines += ["", "## Failures", ""] + [f"- {r['path']}: {r['error']}"
-                                             for r in report["failures"]]
+        lines += ["", "## Failures", ""] + [
+            f"- {r['path']}: {r['error']}" for r in report["failures"]
+        ]
     return "\n".join(lines) + "\n"
 
 
@@ -429,42 +552,57 @@ def _stability_markdown(report: dict[str, Any]) -> list[str]:
     stability = report.get("stability")
     if not stability:
         return []
-    header = ("| | scans | top grasps | pairs | stable | share | median mm | median deg | "
-              "lost |")
+    header = "| | scans | top grasps | pairs | stable | share | median mm | median deg | lost |"
 
     def row(name, part):
-        return (f"| {name} | {part['n_scans']} | {part['n_grasps']} | {part['n_pairs']} | "
-                f"{part['n_stable']} | {_fmt(part['share'])} | {_fmt(part['median_mm'], 1)} | "
-                f"{_fmt(part['median_deg'], 1)} | {part['n_lost']} |")
+        return (
+            f"| {name} | {part['n_scans']} | {part['n_grasps']} | {part['n_pairs']} | "
+            f"{part['n_stable']} | {_fmt(part['share'])} | {_fmt(part['median_mm'], 1)} | "
+            f"{_fmt(part['median_deg'], 1)} | {part['n_lost']} |"
+        )
 
-    lines = ["## Noise stability", "",
-             f"Each scan again with {stability['sigma'] * 1000:g} mm of Gaussian noise along "
-             f"every point's ray from the sensor, seeds 1 to {stability['seeds']}: a top grasp "
-             f"(each object's first) is stable when its counterpart's lies within "
-             f"{STABLE_MM:g} mm and {STABLE_DEG:g} degrees (closing axis, sign-free); one lost "
-             f"(no counterpart object, or no grasp on it) has moved.", "",
-             header, "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "## Noise stability",
+        "",
+        f"Each scan again with {stability['sigma'] * 1000:g} mm of Gaussian noise along "
+        f"every point's ray from the sensor, seeds 1 to {stability['seeds']}: a top grasp "
+        f"(each object's first) is stable when its counterpart's lies within "
+        f"{STABLE_MM:g} mm and {STABLE_DEG:g} degrees (closing axis, sign-free); one lost "
+        f"(no counterpart object, or no grasp on it) has moved.",
+        "",
+        header,
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     categories = stability["per_category"]
     if len(categories) > 1:
         lines += [row(name or "(top)", part) for name, part in categories.items()]
     lines += [row("**all**", stability), ""]
-    rows = sorted((r for r in report["scans"] if r.get("stability", {}).get("n_pairs")),
-                  key=lambda r: (r["stability"]["share"], r["path"]))
+    rows = sorted(
+        (r for r in report["scans"] if r.get("stability", {}).get("n_pairs")),
+        key=lambda r: (r["stability"]["share"], r["path"]),
+    )
     if rows:
-        lines += ["| scan | stable | share | median mm | median deg | moved (object: mm / deg "
-                  "per seed) |", "|---|---|---|---|---|---|"]
+        lines += [
+            "| scan | stable | share | median mm | median deg | moved (object: mm / deg "
+            "per seed) |",
+            "|---|---|---|---|---|---|",
+        ]
         for r in rows:
             st = r["stability"]
             moved = "; ".join(
-                f"{o['object']}: " + ", ".join("lost" if mm is None else f"{mm:.1f}/{deg:.0f}"
-                                               for mm, deg in zip(o["moved_mm"],
-                                                                  o["turned_deg"]))
+                f"{o['object']}: "
+                + ", ".join(
+                    "lost" if mm is None else f"{mm:.1f}/{deg:.0f}"
+                    for mm, deg in zip(o["moved_mm"], o["turned_deg"])
+                )
                 for o in st["objects"]
-                if not all(is_stable(mm, deg) for mm, deg in zip(o["moved_mm"],
-                                                                  o["turned_deg"])))
-            lines.append(f"| {r['path']} | {st['n_stable']}/{st['n_pairs']} | "
-                         f"{_fmt(st['share'])} | {_fmt(st['median_mm'], 1)} | "
-                         f"{_fmt(st['median_deg'], 1)} | {moved or '-'} |")
+                if not all(is_stable(mm, deg) for mm, deg in zip(o["moved_mm"], o["turned_deg"]))
+            )
+            lines.append(
+                f"| {r['path']} | {st['n_stable']}/{st['n_pairs']} | "
+                f"{_fmt(st['share'])} | {_fmt(st['median_mm'], 1)} | "
+                f"{_fmt(st['median_deg'], 1)} | {moved or '-'} |"
+            )
         lines.append("")
     return lines
 

@@ -52,6 +52,7 @@ def gt_physical_objects(labels) -> np.ndarray:
 
 # --------------------------------------------------------------------------- per scene
 
+
 def segmentation_scores(gt, pred) -> dict:
     """The doc's per-scene numbers for integer label maps `gt` and `pred` over the same points
     (objects = distinct labels > 0).
@@ -74,8 +75,13 @@ def segmentation_scores(gt, pred) -> dict:
     gt_ids = np.unique(gt[gt > 0])
     pred_ids = np.unique(pred[pred > 0])
     n_gt, n_pred = len(gt_ids), len(pred_ids)
-    result = {"n_gt": n_gt, "n_pred": n_pred, "matched": [],
-              "over_segmented": 0, "under_segmented": 0}
+    result = {
+        "n_gt": n_gt,
+        "n_pred": n_pred,
+        "matched": [],
+        "over_segmented": 0,
+        "under_segmented": 0,
+    }
     if n_gt == 0 or n_pred == 0:
         if n_gt == 0 and n_pred == 0:
             p, r, share = 1.0, 1.0, 1.0
@@ -83,13 +89,15 @@ def segmentation_scores(gt, pred) -> dict:
             p, r, share = 1.0, 0.0, 0.0
         else:
             p, r, share = 0.0, 1.0, 0.0
-        result.update(precision=p, recall=r, share_f75=share,
-                      f_measure=1.0 if n_gt == n_pred == 0 else 0.0)
+        result.update(
+            precision=p, recall=r, share_f75=share, f_measure=1.0 if n_gt == n_pred == 0 else 0.0
+        )
         return result
 
     gt_size = np.bincount(np.searchsorted(gt_ids, gt[gt > 0]), minlength=n_gt).astype(float)
-    pred_size = np.bincount(np.searchsorted(pred_ids, pred[pred > 0]),
-                            minlength=n_pred).astype(float)
+    pred_size = np.bincount(np.searchsorted(pred_ids, pred[pred > 0]), minlength=n_pred).astype(
+        float
+    )
     both = (gt > 0) & (pred > 0)
     cell = np.searchsorted(gt_ids, gt[both]) * n_pred + np.searchsorted(pred_ids, pred[both])
     inter = np.bincount(cell, minlength=n_gt * n_pred).reshape(n_gt, n_pred).astype(float)
@@ -102,10 +110,12 @@ def segmentation_scores(gt, pred) -> dict:
     f = 2 * p * r / (p + r) if p + r > 0 else 0.0
     pair_f = dice[rows, cols]
     order = np.argsort(gt_ids[rows], kind="stable")
-    taken = inter >= MAJORITY * gt_size[:, None]      # prediction j holds most of GT i
-    inside = inter >= MAJORITY * pred_size[None, :]   # most of prediction j lies in GT i
+    taken = inter >= MAJORITY * gt_size[:, None]  # prediction j holds most of GT i
+    inside = inter >= MAJORITY * pred_size[None, :]  # most of prediction j lies in GT i
     result.update(
-        precision=p, recall=r, f_measure=float(f),
+        precision=p,
+        recall=r,
+        f_measure=float(f),
         share_f75=float(np.count_nonzero(pair_f > F_THRESHOLD) / n_gt),
         matched=[(int(gt_ids[rows[k]]), int(pred_ids[cols[k]]), float(pair_f[k])) for k in order],
         under_segmented=int(np.maximum(taken.sum(axis=0) - 1, 0).sum()),
@@ -149,17 +159,23 @@ def boundary_scores(gt_image, pred_image, matched, radius: int | None = None) ->
 
     gt_image, pred_image = np.asarray(gt_image), np.asarray(pred_image)
     if gt_image.ndim != 2 or gt_image.shape != pred_image.shape:
-        raise ValueError(f"need two label images of one shape; got {gt_image.shape} and "
-                         f"{pred_image.shape}")
+        raise ValueError(
+            f"need two label images of one shape; got {gt_image.shape} and {pred_image.shape}"
+        )
     radius = boundary_radius(*gt_image.shape) if radius is None else radius
     gt_ids = np.unique(gt_image[gt_image > 0])
     pred_ids = np.unique(pred_image[pred_image > 0])
     if len(gt_ids) == 0 or len(pred_ids) == 0:
-        p, r = (1.0, 1.0) if len(gt_ids) == len(pred_ids) else \
-            (1.0, 0.0) if len(pred_ids) == 0 else (0.0, 1.0)
+        p, r = (
+            (1.0, 1.0)
+            if len(gt_ids) == len(pred_ids)
+            else (1.0, 0.0)
+            if len(pred_ids) == 0
+            else (0.0, 1.0)
+        )
         f = 1.0 if len(gt_ids) == len(pred_ids) == 0 else 0.0
         return {"boundary_precision": p, "boundary_recall": r, "boundary_f_measure": f}
-    y, x = np.mgrid[-radius:radius + 1, -radius:radius + 1]
+    y, x = np.mgrid[-radius : radius + 1, -radius : radius + 1]
     disk = x * x + y * y <= radius * radius
     gt_edges = {i: boundary_map(gt_image == i) for i in gt_ids}
     pred_edges = {j: boundary_map(pred_image == j) for j in pred_ids}
@@ -170,8 +186,11 @@ def boundary_scores(gt_image, pred_image, matched, radius: int | None = None) ->
         recalled += np.count_nonzero(g & binary_dilation(q, disk))
     p = precise / max(sum(np.count_nonzero(e) for e in pred_edges.values()), 1)
     r = recalled / max(sum(np.count_nonzero(e) for e in gt_edges.values()), 1)
-    return {"boundary_precision": float(p), "boundary_recall": float(r),
-            "boundary_f_measure": float(2 * p * r / (p + r)) if p + r > 0 else 0.0}
+    return {
+        "boundary_precision": float(p),
+        "boundary_recall": float(r),
+        "boundary_f_measure": float(2 * p * r / (p + r)) if p + r > 0 else 0.0,
+    }
 
 
 def table_iou(gt_table, pred_table) -> float:
@@ -186,6 +205,7 @@ def table_iou(gt_table, pred_table) -> float:
 
 
 # --------------------------------------------------------------------------- data set
+
 
 def _is_number(value) -> bool:
     return isinstance(value, (Real, np.number)) and not isinstance(value, (str, bytes))
@@ -218,6 +238,7 @@ def dataset_scores(rows: list[dict]) -> dict:
     for row in rows:
         if row.get("category") is not None:
             groups[str(row["category"])].append(row)
-    out["per_category"] = {cat: {**_means(group), "n_scenes": len(group)}
-                           for cat, group in sorted(groups.items())}
+    out["per_category"] = {
+        cat: {**_means(group), "n_scenes": len(group)} for cat, group in sorted(groups.items())
+    }
     return out

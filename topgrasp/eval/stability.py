@@ -64,8 +64,12 @@ def noisy_cloud(cloud, sigma: float, seed: int):
 def top_grasps(scene) -> list[tuple[np.ndarray, np.ndarray] | None]:
     """Per object of `scene` (in order: object k is label k + 1 of `object_labels`), its top
     grasp's centre (3,) and closing axis (3,), or None when it has none."""
-    return [(np.asarray(o.grasps[0].center, float), np.asarray(o.grasps[0].closing, float))
-            if o.grasps else None for o in scene.objects or ()]
+    return [
+        (np.asarray(o.grasps[0].center, float), np.asarray(o.grasps[0].closing, float))
+        if o.grasps
+        else None
+        for o in scene.objects or ()
+    ]
 
 
 def object_labels(points_original: np.ndarray, scene, voxel: float | None) -> np.ndarray:
@@ -76,8 +80,9 @@ def object_labels(points_original: np.ndarray, scene, voxel: float | None) -> np
     return on_original_points(points_original, scene, voxel=voxel)[0]
 
 
-def displacement(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]
-                 ) -> tuple[float, float]:
+def displacement(
+    a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]
+) -> tuple[float, float]:
     """How far grasp b = (centre, closing) lies from grasp a: centre distance in millimetres
     and the angle between the closing axes in degrees, sign-free (0 to 90)."""
     moved = float(np.linalg.norm(np.asarray(b[0], float) - np.asarray(a[0], float))) * 1000.0
@@ -91,8 +96,9 @@ def is_stable(moved_mm: float | None, turned_deg: float | None) -> bool:
     return moved_mm is not None and moved_mm <= STABLE_MM and turned_deg <= STABLE_DEG
 
 
-def movements(reference_labels: np.ndarray, reference_tops: list, labels: np.ndarray,
-              tops: list) -> dict[int, tuple[float, float] | None]:
+def movements(
+    reference_labels: np.ndarray, reference_tops: list, labels: np.ndarray, tops: list
+) -> dict[int, tuple[float, float] | None]:
     """For each object of the reference run that has a top grasp (key: its index k), how far
     its counterpart's top grasp lies from it, (mm, deg), or None when the counterpart has no
     grasp or there is no counterpart (Dice >= MIN_DICE on the original rows, one-to-one).
@@ -102,8 +108,11 @@ def movements(reference_labels: np.ndarray, reference_tops: list, labels: np.nda
     """
     from topgrasp.eval.segmentation import segmentation_scores
 
-    counterpart = {gt - 1: pred - 1 for gt, pred, f in
-                   segmentation_scores(reference_labels, labels)["matched"] if f >= MIN_DICE}
+    counterpart = {
+        gt - 1: pred - 1
+        for gt, pred, f in segmentation_scores(reference_labels, labels)["matched"]
+        if f >= MIN_DICE
+    }
     out: dict[int, tuple[float, float] | None] = {}
     for k, top in enumerate(reference_tops):
         if top is None:
@@ -114,8 +123,9 @@ def movements(reference_labels: np.ndarray, reference_tops: list, labels: np.nda
     return out
 
 
-def scan_stability(moves: list[dict[int, tuple[float, float] | None]], sigma: float
-                   ) -> dict[str, Any]:
+def scan_stability(
+    moves: list[dict[int, tuple[float, float] | None]], sigma: float
+) -> dict[str, Any]:
     """One scan's report from `movements` of each noisy run (one dict per seed).
 
     objects : per reference object with a grasp, its id (index k) and per seed moved_mm and
@@ -125,10 +135,14 @@ def scan_stability(moves: list[dict[int, tuple[float, float] | None]], sigma: fl
     median_mm, median_deg over the pairs that kept a grasp (None when none did).
     """
     ids = sorted({k for m in moves for k in m})
-    objects = [{"object": k,
-                "moved_mm": [None if m.get(k) is None else round(m[k][0], 4) for m in moves],
-                "turned_deg": [None if m.get(k) is None else round(m[k][1], 4) for m in moves]}
-               for k in ids]
+    objects = [
+        {
+            "object": k,
+            "moved_mm": [None if m.get(k) is None else round(m[k][0], 4) for m in moves],
+            "turned_deg": [None if m.get(k) is None else round(m[k][1], 4) for m in moves],
+        }
+        for k in ids
+    ]
     return {"sigma": float(sigma), "seeds": len(moves), **_tally(objects), "objects": objects}
 
 
@@ -139,10 +153,15 @@ def _tally(objects: Iterable[dict]) -> dict[str, Any]:
     deg = [v for o in objects for v in o["turned_deg"]]
     kept = [(a, b) for a, b in zip(mm, deg) if a is not None]
     stable = sum(is_stable(a, b) for a, b in zip(mm, deg))
-    return {"n_grasps": len(objects), "n_pairs": len(mm), "n_stable": int(stable),
-            "n_lost": len(mm) - len(kept), "share": stable / len(mm) if mm else None,
-            "median_mm": float(np.median([a for a, _ in kept])) if kept else None,
-            "median_deg": float(np.median([b for _, b in kept])) if kept else None}
+    return {
+        "n_grasps": len(objects),
+        "n_pairs": len(mm),
+        "n_stable": int(stable),
+        "n_lost": len(mm) - len(kept),
+        "share": stable / len(mm) if mm else None,
+        "median_mm": float(np.median([a for a, _ in kept])) if kept else None,
+        "median_deg": float(np.median([b for _, b in kept])) if kept else None,
+    }
 
 
 def summary(rows: list[dict[str, Any]], sigma: float, seeds: int) -> dict[str, Any]:
@@ -152,18 +171,25 @@ def summary(rows: list[dict[str, Any]], sigma: float, seeds: int) -> dict[str, A
     rows = [r for r in rows if "stability" in r]
 
     def pooled(group):
-        return {**_tally(o for r in group for o in r["stability"]["objects"]),
-                "n_scans": len(group)}
+        return {
+            **_tally(o for r in group for o in r["stability"]["objects"]),
+            "n_scans": len(group),
+        }
 
     categories: dict[str, list] = {}
     for r in rows:
         categories.setdefault(r["category"], []).append(r)
-    return {"sigma": float(sigma), "seeds": int(seeds), **pooled(rows),
-            "per_category": {name: pooled(group) for name, group in sorted(categories.items())}}
+    return {
+        "sigma": float(sigma),
+        "seeds": int(seeds),
+        **pooled(rows),
+        "per_category": {name: pooled(group) for name, group in sorted(categories.items())},
+    }
 
 
-def noise_stability(loaded, reference, run: Callable, sigma: float, seeds: int,
-                    voxel: float | None) -> dict[str, Any]:
+def noise_stability(
+    loaded, reference, run: Callable, sigma: float, seeds: int, voxel: float | None
+) -> dict[str, Any]:
     """The stability report of one scan.
 
     loaded    : the load stage's scene (its cloud in the sensor frame, metres)

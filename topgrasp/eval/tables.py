@@ -17,9 +17,14 @@ from topgrasp.eval.stability import STABLE_DEG, STABLE_MM
 from topgrasp.options import yaml_value
 
 #: score key -> column header (two lines keep the tables within 80 columns)
-COLUMNS = {"f_measure": "F", "share_f75": "F>0.75", "boundary_f_measure": "bound.\nF",
-           "table_iou": "table\nIoU", "grasp_coverage": "grasp\ncover",
-           "grasp_validity": "grasp\nvalid"}
+COLUMNS = {
+    "f_measure": "F",
+    "share_f75": "F>0.75",
+    "boundary_f_measure": "bound.\nF",
+    "table_iou": "table\nIoU",
+    "grasp_coverage": "grasp\ncover",
+    "grasp_validity": "grasp\nvalid",
+}
 #: the headline scores, per category in the tables; precision, recall and the boundary's are
 #: in report.md, and the overall change of every score in `compare_tables`
 HEADLINE_KEYS = tuple(COLUMNS)
@@ -33,8 +38,11 @@ def summary_table(report: dict[str, Any]) -> Table:
     labelled or not)."""
     summary = report["summary"]
     stability = report.get("stability")
-    table = Table(title=f"{report['n_scans']} scans, {report['n_scored']} scored, "
-                        f"{len(report['failures'])} failed", box=box.SIMPLE_HEAD)
+    table = Table(
+        title=f"{report['n_scans']} scans, {report['n_scored']} scored, "
+        f"{len(report['failures'])} failed",
+        box=box.SIMPLE_HEAD,
+    )
     table.add_column("category", overflow="fold")  # a narrow terminal folds names, never
     table.add_column("scans", justify="right", no_wrap=True)  # cuts a name or a number
     for key in HEADLINE_KEYS:
@@ -51,14 +59,21 @@ def summary_table(report: dict[str, Any]) -> Table:
     if len(names) > 1:
         for name in names:
             means = categories.get(name, {})
-            table.add_row(name or "(top)", str(means.get("n_scenes", 0)),
-                          *(_number(means.get(key)) for key in HEADLINE_KEYS),
-                          *stable(stable_categories.get(name, {})))
+            table.add_row(
+                name or "(top)",
+                str(means.get("n_scenes", 0)),
+                *(_number(means.get(key)) for key in HEADLINE_KEYS),
+                *stable(stable_categories.get(name, {})),
+            )
         table.add_section()
     overall = overall_scores(report)
-    table.add_row("all", str(summary.get("n_scenes", 0)),
-                  *(_number(overall[key]) for key in HEADLINE_KEYS), *stable(stability or {}),
-                  style="bold")
+    table.add_row(
+        "all",
+        str(summary.get("n_scenes", 0)),
+        *(_number(overall[key]) for key in HEADLINE_KEYS),
+        *stable(stability or {}),
+        style="bold",
+    )
     return table
 
 
@@ -68,29 +83,44 @@ def stability_lines(report: dict[str, Any]) -> list:
     stability = report.get("stability")
     if not stability:
         return []
-    out = [Text(f"noise stability ({stability['sigma'] * 1000:g} mm along the rays, "
-                f"{stability['seeds']} seeds): " + _tally(stability)
-                + f" (stable: within {STABLE_MM:g} mm and {STABLE_DEG:g} degrees)")]
-    rows = sorted((r for r in report["scans"] if r.get("stability", {}).get("n_pairs")),
-                  key=lambda r: (r["stability"]["share"], r["path"]))
+    out = [
+        Text(
+            f"noise stability ({stability['sigma'] * 1000:g} mm along the rays, "
+            f"{stability['seeds']} seeds): "
+            + _tally(stability)
+            + f" (stable: within {STABLE_MM:g} mm and {STABLE_DEG:g} degrees)"
+        )
+    ]
+    rows = sorted(
+        (r for r in report["scans"] if r.get("stability", {}).get("n_pairs")),
+        key=lambda r: (r["stability"]["share"], r["path"]),
+    )
     if not rows:
         return out
-    table = Table(title="top grasps under noise, least stable first", box=box.SIMPLE_HEAD,
-                  caption=f"and {len(rows) - SCANS_SHOWN} more" if len(rows) > SCANS_SHOWN
-                  else None)
+    table = Table(
+        title="top grasps under noise, least stable first",
+        box=box.SIMPLE_HEAD,
+        caption=f"and {len(rows) - SCANS_SHOWN} more" if len(rows) > SCANS_SHOWN else None,
+    )
     table.add_column("scan", overflow="fold")
     for header in ("grasps", "stable", "share", "median\nmm", "median\ndeg", "lost"):
         table.add_column(header, justify="right", no_wrap=True)
     for r in rows[:SCANS_SHOWN]:
         s = r["stability"]
-        table.add_row(r["path"], str(s["n_grasps"]), f"{s['n_stable']}/{s['n_pairs']}",
-                      _number(s["share"]), _number(s["median_mm"], 1),
-                      _number(s["median_deg"], 1), str(s["n_lost"]))
+        table.add_row(
+            r["path"],
+            str(s["n_grasps"]),
+            f"{s['n_stable']}/{s['n_pairs']}",
+            _number(s["share"]),
+            _number(s["median_mm"], 1),
+            _number(s["median_deg"], 1),
+            str(s["n_lost"]),
+        )
     return out + [table]
 
 
 def _tally(part: dict) -> str:
-    """"36 of 39 top grasps stable (0.923), median 1.8 mm and 1.2 degrees, 0 lost"."""
+    """ "36 of 39 top grasps stable (0.923), median 1.8 mm and 1.2 degrees, 0 lost"."""
     if not part.get("n_pairs"):
         return "no top grasp to follow"
     text = f"{part['n_stable']} of {part['n_pairs']} top grasps stable ({part['share']:.3f})"
@@ -103,17 +133,31 @@ def compare_tables(diff: dict[str, Any], name_a: str, name_b: str) -> list:
     """The `compare` dict as notes, tables of score changes and changed scans, and lines."""
     out: list = [Text(f"A = {name_a}\nB = {name_b}", style="dim")]
     if not diff["same_dataset"]:
-        out.append(Text(f"note: different data sets: A {diff['datasets']['a']}, "
-                        f"B {diff['datasets']['b']}", style="yellow"))
+        out.append(
+            Text(
+                f"note: different data sets: A {diff['datasets']['a']}, B {diff['datasets']['b']}",
+                style="yellow",
+            )
+        )
     if diff["config"]:
-        out.append(Text("note: the configs differ: " + ", ".join(
-            f"{key} {yaml_value(v['a'])} → {yaml_value(v['b'])}"
-            for key, v in diff["config"].items()),
-            style="yellow"))
+        out.append(
+            Text(
+                "note: the configs differ: "
+                + ", ".join(
+                    f"{key} {yaml_value(v['a'])} → {yaml_value(v['b'])}"
+                    for key, v in diff["config"].items()
+                ),
+                style="yellow",
+            )
+        )
     overall = Table(title="overall", box=box.SIMPLE_HEAD)
     for header in ("score", "A", "B", "change"):
-        overall.add_column(header, justify="left" if header == "score" else "right",
-                           overflow="fold", no_wrap=header != "score")
+        overall.add_column(
+            header,
+            justify="left" if header == "score" else "right",
+            overflow="fold",
+            no_wrap=header != "score",
+        )
     for key, d in diff["overall"].items():
         if key != "n_scenes":
             overall.add_row(key, _number(d["a"]), _number(d["b"]), _delta(d["delta"]))
@@ -122,13 +166,19 @@ def compare_tables(diff: dict[str, Any], name_a: str, name_b: str) -> list:
     stability = diff.get("stability", {})
     if any(d["a"] is not None or d["b"] is not None for d in stability.values()):
         overall.add_section()
-        for key, label, digits, better in (("share", "stable share", 3, 1),
-                                           ("median_mm", "median moved, mm", 1, -1),
-                                           ("median_deg", "median turned, deg", 1, -1),
-                                           ("n_lost", "lost top grasps", 0, -1)):
+        for key, label, digits, better in (
+            ("share", "stable share", 3, 1),
+            ("median_mm", "median moved, mm", 1, -1),
+            ("median_deg", "median turned, deg", 1, -1),
+            ("n_lost", "lost top grasps", 0, -1),
+        ):
             d = stability[key]
-            overall.add_row(label, _number(d["a"], digits), _number(d["b"], digits),
-                            _delta(d["delta"], digits, better))
+            overall.add_row(
+                label,
+                _number(d["a"], digits),
+                _number(d["b"], digits),
+                _delta(d["delta"], digits, better),
+            )
     out.append(overall)
     if len(diff["per_category"]) > 1:
         out.append(_category_table(diff["per_category"]))
@@ -141,8 +191,12 @@ def compare_tables(diff: dict[str, Any], name_a: str, name_b: str) -> list:
         out += [Text(f"{title}: {r['path']}: {r['error']}", style=style) for r in rows]
     for side in ("a", "b"):
         if diff[f"only_in_{side}"]:
-            out.append(Text(f"only in {side.upper()} ({len(diff[f'only_in_{side}'])}): "
-                            + ", ".join(diff[f"only_in_{side}"])))
+            out.append(
+                Text(
+                    f"only in {side.upper()} ({len(diff[f'only_in_{side}'])}): "
+                    + ", ".join(diff[f"only_in_{side}"])
+                )
+            )
     out.append(_timing(diff["timing"]))
     return out
 
@@ -160,28 +214,33 @@ def _category_table(per_category: dict) -> Table:
 
 
 def _scans_table(scans: list[dict]) -> Table:
-    table = Table(title=f"{len(scans)} scans changed, largest change first", box=box.SIMPLE_HEAD,
-                  caption=f"and {len(scans) - SCANS_SHOWN} more" if len(scans) > SCANS_SHOWN
-                  else None)
+    table = Table(
+        title=f"{len(scans)} scans changed, largest change first",
+        box=box.SIMPLE_HEAD,
+        caption=f"and {len(scans) - SCANS_SHOWN} more" if len(scans) > SCANS_SHOWN else None,
+    )
     table.add_column("scan", overflow="fold")
     columns = [("f_measure", 3), ("grasp_coverage", 2), ("grasp_validity", 2), ("n_grasps", 0)]
-    if any(scan["changes"]["stable_share"]["a"] is not None
-           or scan["changes"]["stable_share"]["b"] is not None for scan in scans):
+    if any(
+        scan["changes"]["stable_share"]["a"] is not None
+        or scan["changes"]["stable_share"]["b"] is not None
+        for scan in scans
+    ):
         columns.append(("stable_share", 2))
     for key, _ in columns:
         header = {"n_grasps": "grasps", "stable_share": STABLE_COLUMN}.get(key) or COLUMNS[key]
         table.add_column(header, justify="right", no_wrap=True)
     for scan in scans[:SCANS_SHOWN]:
-        table.add_row(scan["path"], *(_before_after(scan["changes"][key], digits)
-                                      for key, digits in columns))
+        table.add_row(
+            scan["path"], *(_before_after(scan["changes"][key], digits) for key, digits in columns)
+        )
     return table
 
 
 def _timing(timing: dict) -> Text:
     if timing["ratio"] is None:
         return Text("time per scan: no scan processed in one of the runs", style="dim")
-    text = Text(f"median time per scan: {timing['a'] * 1000:.0f} ms → "
-                f"{timing['b'] * 1000:.0f} ms ")
+    text = Text(f"median time per scan: {timing['a'] * 1000:.0f} ms → {timing['b'] * 1000:.0f} ms ")
     # slower is worse: the colour follows minus the change
     return text.append(f"(x {timing['ratio']:.2f})", style=_style(1 - timing["ratio"]))
 
@@ -209,7 +268,8 @@ def _delta(change: float | None, digits: int = 3, better: int = 1) -> Text:
 
 
 def _before_after(d: dict, digits: int) -> Text:
-    """"a → b", with one digit more where `digits` would show a change as no change."""
+    """ "a → b", with one digit more where `digits` would show a change as no change."""
+
     def fmt(value, digits=digits):
         return "-" if value is None else f"{value:.{digits}f}"
 

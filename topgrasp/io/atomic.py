@@ -42,8 +42,12 @@ from typing import Any
 
 from topgrasp.errors import OutputError
 
-_NOT_REGULAR = ((stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a character device"),
-                (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+_NOT_REGULAR = (
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
 
 
 def output_problem(path: str | os.PathLike) -> str | None:
@@ -225,8 +229,9 @@ def _commit(entries: list[_Entry]) -> None:
     try:
         with ExitStack() as stack:
             # The lock first: waiting for another run's commit stays interruptible.
-            folders = [stack.enter_context(_locked(d))
-                       for d in sorted({e.target.parent for e in entries})]
+            folders = [
+                stack.enter_context(_locked(d)) for d in sorted({e.target.parent for e in entries})
+            ]
             stack.enter_context(_signals_held())
             for e in entries:  # again, under the lock: what appeared since is not replaced
                 problem = output_problem(e.target) if e.tmp is not None else None

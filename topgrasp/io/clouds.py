@@ -118,8 +118,9 @@ def _assemble(name: str, sha: str, f: Fields, allow_empty: bool) -> CloudFile:
     """Build the CloudFile from the fields a format reader found, checking them."""
     missing = [c for c in XYZ if c not in f.arrays]
     if missing:
-        raise BadFile(f"missing field(s) {' '.join(missing)} "
-                      f"(fields: {' '.join(f.names) or 'none'})")
+        raise BadFile(
+            f"missing field(s) {' '.join(missing)} (fields: {' '.join(f.names) or 'none'})"
+        )
     n = len(f.arrays["x"])
     if n == 0 and not allow_empty:
         raise BadFile("no points (the header declares 0)")
@@ -135,8 +136,14 @@ def _assemble(name: str, sha: str, f: Fields, allow_empty: bool) -> CloudFile:
         used.add("index")
 
     colors = None
-    packed = next((c for c in PACKED_COLOR if c in f.arrays
-                   and (f.arrays[c].itemsize == 4 or f.arrays[c].dtype == np.float64)), None)
+    packed = next(
+        (
+            c
+            for c in PACKED_COLOR
+            if c in f.arrays and (f.arrays[c].itemsize == 4 or f.arrays[c].dtype == np.float64)
+        ),
+        None,
+    )
     if packed is not None:
         colors = _unpack_rgb(f.arrays[packed])
         used.add(packed)
@@ -152,29 +159,51 @@ def _assemble(name: str, sha: str, f: Fields, allow_empty: bool) -> CloudFile:
     width, height = f.grid if f.grid is not None else (n, 1)
     if width * height > max(n, MAX_GRID_CELLS):
         # results and pictures spread the rows over the grid (Cloud.filled): 43 bytes a cell
-        raise BadFile(f"grid {width}x{height} of {width * height} cells for {n} points; topgrasp "
-                      f"reads grids of at most {MAX_GRID_CELLS} cells beyond the points")
+        raise BadFile(
+            f"grid {width}x{height} of {width * height} cells for {n} points; topgrasp "
+            f"reads grids of at most {MAX_GRID_CELLS} cells beyond the points"
+        )
     if width * height != n and n > 0:
         if f.exact:
             raise BadFile(f"WIDTH*HEIGHT = {width}*{height} = {width * height} but POINTS = {n}")
         if "index" not in f.arrays or n > width * height or index.max() >= width * height:
-            raise BadFile(f"obj_info grid {width}x{height} = {width * height} points does not fit "
-                          f"the {n} vertices (needs as many vertices, or an index column "
-                          f"within it)")
+            raise BadFile(
+                f"obj_info grid {width}x{height} = {width * height} points does not fit "
+                f"the {n} vertices (needs as many vertices, or an index column "
+                f"within it)"
+            )
 
     if n > 0 and not _any_finite_row(points):
         raise BadFile(f"no finite points (all {n} have NaN or infinite coordinates)")
     largest = _largest_coordinate(points)
     if largest > MAX_COORDINATE:
-        raise BadFile(f"a coordinate of {largest:.3g}; topgrasp reads coordinates within "
-                      f"+-{MAX_COORDINATE:.0e} (a scene in metres or millimetres)")
+        raise BadFile(
+            f"a coordinate of {largest:.3g}; topgrasp reads coordinates within "
+            f"+-{MAX_COORDINATE:.0e} (a scene in metres or millimetres)"
+        )
 
-    columns = {k: np.array(v, dtype=v.dtype.newbyteorder("="))
-               for k, v in f.arrays.items() if k not in used and k not in RESERVED}
-    cloud = Cloud(points=points, index=index, colors=colors, labels=labels,
-                  width=int(width), height=int(height))
-    source = Source(path=name, sha256=sha, format=f.format, n_points=n,
-                    width=int(width), height=int(height), fields=f.names)
+    columns = {
+        k: np.array(v, dtype=v.dtype.newbyteorder("="))
+        for k, v in f.arrays.items()
+        if k not in used and k not in RESERVED
+    }
+    cloud = Cloud(
+        points=points,
+        index=index,
+        colors=colors,
+        labels=labels,
+        width=int(width),
+        height=int(height),
+    )
+    source = Source(
+        path=name,
+        sha256=sha,
+        format=f.format,
+        n_points=n,
+        width=int(width),
+        height=int(height),
+        fields=f.names,
+    )
     return CloudFile(cloud=cloud, source=source, columns=columns, comments=f.comments)
 
 
@@ -185,8 +214,9 @@ MAX_GRID_CELLS = 2**24
 
 def _largest_coordinate(points: np.ndarray) -> float:
     """The largest magnitude of a finite coordinate of (N, 3) points (0 when there is none)."""
-    return max((float(np.max(np.abs(c), initial=0.0, where=np.isfinite(c)))
-                for c in points.T), default=0.0)
+    return max(
+        (float(np.max(np.abs(c), initial=0.0, where=np.isfinite(c))) for c in points.T), default=0.0
+    )
 
 
 def _any_finite_row(points: np.ndarray) -> bool:

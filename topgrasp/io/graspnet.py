@@ -22,6 +22,15 @@ def graspnet_array(doc: dict[str, Any]) -> np.ndarray:
     for obj in doc["objects"]:
         for g in obj["grasps"]:
             pose = np.array(g["pose"])
-            rows.append([g["score"], g["width"], height, g["depth"],
-                         *pose[:3, :3].reshape(9), *pose[:3, 3], obj["id"]])
+            rows.append(
+                [
+                    g["score"],
+                    g["width"],
+                    height,
+                    g["depth"],
+                    *pose[:3, :3].reshape(9),
+                    *pose[:3, 3],
+                    obj["id"],
+                ]
+            )
     return np.array(rows, dtype=np.float64).reshape(-1, COLUMNS)

@@ -27,8 +27,10 @@ def read_json(path: str | Path, *, allow_nan: bool = False) -> Any:
     p = Path(path)
     try:
         if p.is_file() and p.stat().st_size > MAX_TEXT_BYTES:
-            raise InputError(f"{path}: {p.stat().st_size} bytes; topgrasp reads JSON files "
-                             f"of at most {MAX_TEXT_BYTES} bytes")
+            raise InputError(
+                f"{path}: {p.stat().st_size} bytes; topgrasp reads JSON files "
+                f"of at most {MAX_TEXT_BYTES} bytes"
+            )
         data = p.read_bytes()
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
@@ -41,20 +43,23 @@ def parse_json(data: bytes | str, where: str, *, allow_nan: bool = False) -> Any
     """The JSON value of `data` (bytes are UTF-8); InputError starting with `where`."""
     raw = data.encode("utf-8", "surrogatepass") if isinstance(data, str) else data
     if len(raw) > MAX_TEXT_BYTES:
-        raise InputError(f"{where}: {len(raw)} bytes of JSON; topgrasp reads at most "
-                         f"{MAX_TEXT_BYTES}")
+        raise InputError(
+            f"{where}: {len(raw)} bytes of JSON; topgrasp reads at most {MAX_TEXT_BYTES}"
+        )
     deep = InputError(f"{where}: JSON nested more than {MAX_DEPTH} deep")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise InputError(f"{where}: not UTF-8 text") from None
-    hooks: dict[str, Any] = ({} if allow_nan
-                             else {"parse_constant": _no_constant, "parse_float": _finite})
+    hooks: dict[str, Any] = (
+        {} if allow_nan else {"parse_constant": _no_constant, "parse_float": _finite}
+    )
     try:
         value = json.loads(text, **hooks)
     except json.JSONDecodeError as e:
-        raise InputError(f"{where}: not valid JSON: {e.msg} (line {e.lineno} column {e.colno})"
-                         ) from None
+        raise InputError(
+            f"{where}: not valid JSON: {e.msg} (line {e.lineno} column {e.colno})"
+        ) from None
     except ValueError as e:  # _no_constant, _finite, or an integer of over 4300 digits
         problem = str(e).split(";")[0]
         raise InputError(f"{where}: not valid JSON: {problem}") from None

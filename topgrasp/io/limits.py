@@ -37,6 +37,7 @@ MAX_COORDINATE = 1e6
 #: The most characters of a value an error message quotes.
 QUOTE = 60
 
+
 def deeper_than(value: Any, limit: int) -> bool:
     """Whether lists and dicts nest in `value` more than `limit` deep; without recursion, so
     it can look at what recursive code (jsonschema, repr, json.dumps) would overflow on."""
@@ -46,8 +47,9 @@ def deeper_than(value: Any, limit: int) -> bool:
         if isinstance(item, (list, dict)):
             if depth >= limit:
                 return True
-            stack.extend((child, depth + 1)
-                         for child in (item.values() if isinstance(item, dict) else item))
+            stack.extend(
+                (child, depth + 1) for child in (item.values() if isinstance(item, dict) else item)
+            )
     return False
 
 
@@ -55,7 +57,7 @@ def quote(value: Any, limit: int = QUOTE) -> str:
     """repr(value), cut to `limit` characters, without building the repr of a value too large
     to print (a YAML alias bomb's list holds billions of items by reference)."""
     text = _bounded_repr(value, limit + 1)
-    return text if len(text) <= limit else text[:limit - 3] + "..."
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 _BRACKETS: dict[type, str] = {list: "[]", tuple: "()", dict: "{}"}
@@ -74,8 +76,9 @@ def _bounded_repr(value: Any, budget: int) -> str:
             parts.append("...")
             break
         if isinstance(value, dict):
-            text = (f"{_bounded_repr(item[0], budget - used)}: "
-                    f"{_bounded_repr(item[1], budget - used)}")
+            text = (
+                f"{_bounded_repr(item[0], budget - used)}: {_bounded_repr(item[1], budget - used)}"
+            )
         else:
             text = _bounded_repr(item, budget - used)
         parts.append(text)

@@ -39,8 +39,10 @@ def _source_rows(points_original, scene, voxel: float | None) -> np.ndarray:
         return source
     index = np.asarray(cloud.index, dtype=np.int64)
     if len(index) and (index.min() < 0 or index.max() >= n):
-        raise InputError(f"scene.cloud.index points outside the {n} original points: the "
-                         f"scene was not made from them")
+        raise InputError(
+            f"scene.cloud.index points outside the {n} original points: the "
+            f"scene was not made from them"
+        )
     source[index] = np.arange(len(index))
     if voxel is None:
         return source
@@ -90,8 +92,9 @@ def _take(row_values: np.ndarray | None, source: np.ndarray, dtype) -> np.ndarra
     return out
 
 
-def on_original_points(points_original, scene, voxel: float | None = None
-                       ) -> tuple[np.ndarray, np.ndarray]:
+def on_original_points(
+    points_original, scene, voxel: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The scene's objects and table on ALL original points (mapped back once for both):
 
     objects : (n,) int64, 0 = background/unassigned, `scene.objects[k]` -> k + 1 (via
@@ -107,5 +110,4 @@ def on_original_points(points_original, scene, voxel: float | None = None
     where the fill needs points, are a caller's bug (ValueError).
     """
     source = _source_rows(points_original, scene, voxel)
-    return (_take(_object_rows(scene), source, np.int64),
-            _take(_table_rows(scene), source, bool))
+    return (_take(_object_rows(scene), source, np.int64), _take(_table_rows(scene), source, bool))

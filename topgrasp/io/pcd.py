@@ -16,8 +16,18 @@ from topgrasp.io.atomic import atomic_output
 from topgrasp.io.cloud_format import PACKED_COLOR, XYZ, BadFile, Fields, fitting
 from topgrasp.model import Cloud
 
-_PCD_KEYWORDS = ("VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT",
-                 "VIEWPOINT", "POINTS", "DATA")
+_PCD_KEYWORDS = (
+    "VERSION",
+    "FIELDS",
+    "SIZE",
+    "TYPE",
+    "COUNT",
+    "WIDTH",
+    "HEIGHT",
+    "VIEWPOINT",
+    "POINTS",
+    "DATA",
+)
 
 
 def read_pcd(path: Path) -> Fields:
@@ -36,18 +46,23 @@ def read_pcd(path: Path) -> Fields:
         raw_names = ["_" if name.startswith("#$%&~~") else name for name in meta.fields]
         lengths = (len(meta.fields), len(meta.size), len(meta.type), len(meta.count))
         if len(set(lengths)) != 1:
-            raise BadFile("bad PCD header: FIELDS, SIZE, TYPE and COUNT have {}, {}, {} and {} "
-                          "entries".format(*lengths))
-        repeated = next((name for i, name in enumerate(raw_names)
-                         if name != "_" and name in raw_names[:i]), None)
+            raise BadFile(
+                "bad PCD header: FIELDS, SIZE, TYPE and COUNT have {}, {}, {} and {} "
+                "entries".format(*lengths)
+            )
+        repeated = next(
+            (name for i, name in enumerate(raw_names) if name != "_" and name in raw_names[:i]),
+            None,
+        )
         if repeated is not None:
             raise BadFile(f"bad PCD header: field {repeated[:40]!r} appears twice in FIELDS")
 
         n, w, h = meta.points, meta.width, meta.height
         if w * h != n:
             raise BadFile(f"WIDTH*HEIGHT = {w}*{h} = {w * h} but POINTS = {n}")
-        encoding = "binary_compressed" if meta.data == Encoding.BINARYSCOMPRESSED \
-            else meta.data.value
+        encoding = (
+            "binary_compressed" if meta.data == Encoding.BINARYSCOMPRESSED else meta.data.value
+        )
         # before pypcd4 builds a dtype of sum(COUNT) fields and allocates POINTS rows of it
         _check_pcd_size(f, encoding, n, meta.size, meta.count)
         try:
@@ -74,8 +89,9 @@ def read_pcd(path: Path) -> Fields:
         else:
             for i in range(count):
                 arrays[f"{raw}__{i:04d}"] = table[f"{field}__{i:04d}"]
-    return Fields(names=tuple(raw_names), arrays=arrays, format=f"pcd {encoding}",
-                   grid=(w, h), exact=True)
+    return Fields(
+        names=tuple(raw_names), arrays=arrays, format=f"pcd {encoding}", grid=(w, h), exact=True
+    )
 
 
 def _pcd_header_lines(f: BinaryIO) -> list[str]:
@@ -84,8 +100,11 @@ def _pcd_header_lines(f: BinaryIO) -> list[str]:
     while True:
         raw = f.readline(65536)
         if not raw.endswith(b"\n"):
-            raise BadFile("truncated PCD header (no DATA line)" if lines
-                          else "not a PCD file (no header line)")
+            raise BadFile(
+                "truncated PCD header (no DATA line)"
+                if lines
+                else "not a PCD file (no header line)"
+            )
         try:
             line = raw.decode("ascii").strip()
         except UnicodeDecodeError:
@@ -111,8 +130,9 @@ def _validation_summary(e: Exception) -> str:
     errors = getattr(e, "errors", None)
     if callable(errors):
         try:
-            return "; ".join(f"{'.'.join(map(str, err['loc'])).upper()}: {err['msg']}"
-                             for err in errors())
+            return "; ".join(
+                f"{'.'.join(map(str, err['loc'])).upper()}: {err['msg']}" for err in errors()
+            )
         except Exception:
             pass
     return f"{type(e).__name__}: {e}"
@@ -127,8 +147,9 @@ MAX_PCD_VALUES = 65536
 MAX_LZF_RATIO = 100
 
 
-def _check_pcd_size(f: BinaryIO, encoding: str, n: int, sizes: Sequence[int],
-                    counts: Sequence[int]) -> None:
+def _check_pcd_size(
+    f: BinaryIO, encoding: str, n: int, sizes: Sequence[int], counts: Sequence[int]
+) -> None:
     """Raise if the data after the header (at `f`, which is left there) cannot hold the
     `n` points the header declares, each of sum(counts) values of `sizes` bytes.
 
@@ -139,8 +160,10 @@ def _check_pcd_size(f: BinaryIO, encoding: str, n: int, sizes: Sequence[int],
     """
     values = sum(counts)
     if values > MAX_PCD_VALUES:
-        raise BadFile(f"bad PCD header: {values} values a point (sum of COUNT); topgrasp reads "
-                      f"at most {MAX_PCD_VALUES}")
+        raise BadFile(
+            f"bad PCD header: {values} values a point (sum of COUNT); topgrasp reads "
+            f"at most {MAX_PCD_VALUES}"
+        )
     if n == 0:
         return
     itemsize = sum(s * c for s, c in zip(sizes, counts))
@@ -148,28 +171,39 @@ def _check_pcd_size(f: BinaryIO, encoding: str, n: int, sizes: Sequence[int],
     size = os.fstat(f.fileno()).st_size - start
     if encoding == "ascii":
         if n * values * 2 - 1 > size:
-            raise BadFile(f"truncated ascii PCD: header declares {n} points, file holds at most "
-                          f"{(size + 1) // (2 * values)}")
+            raise BadFile(
+                f"truncated ascii PCD: header declares {n} points, file holds at most "
+                f"{(size + 1) // (2 * values)}"
+            )
         return
     if encoding == "binary":
         if size < n * itemsize:
-            raise BadFile(f"truncated binary PCD: header declares {n} points, "
-                          f"file holds {size // itemsize}")
+            raise BadFile(
+                f"truncated binary PCD: header declares {n} points, file holds {size // itemsize}"
+            )
         return
     if size < 8:
-        raise BadFile(f"truncated binary_compressed PCD: header declares {n} points, "
-                      f"file ends before the compressed data")
+        raise BadFile(
+            f"truncated binary_compressed PCD: header declares {n} points, "
+            f"file ends before the compressed data"
+        )
     packed, unpacked = struct.unpack("<II", f.read(8))
     f.seek(start)
     if size - 8 < packed:
-        raise BadFile(f"truncated binary_compressed PCD: header declares {n} points in "
-                      f"{packed} compressed bytes, file holds {size - 8}")
+        raise BadFile(
+            f"truncated binary_compressed PCD: header declares {n} points in "
+            f"{packed} compressed bytes, file holds {size - 8}"
+        )
     if unpacked != n * itemsize:
-        raise BadFile(f"corrupt binary_compressed PCD: data decompresses to {unpacked} bytes, "
-                      f"{n} points need {n * itemsize}")
+        raise BadFile(
+            f"corrupt binary_compressed PCD: data decompresses to {unpacked} bytes, "
+            f"{n} points need {n * itemsize}"
+        )
     if unpacked > MAX_LZF_RATIO * packed:
-        raise BadFile(f"corrupt binary_compressed PCD: {packed} compressed bytes cannot hold the "
-                      f"{unpacked} that {n} points need")
+        raise BadFile(
+            f"corrupt binary_compressed PCD: {packed} compressed bytes cannot hold the "
+            f"{unpacked} that {n} points need"
+        )
 
 
 def _pcd_ascii(payload: bytes, dtype: np.dtype, n: int) -> np.ndarray:
@@ -181,15 +215,19 @@ def _pcd_ascii(payload: bytes, dtype: np.dtype, n: int) -> np.ndarray:
     """
     if n == 0:
         return np.empty(0, dtype)
-    fields = [(name, np.float64 if name in PACKED_COLOR and dtype[name] == np.float32
-               else dtype[name]) for name in dtype.names]  # type: ignore[union-attr]
+    fields = [
+        (name, np.float64 if name in PACKED_COLOR and dtype[name] == np.float32 else dtype[name])
+        for name in dtype.names  # type: ignore[union-attr]
+    ]
     try:
         table = np.loadtxt(io.BytesIO(payload), dtype=fields, ndmin=1, comments=None)
     except ValueError as e:
         if not payload.rstrip(b" \t\r").endswith(b"\n"):
             rows = sum(1 for line in payload.split(b"\n")[:-1] if line.strip())
-            raise BadFile(f"truncated ascii PCD: header declares {n} points, "
-                          f"file holds {rows} (and a cut row)") from None
+            raise BadFile(
+                f"truncated ascii PCD: header declares {n} points, "
+                f"file holds {rows} (and a cut row)"
+            ) from None
         raise BadFile(f"malformed ascii PCD data: {str(e).splitlines()[0]}") from None
     if len(table) != n:
         what = "truncated" if len(table) < n else "inconsistent"
@@ -206,8 +244,9 @@ def write_pcd(path: str | Path, cloud: Cloud, encoding: str = "binary") -> None:
     and its grid holds exactly N points; otherwise the PCD is unorganized (WIDTH=N).
     """
     if encoding not in ("ascii", "binary", "binary_compressed"):
-        raise ValueError(f"unknown PCD encoding {encoding!r} "
-                         "(expected ascii, binary or binary_compressed)")
+        raise ValueError(
+            f"unknown PCD encoding {encoding!r} (expected ascii, binary or binary_compressed)"
+        )
     points = np.asarray(cloud.points)
     n = len(points)
     if points.shape != (n, 3):

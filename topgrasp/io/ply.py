@@ -58,10 +58,14 @@ def read_ply(path: Path) -> Fields:
     scalars = [p.name for p in vertex.properties if not isinstance(p, plyfile.PlyListProperty)]
     comments = tuple(ply.comments) + tuple(c for el in ply.elements for c in el.comments)
     encoding = "ascii" if ply.text else _PLY_ENCODING[ply.byte_order]
-    return Fields(names=tuple(p.name for p in vertex.properties),
-                   arrays={k: vertex.data[k] for k in scalars},
-                   format=f"ply {encoding}",
-                   grid=_ply_grid(ply.obj_info), exact=False, comments=comments)
+    return Fields(
+        names=tuple(p.name for p in vertex.properties),
+        arrays={k: vertex.data[k] for k in scalars},
+        format=f"ply {encoding}",
+        grid=_ply_grid(ply.obj_info),
+        exact=False,
+        comments=comments,
+    )
 
 
 #: The most rows with list properties read (the vertex element's, or an element's before
@@ -98,9 +102,13 @@ def _ply_header(f: BinaryIO) -> tuple[plyfile.PlyData, int]:
     lines = lines[:-1]  # after the last line break: empty, or a cut line
     start = stop
     parser = plyfile._PlyHeaderParser(lines)  # as PlyData.read parses, without its byte loop
-    ply = plyfile.PlyData([plyfile.PlyElement(*e) for e in parser.elements],
-                          parser.format == "ascii", _PLY_BYTE_ORDER[parser.format],
-                          parser.comments, parser.obj_info)
+    ply = plyfile.PlyData(
+        [plyfile.PlyElement(*e) for e in parser.elements],
+        parser.format == "ascii",
+        _PLY_BYTE_ORDER[parser.format],
+        parser.comments,
+        parser.obj_info,
+    )
     return ply, start
 
 
@@ -119,18 +127,29 @@ def _check_ply_size(ply: plyfile.PlyData, size: int) -> None:
         if ply.text:
             row = 2 * len(el.properties) or 1
         else:
-            row = sum(np.dtype(p.len_dtype if isinstance(p, plyfile.PlyListProperty)
-                               else p.val_dtype).itemsize for p in el.properties) or 1
+            row = (
+                sum(
+                    np.dtype(
+                        p.len_dtype if isinstance(p, plyfile.PlyListProperty) else p.val_dtype
+                    ).itemsize
+                    for p in el.properties
+                )
+                or 1
+            )
         room = max(size - used, 0) + (1 if ply.text else 0)  # the last line may lack its \n
         if el.count * row > room:
             held = room // row
             exact = not ply.text and not lists
-            raise BadFile(f"truncated {encoding} PLY: header declares {el.count} {what}, "
-                          f"file holds {held if exact else f'at most {held}'}")
+            raise BadFile(
+                f"truncated {encoding} PLY: header declares {el.count} {what}, "
+                f"file holds {held if exact else f'at most {held}'}"
+            )
         if reading and lists and el.count > MAX_LIST_ROWS:
-            raise BadFile(f"{el.count} {what} with list properties ({lists[0][:40]}); topgrasp "
-                          f"reads at most {MAX_LIST_ROWS} rows with lists (plyfile reads them "
-                          f"one by one)")
+            raise BadFile(
+                f"{el.count} {what} with list properties ({lists[0][:40]}); topgrasp "
+                f"reads at most {MAX_LIST_ROWS} rows with lists (plyfile reads them "
+                f"one by one)"
+            )
         used += el.count * row
         reading = reading and el.name != "vertex"
 
@@ -169,8 +188,9 @@ def _ply_grid(obj_info: Sequence[str]) -> tuple[int, int] | None:
             try:
                 found[parts[0]] = int(parts[1])
             except ValueError:
-                raise BadFile(f"bad header line 'obj_info {line}' "
-                              f"(expected a whole number)") from None
+                raise BadFile(
+                    f"bad header line 'obj_info {line}' (expected a whole number)"
+                ) from None
     if not found:
         return None
     if "width" not in found:
@@ -181,8 +201,13 @@ def _ply_grid(obj_info: Sequence[str]) -> tuple[int, int] | None:
     return width, height
 
 
-def write_ply(path: str | Path, cloud: Cloud, columns: Mapping[str, np.ndarray] | None = None,
-              comments: Sequence[str] = (), coordinates: str = "double") -> None:
+def write_ply(
+    path: str | Path,
+    cloud: Cloud,
+    columns: Mapping[str, np.ndarray] | None = None,
+    comments: Sequence[str] = (),
+    coordinates: str = "double",
+) -> None:
     """Write `cloud` as a binary little-endian PLY that `read_cloud` restores exactly.
 
     Vertex properties: x y z double (or "float", half the size, for clouds straight from a
@@ -199,7 +224,8 @@ def write_ply(path: str | Path, cloud: Cloud, columns: Mapping[str, np.ndarray] 
     if points.shape != (n, 3):
         raise ValueError(f"points must have shape (N, 3), got {points.shape}")
     props: list[tuple[str, np.dtype, np.ndarray]] = [
-        (c, xyz_type, points[:, j]) for j, c in enumerate(XYZ)]
+        (c, xyz_type, points[:, j]) for j, c in enumerate(XYZ)
+    ]
     if cloud.colors is not None:
         colors = np.asarray(cloud.colors)
         if colors.shape != (n, 3):
@@ -220,15 +246,22 @@ def write_ply(path: str | Path, cloud: Cloud, columns: Mapping[str, np.ndarray] 
     if cloud.height > 1 or (cloud.width and cloud.width != n):
         cells = cloud.width * cloud.height
         if n > cells or (n and int(np.max(cloud.index)) >= cells):
-            raise ValueError(f"grid {cloud.width}x{cloud.height} cannot hold the cloud's "
-                             f"{n} points at their index")
+            raise ValueError(
+                f"grid {cloud.width}x{cloud.height} cannot hold the cloud's "
+                f"{n} points at their index"
+            )
         obj_info = [f"width {cloud.width}", f"height {cloud.height}"]
 
     vertex = np.empty(n, dtype=[(name, dt) for name, dt, _ in props])
     for name, _, values in props:
         vertex[name] = values
-    ply = plyfile.PlyData([plyfile.PlyElement.describe(vertex, "vertex")], text=False,
-                          byte_order="<", comments=comments, obj_info=obj_info)
+    ply = plyfile.PlyData(
+        [plyfile.PlyElement.describe(vertex, "vertex")],
+        text=False,
+        byte_order="<",
+        comments=comments,
+        obj_info=obj_info,
+    )
     with atomic_output(path) as tmp:
         ply.write(str(tmp))
 

@@ -49,9 +49,12 @@ def scene_document(scene: Scene, config: dict[str, Any]) -> dict[str, Any]:
         "frame": "input",
         "units": "metres",
         "input": {
-            "path": scene.source.path, "sha256": scene.source.sha256,
-            "format": scene.source.format, "n_points": scene.source.n_points,
-            "width": scene.source.width, "height": scene.source.height,
+            "path": scene.source.path,
+            "sha256": scene.source.sha256,
+            "format": scene.source.format,
+            "n_points": scene.source.n_points,
+            "width": scene.source.width,
+            "height": scene.source.height,
             "fields": list(scene.source.fields),
         },
         "config": config,
@@ -61,11 +64,15 @@ def scene_document(scene: Scene, config: dict[str, Any]) -> dict[str, Any]:
         "table": None if scene.table is None else _plane(scene.table),
         "timings": [{"stage": run.name, "seconds": run.seconds} for run in scene.history],
         "total_seconds": sum(run.seconds for run in scene.history),
-        "objects": [_object(obj, file_rows, _robot(config))
-                    for obj in scene.objects or ()],
-        "excluded": [{"n_points": int(len(e.index)), "reason": e.reason,
-                      "rows": encode_rows(file_rows[e.index])}
-                     for e in scene.excluded],
+        "objects": [_object(obj, file_rows, _robot(config)) for obj in scene.objects or ()],
+        "excluded": [
+            {
+                "n_points": int(len(e.index)),
+                "reason": e.reason,
+                "rows": encode_rows(file_rows[e.index]),
+            }
+            for e in scene.excluded
+        ],
     }
 
 
@@ -76,21 +83,32 @@ def _robot(config: dict[str, Any]) -> np.ndarray | None:
 
 
 def _plane(plane: Plane) -> dict[str, Any]:
-    return {"normal": plane.normal.tolist(), "offset": plane.offset,
-            "frame": plane.frame.tolist(), "n_inliers": int(len(plane.inliers))}
+    return {
+        "normal": plane.normal.tolist(),
+        "offset": plane.offset,
+        "frame": plane.frame.tolist(),
+        "n_inliers": int(len(plane.inliers)),
+    }
 
 
-def _object(obj: ObjectCluster, file_rows: np.ndarray, robot: np.ndarray | None
-            ) -> dict[str, Any]:
+def _object(obj: ObjectCluster, file_rows: np.ndarray, robot: np.ndarray | None) -> dict[str, Any]:
     """The object's entry; `file_rows` is Scene.cloud.index, the file row of each cloud row."""
     top = None
     if obj.top is not None:
-        top = {**_plane(obj.top.plane), "height": obj.top.height,
-               "centroid": obj.top.plane.frame[:3, 3].tolist(),
-               "outline": None if obj.top.outline is None else _polygon(obj.top.outline)}
-    return {"id": obj.id, "n_points": int(len(obj.index)), "status": obj.status,
-            "top_surface": top, "grasps": [_grasp(g, robot) for g in obj.grasps],
-            "rows": encode_rows(file_rows[obj.index])}
+        top = {
+            **_plane(obj.top.plane),
+            "height": obj.top.height,
+            "centroid": obj.top.plane.frame[:3, 3].tolist(),
+            "outline": None if obj.top.outline is None else _polygon(obj.top.outline),
+        }
+    return {
+        "id": obj.id,
+        "n_points": int(len(obj.index)),
+        "status": obj.status,
+        "top_surface": top,
+        "grasps": [_grasp(g, robot) for g in obj.grasps],
+        "rows": encode_rows(file_rows[obj.index]),
+    }
 
 
 def encode_rows(rows: np.ndarray) -> list[int]:
@@ -133,22 +151,34 @@ def decode_rows(counts: list[int], n_rows: int) -> np.ndarray:
 
 
 def _polygon(poly) -> dict[str, Any]:
-    return {"frame": "top_surface", "area": poly.area,
-            "exterior": [list(c) for c in poly.exterior.coords],
-            "holes": [[list(c) for c in ring.coords] for ring in poly.interiors]}
+    return {
+        "frame": "top_surface",
+        "area": poly.area,
+        "exterior": [list(c) for c in poly.exterior.coords],
+        "holes": [[list(c) for c in ring.coords] for ring in poly.interiors],
+    }
 
 
 def _grasp(g: Grasp, robot: np.ndarray | None) -> dict[str, Any]:
     extra = {} if robot is None else {"pose_robot": (robot @ g.pose).tolist()}
     if g.learned is not None:
         extra["learned"] = g.learned
-    return {**extra, "method": g.method, "contacts": g.contacts.tolist(),
-            "normals": g.normals.tolist(),
-            "center": g.center.tolist(), "width": g.width, "approach": g.approach.tolist(),
-            "closing": g.closing.tolist(), "pose": g.pose.tolist(), "depth": g.depth,
-            "score": g.score,
-            "contacts_2d": g.contacts2d.tolist(), "normals_2d": g.normals2d.tolist(),
-            "metrics": dict(g.metrics)}
+    return {
+        **extra,
+        "method": g.method,
+        "contacts": g.contacts.tolist(),
+        "normals": g.normals.tolist(),
+        "center": g.center.tolist(),
+        "width": g.width,
+        "approach": g.approach.tolist(),
+        "closing": g.closing.tolist(),
+        "pose": g.pose.tolist(),
+        "depth": g.depth,
+        "score": g.score,
+        "contacts_2d": g.contacts2d.tolist(),
+        "normals_2d": g.normals2d.tolist(),
+        "metrics": dict(g.metrics),
+    }
 
 
 def read_document(path: str | Path, name: str = "grasps") -> dict[str, Any]:
@@ -177,27 +207,41 @@ def check_document(doc: Any, where: str, name: str = "grasps") -> None:
         found = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
         raise InputError(f"{where}: not a {kind} document (schema: {quote(found)})")
     if doc.get("version") != version:
-        raise InputError(f"{where}: {kind} version {quote(doc.get('version'))}; this topgrasp "
-                         f"reads version {version}")
+        raise InputError(
+            f"{where}: {kind} version {quote(doc.get('version'))}; this topgrasp "
+            f"reads version {version}"
+        )
     error = jsonschema.exceptions.best_match(
-        jsonschema.Draft202012Validator(rules).iter_errors(doc))
+        jsonschema.Draft202012Validator(rules).iter_errors(doc)
+    )
     if error is not None:
         where_in = "/".join(str(p)[:40] for p in error.absolute_path) or "the document"
         # A message may quote a whole value (a rows array, a scan's row): the start says
         # what is wrong; a oneOf's says nothing more than that.
-        message = ("matches none of the shapes allowed there" if error.validator == "oneOf"
-                   else error.message if len(error.message) <= 120
-                   else error.message[:117] + "...")
+        message = (
+            "matches none of the shapes allowed there"
+            if error.validator == "oneOf"
+            else error.message
+            if len(error.message) <= 120
+            else error.message[:117] + "..."
+        )
         raise InputError(f"{where}: not a valid {kind} document: {where_in}: {message}")
 
 
 # -- back from the document (for stage files) ----------------------------------------------
 
+
 def source_from(doc: dict[str, Any]) -> Source:
     i = doc["input"]
-    return Source(path=i["path"], sha256=i["sha256"], format=i["format"],
-                  n_points=i["n_points"], width=i["width"], height=i["height"],
-                  fields=tuple(i["fields"]))
+    return Source(
+        path=i["path"],
+        sha256=i["sha256"],
+        format=i["format"],
+        n_points=i["n_points"],
+        width=i["width"],
+        height=i["height"],
+        fields=tuple(i["fields"]),
+    )
 
 
 def history_from(doc: dict[str, Any]) -> tuple[StageRun, ...]:
@@ -225,8 +269,19 @@ def polygon_from(d: dict[str, Any]):
 
 def grasp_from(d: dict[str, Any]) -> Grasp:
     a = lambda k: np.array(d[k], dtype=float)  # noqa: E731
-    return Grasp(method=d["method"], contacts2d=a("contacts_2d"), normals2d=a("normals_2d"),
-                 contacts=a("contacts"), normals=a("normals"), center=a("center"),
-                 width=d["width"], approach=a("approach"), closing=a("closing"),
-                 pose=a("pose"), depth=d["depth"], score=d["score"], metrics=dict(d["metrics"]),
-                 learned=d.get("learned"))
+    return Grasp(
+        method=d["method"],
+        contacts2d=a("contacts_2d"),
+        normals2d=a("normals_2d"),
+        contacts=a("contacts"),
+        normals=a("normals"),
+        center=a("center"),
+        width=d["width"],
+        approach=a("approach"),
+        closing=a("closing"),
+        pose=a("pose"),
+        depth=d["depth"],
+        score=d["score"],
+        metrics=dict(d["metrics"]),
+        learned=d.get("learned"),
+    )

@@ -65,8 +65,12 @@ def save_scene(path: str | Path, scene: Scene, config: dict) -> None:
         if obj.top is not None:
             top[obj.top.plane.inliers] = 1
     doc = json.dumps(scene_document(scene, config), separators=(",", ":"))
-    write_cloud(path, scene.cloud, columns={"table": table, "object": obj_id, "top": top},
-                comments=[MARKER + doc])
+    write_cloud(
+        path,
+        scene.cloud,
+        columns={"table": table, "object": obj_id, "top": top},
+        comments=[MARKER + doc],
+    )
 
 
 def load_scene(path: str | Path) -> Scene:
@@ -74,17 +78,19 @@ def load_scene(path: str | Path) -> Scene:
     not a valid grasps document (an edited header: NaN, a count that is a string, rows past
     the cloud) or does not fit the file's points."""
     loaded = read_cloud(path, allow_empty=True)
-    docs = [c[len(MARKER):] for c in loaded.comments if c.startswith(MARKER)]
+    docs = [c[len(MARKER) :] for c in loaded.comments if c.startswith(MARKER)]
     if not docs:
-        raise InputError(f"{path}: not a readable topgrasp stage file (no '{MARKER.strip()}' "
-                         f"header comment)")
+        raise InputError(
+            f"{path}: not a readable topgrasp stage file (no '{MARKER.strip()}' header comment)"
+        )
     doc = parse_json(docs[0], f"{path}: its header's document")
     check_document(doc, f"{path}: its header's document")
     try:
         return _scene(doc, loaded.cloud, loaded.columns)
     except (IndexError, KeyError, TypeError, ValueError) as e:
-        raise InputError(f"{path}: not a readable topgrasp stage file ({type(e).__name__}: "
-                         f"{quote(str(e), 200)})") from None
+        raise InputError(
+            f"{path}: not a readable topgrasp stage file ({type(e).__name__}: {quote(str(e), 200)})"
+        ) from None
 
 
 def _scene(doc, cloud, columns) -> Scene:
@@ -95,11 +101,20 @@ def _scene(doc, cloud, columns) -> Scene:
     objects = None
     if "cluster" in (run.name for run in history):
         objects = tuple(_object(d, cloud, columns, table) for d in doc["objects"])
-    excluded = tuple(Excluded(_rows_in(cloud, e["rows"]), e["reason"])
-                     for e in doc.get("excluded", ()))
-    return Scene(source=source_from(doc), cloud=cloud, table=table, objects=objects,
-                 excluded=excluded, status=doc["status"], history=history,
-                 warnings=tuple(doc.get("warnings", ())), voxel_size=_voxel_size(doc, history))
+    excluded = tuple(
+        Excluded(_rows_in(cloud, e["rows"]), e["reason"]) for e in doc.get("excluded", ())
+    )
+    return Scene(
+        source=source_from(doc),
+        cloud=cloud,
+        table=table,
+        objects=objects,
+        excluded=excluded,
+        status=doc["status"],
+        history=history,
+        warnings=tuple(doc.get("warnings", ())),
+        voxel_size=_voxel_size(doc, history),
+    )
 
 
 def _voxel_size(doc, history) -> float | None:
@@ -122,10 +137,16 @@ def _rows_in(cloud, counts) -> np.ndarray:
 def _object(d, cloud, columns, table) -> ObjectCluster:
     index = np.flatnonzero(columns["object"] == d["id"])
     if len(index) != d["n_points"]:
-        raise ValueError(f"object {d['id']} has {len(index)} points in the file's 'object' "
-                         f"column, its document says {d['n_points']}")
-    obj = ObjectCluster(id=d["id"], index=index, status=d["status"],
-                        grasps=tuple(grasp_from(g) for g in d["grasps"]))
+        raise ValueError(
+            f"object {d['id']} has {len(index)} points in the file's 'object' "
+            f"column, its document says {d['n_points']}"
+        )
+    obj = ObjectCluster(
+        id=d["id"],
+        index=index,
+        status=d["status"],
+        grasps=tuple(grasp_from(g) for g in d["grasps"]),
+    )
     t = d["top_surface"]
     if t is None:
         return obj
@@ -133,8 +154,7 @@ def _object(d, cloud, columns, table) -> ObjectCluster:
         raise ValueError(f"object {d['id']} has a top surface, but the scene no table")
     rows = index[columns["top"][index] == 1]
     if not len(rows):
-        raise ValueError(f"object {d['id']}'s top surface has no points in the file's 'top' "
-                         f"column")
+        raise ValueError(f"object {d['id']}'s top surface has no points in the file's 'top' column")
     plane = plane_from(t, rows, f"object {d['id']}'s top surface")
     surface = top_surface(cloud.points[rows], rows, plane.normal, plane.offset, table)
     if t["outline"] is not None:

@@ -34,12 +34,23 @@ def kfold(n: int, folds: int = 20, seed: int = 0) -> list[tuple[np.ndarray, np.n
     return split
 
 
-def cross_validate(features: np.ndarray, y: np.ndarray, points: np.ndarray,
-                   model: str = "lr", weights: str = "gaussian", folds: int = 20,
-                   seed: int = 0, tau: float = models.TAU, k: float = models.BOUNDARY_K,
-                   radius: float = models.RADIUS, alpha: float | None = None,
-                   iterations: int = models.ITERATIONS, tol: float = models.TOL,
-                   sign_free: bool = False, descriptors: np.ndarray | None = None) -> dict:
+def cross_validate(
+    features: np.ndarray,
+    y: np.ndarray,
+    points: np.ndarray,
+    model: str = "lr",
+    weights: str = "gaussian",
+    folds: int = 20,
+    seed: int = 0,
+    tau: float = models.TAU,
+    k: float = models.BOUNDARY_K,
+    radius: float = models.RADIUS,
+    alpha: float | None = None,
+    iterations: int = models.ITERATIONS,
+    tol: float = models.TOL,
+    sign_free: bool = False,
+    descriptors: np.ndarray | None = None,
+) -> dict:
     """Cross-validated sign-free angle error of linear or locally weighted regression.
 
     features : (m, 3, n) feature matrices, already oriented, or (m, 6, n) with sign_free;
@@ -66,8 +77,9 @@ def cross_validate(features: np.ndarray, y: np.ndarray, points: np.ndarray,
     if model not in MODELS:
         raise ConfigError(f"model must be one of {', '.join(map(repr, MODELS))}; got {model!r}")
     if model == "lwr" and weights not in WEIGHTS:
-        raise ConfigError(f"weights must be one of {', '.join(map(repr, WEIGHTS))}; "
-                          f"got {weights!r}")
+        raise ConfigError(
+            f"weights must be one of {', '.join(map(repr, WEIGHTS))}; got {weights!r}"
+        )
     features = np.asarray(features, dtype=float)
     y = np.asarray(y, dtype=float)
     points = np.asarray(points, dtype=float)
@@ -80,26 +92,42 @@ def cross_validate(features: np.ndarray, y: np.ndarray, points: np.ndarray,
     if geometry:
         descriptors = None if descriptors is None else np.asarray(descriptors, dtype=float)
         if descriptors is None or descriptors.ndim != 2 or len(descriptors) != m:
-            raise ValueError(f"weights 'geometry' need descriptors (m, c), one row per "
-                             f"example (m = {m})")
+            raise ValueError(
+                f"weights 'geometry' need descriptors (m, c), one row per example (m = {m})"
+            )
     errors = np.full(m, np.nan)
     fold_means = []
     descents = not_converged = 0
     for train, test in kfold(m, folds, seed):
         if model == "lr":
-            theta, info = models.fit(features[train], targets[train], alpha, iterations, tol,
-                                     full_output=True)
+            theta, info = models.fit(
+                features[train], targets[train], alpha, iterations, tol, full_output=True
+            )
             pred = models.predict(features[test], theta)
             gd = info["method"] == "gradient descent"
             descents += gd
             not_converged += gd and not info["converged"]
         else:
-            w = (models.geometry_weights(descriptors[train], descriptors[test]) if geometry
-                 else weights)
+            w = (
+                models.geometry_weights(descriptors[train], descriptors[test])
+                if geometry
+                else weights
+            )
             pred, info = models.lwr_predict(
-                features[train], targets[train], points[train], features[test], points[test],
-                weights=w, tau=tau, k=k, radius=radius, alpha=alpha,
-                iterations=iterations, tol=tol, full_output=True)
+                features[train],
+                targets[train],
+                points[train],
+                features[test],
+                points[test],
+                weights=w,
+                tau=tau,
+                k=k,
+                radius=radius,
+                alpha=alpha,
+                iterations=iterations,
+                tol=tol,
+                full_output=True,
+            )
             gd = ~info["closed_form"]
             descents += int(gd.sum())
             not_converged += int((gd & ~info["converged"]).sum())

@@ -59,9 +59,15 @@ class Examples:
     descriptors: np.ndarray
 
 
-def feature_matrices(cloud: np.ndarray, points: np.ndarray, base: np.ndarray, features: str,
-                     orientation: str, k: int = NEIGHBOURS,
-                     labels: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def feature_matrices(
+    cloud: np.ndarray,
+    points: np.ndarray,
+    base: np.ndarray,
+    features: str,
+    orientation: str,
+    k: int = NEIGHBOURS,
+    labels: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Feature matrices and descriptors at (G, 3) grasp points of one (N, 3) cloud.
 
     base : (3,) the robot base (the label-free orientation's reference and the sign-free
@@ -85,22 +91,23 @@ def feature_matrices(cloud: np.ndarray, points: np.ndarray, base: np.ndarray, fe
     return ellipsoid_features(values, vectors, unit=features == "ellipsoid-unit"), described
 
 
-def examples(data: Dataset, features: str = "planar", orientation: str = "none",
-             k: int = NEIGHBOURS) -> Examples:
+def examples(
+    data: Dataset, features: str = "planar", orientation: str = "none", k: int = NEIGHBOURS
+) -> Examples:
     """The data set's examples, with the features and orientation asked for."""
     bases = np.nan_to_num(data.robot_base, nan=0.0)  # no base given: the sensor, the origin
-    d, n = ((6, 6) if orientation == "sign-free" else (3, 3) if features == "planar"
-            else (3, 26))
+    d, n = (6, 6) if orientation == "sign-free" else (3, 3) if features == "planar" else (3, 26)
     X = np.zeros((len(data), d, n))
     described = np.zeros((len(data), 6))
     for s, cloud in enumerate(data.clouds):
         rows = np.flatnonzero(data.scene == s)
         if len(rows):
-            X[rows], described[rows] = feature_matrices(cloud, data.points[rows], bases[s],
-                                                        features, orientation, k,
-                                                        data.labels[rows])
-    return Examples(X=X, y=data.labels, positions=data.points - bases[data.scene],
-                    descriptors=described)
+            X[rows], described[rows] = feature_matrices(
+                cloud, data.points[rows], bases[s], features, orientation, k, data.labels[rows]
+            )
+    return Examples(
+        X=X, y=data.labels, positions=data.points - bases[data.scene], descriptors=described
+    )
 
 
 def cross_validation(data: Dataset, settings: LearnSettings = LearnSettings()) -> dict:
@@ -110,20 +117,43 @@ def cross_validation(data: Dataset, settings: LearnSettings = LearnSettings()) -
     no split leaves one to test and one to train on.
     """
     if len(data) < 2:
-        raise InputError(f"{data.folder / LABELS_FILE}: {len(data)} labelled grasp; "
-                         f"cross-validation needs at least 2")
+        raise InputError(
+            f"{data.folder / LABELS_FILE}: {len(data)} labelled grasp; "
+            f"cross-validation needs at least 2"
+        )
     s = settings
     folds = min(s.folds, len(data))
     ex = examples(data, s.features, s.orientation, s.neighbours)
-    result = cross_validate(ex.X, ex.y, ex.positions, model=s.model, weights=s.weights,
-                            folds=folds, seed=s.seed, tau=s.tau, k=s.boundary_k,
-                            sign_free=s.orientation == "sign-free", descriptors=ex.descriptors)
-    setting = {"features": s.features, "model": s.model, "orientation": s.orientation,
-               "weights": s.weights if s.model == "lwr" else None, "folds": folds,
-               "seed": s.seed, "neighbours": s.neighbours, "tau": s.tau,
-               "boundary_k": s.boundary_k}
-    return {"setting": setting, "mean_error_deg": result["mean_error_deg"],
-            "median_error_deg": result["median_error_deg"], "n": result["n"]}
+    result = cross_validate(
+        ex.X,
+        ex.y,
+        ex.positions,
+        model=s.model,
+        weights=s.weights,
+        folds=folds,
+        seed=s.seed,
+        tau=s.tau,
+        k=s.boundary_k,
+        sign_free=s.orientation == "sign-free",
+        descriptors=ex.descriptors,
+    )
+    setting = {
+        "features": s.features,
+        "model": s.model,
+        "orientation": s.orientation,
+        "weights": s.weights if s.model == "lwr" else None,
+        "folds": folds,
+        "seed": s.seed,
+        "neighbours": s.neighbours,
+        "tau": s.tau,
+        "boundary_k": s.boundary_k,
+    }
+    return {
+        "setting": setting,
+        "mean_error_deg": result["mean_error_deg"],
+        "median_error_deg": result["median_error_deg"],
+        "n": result["n"],
+    }
 
 
 def no_learning_baseline(data: Dataset, k: int = NEIGHBOURS) -> dict:
@@ -157,9 +187,12 @@ TABLE_ROWS = (
     ("LWR (sign-free, special weights)", "lwr", "boundary", "sign-free"),
     ("LWR (sign-free, local-geometry weights)", "lwr", "geometry", "sign-free"),
 )
-PAPER = {"LR": (52.8, 56.7), "LR (modified PCA)": (16.3, 43.9),
-         "LWR (modified PCA, standard weights)": (15.7, 6.1),
-         "LWR (modified PCA, special weights)": (16.3, 6.1)}
+PAPER = {
+    "LR": (52.8, 56.7),
+    "LR (modified PCA)": (16.3, 43.9),
+    "LWR (modified PCA, standard weights)": (15.7, 6.1),
+    "LWR (modified PCA, special weights)": (16.3, 6.1),
+}
 
 
 def table(data: Dataset, settings: LearnSettings = LearnSettings()) -> dict:
@@ -170,45 +203,85 @@ def table(data: Dataset, settings: LearnSettings = LearnSettings()) -> dict:
     parameters) is every row's. A cell the setting does not have (the sign-free model on
     ellipsoid features) is None."""
     base = no_learning_baseline(data, settings.neighbours)
-    rows = [{"row": f"No learning: principal component {base['component']} for every "
-                    f"example", "model": None, "weights": None, "orientation": None,
-             **{f: base["mean_error_deg"] for f in FEATURES}, "paper": None,
-             "reads_test_labels": False, "baseline": base}]
+    rows = [
+        {
+            "row": f"No learning: principal component {base['component']} for every example",
+            "model": None,
+            "weights": None,
+            "orientation": None,
+            **{f: base["mean_error_deg"] for f in FEATURES},
+            "paper": None,
+            "reads_test_labels": False,
+            "baseline": base,
+        }
+    ]
     for name, model, weights, orientation in TABLE_ROWS:
-        cells = {f: (None if orientation == "sign-free" and f != "planar" else
-                     cross_validation(data, replace(settings, features=f, model=model,
-                                                    weights=weights or "gaussian",
-                                                    orientation=orientation)
-                                      )["mean_error_deg"]) for f in FEATURES}
-        rows.append({"row": name, "model": model, "weights": weights,
-                     "orientation": orientation, **cells,
-                     "paper": dict(zip(FEATURES, PAPER[name])) if name in PAPER else None,
-                     "reads_test_labels": orientation == "oracle"})
-    return {"schema": "topgrasp.learn_table", "version": 1,
-            "folds": min(settings.folds, len(data)), "seed": settings.seed,
-            "neighbours": settings.neighbours, "examples": len(data),
-            "dataset": str(data.folder), "rows": rows}
+        cells = {
+            f: (
+                None
+                if orientation == "sign-free" and f != "planar"
+                else cross_validation(
+                    data,
+                    replace(
+                        settings,
+                        features=f,
+                        model=model,
+                        weights=weights or "gaussian",
+                        orientation=orientation,
+                    ),
+                )["mean_error_deg"]
+            )
+            for f in FEATURES
+        }
+        rows.append(
+            {
+                "row": name,
+                "model": model,
+                "weights": weights,
+                "orientation": orientation,
+                **cells,
+                "paper": dict(zip(FEATURES, PAPER[name])) if name in PAPER else None,
+                "reads_test_labels": orientation == "oracle",
+            }
+        )
+    return {
+        "schema": "topgrasp.learn_table",
+        "version": 1,
+        "folds": min(settings.folds, len(data)),
+        "seed": settings.seed,
+        "neighbours": settings.neighbours,
+        "examples": len(data),
+        "dataset": str(data.folder),
+        "rows": rows,
+    }
 
 
 def table_markdown(doc: dict) -> str:
-    lines = [f"# Table I on {doc['dataset']}", "",
-             f"{doc['examples']} examples, {doc['folds']}-fold cross-validation (seed "
-             f"{doc['seed']}), k = {doc['neighbours']} neighbours; mean error in degrees "
-             f"(the paper's value in brackets). Rows marked * read the test examples' labels "
-             f"(the paper's modified PCA). 'ellipsoid, unit' is not the paper's: its 26 "
-             f"normals scaled to unit length.", "",
-             ("'No learning' answers the same principal component for every example, the "
-              "best one over the whole set (no features: the same in every column); read "
-              "every row against it. 'sign-free' rows regress y y^T, which has no sign, in "
-              "a local frame that the viewpoint and the robot base orient, and answer its "
-              "principal direction (planar geometry only: - elsewhere); 'local-geometry "
-              "weights' (not the paper's) compare distance from the base, neighbourhood "
-              "shape and the base's direction in that frame."), "",
-             "| | planar | ellipsoid | ellipsoid, unit |", "|---|---|---|---|"]
+    lines = [
+        f"# Table I on {doc['dataset']}",
+        "",
+        f"{doc['examples']} examples, {doc['folds']}-fold cross-validation (seed "
+        f"{doc['seed']}), k = {doc['neighbours']} neighbours; mean error in degrees "
+        f"(the paper's value in brackets). Rows marked * read the test examples' labels "
+        f"(the paper's modified PCA). 'ellipsoid, unit' is not the paper's: its 26 "
+        f"normals scaled to unit length.",
+        "",
+        (
+            "'No learning' answers the same principal component for every example, the "
+            "best one over the whole set (no features: the same in every column); read "
+            "every row against it. 'sign-free' rows regress y y^T, which has no sign, in "
+            "a local frame that the viewpoint and the robot base orient, and answer its "
+            "principal direction (planar geometry only: - elsewhere); 'local-geometry "
+            "weights' (not the paper's) compare distance from the base, neighbourhood "
+            "shape and the base's direction in that frame."
+        ),
+        "",
+        "| | planar | ellipsoid | ellipsoid, unit |",
+        "|---|---|---|---|",
+    ]
     for r in doc["rows"]:
         mark = " *" if r["reads_test_labels"] else ""
-        lines.append(f"| {r['row']}{mark} | " + " | ".join(_cell(r, f) for f in FEATURES)
-                     + " |")
+        lines.append(f"| {r['row']}{mark} | " + " | ".join(_cell(r, f) for f in FEATURES) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -241,17 +314,25 @@ def train(data: Dataset, settings: LearnSettings = TRAINING) -> dict:
     check(asdict(settings), training=True)
     s = settings
     ex = examples(data, s.features, s.orientation, s.neighbours)
-    doc = {"schema": MODEL_SCHEMA, "version": MODEL_VERSION, "features": s.features,
-           "model": s.model, "weights": s.weights if s.model == "lwr" else None,
-           "orientation": s.orientation, "neighbours": s.neighbours, "tau": s.tau,
-           "boundary_k": s.boundary_k, "examples": len(data), "dataset": str(data.folder),
-           "base": training_base(data)}
+    doc = {
+        "schema": MODEL_SCHEMA,
+        "version": MODEL_VERSION,
+        "features": s.features,
+        "model": s.model,
+        "weights": s.weights if s.model == "lwr" else None,
+        "orientation": s.orientation,
+        "neighbours": s.neighbours,
+        "tau": s.tau,
+        "boundary_k": s.boundary_k,
+        "examples": len(data),
+        "dataset": str(data.folder),
+        "base": training_base(data),
+    }
     sign_free = s.orientation == "sign-free"
     if s.model == "lr":
         doc["theta"] = models.fit(ex.X, outer_targets(ex.y) if sign_free else ex.y).tolist()
     else:
-        doc["train"] = {"X": ex.X.tolist(), "y": ex.y.tolist(),
-                        "positions": ex.positions.tolist()}
+        doc["train"] = {"X": ex.X.tolist(), "y": ex.y.tolist(), "positions": ex.positions.tolist()}
         if s.weights == "geometry":
             doc["train"]["descriptors"] = ex.descriptors.tolist()
     check_model(doc, "the trained model")
@@ -259,7 +340,7 @@ def train(data: Dataset, settings: LearnSettings = TRAINING) -> dict:
 
 
 def training_base(data: Dataset) -> str:
-    """"robot" when every scene gives its robot_base, "sensor" when none does.
+    """ "robot" when every scene gives its robot_base, "sensor" when none does.
 
     What the model measures from (the distance to the base, the sign-free frame's side, the
     base's direction) must be the same point at detect time: a model trained with the arm's
@@ -272,9 +353,11 @@ def training_base(data: Dataset) -> str:
     if not given.any():
         return "sensor"
     missing = [data.scene_names[s] for s in np.flatnonzero(~given)]
-    raise InputError(f"{data.folder / LABELS_FILE}: robot_base is given in {int(given.sum())} "
-                     f"of {len(given)} scenes (not in {', '.join(missing[:3])}"
-                     f"{', ...' if len(missing) > 3 else ''}); a model needs it in all or none")
+    raise InputError(
+        f"{data.folder / LABELS_FILE}: robot_base is given in {int(given.sum())} "
+        f"of {len(given)} scenes (not in {', '.join(missing[:3])}"
+        f"{', ...' if len(missing) > 3 else ''}); a model needs it in all or none"
+    )
 
 
 def check_model(doc, where: str) -> None:
@@ -286,34 +369,48 @@ def check_model(doc, where: str) -> None:
     from topgrasp.io.results import schema
 
     error = jsonschema.exceptions.best_match(
-        jsonschema.Draft202012Validator(schema("orientation_model")).iter_errors(doc))
+        jsonschema.Draft202012Validator(schema("orientation_model")).iter_errors(doc)
+    )
     if error is not None:
         field = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in error.path)
         raise InputError(f"{where}: {field.lstrip('.') or 'the document'}: {error.message}")
 
 
-def predict_closing(model: dict, cloud: np.ndarray, points: np.ndarray,
-                    base: np.ndarray) -> np.ndarray:
+def predict_closing(
+    model: dict, cloud: np.ndarray, points: np.ndarray, base: np.ndarray
+) -> np.ndarray:
     """(G, 3) unit closing directions a trained `model` predicts at (G, 3) grasp points."""
     points = np.asarray(points, dtype=float)
-    X, described = feature_matrices(cloud, points, base, model["features"],
-                                    model["orientation"], model["neighbours"])
+    X, described = feature_matrices(
+        cloud, points, base, model["features"], model["orientation"], model["neighbours"]
+    )
     sign_free = model["orientation"] == "sign-free"
     if model["model"] == "lr":
         pred = models.predict(X, np.array(model["theta"]))
     else:
         train = model["train"]
         y = np.array(train["y"])
-        weights = (models.geometry_weights(np.array(train["descriptors"]), described)
-                   if model["weights"] == "geometry" else model["weights"])
-        pred = models.lwr_predict(np.array(train["X"]), outer_targets(y) if sign_free else y,
-                                  np.array(train["positions"]), X, points - base,
-                                  weights=weights, tau=model["tau"], k=model["boundary_k"])
+        weights = (
+            models.geometry_weights(np.array(train["descriptors"]), described)
+            if model["weights"] == "geometry"
+            else model["weights"]
+        )
+        pred = models.lwr_predict(
+            np.array(train["X"]),
+            outer_targets(y) if sign_free else y,
+            np.array(train["positions"]),
+            X,
+            points - base,
+            weights=weights,
+            tau=model["tau"],
+            k=model["boundary_k"],
+        )
     return principal_direction(pred) if sign_free else pred
 
 
-def approach_for(closing: np.ndarray, point: np.ndarray, base: np.ndarray,
-                 up: np.ndarray) -> np.ndarray | None:
+def approach_for(
+    closing: np.ndarray, point: np.ndarray, base: np.ndarray, up: np.ndarray
+) -> np.ndarray | None:
     """The approach the paper's section III.A derives from a closing direction: in the
     vertical plane through the base and the grasp point, perpendicular to the closing
     direction's projection onto it, pointing down or away from the base; None when that
@@ -344,11 +441,15 @@ def load_model(path) -> dict:
         raise InputError(f"{path}: no such model file")
     doc = read_json(path, allow_nan=True)  # `learn train` writes what numpy computed
     if not isinstance(doc, dict) or doc.get("schema") != MODEL_SCHEMA:
-        raise InputError(f"{path}: not a topgrasp orientation model (schema {MODEL_SCHEMA} "
-                         f"version {MODEL_VERSION}; 'topgrasp learn train' writes one)")
+        raise InputError(
+            f"{path}: not a topgrasp orientation model (schema {MODEL_SCHEMA} "
+            f"version {MODEL_VERSION}; 'topgrasp learn train' writes one)"
+        )
     if doc.get("version") == 1:
-        raise InputError(f"{path}: a version 1 model, which does not say what its positions "
-                         f"were measured from (the robot's base or the sensor); train it again "
-                         f"with 'topgrasp learn train'")
+        raise InputError(
+            f"{path}: a version 1 model, which does not say what its positions "
+            f"were measured from (the robot's base or the sensor); train it again "
+            f"with 'topgrasp learn train'"
+        )
     check_model(doc, str(path))
     return doc

@@ -31,9 +31,12 @@ _T, _P = (a.ravel() for a in np.meshgrid(ELLIPSOID_THETA, ELLIPSOID_PHI, indexin
 # (26, 3): the parametric point of each feature on the ellipsoid with unit semi-axes, in the
 # eigenbasis: (cos t cos p, cos t sin p, sin t) for the 24, then the two poles (0, 0, -1) and
 # (0, 0, +1) the paper adds "separately". Column j of `ellipsoid_features` is the normal there.
-ELLIPSOID_GRID = np.vstack([np.column_stack([np.cos(_T) * np.cos(_P), np.cos(_T) * np.sin(_P),
-                                             np.sin(_T)]),
-                            [[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]]])
+ELLIPSOID_GRID = np.vstack(
+    [
+        np.column_stack([np.cos(_T) * np.cos(_P), np.cos(_T) * np.sin(_P), np.sin(_T)]),
+        [[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]],
+    ]
+)
 N_ELLIPSOID = len(ELLIPSOID_GRID)  # 26
 
 # Eigenvalues below this fraction of the largest are raised to it before dividing by them
@@ -96,8 +99,9 @@ def planar_features(vectors: np.ndarray) -> np.ndarray:
     return vectors.copy()
 
 
-def ellipsoid_features(eigenvalues: np.ndarray, vectors: np.ndarray,
-                       unit: bool = False) -> np.ndarray:
+def ellipsoid_features(
+    eigenvalues: np.ndarray, vectors: np.ndarray, unit: bool = False
+) -> np.ndarray:
     """The ellipsoid feature matrices X^(i) in R^{3 x 26} (paper Sec. II-B and III-B2).
 
     eigenvalues : (G, 3) descending, l1 >= l2 >= l3 >= 0 (from `local_geometry`)
@@ -154,8 +158,10 @@ def ellipsoid_features(eigenvalues: np.ndarray, vectors: np.ndarray,
     values = np.asarray(eigenvalues, dtype=float)
     frames = np.asarray(vectors, dtype=float)
     if values.ndim != 2 or values.shape[1] != 3 or frames.shape != (len(values), 3, 3):
-        raise ValueError(f"eigenvalues must be (G, 3) and vectors (G, 3, 3), got "
-                         f"{values.shape} and {frames.shape}")
+        raise ValueError(
+            f"eigenvalues must be (G, 3) and vectors (G, 3, 3), got "
+            f"{values.shape} and {frames.shape}"
+        )
     if np.any(values < 0) or not np.all(np.isfinite(values)):
         raise ValueError("eigenvalues must be finite and >= 0")
     largest = values.max(axis=1, keepdims=True)
@@ -169,8 +175,14 @@ def ellipsoid_features(eigenvalues: np.ndarray, vectors: np.ndarray,
     return world
 
 
-def orient(features: np.ndarray, how: str, *, labels: np.ndarray | None = None,
-           reference: np.ndarray | None = None, points: np.ndarray | None = None) -> np.ndarray:
+def orient(
+    features: np.ndarray,
+    how: str,
+    *,
+    labels: np.ndarray | None = None,
+    reference: np.ndarray | None = None,
+    points: np.ndarray | None = None,
+) -> np.ndarray:
     """Choose the sign of every feature column (PCA leaves it arbitrary; paper Sec. III-D).
 
     features : (G, 3, n) columns = vectors, world frame (principal components, or any)
@@ -205,8 +217,9 @@ def orient(features: np.ndarray, how: str, *, labels: np.ndarray | None = None,
     if how == "oracle":
         target = _rows(labels, len(feats), "labels", how)
     elif how == "sensor":
-        target = _vector(reference, "reference", how)[None, :] - _rows(points, len(feats),
-                                                                       "points", how)
+        target = _vector(reference, "reference", how)[None, :] - _rows(
+            points, len(feats), "points", how
+        )
     elif how == "up":
         target = np.broadcast_to(_vector(reference, "reference", how), (len(feats), 3))
     else:

@@ -136,8 +136,13 @@ def camera(resolution: tuple[int, int] = RESOLUTION):
     """The generated set's depth camera (`topgrasp.synth.Camera`)."""
     from topgrasp.synth.render import Camera
 
-    return Camera.from_fov(CAMERA_POSITION, CAMERA_TARGET, width=resolution[0],
-                           height=resolution[1], hfov_deg=CAMERA_HFOV_DEG)
+    return Camera.from_fov(
+        CAMERA_POSITION,
+        CAMERA_TARGET,
+        width=resolution[0],
+        height=resolution[1],
+        hfov_deg=CAMERA_HFOV_DEG,
+    )
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -152,19 +157,26 @@ def _make_shape(kind: str, rng: np.random.Generator, k: int):
     if kind == "cup":
         sub = ("mug", "cup", "cylinder")[int(rng.integers(3))]
         if sub == "mug":
-            return S.mug(u(0.032, 0.042), u(0.08, 0.11), u(0.004, 0.006), u(0.025, 0.03),
-                         name=f"mug_{k}")
+            return S.mug(
+                u(0.032, 0.042), u(0.08, 0.11), u(0.004, 0.006), u(0.025, 0.03), name=f"mug_{k}"
+            )
         if sub == "cup":
-            return S.mug(u(0.03, 0.04), u(0.07, 0.10), u(0.004, 0.006), 0.0, name=f"cup_{k}",
-                         color=(220, 220, 210))
+            return S.mug(
+                u(0.03, 0.04),
+                u(0.07, 0.10),
+                u(0.004, 0.006),
+                0.0,
+                name=f"cup_{k}",
+                color=(220, 220, 210),
+            )
         return S.cylinder(u(0.025, 0.038), u(0.06, 0.12), name=f"cylinder_{k}")
     if kind == "block":
         return S.box(u(0.04, 0.075), u(0.04, 0.075), u(0.03, 0.08), name=f"block_{k}")
     if rng.random() < 0.5:
-        return S.cylinder(u(0.075, 0.10), u(0.012, 0.018), name=f"plate_{k}",
-                          color=(235, 235, 225))
-    return S.box(u(0.14, 0.20), u(0.10, 0.14), u(0.010, 0.016), name=f"tray_{k}",
-                 color=(120, 170, 200))
+        return S.cylinder(u(0.075, 0.10), u(0.012, 0.018), name=f"plate_{k}", color=(235, 235, 225))
+    return S.box(
+        u(0.14, 0.20), u(0.10, 0.14), u(0.010, 0.016), name=f"tray_{k}", color=(120, 170, 200)
+    )
 
 
 def _candidates(shape, kind: str) -> list[_Candidate]:
@@ -185,8 +197,12 @@ def _candidates(shape, kind: str) -> list[_Candidate]:
     else:  # box: the top edges of the four side faces, over their middle 60 %
         hx, hy = shape.params["sx"] / 2.0, shape.params["sy"] / 2.0
         for t in np.linspace(-0.6, 0.6, 7):
-            for m, pt in (((1, 0), (hx, t * hy)), ((-1, 0), (-hx, t * hy)),
-                          ((0, 1), (t * hx, hy)), ((0, -1), (t * hx, -hy))):
+            for m, pt in (
+                ((1, 0), (hx, t * hy)),
+                ((-1, 0), (-hx, t * hy)),
+                ((0, 1), (t * hx, hy)),
+                ((0, -1), (t * hx, -hy)),
+            ):
                 local.append((np.array([pt[0], pt[1], h]), np.array([m[0], m[1], 0.0])))
     out = []
     for pt, e in local:
@@ -196,8 +212,9 @@ def _candidates(shape, kind: str) -> list[_Candidate]:
     return out
 
 
-def exact_label(point: np.ndarray, normal: np.ndarray, edge: np.ndarray,
-                base=ROBOT_BASE) -> tuple[np.ndarray, np.ndarray, bool]:
+def exact_label(
+    point: np.ndarray, normal: np.ndarray, edge: np.ndarray, base=ROBOT_BASE
+) -> tuple[np.ndarray, np.ndarray, bool]:
     """The label rule (module docstring), world frame (z up).
 
     point (3,) the grasp point, normal (3,) its pinch normal n, edge (3,) the horizontal
@@ -232,8 +249,9 @@ def _eligible(kind: str, cand: _Candidate, vertical: bool, base: np.ndarray) -> 
     return abs(cand.edge @ s) >= math.cos(math.radians(45))
 
 
-def _place(shape, kind: str, vertical: bool, placed: list, rng: np.random.Generator,
-           base: np.ndarray):
+def _place(
+    shape, kind: str, vertical: bool, placed: list, rng: np.random.Generator, base: np.ndarray
+):
     """Place `shape` so that it has eligible grasp points in its band and clears the others.
     Returns (placed shape, eligible candidates in random order), or None."""
     from shapely import Point
@@ -243,8 +261,11 @@ def _place(shape, kind: str, vertical: bool, placed: list, rng: np.random.Genera
     for _ in range(400):
         az = math.radians(rng.uniform(-MAX_AZIMUTH_DEG, MAX_AZIMUTH_DEG))
         rho = rng.uniform(band[0] - 0.05, band[1] + 0.05)
-        s = shape.at(base[0] + rho * math.sin(az), base[1] + rho * math.cos(az),
-                     rng.uniform(0.0, 2.0 * math.pi))
+        s = shape.at(
+            base[0] + rho * math.sin(az),
+            base[1] + rho * math.cos(az),
+            rng.uniform(0.0, 2.0 * math.pi),
+        )
         fp = s.footprint()
         if fp.distance(reach) < GAP or any(fp.distance(o) < GAP for o, _ in placed):
             continue
@@ -265,12 +286,14 @@ def _noisy(label: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, flo
     return (v if rng.random() < 0.5 else -v), angle
 
 
-def generated_files(folder: str | Path, n_grasps: int,
-                    objects_per_scene: int = OBJECTS_PER_SCENE) -> list[Path]:
+def generated_files(
+    folder: str | Path, n_grasps: int, objects_per_scene: int = OBJECTS_PER_SCENE
+) -> list[Path]:
     """The files `generate` writes into `folder`: each scene's cloud, then labels.json."""
     n_scenes = len(_scene_sizes(n_grasps, objects_per_scene))
     return [Path(folder) / f"{scene_name(i)}.ply" for i in range(n_scenes)] + [
-        Path(folder) / LABELS_FILE]
+        Path(folder) / LABELS_FILE
+    ]
 
 
 def scene_name(index: int) -> str:
@@ -288,18 +311,28 @@ def _scene_sizes(n_grasps: int, per_scene: int) -> list[int]:
 def _dump(doc: dict) -> str:
     """JSON, one field per line but each list of numbers on one line."""
     text = json.dumps(doc, indent=1, ensure_ascii=True)
-    return re.sub(r"\[\s+([-+0-9.eE]+(?:,\s+[-+0-9.eE]+)*)\s+\]",
-                  lambda m: "[" + ", ".join(x.strip() for x in m.group(1).split(",")) + "]",
-                  text) + "\n"
+    return (
+        re.sub(
+            r"\[\s+([-+0-9.eE]+(?:,\s+[-+0-9.eE]+)*)\s+\]",
+            lambda m: "[" + ", ".join(x.strip() for x in m.group(1).split(",")) + "]",
+            text,
+        )
+        + "\n"
+    )
 
 
 def _r(v, digits: int = 9) -> list[float]:
     return [round(float(c), digits) + 0.0 for c in v]  # + 0.0: no "-0.0"
 
 
-def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
-             objects_per_scene: int = OBJECTS_PER_SCENE,
-             resolution: tuple[int, int] = RESOLUTION) -> Generated:
+def generate(
+    folder: str | Path,
+    n_grasps: int = 80,
+    seed: int = 0,
+    *,
+    objects_per_scene: int = OBJECTS_PER_SCENE,
+    resolution: tuple[int, int] = RESOLUTION,
+) -> Generated:
     """Render a labelled-grasp set in the paper's setting into `folder` (created if needed).
 
     n_grasps grasps, one per object, on round(n_grasps / objects_per_scene) scenes; cups,
@@ -347,9 +380,8 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
                     raise RuntimeError(f"generate: cannot place object {k} of scene {si}")
                 placed[k] = got
             objs = [placed[k][0] for k in range(n_obj)]
-            render_seed = int(rng.integers(2 ** 31))
-            cloud, _ = render_scene(objs, cam, noise, render_seed, room=room,
-                                    name=scene_name(si))
+            render_seed = int(rng.integers(2**31))
+            cloud, _ = render_scene(objs, cam, noise, render_seed, room=room, name=scene_name(si))
             pts32 = cloud.points.astype(np.float32).astype(np.float64)  # as written
             world = cam.to_world(pts32)
             chosen: dict[int, tuple] = {}
@@ -375,18 +407,32 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
         labels_px = cloud.labels
         is_obj = labels_px >= object_label(0)
         table = np.flatnonzero(labels_px == 1)
-        near, _ = cKDTree(world[is_obj][:, :2]).query(world[table][:, :2],
-                                                      distance_upper_bound=TABLE_MARGIN)
+        near, _ = cKDTree(world[is_obj][:, :2]).query(
+            world[table][:, :2], distance_upper_bound=TABLE_MARGIN
+        )
         keep = np.zeros(len(labels_px), bool)
         keep[is_obj] = True
         keep[table[np.isfinite(near)]] = True
         kept = cloud.take(np.flatnonzero(keep))
         name = scene_name(si)
         ply = out / f"{name}.ply"
-        clouds.append((ply, Cloud(points=kept.points, index=kept.index, colors=None,
-                                  labels=kept.labels, width=cloud.width, height=cloud.height),
-                       (f"topgrasp grasp-label scene {name}, seed {seed}",
-                        f"labels: {LABELS_FILE}; label 1 table, 20 + 10 k object k")))
+        clouds.append(
+            (
+                ply,
+                Cloud(
+                    points=kept.points,
+                    index=kept.index,
+                    colors=None,
+                    labels=kept.labels,
+                    width=cloud.width,
+                    height=cloud.height,
+                ),
+                (
+                    f"topgrasp grasp-label scene {name}, seed {seed}",
+                    f"labels: {LABELS_FILE}; label 1 table, 20 + 10 k object k",
+                ),
+            )
+        )
 
         grasps = []
         for k in range(n_obj):
@@ -394,45 +440,74 @@ def generate(folder: str | Path, n_grasps: int = 80, seed: int = 0, *,
             cand, row = chosen[k]
             p_cam = pts32[row]
             p_world = world[row]
-            label_w, approach_w, is_vertical = exact_label(p_world, cand.normal, cand.edge,
-                                                           base)
+            label_w, approach_w, is_vertical = exact_label(p_world, cand.normal, cand.edge, base)
             assert is_vertical == vertical, (si, k)
             noisy_w, angle = _noisy(label_w, rng)
             label_c, noisy_c, approach_c = (rot.T @ label_w, rot.T @ noisy_w, rot.T @ approach_w)
             d = float(np.linalg.norm(p_world - base))
-            grasps.append({
-                "point": [float(c) for c in p_cam], "label": _r(noisy_c),
-                "object": placed[k][0].name, "kind": kind,
-                "synthetic": {"exact_label": _r(label_c), "noise_deg": round(angle, 6),
-                              "grasp": "vertical" if vertical else "horizontal",
-                              "approach": _r(approach_c), "distance": round(d, 6)}})
+            grasps.append(
+                {
+                    "point": [float(c) for c in p_cam],
+                    "label": _r(noisy_c),
+                    "object": placed[k][0].name,
+                    "kind": kind,
+                    "synthetic": {
+                        "exact_label": _r(label_c),
+                        "noise_deg": round(angle, 6),
+                        "grasp": "vertical" if vertical else "horizontal",
+                        "approach": _r(approach_c),
+                        "distance": round(d, 6),
+                    },
+                }
+            )
             rec["label"].append(noisy_c)
             rec["exact"].append(label_c)
             rec["angle"].append(angle)
             rec["vertical"].append(vertical)
             rec["dist"].append(d)
             rec["kind"].append(kind)
-        scenes_doc.append({"name": name, "cloud": ply.name,
-                           "robot_base": _r(cam.to_camera(base[None])[0]),
-                           "up": _r(rot.T @ _Z), "grasps": grasps})
+        scenes_doc.append(
+            {
+                "name": name,
+                "cloud": ply.name,
+                "robot_base": _r(cam.to_camera(base[None])[0]),
+                "up": _r(rot.T @ _Z),
+                "grasps": grasps,
+            }
+        )
 
-    doc = {"schema": SCHEMA, "version": VERSION, "frame": "cloud", "units": "metres",
-           "generator": {"name": "topgrasp.learn.generate.generate", "seed": seed,
-                         "n_grasps": n_grasps, "resolution": list(resolution),
-                         "robot_base_world": list(ROBOT_BASE),
-                         "camera_position_world": list(CAMERA_POSITION),
-                         "camera_target_world": list(CAMERA_TARGET),
-                         "reach_boundary": REACH_BOUNDARY,
-                         "note": "world frame: z up, table top z = 0; see the docstring of "
-                                 "topgrasp.learn.generate for the label rule"},
-           "scenes": scenes_doc}
+    doc = {
+        "schema": SCHEMA,
+        "version": VERSION,
+        "frame": "cloud",
+        "units": "metres",
+        "generator": {
+            "name": "topgrasp.learn.generate.generate",
+            "seed": seed,
+            "n_grasps": n_grasps,
+            "resolution": list(resolution),
+            "robot_base_world": list(ROBOT_BASE),
+            "camera_position_world": list(CAMERA_POSITION),
+            "camera_target_world": list(CAMERA_TARGET),
+            "reach_boundary": REACH_BOUNDARY,
+            "note": "world frame: z up, table top z = 0; see the docstring of "
+            "topgrasp.learn.generate for the label rule",
+        },
+        "scenes": scenes_doc,
+    }
     labels_json = out / LABELS_FILE
     with new_folder(out), output_set():  # the clouds and their labels: one data set
         for ply, kept, comments in clouds:
             write_cloud(ply, kept, comments=comments, coordinates="float")
         with atomic_output(labels_json) as tmp:
             tmp.write_text(_dump(doc), encoding="utf-8")
-    return Generated(labels_json=labels_json, clouds=tuple(ply for ply, _, _ in clouds),
-                     labels=np.array(rec["label"]), exact_labels=np.array(rec["exact"]),
-                     noise_deg=np.array(rec["angle"]), vertical=np.array(rec["vertical"]),
-                     distances=np.array(rec["dist"]), kinds=tuple(rec["kind"]))
+    return Generated(
+        labels_json=labels_json,
+        clouds=tuple(ply for ply, _, _ in clouds),
+        labels=np.array(rec["label"]),
+        exact_labels=np.array(rec["exact"]),
+        noise_deg=np.array(rec["angle"]),
+        vertical=np.array(rec["vertical"]),
+        distances=np.array(rec["dist"]),
+        kinds=tuple(rec["kind"]),
+    )

@@ -134,11 +134,14 @@ class _Doc:
                 raise self.fail(field, f"missing required field '{key}'")
         unknown = sorted(set(value) - allowed)
         if unknown:
-            raise self.fail(field, f"unknown field '{unknown[0]}' (allowed: "
-                                   f"{', '.join(sorted(allowed))})")
+            raise self.fail(
+                field, f"unknown field '{unknown[0]}' (allowed: {', '.join(sorted(allowed))})"
+            )
         if "comment" in value and not isinstance(value["comment"], str):
-            raise self.fail(f"{field}.comment" if field else "comment",
-                            f"must be a string, got {_show(value['comment'])}")
+            raise self.fail(
+                f"{field}.comment" if field else "comment",
+                f"must be a string, got {_show(value['comment'])}",
+            )
         return value
 
     def text(self, value: Any, field: str) -> str:
@@ -149,24 +152,37 @@ class _Doc:
     def vec3(self, value: Any, field: str, nonzero: bool = False) -> np.ndarray:
         # within the clouds' coordinate bound: a label of 1e308 has no norm (it overflows)
         what = "a finite non-zero 3-vector" if nonzero else "a finite 3-vector"
-        ok = (isinstance(value, list) and len(value) == 3
-              and all(isinstance(c, (int, float)) and not isinstance(c, bool)
-                      and abs(c) <= MAX_COORDINATE for c in value))
+        ok = (
+            isinstance(value, list)
+            and len(value) == 3
+            and all(
+                isinstance(c, (int, float)) and not isinstance(c, bool) and abs(c) <= MAX_COORDINATE
+                for c in value
+            )
+        )
         v = np.array(value, dtype=float) if ok else None
         if v is None or (nonzero and not np.linalg.norm(v) > 1e-12):
-            raise self.fail(field, f"must be {what} [x, y, z] within +-{MAX_COORDINATE:.0e}, "
-                                   f"got {_show(value)}")
+            raise self.fail(
+                field, f"must be {what} [x, y, z] within +-{MAX_COORDINATE:.0e}, got {_show(value)}"
+            )
         return v
 
 
 def _kind(value: Any) -> str:
-    return {dict: "an object", list: "a list", str: "a string", bool: "a boolean",
-            type(None): "null", int: "a number", float: "a number"}.get(type(value), "?")
+    return {
+        dict: "an object",
+        list: "a list",
+        str: "a string",
+        bool: "a boolean",
+        type(None): "null",
+        int: "a number",
+        float: "a number",
+    }.get(type(value), "?")
 
 
 def _show(value: Any, limit: int = 60) -> str:
     s = json.dumps(value) if not isinstance(value, float) or math.isfinite(value) else str(value)
-    return s if len(s) <= limit else s[:limit - 3] + "..."
+    return s if len(s) <= limit else s[: limit - 3] + "..."
 
 
 def load_dataset(folder: str | Path) -> Dataset:
@@ -183,8 +199,9 @@ def load_dataset(folder: str | Path) -> Dataset:
     folder = Path(folder)
     if not folder.is_dir():
         what = "is not a folder" if folder.exists() else "no such folder"
-        raise InputError(f"{folder}: {what} (a grasp-label folder holds {LABELS_FILE} "
-                         "and the scenes' clouds)")
+        raise InputError(
+            f"{folder}: {what} (a grasp-label folder holds {LABELS_FILE} and the scenes' clouds)"
+        )
     path = folder / LABELS_FILE
     if not path.is_file():
         raise InputError(f"{path}: no such file (a grasp-label folder needs {LABELS_FILE})")
@@ -195,11 +212,15 @@ def load_dataset(folder: str | Path) -> Dataset:
     if top["schema"] != SCHEMA:
         raise doc.fail("schema", f"expected '{SCHEMA}', got {_show(top['schema'])}")
     if top["version"] != VERSION or isinstance(top["version"], bool):
-        raise doc.fail("version", f"expected {VERSION}, got {_show(top['version'])} "
-                                  "(this topgrasp reads version 1)")
+        raise doc.fail(
+            "version",
+            f"expected {VERSION}, got {_show(top['version'])} (this topgrasp reads version 1)",
+        )
     if top["frame"] != "cloud":
-        raise doc.fail("frame", f"expected 'cloud' (vectors in each scene cloud's frame), "
-                                f"got {_show(top['frame'])}")
+        raise doc.fail(
+            "frame",
+            f"expected 'cloud' (vectors in each scene cloud's frame), got {_show(top['frame'])}",
+        )
     if "units" in top and top["units"] != "metres":
         raise doc.fail("units", f"expected 'metres', got {_show(top['units'])}")
     if "generator" in top and not isinstance(top["generator"], dict):
@@ -220,8 +241,10 @@ def load_dataset(folder: str | Path) -> Dataset:
         rel = doc.text(sc["cloud"], f + ".cloud")
         cloud_path = folder / rel
         if cloud_path.suffix.lower() not in CLOUD_EXTENSIONS:
-            raise doc.fail(f + ".cloud", f"'{rel}' is not a PLY or PCD file "
-                                         f"(supported: {', '.join(CLOUD_EXTENSIONS)})")
+            raise doc.fail(
+                f + ".cloud",
+                f"'{rel}' is not a PLY or PCD file (supported: {', '.join(CLOUD_EXTENSIONS)})",
+            )
         if not cloud_path.is_file():
             raise doc.fail(f + ".cloud", f"no such file '{cloud_path}'")
         name = doc.text(sc["name"], f + ".name") if "name" in sc else Path(rel).stem
@@ -238,8 +261,9 @@ def load_dataset(folder: str | Path) -> Dataset:
         up = doc.vec3(sc["up"], f + ".up", nonzero=True) if "up" in sc else None
         grasps = sc["grasps"]
         if not isinstance(grasps, list) or not grasps:
-            raise doc.fail(f + ".grasps", f"must be a non-empty list of grasps, "
-                                          f"got {_show(grasps)}")
+            raise doc.fail(
+                f + ".grasps", f"must be a non-empty list of grasps, got {_show(grasps)}"
+            )
         scene_points = []
         for j, g in enumerate(grasps):
             gf = f"{f}.grasps[{j}]"
@@ -249,15 +273,18 @@ def load_dataset(folder: str | Path) -> Dataset:
             labels.append(label / np.linalg.norm(label))
             objects.append(doc.text(g["object"], gf + ".object") if "object" in g else None)
             kinds.append(doc.text(g["kind"], gf + ".kind") if "kind" in g else None)
-            exact.append(_synthetic(doc, g["synthetic"], gf + ".synthetic")
-                         if "synthetic" in g else None)
+            exact.append(
+                _synthetic(doc, g["synthetic"], gf + ".synthetic") if "synthetic" in g else None
+            )
         gap, _ = cKDTree(pts).query(np.array(scene_points))
         far = np.flatnonzero(~(gap <= MAX_POINT_GAP))
         if len(far):
             j = int(far[0])
-            raise doc.fail(f"{f}.grasps[{j}].point",
-                           f"{gap[j]:.3f} m from the nearest point of {cloud_path.name} "
-                           f"(at most {MAX_POINT_GAP} m: a grasp point lies on its cloud)")
+            raise doc.fail(
+                f"{f}.grasps[{j}].point",
+                f"{gap[j]:.3f} m from the nearest point of {cloud_path.name} "
+                f"(at most {MAX_POINT_GAP} m: a grasp point lies on its cloud)",
+            )
         names.append(name)
         files.append(cloud_path)
         clouds.append(pts)
@@ -269,13 +296,20 @@ def load_dataset(folder: str | Path) -> Dataset:
     exact_labels = None
     if all(e is not None for e in exact):
         exact_labels = np.array(exact, dtype=float).reshape(-1, 3)
-    return Dataset(folder=folder, scene_names=tuple(names), cloud_files=tuple(files),
-                   clouds=tuple(clouds), robot_base=np.array(bases, float).reshape(-1, 3),
-                   up=np.array(ups, float).reshape(-1, 3),
-                   points=np.array(points, float).reshape(-1, 3),
-                   labels=np.array(labels, float).reshape(-1, 3),
-                   scene=np.array(scene_of, np.int64), objects=tuple(objects),
-                   kinds=tuple(kinds), exact_labels=exact_labels)
+    return Dataset(
+        folder=folder,
+        scene_names=tuple(names),
+        cloud_files=tuple(files),
+        clouds=tuple(clouds),
+        robot_base=np.array(bases, float).reshape(-1, 3),
+        up=np.array(ups, float).reshape(-1, 3),
+        points=np.array(points, float).reshape(-1, 3),
+        labels=np.array(labels, float).reshape(-1, 3),
+        scene=np.array(scene_of, np.int64),
+        objects=tuple(objects),
+        kinds=tuple(kinds),
+        exact_labels=exact_labels,
+    )
 
 
 def _synthetic(doc: _Doc, value: Any, field: str) -> np.ndarray:
@@ -283,5 +317,3 @@ def _synthetic(doc: _Doc, value: Any, field: str) -> np.ndarray:
     doc.obj(value, field, _SYNTHETIC_FIELDS, ("exact_label",))
     v = doc.vec3(value["exact_label"], field + ".exact_label", nonzero=True)
     return v / np.linalg.norm(v)
-
-

@@ -88,8 +88,9 @@ def predict(X: np.ndarray, theta: np.ndarray) -> np.ndarray:
     X = _features(X)
     theta = np.asarray(theta, dtype=float)
     if theta.shape not in ((X.shape[2],), (len(X), X.shape[2])):
-        raise ValueError(f"theta must be ({X.shape[2]},) or ({len(X)}, {X.shape[2]}), "
-                         f"got shape {theta.shape}")
+        raise ValueError(
+            f"theta must be ({X.shape[2]},) or ({len(X)}, {X.shape[2]}), got shape {theta.shape}"
+        )
     v = np.einsum("gij,gj->gi", X, np.broadcast_to(theta, (len(X), X.shape[2])))
     norm = np.linalg.norm(v, axis=1, keepdims=True)
     return np.divide(v, norm, out=np.full_like(v, np.nan), where=norm > 0)
@@ -107,14 +108,21 @@ def fit_linear(X: np.ndarray, y: np.ndarray) -> np.ndarray | Failed:
     A, b = _normal_equations(X, y)
     theta, info = _solve(A[None], b[None], closed_form=True, descent=None)
     if not info["closed_form"][0]:
-        return Failed(f"sum of X^T X ({A.shape[0]} x {A.shape[0]}) is singular or "
-                      f"ill-conditioned: condition number {info['cond'][0]:.3g} > {COND_MAX:g}")
+        return Failed(
+            f"sum of X^T X ({A.shape[0]} x {A.shape[0]}) is singular or "
+            f"ill-conditioned: condition number {info['cond'][0]:.3g} > {COND_MAX:g}"
+        )
     return theta[0]
 
 
-def fit_gradient_descent(X: np.ndarray, y: np.ndarray, alpha: float | None = None,
-                         iterations: int = ITERATIONS, tol: float = TOL,
-                         full_output: bool = False):
+def fit_gradient_descent(
+    X: np.ndarray,
+    y: np.ndarray,
+    alpha: float | None = None,
+    iterations: int = ITERATIONS,
+    tol: float = TOL,
+    full_output: bool = False,
+):
     """Linear regression by the paper's batch gradient descent on J = 1/2 sum |X theta - y|^2.
 
     X : (m, 3, n); y : (m, 3)
@@ -130,13 +138,18 @@ def fit_gradient_descent(X: np.ndarray, y: np.ndarray, alpha: float | None = Non
         to the minimum-norm minimiser.
     """
     A, b = _normal_equations(X, y)
-    theta, info = _solve(A[None], b[None], closed_form=False,
-                         descent=(alpha, iterations, tol))
+    theta, info = _solve(A[None], b[None], closed_form=False, descent=(alpha, iterations, tol))
     return (theta[0], _first(info)) if full_output else theta[0]
 
 
-def fit(X: np.ndarray, y: np.ndarray, alpha: float | None = None,
-        iterations: int = ITERATIONS, tol: float = TOL, full_output: bool = False):
+def fit(
+    X: np.ndarray,
+    y: np.ndarray,
+    alpha: float | None = None,
+    iterations: int = ITERATIONS,
+    tol: float = TOL,
+    full_output: bool = False,
+):
     """Linear regression: the closed form when sum X^T X is well-conditioned, else descent.
 
     X : (m, 3, n); y : (m, 3); alpha, iterations, tol : for the descent, as in
@@ -149,9 +162,15 @@ def fit(X: np.ndarray, y: np.ndarray, alpha: float | None = None,
     return (theta[0], _first(info)) if full_output else theta[0]
 
 
-def fit_weighted(X: np.ndarray, y: np.ndarray, w: np.ndarray, alpha: float | None = None,
-                 iterations: int = ITERATIONS, tol: float = TOL,
-                 full_output: bool = False):
+def fit_weighted(
+    X: np.ndarray,
+    y: np.ndarray,
+    w: np.ndarray,
+    alpha: float | None = None,
+    iterations: int = ITERATIONS,
+    tol: float = TOL,
+    full_output: bool = False,
+):
     """Weighted linear regression: minimises 1/2 sum w_i |X^(i) theta - y^(i)|^2.
 
     X : (m, 3, n); y : (m, 3); w : (m,) >= 0 (e.g. `gaussian_weights` for one query)
@@ -162,8 +181,9 @@ def fit_weighted(X: np.ndarray, y: np.ndarray, w: np.ndarray, alpha: float | Non
     gram, rhs = _per_example(X, y)
     w = _weights(w, 1, len(gram))
     n = rhs.shape[1]
-    theta, info = _solve((w @ gram).reshape(1, n, n), w @ rhs, closed_form=True,
-                         descent=(alpha, iterations, tol))
+    theta, info = _solve(
+        (w @ gram).reshape(1, n, n), w @ rhs, closed_form=True, descent=(alpha, iterations, tol)
+    )
     return (theta[0], _first(info)) if full_output else theta[0]
 
 
@@ -186,8 +206,9 @@ def gaussian_weights(p_train: np.ndarray, p_query: np.ndarray, tau: float = TAU)
     return w[0] if single else w
 
 
-def boundary_weights(p_train: np.ndarray, p_query: np.ndarray, k: float = BOUNDARY_K,
-                     radius: float = RADIUS) -> np.ndarray:
+def boundary_weights(
+    p_train: np.ndarray, p_query: np.ndarray, k: float = BOUNDARY_K, radius: float = RADIUS
+) -> np.ndarray:
     """The paper's "special" weights, favouring examples on the query's side of the boundary.
 
     p_train : (m, 3); p_query : (3,) or (Q, 3); metres, in the robot's frame with its base at
@@ -224,17 +245,28 @@ def geometry_weights(g_train: np.ndarray, g_query: np.ndarray) -> np.ndarray:
     g_train = np.asarray(g_train, dtype=float)
     g_query = np.asarray(g_query, dtype=float)
     if g_train.ndim != 2 or g_query.ndim != 2 or g_train.shape[1] != g_query.shape[1]:
-        raise ValueError(f"descriptors must be (m, c) and (Q, c), got {g_train.shape} and "
-                         f"{g_query.shape}")
+        raise ValueError(
+            f"descriptors must be (m, c) and (Q, c), got {g_train.shape} and {g_query.shape}"
+        )
     d2 = cdist(g_query, g_train, "sqeuclidean")
     return np.exp(-0.5 * (d2 - d2.min(axis=1, keepdims=True, initial=np.inf)))
 
 
-def lwr_predict(X_train: np.ndarray, y_train: np.ndarray, p_train: np.ndarray,
-                X_query: np.ndarray, p_query: np.ndarray, weights="gaussian",
-                tau: float = TAU, k: float = BOUNDARY_K, radius: float = RADIUS,
-                alpha: float | None = None, iterations: int = ITERATIONS, tol: float = TOL,
-                full_output: bool = False):
+def lwr_predict(
+    X_train: np.ndarray,
+    y_train: np.ndarray,
+    p_train: np.ndarray,
+    X_query: np.ndarray,
+    p_query: np.ndarray,
+    weights="gaussian",
+    tau: float = TAU,
+    k: float = BOUNDARY_K,
+    radius: float = RADIUS,
+    alpha: float | None = None,
+    iterations: int = ITERATIONS,
+    tol: float = TOL,
+    full_output: bool = False,
+):
     """Locally weighted linear regression: one weighted fit per query, all at once.
 
     X_train : (m, 3, n); y_train : (m, 3); p_train : (m, 3) grasp points
@@ -255,19 +287,28 @@ def lwr_predict(X_train: np.ndarray, y_train: np.ndarray, p_train: np.ndarray,
     m, n = rhs.shape
     X_query = _features(X_query)
     if X_query.shape[1:] != np.shape(X_train)[1:]:
-        raise ValueError(f"X_query is (Q, d, n) = {X_query.shape}, X_train {np.shape(X_train)}: "
-                         f"d and n must agree")
+        raise ValueError(
+            f"X_query is (Q, d, n) = {X_query.shape}, X_train {np.shape(X_train)}: "
+            f"d and n must agree"
+        )
     q = len(X_query)
     p_train, p_query, _ = _points(p_train, p_query)
     if len(p_train) != m or len(p_query) != q:
-        raise ValueError(f"p_train must be ({m}, 3) and p_query ({q}, 3), got "
-                         f"{p_train.shape} and {p_query.shape}")
+        raise ValueError(
+            f"p_train must be ({m}, 3) and p_query ({q}, 3), got "
+            f"{p_train.shape} and {p_query.shape}"
+        )
     if isinstance(weights, str):
         if weights not in NAMED_WEIGHTS:
-            raise ConfigError(f"weights must be one of {', '.join(map(repr, NAMED_WEIGHTS))} "
-                              f"or a (Q, m) array; got {weights!r}")
-        weigh = ((lambda pq: gaussian_weights(p_train, pq, tau)) if weights == "gaussian"
-                 else (lambda pq: boundary_weights(p_train, pq, k, radius)))
+            raise ConfigError(
+                f"weights must be one of {', '.join(map(repr, NAMED_WEIGHTS))} "
+                f"or a (Q, m) array; got {weights!r}"
+            )
+        weigh = (
+            (lambda pq: gaussian_weights(p_train, pq, tau))
+            if weights == "gaussian"
+            else (lambda pq: boundary_weights(p_train, pq, k, radius))
+        )
     else:
         given = _weights(weights, q, m)
         weigh = None
@@ -285,8 +326,9 @@ def lwr_predict(X_train: np.ndarray, y_train: np.ndarray, p_train: np.ndarray,
     if not full_output:
         return pred
     keys = ("closed_form", "iterations", "converged", "cond")
-    return pred, {key: (np.concatenate([i[key] for i in infos]) if infos else np.zeros(0))
-                  for key in keys}
+    return pred, {
+        key: (np.concatenate([i[key] for i in infos]) if infos else np.zeros(0)) for key in keys
+    }
 
 
 # --- the solver shared by every fit -----------------------------------------------------
@@ -317,9 +359,14 @@ def _solve(A: np.ndarray, b: np.ndarray, closed_form: bool, descent) -> tuple[np
     rest = ~direct
     if descent is not None and rest.any():
         theta[rest], iterations[rest], converged[rest] = _descend(
-            s[rest], V[rest], b[rest], *descent)
-    return theta, {"closed_form": direct, "iterations": iterations, "converged": converged,
-                   "cond": cond}
+            s[rest], V[rest], b[rest], *descent
+        )
+    return theta, {
+        "closed_form": direct,
+        "iterations": iterations,
+        "converged": converged,
+        "cond": cond,
+    }
 
 
 def _descend(s, V, b, alpha, iterations, tol):
@@ -343,10 +390,12 @@ def _descend(s, V, b, alpha, iterations, tol):
         if not alpha > 0:
             raise ConfigError(f"alpha must be > 0, got {alpha!r}")
         if np.any(alpha * largest >= 2.0):
-            raise ConfigError(f"alpha = {alpha:g} makes gradient descent diverge: it must be "
-                              f"below 2 / L = {2.0 / largest.max():.3g} (L, the largest "
-                              f"eigenvalue of sum X^T X, is {largest.max():.3g}); "
-                              f"use alpha=None for 1 / L")
+            raise ConfigError(
+                f"alpha = {alpha:g} makes gradient descent diverge: it must be "
+                f"below 2 / L = {2.0 / largest.max():.3g} (L, the largest "
+                f"eigenvalue of sum X^T X, is {largest.max():.3g}); "
+                f"use alpha=None for 1 / L"
+            )
         step = np.full_like(largest, alpha)
     c = np.einsum("qji,qj->qi", V, b)  # b in the eigenbasis
     d = np.where(live, step * s, 0.0)  # alpha s in (0, 2) on live components
@@ -372,17 +421,21 @@ def _descend(s, V, b, alpha, iterations, tol):
     t = steps[:, None].astype(float)
     # 1 - r^t without cancellation when alpha s is small (where r^t is close to 1).
     small = d < 1.0
-    gain = np.where(small, -np.expm1(t * np.log1p(-np.where(small, d, 0.0))),
-                    1.0 - np.where(small, 0.0, r) ** t)
+    gain = np.where(
+        small, -np.expm1(t * np.log1p(-np.where(small, d, 0.0))), 1.0 - np.where(small, 0.0, r) ** t
+    )
     coef = np.where(live, gain * c / np.where(live, s, 1.0), 0.0)
     theta = np.einsum("qij,qj->qi", V, coef)
     return theta, steps, converged
 
 
 def _first(info: dict) -> dict:
-    return {"method": "closed form" if info["closed_form"][0] else "gradient descent",
-            "iterations": int(info["iterations"][0]), "converged": bool(info["converged"][0]),
-            "cond": float(info["cond"][0])}
+    return {
+        "method": "closed form" if info["closed_form"][0] else "gradient descent",
+        "iterations": int(info["iterations"][0]),
+        "converged": bool(info["converged"][0]),
+        "cond": float(info["cond"][0]),
+    }
 
 
 def _normal_equations(X, y) -> tuple[np.ndarray, np.ndarray]:
@@ -436,6 +489,7 @@ def _points(p_train, p_query) -> tuple[np.ndarray, np.ndarray, bool]:
     single = query.ndim == 1
     query = query.reshape(1, -1) if single else query
     if train.ndim != 2 or train.shape[1] != 3 or query.ndim != 2 or query.shape[1] != 3:
-        raise ValueError(f"points must be (m, 3) and (3,) or (Q, 3), got {train.shape} "
-                         f"and {np.shape(p_query)}")
+        raise ValueError(
+            f"points must be (m, 3) and (3,) or (Q, 3), got {train.shape} and {np.shape(p_query)}"
+        )
     return train, query, single

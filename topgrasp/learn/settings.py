@@ -35,22 +35,35 @@ class LearnSettings:
     components are oriented, and the cross-validation's folds and seed. Checked when made
     (`check`): a bad value is a ConfigError naming the setting."""
 
-    features: str = option("planar", "'planar', 'ellipsoid' (the paper's 26 normals) or "
-                           "'ellipsoid-unit' (the same, scaled to unit length).",
-                           choices=FEATURES)
+    features: str = option(
+        "planar",
+        "'planar', 'ellipsoid' (the paper's 26 normals) or "
+        "'ellipsoid-unit' (the same, scaled to unit length).",
+        choices=FEATURES,
+    )
     model: str = option("lr", "'lr' or 'lwr'.", choices=MODELS)
-    weights: str = option("gaussian", "LWR weights: 'gaussian', 'boundary' (the paper's "
-                          "special weights) or 'geometry' (similar local geometry).",
-                          choices=WEIGHTS)
-    orientation: str = option("none", "'none', 'oracle' (the paper's modified PCA: reads the "
-                              "test labels, so it cannot be trained for new grasps), "
-                              "'label-free' or 'sign-free' (regresses y y^T; planar only).",
-                              choices=ORIENTATIONS)
+    weights: str = option(
+        "gaussian",
+        "LWR weights: 'gaussian', 'boundary' (the paper's "
+        "special weights) or 'geometry' (similar local geometry).",
+        choices=WEIGHTS,
+    )
+    orientation: str = option(
+        "none",
+        "'none', 'oracle' (the paper's modified PCA: reads the "
+        "test labels, so it cannot be trained for new grasps), "
+        "'label-free' or 'sign-free' (regresses y y^T; planar only).",
+        choices=ORIENTATIONS,
+    )
     folds: int = option(20, "Cross-validation folds.", low=2)
     neighbours: int = option(NEIGHBOURS, "Neighbours of a grasp point.", low=3)
     tau: float = option(TAU, "Gaussian weights' bandwidth, metres.", low=0, low_open=True)
-    boundary_k: float = option(BOUNDARY_K, "Special weights' steepness about the 0.35 m reach "
-                               "boundary, 1/m.", low=0, low_open=True)
+    boundary_k: float = option(
+        BOUNDARY_K,
+        "Special weights' steepness about the 0.35 m reach boundary, 1/m.",
+        low=0,
+        low_open=True,
+    )
     seed: int = option(0, "Seed of the fold split.")
 
     def __post_init__(self):
@@ -77,12 +90,19 @@ def check(values: Mapping[str, Any], training: bool = False) -> None:
     features = values.get("features", "planar")
     orientation = values.get("orientation", "none")
     if orientation == "sign-free" and features != "planar":
-        raise ConfigError(naming=lambda n: f"{n('orientation')} sign-free works on planar "
-                                           f"features, not {features!r}")
+        raise ConfigError(
+            naming=lambda n: (
+                f"{n('orientation')} sign-free works on planar features, not {features!r}"
+            )
+        )
     if training and orientation == "oracle":
-        raise ConfigError(naming=lambda n: f"{n('orientation')} oracle: it reads the label of "
-                                           f"every grasp it orients, which a new grasp does "
-                                           f"not have; use sign-free, label-free or none")
+        raise ConfigError(
+            naming=lambda n: (
+                f"{n('orientation')} oracle: it reads the label of "
+                f"every grasp it orients, which a new grasp does "
+                f"not have; use sign-free, label-free or none"
+            )
+        )
 
 
 # `learn train`'s defaults: the label-free setting with the smallest cross-validated error in

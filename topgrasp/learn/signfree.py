@@ -126,12 +126,12 @@ def sign_free_features(frames: np.ndarray) -> np.ndarray:
     F = np.asarray(frames, dtype=float)
     basis = np.einsum("gia,gjb->gabij", F, F)  # (G, a, b, 3, 3): f_a f_b^T
     pairs = [basis[:, a, a] for a in range(3)] + [
-        (basis[:, a, b] + basis[:, b, a]) / _R2 for a, b in ((0, 1), (0, 2), (1, 2))]
+        (basis[:, a, b] + basis[:, b, a]) / _R2 for a, b in ((0, 1), (0, 2), (1, 2))
+    ]
     return np.stack([svec(B) for B in pairs], axis=-1)
 
 
-def descriptors(eigenvalues: np.ndarray, frames: np.ndarray,
-                positions: np.ndarray) -> np.ndarray:
+def descriptors(eigenvalues: np.ndarray, frames: np.ndarray, positions: np.ndarray) -> np.ndarray:
     """(G, 6) what the "geometry" weights compare, each coordinate divided by its scale:
     the distance from the base (|positions|, DISTANCE_SCALE), the eigenvalue ratios l2 / l1
     and l3 / l2 (RATIO_SCALE; 0 where the divisor is 0), and the unit direction to the base
@@ -143,10 +143,13 @@ def descriptors(eigenvalues: np.ndarray, frames: np.ndarray,
     values = np.asarray(eigenvalues, dtype=float)
     positions = np.asarray(positions, dtype=float)
     distance = np.linalg.norm(positions, axis=1)
-    to_base = np.divide(-positions, distance[:, None], out=np.zeros_like(positions),
-                        where=distance[:, None] > 0)
-    ratios = np.divide(values[:, 1:], values[:, :-1], out=np.zeros((len(values), 2)),
-                       where=values[:, :-1] > 0)
+    to_base = np.divide(
+        -positions, distance[:, None], out=np.zeros_like(positions), where=distance[:, None] > 0
+    )
+    ratios = np.divide(
+        values[:, 1:], values[:, :-1], out=np.zeros((len(values), 2)), where=values[:, :-1] > 0
+    )
     in_frame = np.einsum("gia,gi->ga", np.asarray(frames, dtype=float), to_base)
-    return np.column_stack([distance / DISTANCE_SCALE, ratios / RATIO_SCALE,
-                            in_frame / DIRECTION_SCALE])
+    return np.column_stack(
+        [distance / DISTANCE_SCALE, ratios / RATIO_SCALE, in_frame / DIRECTION_SCALE]
+    )

@@ -29,8 +29,12 @@ def preset_path(name: str) -> Path:
     path = FOLDER / f"{name}.yaml"
     # only the names names() lists: `--preset ../x` must not reach outside the package
     if name not in names():
-        raise ConfigError(naming=lambda n: f"{n('preset')} {name!r}: no such preset; valid: "
-                                           f"{', '.join(names())} (topgrasp config presets)")
+        raise ConfigError(
+            naming=lambda n: (
+                f"{n('preset')} {name!r}: no such preset; valid: "
+                f"{', '.join(names())} (topgrasp config presets)"
+            )
+        )
     return path
 
 

@@ -13,8 +13,9 @@ from topgrasp.options import option
 class Config:
     enabled: bool = option(False, "run this stage (off in the seed presets)")
     neighbors: int = option(20, "neighbours whose mean distance is compared", low=1)
-    std_ratio: float = option(2.0, "drop points farther than mean + std_ratio * std",
-                              low=0.0, low_open=True)
+    std_ratio: float = option(
+        2.0, "drop points farther than mean + std_ratio * std", low=0.0, low_open=True
+    )
 
 
 def run(scene, cfg: Config, ctx):

@@ -23,6 +23,8 @@ def run(scene, cfg: Config, ctx):
         return scene
     if len(scene.cloud) == 0:
         return replace(scene, voxel_size=cfg.voxel_size)
-    return replace(scene, voxel_size=cfg.voxel_size,
-                   cloud=scene.cloud.take(voxel_representatives(scene.cloud.points,
-                                                                cfg.voxel_size)))
+    return replace(
+        scene,
+        voxel_size=cfg.voxel_size,
+        cloud=scene.cloud.take(voxel_representatives(scene.cloud.points, cfg.voxel_size)),
+    )

@@ -10,8 +10,9 @@ from topgrasp.options import option
 
 @dataclass(frozen=True)
 class Config:
-    scale: float = option(1.0, "factor that turns the file's units into metres (0.001 for mm)",
-                          low=0.0, low_open=True)
+    scale: float = option(
+        1.0, "factor that turns the file's units into metres (0.001 for mm)", low=0.0, low_open=True
+    )
 
 
 def run(scene, cfg: Config, ctx):

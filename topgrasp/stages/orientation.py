@@ -27,8 +27,11 @@ from topgrasp.options import option
 
 @dataclass(frozen=True)
 class Config:
-    model: str | None = option(None, "a model file from 'topgrasp learn train'; null: no "
-                                     "learned orientation (the stage does nothing)")
+    model: str | None = option(
+        None,
+        "a model file from 'topgrasp learn train'; null: no "
+        "learned orientation (the stage does nothing)",
+    )
 
 
 def check(cfg: Config, config) -> None:
@@ -45,9 +48,11 @@ def check(cfg: Config, config) -> None:
     except InputError as e:
         raise ConfigError(f"orientation.model: {e}") from None
     if model["base"] == "robot" and config.robot.sensor_to_robot is None:
-        raise ConfigError(f"orientation.model: {cfg.model} was trained with each scene's robot "
-                          f"base and predicts from the distance and direction to it; give "
-                          f"robot.sensor_to_robot (the sensor -> robot transform) to place it")
+        raise ConfigError(
+            f"orientation.model: {cfg.model} was trained with each scene's robot "
+            f"base and predicts from the distance and direction to it; give "
+            f"robot.sensor_to_robot (the sensor -> robot transform) to place it"
+        )
 
 
 def run(scene, cfg: Config, ctx):
@@ -57,8 +62,9 @@ def run(scene, cfg: Config, ctx):
     from topgrasp.learn.models import angle_error_deg
 
     model = load_model(cfg.model)
-    base = (robot_base(ctx.config.robot.sensor_to_robot) if model["base"] == "robot"
-            else np.zeros(3))  # the sensor: the cloud frame's origin
+    base = (
+        robot_base(ctx.config.robot.sensor_to_robot) if model["base"] == "robot" else np.zeros(3)
+    )  # the sensor: the cloud frame's origin
     up = scene.table.normal
     objects = []
     for obj in scene.objects:
@@ -75,11 +81,18 @@ def run(scene, cfg: Config, ctx):
         grasps = []
         for g, closing in zip(obj.grasps, predicted):
             approach = approach_for(closing, g.center, base, up)
-            grasps.append(replace(g, learned={
-                "closing": closing.tolist(),
-                "approach": None if approach is None else approach.tolist(),
-                "angle_to_geometric_deg": float(angle_error_deg(closing[None],
-                                                                g.closing[None])[0]),
-                "model": str(cfg.model)}))
+            grasps.append(
+                replace(
+                    g,
+                    learned={
+                        "closing": closing.tolist(),
+                        "approach": None if approach is None else approach.tolist(),
+                        "angle_to_geometric_deg": float(
+                            angle_error_deg(closing[None], g.closing[None])[0]
+                        ),
+                        "model": str(cfg.model),
+                    },
+                )
+            )
         objects.append(replace(obj, grasps=tuple(grasps)))
     return replace(scene, objects=tuple(objects))

@@ -22,12 +22,20 @@ from topgrasp.parallel import map_objects
 
 @dataclass(frozen=True)
 class Config:
-    centre_of_mass: str = option("points", "the centre the seed metrics' torques are taken about: "
-                                           "the mean of the top surface's 'points' (the report's "
-                                           "PCL variant) or its outline 'polygon' centroid "
-                                           "(alphashape variant)", choices=("points", "polygon"))
-    cone_edges: int = option(4, "edges of the linearised friction cones for epsilon (8 is "
-                                "customary; 4 is 5x faster and within a few % here)", low=3)
+    centre_of_mass: str = option(
+        "points",
+        "the centre the seed metrics' torques are taken about: "
+        "the mean of the top surface's 'points' (the report's "
+        "PCL variant) or its outline 'polygon' centroid "
+        "(alphashape variant)",
+        choices=("points", "polygon"),
+    )
+    cone_edges: int = option(
+        4,
+        "edges of the linearised friction cones for epsilon (8 is "
+        "customary; 4 is 5x faster and within a few % here)",
+        low=3,
+    )
 
 
 def run(scene, cfg: Config, ctx):
@@ -39,11 +47,25 @@ def run(scene, cfg: Config, ctx):
         points = np.take(scene.cloud.points, obj.index, axis=0)
         centre = points.mean(axis=0)
         size = characteristic_length(points - centre)
-        com2d = (obj.top.centroid2d if cfg.centre_of_mass == "points"
-                 else np.array(obj.top.outline.centroid.coords[0]))
-        return replace(obj, grasps=tuple(replace(g, metrics={
-            **seed_metrics(g.contacts2d, g.normals2d, com2d),
-            **grasp_metrics(g.contacts, -g.normals, centre, mu, 1.0 / size,
-                            edges=cfg.cone_edges)}) for g in obj.grasps))
+        com2d = (
+            obj.top.centroid2d
+            if cfg.centre_of_mass == "points"
+            else np.array(obj.top.outline.centroid.coords[0])
+        )
+        return replace(
+            obj,
+            grasps=tuple(
+                replace(
+                    g,
+                    metrics={
+                        **seed_metrics(g.contacts2d, g.normals2d, com2d),
+                        **grasp_metrics(
+                            g.contacts, -g.normals, centre, mu, 1.0 / size, edges=cfg.cone_edges
+                        ),
+                    },
+                )
+                for g in obj.grasps
+            ),
+        )
 
     return replace(scene, objects=tuple(map_objects(one, scene.objects)))

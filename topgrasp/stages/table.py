@@ -20,14 +20,20 @@ from topgrasp.options import option
 
 @dataclass(frozen=True)
 class Config:
-    distance_threshold: float = option(0.01, "RANSAC inlier distance, metres (the report: 0.01)",
-                                       low=0.0, low_open=True)
+    distance_threshold: float = option(
+        0.01, "RANSAC inlier distance, metres (the report: 0.01)", low=0.0, low_open=True
+    )
     iterations: int = option(1000, "RANSAC iterations", low=1)
-    min_fraction: float = option(0.05, "smallest share of the cropped points the table must hold",
-                                 low=0.0, high=1.0)
-    planes: int = option(4, "level planes the table is chosen from: 1 takes the largest plane "
-                            "(the report); more let the plane the objects stand on win over a "
-                            "floor, a book or a board on the table, or furniture", low=1)
+    min_fraction: float = option(
+        0.05, "smallest share of the cropped points the table must hold", low=0.0, high=1.0
+    )
+    planes: int = option(
+        4,
+        "level planes the table is chosen from: 1 takes the largest plane "
+        "(the report); more let the plane the objects stand on win over a "
+        "floor, a book or a board on the table, or furniture",
+        low=1,
+    )
 
 
 def run(scene, cfg: Config, ctx):

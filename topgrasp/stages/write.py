@@ -19,11 +19,17 @@ from topgrasp.options import option
 
 @dataclass(frozen=True)
 class Config:
-    report: bool = option(True, "also write the Markdown quality report beside the grasps "
-                                "JSON, .md for .json (scene.grasps.md)")
-    graspnet: bool = option(False, "also write graspnetAPI's grasp array beside it, "
-                                   ".graspnet.npy for .json (scene.grasps.graspnet.npy; "
-                                   "detect --format graspnet)")
+    report: bool = option(
+        True,
+        "also write the Markdown quality report beside the grasps "
+        "JSON, .md for .json (scene.grasps.md)",
+    )
+    graspnet: bool = option(
+        False,
+        "also write graspnetAPI's grasp array beside it, "
+        ".graspnet.npy for .json (scene.grasps.graspnet.npy; "
+        "detect --format graspnet)",
+    )
 
 
 def run(scene, cfg: Config, ctx):
@@ -31,8 +37,9 @@ def run(scene, cfg: Config, ctx):
         raise StageError("write", "no output path given")
     output = Path(ctx.output)
     start = time.perf_counter()
-    doc = with_stage_time(scene_document(scene, ctx.config.as_dict()), "write",
-                          time.perf_counter() - start)
+    doc = with_stage_time(
+        scene_document(scene, ctx.config.as_dict()), "write", time.perf_counter() - start
+    )
     with output_set():  # the JSON, report and array are one result: replaced together
         with atomic_output(output) as tmp:
             tmp.write_text(grasps_json(doc))
@@ -50,8 +57,11 @@ def with_stage_time(doc: dict, stage: str, seconds: float) -> dict:
     """`doc` with `stage` timed too. The write stage's own entry counts building the
     document: what follows, turning it into text and files, cannot be timed in the file it
     writes (`detect -v` prints the whole stage)."""
-    return {**doc, "timings": doc["timings"] + [{"stage": stage, "seconds": seconds}],
-            "total_seconds": doc["total_seconds"] + seconds}
+    return {
+        **doc,
+        "timings": doc["timings"] + [{"stage": stage, "seconds": seconds}],
+        "total_seconds": doc["total_seconds"] + seconds,
+    }
 
 
 def grasps_json(doc: dict) -> str:
@@ -61,8 +71,11 @@ def grasps_json(doc: dict) -> str:
 
 def output_paths(output: Path, cfg: Config) -> list[Path]:
     """Every file the stage writes for `output`, the grasps JSON first."""
-    return ([output] + ([report_path(output)] if cfg.report else [])
-            + ([graspnet_path(output)] if cfg.graspnet else []))
+    return (
+        [output]
+        + ([report_path(output)] if cfg.report else [])
+        + ([graspnet_path(output)] if cfg.graspnet else [])
+    )
 
 
 def report_path(output: Path) -> Path:

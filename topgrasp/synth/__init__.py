@@ -17,5 +17,15 @@ from topgrasp.synth import shapes
 from topgrasp.synth.render import NO_NOISE, Camera, Noise, Room, object_label, render_scene
 from topgrasp.synth.scenes import SCENES, write_failure_modes, write_samples
 
-__all__ = ["SCENES", "NO_NOISE", "Camera", "Noise", "Room", "object_label", "render_scene",
-           "shapes", "write_failure_modes", "write_samples"]
+__all__ = [
+    "SCENES",
+    "NO_NOISE",
+    "Camera",
+    "Noise",
+    "Room",
+    "object_label",
+    "render_scene",
+    "shapes",
+    "write_failure_modes",
+    "write_samples",
+]

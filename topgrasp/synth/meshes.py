@@ -79,8 +79,9 @@ def prism(outline: np.ndarray, height: float, z0: float = 0.0) -> tuple[np.ndarr
     """
     poly = np.asarray(outline, float)
     p = len(poly)
-    verts = np.vstack([np.column_stack([poly, np.full(p, z0)]),
-                       np.column_stack([poly, np.full(p, z0 + height)])])
+    verts = np.vstack(
+        [np.column_stack([poly, np.full(p, z0)]), np.column_stack([poly, np.full(p, z0 + height)])]
+    )
     k = np.arange(1, p - 1)
     top = np.column_stack([np.full(p - 2, p), p + k, p + k + 1])
     bottom = np.column_stack([np.zeros(p - 2, np.int64), k + 1, k])
@@ -90,8 +91,9 @@ def prism(outline: np.ndarray, height: float, z0: float = 0.0) -> tuple[np.ndarr
     return outward(verts, np.vstack([top, bottom, sides]))
 
 
-def tube(path: np.ndarray, radii: np.ndarray, plane_normal, segments: int = 32
-         ) -> tuple[np.ndarray, np.ndarray]:
+def tube(
+    path: np.ndarray, radii: np.ndarray, plane_normal, segments: int = 32
+) -> tuple[np.ndarray, np.ndarray]:
     """A closed tube of circular cross-section swept along a PLANAR path, capped at both ends.
 
     path  : (P, 3) centre line; radii : (P,) tube radius at each path point
@@ -104,9 +106,9 @@ def tube(path: np.ndarray, radii: np.ndarray, plane_normal, segments: int = 32
     u = np.broadcast_to(np.asarray(plane_normal, float), path.shape)
     v = np.cross(tangent, u)
     phi = 2.0 * np.pi * np.arange(segments) / segments
-    rings = (path[:, None, :] + radii[:, None, None]
-             * (np.cos(phi)[None, :, None] * u[:, None, :]
-                + np.sin(phi)[None, :, None] * v[:, None, :]))  # (P, S, 3)
+    rings = path[:, None, :] + radii[:, None, None] * (
+        np.cos(phi)[None, :, None] * u[:, None, :] + np.sin(phi)[None, :, None] * v[:, None, :]
+    )  # (P, S, 3)
     p = len(path)
     verts = np.vstack([rings.reshape(-1, 3), path[0], path[-1]])
     ids = np.arange(p * segments).reshape(p, segments)
@@ -132,8 +134,7 @@ def merged(parts: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.n
     """One mesh of several closed ones (they may overlap: the renderer sees the outer
     surface, and every vertical line through the solid still enters through a face)."""
     first = np.cumsum([0] + [len(v) for v, _ in parts])
-    return (np.vstack([v for v, _ in parts]),
-            np.vstack([t + f for (_, t), f in zip(parts, first)]))
+    return (np.vstack([v for v, _ in parts]), np.vstack([t + f for (_, t), f in zip(parts, first)]))
 
 
 def block(x0: float, y0: float, x1: float, y1: float, z0: float, z1: float):

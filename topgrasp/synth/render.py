@@ -56,13 +56,29 @@ class Camera:
     up: tuple[float, float, float] = (0.0, 0.0, 1.0)
 
     @classmethod
-    def from_fov(cls, position, target=(0.0, 0.0, 0.0), width: int = 640, height: int = 480,
-                 hfov_deg: float = 60.0, up=(0.0, 0.0, 1.0)) -> Camera:
+    def from_fov(
+        cls,
+        position,
+        target=(0.0, 0.0, 0.0),
+        width: int = 640,
+        height: int = 480,
+        hfov_deg: float = 60.0,
+        up=(0.0, 0.0, 1.0),
+    ) -> Camera:
         """Square pixels from a horizontal field of view (Gazebo's f = (W/2) / tan(hfov/2)),
         principal point at the image centre ((W-1)/2, (H-1)/2)."""
         f = (width / 2.0) / np.tan(np.radians(hfov_deg) / 2.0)
-        return cls(width, height, float(f), float(f), (width - 1) / 2.0, (height - 1) / 2.0,
-                   _vec(position), _vec(target), _vec(up))
+        return cls(
+            width,
+            height,
+            float(f),
+            float(f),
+            (width - 1) / 2.0,
+            (height - 1) / 2.0,
+            _vec(position),
+            _vec(target),
+            _vec(up),
+        )
 
     @classmethod
     def looking_down(cls, height: float, target=(0.0, 0.0, 0.0), **kw) -> Camera:
@@ -71,8 +87,14 @@ class Camera:
         return cls.from_fov(t + [0.0, 0.0, height], t, **kw)
 
     @classmethod
-    def oblique(cls, distance: float, tilt_deg: float, azimuth_deg: float = 0.0,
-                target=(0.0, 0.0, 0.0), **kw) -> Camera:
+    def oblique(
+        cls,
+        distance: float,
+        tilt_deg: float,
+        azimuth_deg: float = 0.0,
+        target=(0.0, 0.0, 0.0),
+        **kw,
+    ) -> Camera:
         """`distance` metres from `target`, its optical axis `tilt_deg` from the vertical;
         azimuth 0 puts the camera on the world -y side of the target (looking towards +y),
         positive azimuth turns it counter-clockwise about world z."""
@@ -114,17 +136,27 @@ class Camera:
     def ray_directions(self) -> np.ndarray:
         """(H*W, 3) float64, camera frame, one ray per pixel in row-major order, scaled so
         that z = 1 (a hit at ray parameter t has depth z = t)."""
-        v, u = np.mgrid[0:self.height, 0:self.width]
-        return np.column_stack([((u - self.cx) / self.fx).ravel(),
-                                ((v - self.cy) / self.fy).ravel(),
-                                np.ones(self.width * self.height)])
+        v, u = np.mgrid[0 : self.height, 0 : self.width]
+        return np.column_stack(
+            [
+                ((u - self.cx) / self.fx).ravel(),
+                ((v - self.cy) / self.fy).ravel(),
+                np.ones(self.width * self.height),
+            ]
+        )
 
     def to_json(self) -> dict:
         return {
-            "model": "pinhole", "frame": "camera optical: x right, y down, z forward",
-            "width": self.width, "height": self.height,
-            "fx": self.fx, "fy": self.fy, "cx": self.cx, "cy": self.cy,
-            "position_world": list(self.position), "target_world": list(self.target),
+            "model": "pinhole",
+            "frame": "camera optical: x right, y down, z forward",
+            "width": self.width,
+            "height": self.height,
+            "fx": self.fx,
+            "fy": self.fy,
+            "cx": self.cx,
+            "cy": self.cy,
+            "position_world": list(self.position),
+            "target_world": list(self.target),
             "up_world": list(self.up),
             "pose": {"from": "camera", "to": "world", "matrix": self.pose.tolist()},
         }
@@ -166,8 +198,9 @@ def _vec(v) -> tuple[float, float, float]:
     return x, y, z
 
 
-def _cast(camera: Camera, vertices: np.ndarray, triangles: np.ndarray
-          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _cast(
+    camera: Camera, vertices: np.ndarray, triangles: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """First hit of every pixel's ray with the mesh.
 
     vertices (V, 3) float64 world, triangles (T, 3) int64.
@@ -177,8 +210,9 @@ def _cast(camera: Camera, vertices: np.ndarray, triangles: np.ndarray
     import open3d as o3d
 
     scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(vertices.astype(np.float32)),
-                        o3d.core.Tensor(triangles.astype(np.uint32)))
+    scene.add_triangles(
+        o3d.core.Tensor(vertices.astype(np.float32)), o3d.core.Tensor(triangles.astype(np.uint32))
+    )
     d_cam = camera.ray_directions()
     rot = camera.rotation
     origin = np.asarray(camera.position, float)
@@ -202,9 +236,16 @@ def _cast(camera: Camera, vertices: np.ndarray, triangles: np.ndarray
     return depth, prim, d_cam
 
 
-def render_scene(objects: Sequence[Shape], camera: Camera, noise: Noise = Noise(),
-                 seed: int = 0, *, room: Room | None = None, name: str = "scene",
-                 distractors: Sequence[Shape] = ()) -> tuple[Cloud, dict]:
+def render_scene(
+    objects: Sequence[Shape],
+    camera: Camera,
+    noise: Noise = Noise(),
+    seed: int = 0,
+    *,
+    room: Room | None = None,
+    name: str = "scene",
+    distractors: Sequence[Shape] = (),
+) -> tuple[Cloud, dict]:
     """Render objects standing on the table as an organized depth-camera cloud.
 
     objects : shapes placed in the world (Shape.at); object k gets label 20 + 10 k
@@ -221,8 +262,12 @@ def render_scene(objects: Sequence[Shape], camera: Camera, noise: Noise = Noise(
     room = room or Room()
     floor = [room.floor] if room.floor is not None else []
     parts = [room.table] + floor + list(distractors) + list(objects)
-    part_label = np.array([TABLE_LABEL] + [FLOOR_LABEL] * (len(floor) + len(distractors))
-                          + [object_label(k) for k in range(len(objects))], np.int64)
+    part_label = np.array(
+        [TABLE_LABEL]
+        + [FLOOR_LABEL] * (len(floor) + len(distractors))
+        + [object_label(k) for k in range(len(objects))],
+        np.int64,
+    )
     vertices = np.vstack([p.world_vertices() for p in parts])
     first = np.cumsum([0] + [len(p.vertices) for p in parts])  # each part's first vertex
     triangles = np.vstack([p.triangles + f for p, f in zip(parts, first)])
@@ -239,7 +284,7 @@ def render_scene(objects: Sequence[Shape], camera: Camera, noise: Noise = Noise(
     gauss = rng.standard_normal(n_pix)
     dropped = rng.random(n_pix) < noise.dropout
     z = np.where(hit, depth, np.nan)
-    z = z + noise.sigma_at_1m * z ** 2 * gauss  # along the ray: d_cam scales with z
+    z = z + noise.sigma_at_1m * z**2 * gauss  # along the ray: d_cam scales with z
     valid = hit & ~dropped
     points = np.full((n_pix, 3), np.nan)
     points[valid] = d_cam[valid] * z[valid, None]
@@ -253,7 +298,8 @@ def render_scene(objects: Sequence[Shape], camera: Camera, noise: Noise = Noise(
     normal = np.cross(tri_v[:, 1] - tri_v[:, 0], tri_v[:, 2] - tri_v[:, 0])
     d_world = d_cam[valid] @ camera.rotation.T
     cos = np.abs(np.einsum("ij,ij->i", normal, d_world)) / (
-        np.linalg.norm(normal, axis=1) * np.linalg.norm(d_world, axis=1))
+        np.linalg.norm(normal, axis=1) * np.linalg.norm(d_world, axis=1)
+    )
     color = part_color[part]
     world = camera.to_world(d_cam[valid] * depth[valid, None])  # where each ray hit, exactly
     for k, p in enumerate(parts):
@@ -263,12 +309,28 @@ def render_scene(objects: Sequence[Shape], camera: Camera, noise: Noise = Noise(
     colors = np.zeros((n_pix, 3), np.uint8)
     colors[valid] = np.clip(color * (0.35 + 0.65 * cos[:, None]), 0, 255).round().astype(np.uint8)
 
-    cloud = Cloud(points=points, index=np.arange(n_pix, dtype=np.int64), colors=colors,
-                  labels=labels, width=camera.width, height=camera.height)
+    cloud = Cloud(
+        points=points,
+        index=np.arange(n_pix, dtype=np.int64),
+        colors=colors,
+        labels=labels,
+        width=camera.width,
+        height=camera.height,
+    )
     seen = np.bincount(part, minlength=len(parts))  # valid pixels of each part
-    gt = ground_truth(name, objects, camera, noise, seed, room, labels,
-                      int(np.count_nonzero(valid)), int(seen[1]) if floor else 0,
-                      distractors, seen[1 + len(floor):1 + len(floor) + len(distractors)])
+    gt = ground_truth(
+        name,
+        objects,
+        camera,
+        noise,
+        seed,
+        room,
+        labels,
+        int(np.count_nonzero(valid)),
+        int(seen[1]) if floor else 0,
+        distractors,
+        seen[1 + len(floor) : 1 + len(floor) + len(distractors)],
+    )
     return cloud, gt
 
 
@@ -276,9 +338,11 @@ def _outline_json(shape: Shape) -> dict | None:
     if shape.top_outline is None:
         return None
     ext, holes = shape.top_outline
-    return {"frame": "world",
-            "exterior": shape.to_world_2d(ext).tolist(),
-            "holes": [shape.to_world_2d(h).tolist() for h in holes]}
+    return {
+        "frame": "world",
+        "exterior": shape.to_world_2d(ext).tolist(),
+        "holes": [shape.to_world_2d(h).tolist() for h in holes],
+    }
 
 
 def _plane_in_camera(camera: Camera, height: float) -> dict:
@@ -286,20 +350,41 @@ def _plane_in_camera(camera: Camera, height: float) -> dict:
     pointing towards the camera (d > 0 while the camera is above the plane)."""
     normal = camera.rotation.T @ [0.0, 0.0, 1.0]
     offset = float(np.asarray(camera.position)[2] - height)
-    return {"frame": "camera", "normal": normal.tolist(), "offset": offset,
-            "equation": "normal . p + offset = 0; normal points towards the camera"}
+    return {
+        "frame": "camera",
+        "normal": normal.tolist(),
+        "offset": offset,
+        "equation": "normal . p + offset = 0; normal points towards the camera",
+    }
 
 
 def _pose_json(shape: Shape) -> dict:
-    return {"frame": "world", "x": shape.x, "y": shape.y, "yaw": shape.yaw,
-            "base": shape.base, "roll": shape.roll, "pitch": shape.pitch,
-            "matrix": shape.pose.tolist(),
-            "matrix_note": "object -> world; object frame: z up, base at z = 0"}
+    return {
+        "frame": "world",
+        "x": shape.x,
+        "y": shape.y,
+        "yaw": shape.yaw,
+        "base": shape.base,
+        "roll": shape.roll,
+        "pitch": shape.pitch,
+        "matrix": shape.pose.tolist(),
+        "matrix_note": "object -> world; object frame: z up, base at z = 0",
+    }
 
 
-def ground_truth(name: str, objects: Sequence[Shape], camera: Camera, noise: Noise,
-                 seed: int, room: Room, labels: np.ndarray, n_valid: int, n_floor: int,
-                 distractors: Sequence[Shape] = (), n_distractor=()) -> dict:
+def ground_truth(
+    name: str,
+    objects: Sequence[Shape],
+    camera: Camera,
+    noise: Noise,
+    seed: int,
+    room: Room,
+    labels: np.ndarray,
+    n_valid: int,
+    n_floor: int,
+    distractors: Sequence[Shape] = (),
+    n_distractor=(),
+) -> dict:
     """The scene's ground truth as a JSON-able dict (every quantity names its frame).
 
     labels : (H*W,) the rendered labels; n_valid, n_floor : finite points, floor points;
@@ -313,7 +398,7 @@ def ground_truth(name: str, objects: Sequence[Shape], camera: Camera, noise: Noi
         top = {
             "height": highest,
             "height_note": "metres above the table along world z; for a top that is not "
-                           "flat and level (a banana, a tilted box) its highest point",
+            "flat and level (a banana, a tilted box) its highest point",
             "flat": level,
             "outline": _outline_json(shape) if level else None,
             "circle": None,
@@ -321,24 +406,39 @@ def ground_truth(name: str, objects: Sequence[Shape], camera: Camera, noise: Noi
         }
         if shape.top_circle is not None and level:
             outer, inner = shape.top_circle
-            top["circle"] = {"frame": "world", "center": [shape.x, shape.y],
-                             "radius": outer, "inner_radius": inner}
+            top["circle"] = {
+                "frame": "world",
+                "center": [shape.x, shape.y],
+                "radius": outer,
+                "inner_radius": inner,
+            }
         fp = shape.footprint()
-        objs.append({
-            "id": k, "label": label, "name": shape.name, "type": shape.type,
-            "params": dict(shape.params), "color": list(shape.color),
-            "print": None if shape.print is None else {"pattern": shape.print,
-                                                       "color": list(shape.print_color)},
-            "pose": _pose_json(shape),
-            "graspable": shape.graspable,
-            "top": top,
-            "footprint": {"frame": "world",
-                          "exterior": np.asarray(fp.exterior.coords)[:-1].tolist()},
-            "n_points": int(np.count_nonzero(labels == label)),
-        })
+        objs.append(
+            {
+                "id": k,
+                "label": label,
+                "name": shape.name,
+                "type": shape.type,
+                "params": dict(shape.params),
+                "color": list(shape.color),
+                "print": None
+                if shape.print is None
+                else {"pattern": shape.print, "color": list(shape.print_color)},
+                "pose": _pose_json(shape),
+                "graspable": shape.graspable,
+                "top": top,
+                "footprint": {
+                    "frame": "world",
+                    "exterior": np.asarray(fp.exterior.coords)[:-1].tolist(),
+                },
+                "n_points": int(np.count_nonzero(labels == label)),
+            }
+        )
     t = room.table
     return {
-        "schema": SCHEMA, "version": VERSION, "name": name,
+        "schema": SCHEMA,
+        "version": VERSION,
+        "name": name,
         "frames": {
             "camera": "optical: x right, y down, z forward, metres; the cloud's frame",
             "world": "z up, table top at z = 0, metres; p_world = pose @ p_camera",
@@ -346,25 +446,52 @@ def ground_truth(name: str, objects: Sequence[Shape], camera: Camera, noise: Noi
         "units": "metres, radians",
         "seed": int(seed),
         "camera": camera.to_json(),
-        "noise": {"model": "gaussian along the ray, sigma = sigma_at_1m * z^2 (z = depth, "
-                           "m); a random fraction `dropout` of all pixels set to NaN",
-                  "sigma_at_1m": noise.sigma_at_1m, "dropout": noise.dropout},
-        "cloud": {"frame": "camera", "width": camera.width, "height": camera.height,
-                  "order": "row-major pixels, index = v * width + u",
-                  "n_valid": int(n_valid), "n_nan": int(len(labels) - n_valid),
-                  "labels": {"0": "nothing (NaN), dropped or floor", "1": "table",
-                             "20 + 10 k": "object k"}},
-        "table": {"label": TABLE_LABEL, "plane_camera": _plane_in_camera(camera, 0.0),
-                  "plane_world": {"frame": "world", "normal": [0.0, 0.0, 1.0], "offset": 0.0},
-                  "size": [t.params["sx"], t.params["sy"]], "thickness": t.params["thickness"],
-                  "outline": _outline_json(t),
-                  "n_points": int(np.count_nonzero(labels == TABLE_LABEL))},
-        "floor": None if room.floor is None else {
-            "label": FLOOR_LABEL, "z_world": room.floor.top_height,
+        "noise": {
+            "model": "gaussian along the ray, sigma = sigma_at_1m * z^2 (z = depth, "
+            "m); a random fraction `dropout` of all pixels set to NaN",
+            "sigma_at_1m": noise.sigma_at_1m,
+            "dropout": noise.dropout,
+        },
+        "cloud": {
+            "frame": "camera",
+            "width": camera.width,
+            "height": camera.height,
+            "order": "row-major pixels, index = v * width + u",
+            "n_valid": int(n_valid),
+            "n_nan": int(len(labels) - n_valid),
+            "labels": {
+                "0": "nothing (NaN), dropped or floor",
+                "1": "table",
+                "20 + 10 k": "object k",
+            },
+        },
+        "table": {
+            "label": TABLE_LABEL,
+            "plane_camera": _plane_in_camera(camera, 0.0),
+            "plane_world": {"frame": "world", "normal": [0.0, 0.0, 1.0], "offset": 0.0},
+            "size": [t.params["sx"], t.params["sy"]],
+            "thickness": t.params["thickness"],
+            "outline": _outline_json(t),
+            "n_points": int(np.count_nonzero(labels == TABLE_LABEL)),
+        },
+        "floor": None
+        if room.floor is None
+        else {
+            "label": FLOOR_LABEL,
+            "z_world": room.floor.top_height,
             "note": "a plane below the table; its points carry the background label 0",
-            "n_points": int(n_floor)},
+            "n_points": int(n_floor),
+        },
         "objects": objs,
-        "distractors": [{"name": d.name, "type": d.type, "params": dict(d.params),
-                         "pose": _pose_json(d), "label": FLOOR_LABEL, "n_points": int(n)}
-                        for d, n in zip(distractors, n_distractor)],
+        "distractors": [
+            {
+                "name": d.name,
+                "type": d.type,
+                "params": dict(d.params),
+                "pose": _pose_json(d),
+                "label": FLOOR_LABEL,
+                "n_points": int(n),
+            }
+            for d, n in zip(distractors, n_distractor)
+        ],
     }

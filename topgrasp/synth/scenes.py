@@ -24,8 +24,10 @@ SEED_CAMERA_HEIGHT = 0.985
 def seed_world_objects(variant: str = "bowl") -> list[S.Shape]:
     """The report's objects: coke can at (0, 0), 0.1 m wooden cube at (0, 0.15), and a bowl
     (outer radius 0.098 m, height 0.035 m) at (0, -0.15), or the banana in its place."""
-    objects = [S.can().at(0.0, 0.0),
-               S.box(0.1, 0.1, 0.1, name="wood_cube", color=S.COLORS["cube"]).at(0.0, 0.15)]
+    objects = [
+        S.can().at(0.0, 0.0),
+        S.box(0.1, 0.1, 0.1, name="wood_cube", color=S.COLORS["cube"]).at(0.0, 0.15),
+    ]
     if variant == "bowl":
         objects.append(S.bowl(0.098, 0.035, 0.004).at(0.0, -0.15))
     elif variant == "banana":
@@ -37,22 +39,33 @@ def seed_world_objects(variant: str = "bowl") -> list[S.Shape]:
 
 def seed_world(seed: int = 0) -> tuple[Cloud, dict]:
     """The report's world: can, cube and bowl seen from 0.985 m straight above."""
-    return render_scene(seed_world_objects("bowl"), Camera.looking_down(SEED_CAMERA_HEIGHT),
-                        BENCH_NOISE, seed, name="seed_world")
+    return render_scene(
+        seed_world_objects("bowl"),
+        Camera.looking_down(SEED_CAMERA_HEIGHT),
+        BENCH_NOISE,
+        seed,
+        name="seed_world",
+    )
 
 
 def seed_world_banana(seed: int = 0) -> tuple[Cloud, dict]:
     """The report's banana variant: can, cube and banana seen from 0.985 m straight above."""
-    return render_scene(seed_world_objects("banana"), Camera.looking_down(SEED_CAMERA_HEIGHT),
-                        BENCH_NOISE, seed, name="seed_world_banana")
+    return render_scene(
+        seed_world_objects("banana"),
+        Camera.looking_down(SEED_CAMERA_HEIGHT),
+        BENCH_NOISE,
+        seed,
+        name="seed_world_banana",
+    )
 
 
 def seed_world_oblique(seed: int = 0) -> tuple[Cloud, dict]:
     """The report's objects seen obliquely: 0.9 m from the table centre, 35 deg from the
     vertical, from the -x side (so "up" is the table normal, no camera axis)."""
     camera = Camera.oblique(0.9, 35.0, azimuth_deg=-90.0)
-    return render_scene(seed_world_objects("bowl"), camera, BENCH_NOISE, seed,
-                        name="seed_world_oblique")
+    return render_scene(
+        seed_world_objects("bowl"), camera, BENCH_NOISE, seed, name="seed_world_oblique"
+    )
 
 
 def clutter_objects() -> list[S.Shape]:
@@ -110,8 +123,9 @@ def write_failure_modes(outdir, seeds=range(3), kinds=None) -> list[Path]:
     written = []
     for kind in kinds or FAILURE_MODES:
         for seed in seeds:
-            written += write_scene(Path(outdir) / kind, f"{kind}_s{seed}",
-                                   *FAILURE_MODES[kind](seed), seed)
+            written += write_scene(
+                Path(outdir) / kind, f"{kind}_s{seed}", *FAILURE_MODES[kind](seed), seed
+            )
     return written
 
 
@@ -123,8 +137,12 @@ def write_scene(out: Path, name: str, cloud: Cloud, gt: dict, seed: int) -> list
     ply, js = out / f"{name}.ply", out / f"{name}.gt.json"
     with new_folder(out), output_set():  # a scene and its ground truth: replaced together
         # float coordinates: what a depth camera gives, and half the size of double
-        write_cloud(ply, cloud, comments=(f"topgrasp synthetic scene {name}, seed {seed}",
-                                          f"ground truth: {js.name}"), coordinates="float")
+        write_cloud(
+            ply,
+            cloud,
+            comments=(f"topgrasp synthetic scene {name}, seed {seed}", f"ground truth: {js.name}"),
+            coordinates="float",
+        )
         with atomic_output(js) as tmp:
             tmp.write_text(json.dumps(gt, indent=1, sort_keys=True) + "\n")
     return [ply, js]

@@ -91,14 +91,20 @@ class Shape:
         """The same shape standing at world (x, y) with `yaw` (radians)."""
         return replace(self, x=float(x), y=float(y), yaw=float(yaw))
 
-    def on(self, support: Shape, dx: float = 0.0, dy: float = 0.0,
-           yaw: float | None = None) -> Shape:
+    def on(
+        self, support: Shape, dx: float = 0.0, dy: float = 0.0, yaw: float | None = None
+    ) -> Shape:
         """The same shape standing on `support`'s level top, offset by world (dx, dy) from
         its reference point (stacked boxes, a cup on a book)."""
         if support.tilted_:
             raise ValueError(f"Shape.on: {support.name}'s top is not level")
-        return replace(self, x=support.x + float(dx), y=support.y + float(dy),
-                       yaw=support.yaw if yaw is None else float(yaw), base=support.top_z)
+        return replace(
+            self,
+            x=support.x + float(dx),
+            y=support.y + float(dy),
+            yaw=support.yaw if yaw is None else float(yaw),
+            base=support.top_z,
+        )
 
     def tilted(self, roll: float = 0.0, pitch: float = 0.0) -> Shape:
         """The same shape turned by `roll` and `pitch` (radians, about its own x and y axes)
@@ -191,9 +197,9 @@ def _logo(local, lo, hi):
     r = 0.3 * np.min(size[:2])
     d = local - centre
     # a disc seen from above on the top, and from each side on the side faces
-    top = (local[:, 2] > hi[2] - 1e-4) & (d[:, 0] ** 2 + d[:, 1] ** 2 < r ** 2)
-    side_x = (np.abs(d[:, 0]) > size[0] / 2 - 1e-4) & (d[:, 1] ** 2 + d[:, 2] ** 2 < r ** 2)
-    side_y = (np.abs(d[:, 1]) > size[1] / 2 - 1e-4) & (d[:, 0] ** 2 + d[:, 2] ** 2 < r ** 2)
+    top = (local[:, 2] > hi[2] - 1e-4) & (d[:, 0] ** 2 + d[:, 1] ** 2 < r**2)
+    side_x = (np.abs(d[:, 0]) > size[0] / 2 - 1e-4) & (d[:, 1] ** 2 + d[:, 2] ** 2 < r**2)
+    side_y = (np.abs(d[:, 1]) > size[1] / 2 - 1e-4) & (d[:, 0] ** 2 + d[:, 2] ** 2 < r**2)
     return top | side_x | side_y
 
 
@@ -212,39 +218,80 @@ PRINTS = {"band": _band, "label": _label, "logo": _logo, "stripes": _stripes, "l
 # ---------------------------------------------------------------- objects
 
 
-def cylinder(radius: float = 0.03, height: float = 0.1, *, name: str = "cylinder",
-             color=COLORS["cylinder"]) -> Shape:
+def cylinder(
+    radius: float = 0.03, height: float = 0.1, *, name: str = "cylinder", color=COLORS["cylinder"]
+) -> Shape:
     """A closed upright cylinder; top = disc of `radius` at `height`."""
     v, t = lathe([(0.0, 0.0), (radius, 0.0), (radius, height), (0.0, height)])
-    return Shape("cylinder", name, {"radius": radius, "height": height}, v, t, tuple(color),
-                 float(height), (circle(radius), ()), (float(radius), 0.0),
-                 footprint_local=circle(radius, SEGMENTS))
+    return Shape(
+        "cylinder",
+        name,
+        {"radius": radius, "height": height},
+        v,
+        t,
+        tuple(color),
+        float(height),
+        (circle(radius), ()),
+        (float(radius), 0.0),
+        footprint_local=circle(radius, SEGMENTS),
+    )
 
 
-def can(radius: float = 0.034, height: float = 0.123, lid_radius: float = 0.0265,
-        shoulder: float = 0.013, neck: float = 0.003, *, name: str = "can",
-        color=COLORS["can"]) -> Shape:
+def can(
+    radius: float = 0.034,
+    height: float = 0.123,
+    lid_radius: float = 0.0265,
+    shoulder: float = 0.013,
+    neck: float = 0.003,
+    *,
+    name: str = "can",
+    color=COLORS["can"],
+) -> Shape:
     """A drinks can: body of `radius`, a conical shoulder `shoulder` tall narrowing to a
     vertical neck `neck` tall, and a flat lid of `lid_radius` at `height` (the top surface).
     Defaults: a 330 ml coke can (diameter 68 mm, height 123 mm, lid radius 26.5 mm)."""
     body = height - neck - shoulder
-    v, t = lathe([(0.0, 0.0), (radius, 0.0), (radius, body), (lid_radius, body + shoulder),
-                  (lid_radius, height), (0.0, height)])
-    params = {"radius": radius, "height": height, "lid_radius": lid_radius,
-              "shoulder": shoulder, "neck": neck}
-    return Shape("can", name, params, v, t, tuple(color), float(height),
-                 (circle(lid_radius), ()), (float(lid_radius), 0.0),
-                 footprint_local=circle(radius, SEGMENTS))
+    v, t = lathe(
+        [
+            (0.0, 0.0),
+            (radius, 0.0),
+            (radius, body),
+            (lid_radius, body + shoulder),
+            (lid_radius, height),
+            (0.0, height),
+        ]
+    )
+    params = {
+        "radius": radius,
+        "height": height,
+        "lid_radius": lid_radius,
+        "shoulder": shoulder,
+        "neck": neck,
+    }
+    return Shape(
+        "can",
+        name,
+        params,
+        v,
+        t,
+        tuple(color),
+        float(height),
+        (circle(lid_radius), ()),
+        (float(lid_radius), 0.0),
+        footprint_local=circle(radius, SEGMENTS),
+    )
 
 
-def box(sx: float = 0.1, sy: float = 0.1, sz: float = 0.1, *, name: str = "box",
-        color=COLORS["box"]) -> Shape:
+def box(
+    sx: float = 0.1, sy: float = 0.1, sz: float = 0.1, *, name: str = "box", color=COLORS["box"]
+) -> Shape:
     """A closed box of sx x sy x sz, centred on the object origin; top = sx x sy rectangle."""
     hx, hy = sx / 2.0, sy / 2.0
     rect = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
     v, t = prism(rect, sz)
-    return Shape("box", name, {"sx": sx, "sy": sy, "sz": sz}, v, t, tuple(color), float(sz),
-                 (rect, ()))
+    return Shape(
+        "box", name, {"sx": sx, "sy": sy, "sz": sz}, v, t, tuple(color), float(sz), (rect, ())
+    )
 
 
 def _bowl_outer(s: np.ndarray, radius: float, foot: float) -> np.ndarray:
@@ -253,8 +300,15 @@ def _bowl_outer(s: np.ndarray, radius: float, foot: float) -> np.ndarray:
     return foot + (radius - foot) * np.sqrt(np.clip(1.0 - (1.0 - s) ** 2, 0.0, None))
 
 
-def bowl(radius: float = 0.098, height: float = 0.035, wall: float = 0.004,
-         foot: float = 0.55, *, name: str = "bowl", color=COLORS["bowl"]) -> Shape:
+def bowl(
+    radius: float = 0.098,
+    height: float = 0.035,
+    wall: float = 0.004,
+    foot: float = 0.55,
+    *,
+    name: str = "bowl",
+    color=COLORS["bowl"],
+) -> Shape:
     """An open bowl: a shell `wall` thick whose outer wall curves from a flat foot
     (`foot` x radius) up to a vertical rim. Its top is the flat rim annulus at `height`,
     outer radius `radius`, inner radius radius - wall; the inside is lower (floor at z=wall)."""
@@ -266,18 +320,42 @@ def bowl(radius: float = 0.098, height: float = 0.035, wall: float = 0.004,
     profile = np.vstack([[0.0, 0.0], outer, inner, [0.0, wall]])
     v, t = lathe(profile)
     params = {"radius": radius, "height": height, "wall": wall, "foot": foot}
-    return Shape("bowl", name, params, v, t, tuple(color), float(height),
-                 (circle(radius), (circle(radius - wall)[::-1],)),
-                 (float(radius), float(radius - wall)), footprint_local=circle(radius, SEGMENTS))
+    return Shape(
+        "bowl",
+        name,
+        params,
+        v,
+        t,
+        tuple(color),
+        float(height),
+        (circle(radius), (circle(radius - wall)[::-1],)),
+        (float(radius), float(radius - wall)),
+        footprint_local=circle(radius, SEGMENTS),
+    )
 
 
-def mug(radius: float = 0.04, height: float = 0.095, wall: float = 0.004,
-        handle: float = 0.03, *, name: str = "mug", color=COLORS["mug"]) -> Shape:
+def mug(
+    radius: float = 0.04,
+    height: float = 0.095,
+    wall: float = 0.004,
+    handle: float = 0.03,
+    *,
+    name: str = "mug",
+    color=COLORS["mug"],
+) -> Shape:
     """An open cylindrical cup (wall and bottom `wall` thick) with a C-shaped handle
     reaching `handle` metres out from the wall along the object's +x (0: no handle).
     The handle stays below the rim, so the top is the rim annulus at `height`."""
-    v, t = lathe([(0.0, 0.0), (radius, 0.0), (radius, height), (radius - wall, height),
-                  (radius - wall, wall), (0.0, wall)])
+    v, t = lathe(
+        [
+            (0.0, 0.0),
+            (radius, 0.0),
+            (radius, height),
+            (radius - wall, height),
+            (radius - wall, wall),
+            (0.0, wall),
+        ]
+    )
     if handle > 0:
         from shapely import Polygon
 
@@ -286,8 +364,9 @@ def mug(radius: float = 0.04, height: float = 0.095, wall: float = 0.004,
         zc, hz = 0.5 * height, 0.3 * height
         a = np.linspace(-np.pi / 2, np.pi / 2, 33)
         x0 = radius - wall / 2.0
-        path = np.column_stack([x0 + (handle + wall / 2.0 - tube_r) * np.cos(a),
-                                np.zeros_like(a), zc + hz * np.sin(a)])
+        path = np.column_stack(
+            [x0 + (handle + wall / 2.0 - tube_r) * np.cos(a), np.zeros_like(a), zc + hz * np.sin(a)]
+        )
         hv, ht = tube(path, np.full(len(a), tube_r), (0.0, 1.0, 0.0), segments=16)
         footprint = projected_union(hv, ht).union(Polygon(circle(radius, SEGMENTS)))
         footprint = np.asarray(footprint.exterior.coords)[:-1]
@@ -296,22 +375,31 @@ def mug(radius: float = 0.04, height: float = 0.095, wall: float = 0.004,
     else:
         footprint = circle(radius, SEGMENTS)
     params = {"radius": radius, "height": height, "wall": wall, "handle": handle}
-    return Shape("mug", name, params, v, t, tuple(color), float(height),
-                 (circle(radius), (circle(radius - wall)[::-1],)),
-                 (float(radius), float(radius - wall)), footprint_local=footprint)
+    return Shape(
+        "mug",
+        name,
+        params,
+        v,
+        t,
+        tuple(color),
+        float(height),
+        (circle(radius), (circle(radius - wall)[::-1],)),
+        (float(radius), float(radius - wall)),
+        footprint_local=footprint,
+    )
 
 
-def _banana_mesh(chord: float, bulge_y: float, bulge_z: float, radius: float,
-                 tip_radius: float, n: int = 49) -> tuple[np.ndarray, np.ndarray]:
+def _banana_mesh(
+    chord: float, bulge_y: float, bulge_z: float, radius: float, tip_radius: float, n: int = 49
+) -> tuple[np.ndarray, np.ndarray]:
     """A tapered tube along a circular arc: chord along x, the tips bulging by
     (bulge_y, bulge_z) relative to the middle (the arc's plane is tilted about the chord)."""
     sag = float(np.hypot(bulge_y, bulge_z))
     w = np.array([0.0, bulge_y, bulge_z]) / sag  # from the middle towards the tips' side
-    rc = (chord ** 2 / 4.0 + sag ** 2) / (2.0 * sag)  # arc radius
+    rc = (chord**2 / 4.0 + sag**2) / (2.0 * sag)  # arc radius
     half = np.arcsin(chord / (2.0 * rc))
     a = np.linspace(-half, half, n)
-    path = (np.outer(rc * np.sin(a), [1.0, 0.0, 0.0])
-            + np.outer(rc * (1.0 - np.cos(a)), w))
+    path = np.outer(rc * np.sin(a), [1.0, 0.0, 0.0]) + np.outer(rc * (1.0 - np.cos(a)), w)
     s = np.linspace(0.0, 1.0, n)
     radii = tip_radius + (radius - tip_radius) * np.sin(np.pi * s) ** 0.6
     plane_normal = np.cross([1.0, 0.0, 0.0], w)
@@ -322,9 +410,16 @@ def _banana_mesh(chord: float, bulge_y: float, bulge_z: float, radius: float,
     return v, t
 
 
-def banana(length: float = 0.175, width: float = 0.077, height: float = 0.058,
-           radius: float = 0.018, tip_radius: float = 0.005, *, name: str = "banana",
-           color=COLORS["banana"]) -> Shape:
+def banana(
+    length: float = 0.175,
+    width: float = 0.077,
+    height: float = 0.058,
+    radius: float = 0.018,
+    tip_radius: float = 0.005,
+    *,
+    name: str = "banana",
+    color=COLORS["banana"],
+) -> Shape:
     """A curved tapered tube lying on the table whose bounding box is about
     length (x) x width (y) x height (z), metres (defaults: the report's banana).
 
@@ -338,50 +433,93 @@ def banana(length: float = 0.175, width: float = 0.077, height: float = 0.058,
         chord += length - ext[0]
         by += width - ext[1]
         bz += height - ext[2]
-    params = {"length": length, "width": width, "height": height, "radius": radius,
-              "tip_radius": tip_radius}
+    params = {
+        "length": length,
+        "width": width,
+        "height": height,
+        "radius": radius,
+        "tip_radius": tip_radius,
+    }
     footprint = np.asarray(projected_union(v, t).exterior.coords)[:-1]
-    return Shape("banana", name, params, v, t, tuple(color), float(v[:, 2].max()),
-                 footprint_local=footprint)
+    return Shape(
+        "banana", name, params, v, t, tuple(color), float(v[:, 2].max()), footprint_local=footprint
+    )
 
 
-def lshape(sx: float = 0.12, sy: float = 0.10, arm: float = 0.04, height: float = 0.05, *,
-           name: str = "lshape", color=COLORS["lshape"]) -> Shape:
+def lshape(
+    sx: float = 0.12,
+    sy: float = 0.10,
+    arm: float = 0.04,
+    height: float = 0.05,
+    *,
+    name: str = "lshape",
+    color=COLORS["lshape"],
+) -> Shape:
     """An L-shaped block: two arms `arm` wide along the -x and -y sides of an sx x sy
     bounding box centred on the object origin (which lies outside the L when arm < half
     the sides: its top outline is concave), `height` tall; top = the L at `height`."""
     x0, y0, x1, y1 = -sx / 2, -sy / 2, sx / 2, sy / 2
     # Counter-clockwise, starting at the inner (reflex) corner so the cap fan stays inside.
-    outline = np.array([[x0 + arm, y0 + arm], [x0 + arm, y1], [x0, y1], [x0, y0],
-                        [x1, y0], [x1, y0 + arm]])
+    outline = np.array(
+        [[x0 + arm, y0 + arm], [x0 + arm, y1], [x0, y1], [x0, y0], [x1, y0], [x1, y0 + arm]]
+    )
     v, t = prism(outline, height)
     params = {"sx": sx, "sy": sy, "arm": arm, "height": height}
     return Shape("lshape", name, params, v, t, tuple(color), float(height), (outline, ()))
 
 
-def book(sx: float = 0.24, sy: float = 0.17, sz: float = 0.03, *, name: str = "book",
-         color=(40, 70, 140)) -> Shape:
+def book(
+    sx: float = 0.24, sy: float = 0.17, sz: float = 0.03, *, name: str = "book", color=(40, 70, 140)
+) -> Shape:
     """A book lying flat: a box wider than a gripper opens, so other objects can stand on
     it and no top grasp takes it (graspable False)."""
     return replace(box(sx, sy, sz, name=name, color=color), type="book", graspable=False)
 
 
-def tray(sx: float = 0.32, sy: float = 0.22, height: float = 0.025, wall: float = 0.008,
-         floor: float = 0.006, *, name: str = "tray", color=(120, 120, 125)) -> Shape:
+def tray(
+    sx: float = 0.32,
+    sy: float = 0.22,
+    height: float = 0.025,
+    wall: float = 0.008,
+    floor: float = 0.006,
+    *,
+    name: str = "tray",
+    color=(120, 120, 125),
+) -> Shape:
     """An open tray: a flat bottom `floor` thick with a rim `height` tall and `wall` thick;
     objects stand on its bottom. Wider than a gripper opens: graspable False."""
     hx, hy = sx / 2.0, sy / 2.0
-    v, t = merged([block(-hx, -hy, hx, hy, 0.0, floor),
-                   block(-hx, -hy, hx, -hy + wall, floor, height),
-                   block(-hx, hy - wall, hx, hy, floor, height),
-                   block(-hx, -hy + wall, -hx + wall, hy - wall, floor, height),
-                   block(hx - wall, -hy + wall, hx, hy - wall, floor, height)])
+    v, t = merged(
+        [
+            block(-hx, -hy, hx, hy, 0.0, floor),
+            block(-hx, -hy, hx, -hy + wall, floor, height),
+            block(-hx, hy - wall, hx, hy, floor, height),
+            block(-hx, -hy + wall, -hx + wall, hy - wall, floor, height),
+            block(hx - wall, -hy + wall, hx, hy - wall, floor, height),
+        ]
+    )
     rect = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
-    inner = np.array([[-hx + wall, -hy + wall], [-hx + wall, hy - wall],
-                      [hx - wall, hy - wall], [hx - wall, -hy + wall]])
+    inner = np.array(
+        [
+            [-hx + wall, -hy + wall],
+            [-hx + wall, hy - wall],
+            [hx - wall, hy - wall],
+            [hx - wall, -hy + wall],
+        ]
+    )
     params = {"sx": sx, "sy": sy, "height": height, "wall": wall, "floor": floor}
-    return Shape("tray", name, params, v, t, tuple(color), float(height), (rect, (inner,)),
-                 footprint_local=rect, graspable=False)
+    return Shape(
+        "tray",
+        name,
+        params,
+        v,
+        t,
+        tuple(color),
+        float(height),
+        (rect, (inner,)),
+        footprint_local=rect,
+        graspable=False,
+    )
 
 
 def tray_floor(shape: Shape) -> float:
@@ -389,26 +527,43 @@ def tray_floor(shape: Shape) -> float:
     return shape.base + shape.params["floor"]
 
 
-def marker(radius: float = 0.008, length: float = 0.13, *, name: str = "marker",
-           color=(30, 30, 30)) -> Shape:
+def marker(
+    radius: float = 0.008, length: float = 0.13, *, name: str = "marker", color=(30, 30, 30)
+) -> Shape:
     """A pen or marker lying on the table along the object's x axis: a capped cylinder
     `2 radius` tall. Its top is a line, not a face: no outline."""
-    path = np.column_stack([np.linspace(-length / 2, length / 2, 9), np.zeros(9),
-                            np.full(9, radius)])
+    path = np.column_stack(
+        [np.linspace(-length / 2, length / 2, 9), np.zeros(9), np.full(9, radius)]
+    )
     v, t = tube(path, np.full(9, radius), (0.0, 0.0, 1.0), segments=24)
     v[:, 2] -= v[:, 2].min()
-    return Shape("marker", name, {"radius": radius, "length": length}, v, t, tuple(color),
-                 float(v[:, 2].max()))
+    return Shape(
+        "marker",
+        name,
+        {"radius": radius, "length": length},
+        v,
+        t,
+        tuple(color),
+        float(v[:, 2].max()),
+    )
 
 
-def scissors(length: float = 0.17, blade: float = 0.016, thickness: float = 0.008,
-             angle_deg: float = 14.0, *, name: str = "scissors", color=(200, 60, 60)) -> Shape:
+def scissors(
+    length: float = 0.17,
+    blade: float = 0.016,
+    thickness: float = 0.008,
+    angle_deg: float = 14.0,
+    *,
+    name: str = "scissors",
+    color=(200, 60, 60),
+) -> Shape:
     """Closed scissors lying flat: two blades `length` long crossing at `angle_deg`, each
     `thickness` thick (the second on the first), handles at -x. Flat top: no outline."""
     parts = []
     for k, turn in enumerate((np.radians(angle_deg) / 2, -np.radians(angle_deg) / 2)):
-        v, t = block(-length / 2, -blade / 2, length / 2, blade / 2, k * thickness,
-                     (k + 1) * thickness)
+        v, t = block(
+            -length / 2, -blade / 2, length / 2, blade / 2, k * thickness, (k + 1) * thickness
+        )
         c, s_ = np.cos(turn), np.sin(turn)
         v = v @ np.array([[c, s_, 0.0], [-s_, c, 0.0], [0.0, 0.0, 1.0]])
         parts.append((v, t))
@@ -417,8 +572,15 @@ def scissors(length: float = 0.17, blade: float = 0.016, thickness: float = 0.00
     return Shape("scissors", name, params, v, t, tuple(color), float(2 * thickness))
 
 
-def clamp(sx: float = 0.11, sy: float = 0.07, arm: float = 0.022, height: float = 0.025, *,
-          name: str = "clamp", color=(230, 120, 20)) -> Shape:
+def clamp(
+    sx: float = 0.11,
+    sy: float = 0.07,
+    arm: float = 0.022,
+    height: float = 0.025,
+    *,
+    name: str = "clamp",
+    color=(230, 120, 20),
+) -> Shape:
     """A small clamp lying flat: an L `height` (1 to 3 cm) tall."""
     shape = lshape(sx, sy, arm, height, name=name, color=color)
     return replace(shape, type="clamp")
@@ -429,54 +591,87 @@ def clamp(sx: float = 0.11, sy: float = 0.07, arm: float = 0.022, height: float 
 # rendered with the background label 0.
 
 
-def robot_gripper(reach: float = 0.45, *, name: str = "robot_arm", color=(170, 175, 185)
-                  ) -> Shape:
+def robot_gripper(reach: float = 0.45, *, name: str = "robot_arm", color=(170, 175, 185)) -> Shape:
     """A robot's forearm, wrist and open parallel gripper, fingertips at the object origin
     pointing down (-z), the forearm reaching `reach` metres along -x at 0.12 m above the
     fingertips. Place it with `base` > 0 (it hangs over the table) near the image border."""
     fingers = [block(-0.01, y - 0.005, 0.01, y + 0.005, 0.0, 0.05) for y in (-0.045, 0.035)]
-    v, t = merged(fingers + [
-        block(-0.02, -0.055, 0.02, 0.055, 0.05, 0.08),   # palm
-        block(-0.04, -0.04, 0.04, 0.04, 0.08, 0.16),     # wrist
-        block(-reach, -0.045, 0.0, 0.045, 0.12, 0.21),   # forearm
-    ])
-    return Shape("robot_arm", name, {"reach": reach}, v, t, tuple(color), 0.21,
-                 graspable=False)
+    v, t = merged(
+        fingers
+        + [
+            block(-0.02, -0.055, 0.02, 0.055, 0.05, 0.08),  # palm
+            block(-0.04, -0.04, 0.04, 0.04, 0.08, 0.16),  # wrist
+            block(-reach, -0.045, 0.0, 0.045, 0.12, 0.21),  # forearm
+        ]
+    )
+    return Shape("robot_arm", name, {"reach": reach}, v, t, tuple(color), 0.21, graspable=False)
 
 
-def cabinet(sx: float = 0.5, sy: float = 0.4, sz: float = 0.8, *, name: str = "cabinet",
-            color=(210, 200, 180)) -> Shape:
+def cabinet(
+    sx: float = 0.5,
+    sy: float = 0.4,
+    sz: float = 0.8,
+    *,
+    name: str = "cabinet",
+    color=(210, 200, 180),
+) -> Shape:
     """Furniture standing on the floor beside the table (a cabinet, a chair): a box."""
     return replace(box(sx, sy, sz, name=name, color=color), type="cabinet", graspable=False)
 
 
-def rig(sx: float = 0.3, sy: float = 0.3, sz: float = 1.2, bar: float = 0.03, *,
-        name: str = "rig", color=(190, 190, 200)) -> Shape:
+def rig(
+    sx: float = 0.3,
+    sy: float = 0.3,
+    sz: float = 1.2,
+    bar: float = 0.03,
+    *,
+    name: str = "rig",
+    color=(190, 190, 200),
+) -> Shape:
     """A metal rig: four vertical bars on the corners of sx x sy, tied by two rings of
     horizontal bars, `sz` tall (a sensor mount, a shelf frame)."""
     hx, hy, b = sx / 2.0, sy / 2.0, bar / 2.0
     bars = [block(x - b, y - b, x + b, y + b, 0.0, sz) for x in (-hx, hx) for y in (-hy, hy)]
     for z in (0.4 * sz, 0.95 * sz):
-        bars += [block(-hx, -hy - b, hx, -hy + b, z, z + bar),
-                 block(-hx, hy - b, hx, hy + b, z, z + bar),
-                 block(-hx - b, -hy, -hx + b, hy, z, z + bar),
-                 block(hx - b, -hy, hx + b, hy, z, z + bar)]
+        bars += [
+            block(-hx, -hy - b, hx, -hy + b, z, z + bar),
+            block(-hx, hy - b, hx, hy + b, z, z + bar),
+            block(-hx - b, -hy, -hx + b, hy, z, z + bar),
+            block(hx - b, -hy, hx + b, hy, z, z + bar),
+        ]
     v, t = merged(bars)
-    return Shape("rig", name, {"sx": sx, "sy": sy, "sz": sz, "bar": bar}, v, t, tuple(color),
-                 float(sz), graspable=False)
+    return Shape(
+        "rig",
+        name,
+        {"sx": sx, "sy": sy, "sz": sz, "bar": bar},
+        v,
+        t,
+        tuple(color),
+        float(sz),
+        graspable=False,
+    )
 
 
 # ---------------------------------------------------------------- the room
 
 
-def table(sx: float = 1.0, sy: float = 0.8, thickness: float = 0.03, *,
-          color=COLORS["table"]) -> Shape:
+def table(
+    sx: float = 1.0, sy: float = 0.8, thickness: float = 0.03, *, color=COLORS["table"]
+) -> Shape:
     """The table: a closed slab sx x sy centred on the world origin, top at z = 0."""
     hx, hy = sx / 2.0, sy / 2.0
     rect = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
     v, t = prism(rect, thickness, z0=-thickness)
-    return Shape("table", "table", {"sx": sx, "sy": sy, "thickness": thickness}, v, t,
-                 tuple(color), 0.0, (rect, ()))
+    return Shape(
+        "table",
+        "table",
+        {"sx": sx, "sy": sy, "thickness": thickness},
+        v,
+        t,
+        tuple(color),
+        0.0,
+        (rect, ()),
+    )
 
 
 def floor(depth: float = 0.515, size: float = 10.0, *, color=COLORS["floor"]) -> Shape:
@@ -484,5 +679,6 @@ def floor(depth: float = 0.515, size: float = 10.0, *, color=COLORS["floor"]) ->
     h = size / 2.0
     v = np.array([[-h, -h, -depth], [h, -h, -depth], [h, h, -depth], [-h, h, -depth]])
     t = np.array([[0, 1, 2], [0, 2, 3]], np.int64)
-    return Shape("floor", "floor", {"depth": depth, "size": size}, v, t, tuple(color),
-                 -float(depth))
+    return Shape(
+        "floor", "floor", {"depth": depth, "size": size}, v, t, tuple(color), -float(depth)
+    )

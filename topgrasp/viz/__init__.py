@@ -18,19 +18,24 @@ from topgrasp.errors import ConfigError, InputError
 from topgrasp.model import Cloud, Scene
 
 #: the suffix of a picture file -> what it holds
-PICTURE_KINDS = {".png": "the sensor's view and a top-down view",
-                 ".html": "an interactive 3-D view"}
+PICTURE_KINDS = {
+    ".png": "the sensor's view and a top-down view",
+    ".html": "an interactive 3-D view",
+}
 
 
 def check_kind(path: str | Path, option: str) -> None:
     """ConfigError naming `option` unless `path` ends in a picture suffix (.png or .html)."""
     if Path(path).suffix.lower() not in PICTURE_KINDS:
-        raise ConfigError(f"{option} {path}: expected a .png file (the sensor's view and a "
-                          f"top-down view) or an .html file (an interactive 3-D view)")
+        raise ConfigError(
+            f"{option} {path}: expected a .png file (the sensor's view and a "
+            f"top-down view) or an .html file (an interactive 3-D view)"
+        )
 
 
-def scene_cloud(doc: dict[str, Any], doc_path: str | Path,
-                cloud_path: str | Path | None = None) -> Cloud:
+def scene_cloud(
+    doc: dict[str, Any], doc_path: str | Path, cloud_path: str | Path | None = None
+) -> Cloud:
     """The cloud a document was made from, as `read_cloud` reads it.
 
     cloud_path : where it is; None: the document's input.path as given, or, when that is a
@@ -44,20 +49,25 @@ def scene_cloud(doc: dict[str, Any], doc_path: str | Path,
     if cloud_path is None and not path.is_absolute() and not path.exists():
         beside = Path(doc_path).parent / path
         if not beside.exists():
-            raise InputError(naming=lambda n: f"{doc_path}: its cloud {path} is neither there "
-                                              f"nor in {Path(doc_path).parent}; give it with "
-                                              f"{n('cloud_path')}")
+            raise InputError(
+                naming=lambda n: (
+                    f"{doc_path}: its cloud {path} is neither there "
+                    f"nor in {Path(doc_path).parent}; give it with "
+                    f"{n('cloud_path')}"
+                )
+            )
         path = beside
     loaded = read_cloud(path)
     if loaded.source.sha256 != doc["input"]["sha256"]:
-        raise InputError(f"{path}: not the cloud {doc_path} was made from (sha256 "
-                         f"{loaded.source.sha256[:12]}..., the document's "
-                         f"{doc['input']['sha256'][:12]}...)")
+        raise InputError(
+            f"{path}: not the cloud {doc_path} was made from (sha256 "
+            f"{loaded.source.sha256[:12]}..., the document's "
+            f"{doc['input']['sha256'][:12]}...)"
+        )
     return loaded.cloud
 
 
-def write_picture(path: str | Path, doc: dict[str, Any], cloud: Cloud,
-                  scene: Scene) -> None:
+def write_picture(path: str | Path, doc: dict[str, Any], cloud: Cloud, scene: Scene) -> None:
     """Draw the scene of `doc` into `path`, a .png or an .html file, all or nothing.
 
     cloud, scene : the file the document was made from and the document's scene on the

@@ -41,12 +41,16 @@ MAX_OBJECT_POINTS = 40_000
 # Margin (m) around the objects in the top-down view.
 MARGIN = 0.05
 
-CONTACT = {"marker": "o", "s": 22, "c": "red", "edgecolors": "white", "linewidths": 0.8,
-           "zorder": 5}
-FINGER = {"facecolor": (1.0, 0.85, 0.0, 0.55), "edgecolor": "black", "linewidth": 0.8,
-          "zorder": 4}
-HAND = {"facecolor": "none", "edgecolor": "0.25", "linewidth": 0.8, "linestyle": "--",
-        "zorder": 3}
+CONTACT = {
+    "marker": "o",
+    "s": 22,
+    "c": "red",
+    "edgecolors": "white",
+    "linewidths": 0.8,
+    "zorder": 5,
+}
+FINGER = {"facecolor": (1.0, 0.85, 0.0, 0.55), "edgecolor": "black", "linewidth": 0.8, "zorder": 4}
+HAND = {"facecolor": "none", "edgecolor": "0.25", "linewidth": 0.8, "linestyle": "--", "zorder": 3}
 
 
 def scene_figure(doc: dict[str, Any], labelled: LabelledCloud):
@@ -63,33 +67,51 @@ def scene_figure(doc: dict[str, Any], labelled: LabelledCloud):
     _sensor_panel(sensor, doc, labelled)
     _top_panel(top, doc, labelled)
     n_grasps = sum(len(o["grasps"]) for o in doc["objects"])
-    fig.suptitle(f"{Path(doc['input']['path']).name}: {len(doc['objects'])} objects, "
-                 f"{n_grasps} grasps; status {_short(doc['status'], 90)}")
-    fig.legend(handles=[Line2D([], [], color="black", label="top outline"),
-                        Line2D([], [], ls="", marker="o", color="red", mec="white",
-                               label="contact"),
-                        Line2D([], [], color="red", label="closing line"),
-                        Patch(**{k: FINGER[k] for k in ("facecolor", "edgecolor")},
-                              label="finger"),
-                        Patch(**{k: HAND[k] for k in ("facecolor", "edgecolor", "linestyle")},
-                              label="hand (top-down)"),
-                        Patch(facecolor=(MISSING_GREY,) * 3, edgecolor="0.5",
-                              label="no point, or no depth (sensor view)")],
-               loc="outside lower center", ncols=6, fontsize=9, frameon=False)
+    fig.suptitle(
+        f"{Path(doc['input']['path']).name}: {len(doc['objects'])} objects, "
+        f"{n_grasps} grasps; status {_short(doc['status'], 90)}"
+    )
+    fig.legend(
+        handles=[
+            Line2D([], [], color="black", label="top outline"),
+            Line2D([], [], ls="", marker="o", color="red", mec="white", label="contact"),
+            Line2D([], [], color="red", label="closing line"),
+            Patch(**{k: FINGER[k] for k in ("facecolor", "edgecolor")}, label="finger"),
+            Patch(
+                **{k: HAND[k] for k in ("facecolor", "edgecolor", "linestyle")},
+                label="hand (top-down)",
+            ),
+            Patch(
+                facecolor=(MISSING_GREY,) * 3,
+                edgecolor="0.5",
+                label="no point, or no depth (sensor view)",
+            ),
+        ],
+        loc="outside lower center",
+        ncols=6,
+        fontsize=9,
+        frameon=False,
+    )
     return fig
 
 
 def _short(text: str, limit: int) -> str:
-    return text if len(text) <= limit else text[:limit - 3] + "..."
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _sensor_panel(ax, doc, labelled: LabelledCloud) -> None:
     cloud = labelled.cloud
     project = sensor_view(cloud)
-    ax.imshow(sensor_image(cloud, point_colours(cloud, labelled.objects), project),
-              interpolation="nearest")
-    ax.set_title("as the sensor saw it" if cloud.organized else
-                 "from the sensor (an unorganized cloud: its points projected)", fontsize=10)
+    ax.imshow(
+        sensor_image(cloud, point_colours(cloud, labelled.objects), project),
+        interpolation="nearest",
+    )
+    ax.set_title(
+        "as the sensor saw it"
+        if cloud.organized
+        else "from the sensor (an unorganized cloud: its points projected)",
+        fontsize=10,
+    )
     ax.set_xticks([])
     ax.set_yticks([])
     ax.autoscale(False)  # overlays reaching past the image must not rescale it
@@ -107,17 +129,35 @@ def _sensor_panel(ax, doc, labelled: LabelledCloud) -> None:
         uv = project(cloud.points[labelled.objects == k + 1])
         uv = uv[np.isfinite(uv).all(axis=1)]
         if len(uv):
-            ax.text(np.median(uv[:, 0]), uv[:, 1].min(), str(obj["id"]), fontsize=8,
-                    ha="center", va="bottom", zorder=6, clip_on=True,
-                    bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "alpha": 0.8,
-                          "edgecolor": object_colour(k)})
+            ax.text(
+                np.median(uv[:, 0]),
+                uv[:, 1].min(),
+                str(obj["id"]),
+                fontsize=8,
+                ha="center",
+                va="bottom",
+                zorder=6,
+                clip_on=True,
+                bbox={
+                    "boxstyle": "round,pad=0.15",
+                    "facecolor": "white",
+                    "alpha": 0.8,
+                    "edgecolor": object_colour(k),
+                },
+            )
 
 
 def _top_panel(ax, doc, labelled: LabelledCloud) -> None:
     ax.set_title("from above, table frame (m)", fontsize=10)
     if doc["table"] is None:
-        ax.text(0.5, 0.5, f"no table\n{_short(doc['status'], 60)}", ha="center", va="center",
-                transform=ax.transAxes)
+        ax.text(
+            0.5,
+            0.5,
+            f"no table\n{_short(doc['status'], 60)}",
+            ha="center",
+            va="center",
+            transform=ax.transAxes,
+        )
         ax.set_axis_off()
         return
     frame = np.asarray(doc["table"]["frame"], dtype=float)
@@ -132,8 +172,14 @@ def _top_panel(ax, doc, labelled: LabelledCloud) -> None:
         lo, hi = shown.min(axis=0) - MARGIN, shown.max(axis=0) + MARGIN
         flat_table = flat_table[((flat_table >= lo) & (flat_table <= hi)).all(axis=1)]
     ax.scatter(*flat_table.T, c="0.75", s=1.5, marker=".", linewidths=0, rasterized=True)
-    ax.scatter(*flat_objects.T, c=[object_colour(k - 1) for k in labelled.objects[mine]],
-               s=4.0, marker=".", linewidths=0, rasterized=True)
+    ax.scatter(
+        *flat_objects.T,
+        c=[object_colour(k - 1) for k in labelled.objects[mine]],
+        s=4.0,
+        marker=".",
+        linewidths=0,
+        rasterized=True,
+    )
     gripper = gripper_of(doc)
     for k, obj in enumerate(doc["objects"]):
         for ring in outline_rings(obj):
@@ -155,9 +201,20 @@ def _top_panel(ax, doc, labelled: LabelledCloud) -> None:
         label = str(obj["id"])
         if obj["status"] != "ok":
             label += ": " + obj["status"].split(":")[0]
-        ax.text(*at, label, fontsize=8, ha="center", va="center", zorder=6,
-                bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "alpha": 0.8,
-                      "edgecolor": object_colour(k)})
+        ax.text(
+            *at,
+            label,
+            fontsize=8,
+            ha="center",
+            va="center",
+            zorder=6,
+            bbox={
+                "boxstyle": "round,pad=0.15",
+                "facecolor": "white",
+                "alpha": 0.8,
+                "edgecolor": object_colour(k),
+            },
+        )
     ax.margins(0.02)
     ax.set_aspect("equal", adjustable="datalim")  # fill the panel: widen the limits
     ax.tick_params(labelsize=8)

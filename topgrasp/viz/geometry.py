@@ -21,10 +21,33 @@ from topgrasp.model import Cloud
 
 # Distinct object colours: matplotlib's tab20, its ten strong colours first, then their
 # light partners, so that the first ten objects never share a hue.
-PALETTE = np.array([[int(h[i:i + 2], 16) / 255 for i in (1, 3, 5)] for h in (
-    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
-    "#bcbd22", "#17becf", "#aec7e8", "#ffbb78", "#98df8a", "#ff9896", "#c5b0d5", "#c49c94",
-    "#f7b6d2", "#c7c7c7", "#dbdb8d", "#9edae5")])
+PALETTE = np.array(
+    [
+        [int(h[i : i + 2], 16) / 255 for i in (1, 3, 5)]
+        for h in (
+            "#1f77b4",
+            "#ff7f0e",
+            "#2ca02c",
+            "#d62728",
+            "#9467bd",
+            "#8c564b",
+            "#e377c2",
+            "#7f7f7f",
+            "#bcbd22",
+            "#17becf",
+            "#aec7e8",
+            "#ffbb78",
+            "#98df8a",
+            "#ff9896",
+            "#c5b0d5",
+            "#c49c94",
+            "#f7b6d2",
+            "#c7c7c7",
+            "#dbdb8d",
+            "#9edae5",
+        )
+    ]
+)
 #: how much of an object pixel's colour is the object's (the rest is the scan's own)
 OBJECT_MIX = 0.65
 #: grey of a pixel the sensor saw nothing at
@@ -60,7 +83,7 @@ def point_colours(cloud: Cloud, objects: np.ndarray) -> np.ndarray:
 def thin(rows: np.ndarray, most: int) -> np.ndarray:
     """Every k-th of `rows`, k the smallest step that leaves at most `most` (evenly spread
     over the scan, and the same picture every time)."""
-    return rows[::max(1, -(-len(rows) // most))]
+    return rows[:: max(1, -(-len(rows) // most))]
 
 
 def to_frame(points: np.ndarray, frame: np.ndarray) -> np.ndarray:
@@ -82,8 +105,9 @@ def outline_rings(obj: dict[str, Any]) -> list[np.ndarray]:
     if top is None or top["outline"] is None:
         return []
     rings = [top["outline"]["exterior"], *top["outline"]["holes"]]
-    return [from_frame(np.c_[np.asarray(r, dtype=float), np.zeros(len(r))], top["frame"])
-            for r in rings]
+    return [
+        from_frame(np.c_[np.asarray(r, dtype=float), np.zeros(len(r))], top["frame"]) for r in rings
+    ]
 
 
 def gripper_of(doc: dict[str, Any]) -> Gripper:
@@ -141,10 +165,13 @@ def sensor_view(cloud: Cloud) -> Pinhole:
     if cloud.organized and len(front) >= 2:
         pixel = cloud.index[front]
         ratio = points[front, :2] / points[front, 2:]
-        fit = [np.linalg.lstsq(np.c_[ratio[:, i], np.ones(len(front))], grid, rcond=None)[0]
-               for i, grid in ((0, pixel % cloud.width), (1, pixel // cloud.width))]
-        return Pinhole(np.eye(3), fit[0][0], fit[1][0], fit[0][1], fit[1][1], cloud.width,
-                       cloud.height)
+        fit = [
+            np.linalg.lstsq(np.c_[ratio[:, i], np.ones(len(front))], grid, rcond=None)[0]
+            for i, grid in ((0, pixel % cloud.width), (1, pixel // cloud.width))
+        ]
+        return Pinhole(
+            np.eye(3), fit[0][0], fit[1][0], fit[0][1], fit[1][1], cloud.width, cloud.height
+        )
     finite = points[np.isfinite(points).all(axis=1)]
     ahead = finite.mean(axis=0)
     # Points all around the origin have no direction they lie in: look along z.
@@ -159,8 +186,9 @@ def sensor_view(cloud: Cloud) -> Pinhole:
     span = np.maximum(hi - lo, 1e-9)
     width = int(np.clip(np.sqrt(len(ratio) / 2 * span[0] / span[1]), 100, 960))
     f = (width - 1) / span[0]
-    return Pinhole(unit.rotation, f, f, -lo[0] * f, -lo[1] * f, width,
-                   int(np.ceil(span[1] * f)) + 1)
+    return Pinhole(
+        unit.rotation, f, f, -lo[0] * f, -lo[1] * f, width, int(np.ceil(span[1] * f)) + 1
+    )
 
 
 def sensor_image(cloud: Cloud, colours: np.ndarray, camera: Pinhole) -> np.ndarray:
@@ -177,8 +205,12 @@ def sensor_image(cloud: Cloud, colours: np.ndarray, camera: Pinhole) -> np.ndarr
         image[cloud.index[seen]] = colours[seen]
         return image.reshape(camera.height, camera.width, 3)
     uv = np.rint(camera(cloud.points))
-    inside = np.flatnonzero(np.isfinite(uv).all(axis=1) & (uv >= 0).all(axis=1)
-                            & (uv[:, 0] < camera.width) & (uv[:, 1] < camera.height))
+    inside = np.flatnonzero(
+        np.isfinite(uv).all(axis=1)
+        & (uv >= 0).all(axis=1)
+        & (uv[:, 0] < camera.width)
+        & (uv[:, 1] < camera.height)
+    )
     pixel = (uv[inside, 1] * camera.width + uv[inside, 0]).astype(np.int64)
     depth = np.linalg.norm(cloud.points[inside], axis=1)
     order = np.lexsort((depth, pixel))  # by pixel, nearest first

@@ -29,8 +29,22 @@ MAX_OBJECT_POINTS = 40_000
 
 # The 12 triangles of a box over its corners as geometry.grasp_boxes orders them (corner
 # c = 4 x + 2 y + z, each bit a min or max): two per face.
-_TRIANGLES = np.array([[0, 1, 3], [0, 3, 2], [4, 5, 7], [4, 7, 6], [0, 1, 5], [0, 5, 4],
-                       [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 3, 7], [1, 7, 5]])
+_TRIANGLES = np.array(
+    [
+        [0, 1, 3],
+        [0, 3, 2],
+        [4, 5, 7],
+        [4, 7, 6],
+        [0, 1, 5],
+        [0, 5, 4],
+        [2, 3, 7],
+        [2, 7, 6],
+        [0, 2, 6],
+        [0, 6, 4],
+        [1, 3, 7],
+        [1, 7, 5],
+    ]
+)
 
 
 def _rgb(colour) -> str:
@@ -51,44 +65,88 @@ def scene_figure_3d(doc: dict[str, Any], labelled: LabelledCloud):
 
     traces = []
     table = local(points[thin(np.flatnonzero(labelled.table), MAX_TABLE_POINTS)])
-    traces.append(go.Scatter3d(x=table[:, 0], y=table[:, 1], z=table[:, 2], mode="markers",
-                               name="table", marker={"size": 1, "color": "rgb(170,170,170)"},
-                               hoverinfo="skip"))
+    traces.append(
+        go.Scatter3d(
+            x=table[:, 0],
+            y=table[:, 1],
+            z=table[:, 2],
+            mode="markers",
+            name="table",
+            marker={"size": 1, "color": "rgb(170,170,170)"},
+            hoverinfo="skip",
+        )
+    )
     # One step for all objects, so that each keeps its share of the points.
     step = max(1, -(-np.count_nonzero(labelled.objects) // MAX_OBJECT_POINTS))
     gripper = gripper_of(doc)
     contacts, hover, boxes = [], [], []
     for k, obj in enumerate(doc["objects"]):
         mine = local(points[np.flatnonzero(labelled.objects == k + 1)[::step]])
-        traces.append(go.Scatter3d(x=mine[:, 0], y=mine[:, 1], z=mine[:, 2], mode="markers",
-                                   name=f"object {obj['id']}",
-                                   marker={"size": 1.5, "color": _rgb(object_colour(k))},
-                                   hovertext=f"object {obj['id']}: {obj['status']}",
-                                   hoverinfo="text"))
+        traces.append(
+            go.Scatter3d(
+                x=mine[:, 0],
+                y=mine[:, 1],
+                z=mine[:, 2],
+                mode="markers",
+                name=f"object {obj['id']}",
+                marker={"size": 1.5, "color": _rgb(object_colour(k))},
+                hovertext=f"object {obj['id']}: {obj['status']}",
+                hoverinfo="text",
+            )
+        )
         rings = [np.vstack([local(r), np.full((1, 3), np.nan)]) for r in outline_rings(obj)]
         if rings:
             line = np.vstack(rings)  # NaN rows break the line between rings
-            traces.append(go.Scatter3d(x=line[:, 0], y=line[:, 1], z=line[:, 2],
-                                       mode="lines", name=f"outline {obj['id']}",
-                                       line={"color": "black", "width": 3}, hoverinfo="skip"))
+            traces.append(
+                go.Scatter3d(
+                    x=line[:, 0],
+                    y=line[:, 1],
+                    z=line[:, 2],
+                    mode="lines",
+                    name=f"outline {obj['id']}",
+                    line={"color": "black", "width": 3},
+                    hoverinfo="skip",
+                )
+            )
         for j, grasp in enumerate(obj["grasps"]):
             contacts.append(local(grasp["contacts"]))
-            hover += [(f"object {obj['id']} grasp {j}: width {grasp['width'] * 1000:.1f} mm, "
-                       f"score {grasp['score']:.2f}")] * 2
+            hover += [
+                (
+                    f"object {obj['id']} grasp {j}: width {grasp['width'] * 1000:.1f} mm, "
+                    f"score {grasp['score']:.2f}"
+                )
+            ] * 2
             boxes.append(local(grasp_boxes(grasp, gripper).reshape(-1, 3)).reshape(3, 8, 3))
     if contacts:
         c = np.vstack(contacts)
-        traces.append(go.Scatter3d(x=c[:, 0], y=c[:, 1], z=c[:, 2], mode="markers",
-                                   name="contacts", marker={"size": 4, "color": "red"},
-                                   hovertext=hover, hoverinfo="text"))
+        traces.append(
+            go.Scatter3d(
+                x=c[:, 0],
+                y=c[:, 1],
+                z=c[:, 2],
+                mode="markers",
+                name="contacts",
+                marker={"size": 4, "color": "red"},
+                hovertext=hover,
+                hoverinfo="text",
+            )
+        )
         boxes = np.array(boxes)  # (grasps, 3 boxes, 8 corners, 3)
         traces.append(_boxes(go, boxes[:, :2], "fingers", "rgb(255,216,0)", 1.0))
         traces.append(_boxes(go, boxes[:, 2:], "hands", "rgb(90,90,90)", 0.2))
     n_grasps = sum(len(o["grasps"]) for o in doc["objects"])
-    title = (f"{Path(doc['input']['path']).name}: {len(doc['objects'])} objects, {n_grasps} "
-             f"grasps; status {doc['status']} ({'table' if doc['table'] else 'input'} frame, m)")
-    return go.Figure(traces, layout={"title": title, "scene": {"aspectmode": "data"},
-                                         "legend": {"itemsizing": "constant"}})
+    title = (
+        f"{Path(doc['input']['path']).name}: {len(doc['objects'])} objects, {n_grasps} "
+        f"grasps; status {doc['status']} ({'table' if doc['table'] else 'input'} frame, m)"
+    )
+    return go.Figure(
+        traces,
+        layout={
+            "title": title,
+            "scene": {"aspectmode": "data"},
+            "legend": {"itemsizing": "constant"},
+        },
+    )
 
 
 def _boxes(go, corners: np.ndarray, name: str, colour: str, opacity: float):
@@ -96,14 +154,24 @@ def _boxes(go, corners: np.ndarray, name: str, colour: str, opacity: float):
     corners = corners.reshape(-1, 8, 3)
     faces = (_TRIANGLES[None] + 8 * np.arange(len(corners))[:, None, None]).reshape(-1, 3)
     v = corners.reshape(-1, 3)
-    return go.Mesh3d(x=v[:, 0], y=v[:, 1], z=v[:, 2], i=faces[:, 0], j=faces[:, 1],
-                     k=faces[:, 2], name=name, color=colour, opacity=opacity, flatshading=True,
-                     showlegend=True, hoverinfo="skip")
+    return go.Mesh3d(
+        x=v[:, 0],
+        y=v[:, 1],
+        z=v[:, 2],
+        i=faces[:, 0],
+        j=faces[:, 1],
+        k=faces[:, 2],
+        name=name,
+        color=colour,
+        opacity=opacity,
+        flatshading=True,
+        showlegend=True,
+        hoverinfo="skip",
+    )
 
 
 def write_html(fig, path: str | Path) -> None:
     """The figure as one self-contained HTML file (plotly.js embedded: works offline)."""
     import plotly.io as pio
 
-    pio.write_html(fig, file=str(path), include_plotlyjs=True, full_html=True,
-                   auto_open=False)
+    pio.write_html(fig, file=str(path), include_plotlyjs=True, full_html=True, auto_open=False)
