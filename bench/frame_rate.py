@@ -108,11 +108,6 @@ def scaled_scenes(folder: Path) -> dict[int, Path]:
     return out
 
 
-def stage_medians(runs: list[dict]) -> dict[str, float]:
-    names = dict.fromkeys(n for r in runs for n in r["stages"])
-    return {n: statistics.median(r["stages"].get(n, 0.0) for r in runs) for n in names}
-
-
 def targets(doc: dict) -> list[dict]:
     """Issue 13's targets, from what main() measured: met True/False, or None (not checked)."""
     out = []
@@ -149,7 +144,7 @@ def targets(doc: dict) -> list[dict]:
             base = idle.get(f"default/{name}")
             if not (ours and base):
                 continue
-            for stage, ms in ours["stages_median_ms"].items():
+            for stage, ms in ((s, v["median"]) for s, v in ours["stages_ms"].items()):
                 before = base["stages_ms"].get(stage, {}).get("median", 0.0)
                 if before >= MIN_STAGE_MS and (worst is None or ms / before > worst[0]):
                     worst = (ms / before, f"{name} {stage}: {before:.1f} -> {ms:.1f} ms")

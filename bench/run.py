@@ -494,10 +494,7 @@ def main(argv=None) -> int:
         for name, (ply, pcd) in frame.items():
             print(f"bench: {name}, loaded ...", flush=True)
             ours, pcl, anchor = interleaved(ply, pcd, [default], anchor, args.runs, doc)
-            loaded["ours"][name] = {
-                **summarize_runs(ours[0]),
-                "stages_median_ms": frame_rate.stage_medians(ours[0]),
-            }
+            loaded["ours"][name] = summarize_runs(ours[0])
             if pcl:
                 loaded["pcl"][name] = summarize_runs(pcl)
     calibration["factor"] = round(calibration["loaded_s"] / calibration["idle_s"], 3)
@@ -613,10 +610,10 @@ def bench_scaling(paths: dict[int, Path], config, runs: int) -> dict:
     medians = {}
     for pixels in (small, large):
         run_ours(paths[pixels], config)
-        done = [run_ours(paths[pixels], config) for _ in range(runs)]
+        done = summarize_runs([run_ours(paths[pixels], config) for _ in range(runs)])
         medians[pixels] = {
-            **frame_rate.stage_medians(done),
-            "total": statistics.median(r["total"] for r in done),
+            **{n: s["median"] for n, s in done["stages_ms"].items()},
+            "total": done["total_ms"]["median"],
         }
     ratios = {
         name: round(medians[large][name] / ms, 3)
@@ -658,14 +655,14 @@ def bench_startup(doc: dict, scenes: dict, anchor, help_runs: int, cmd_runs: int
             timed = json.loads(Path(f"{tmp}/g.json").read_text())["timings"]
             out["write_timed"] = any(t["stage"] == "write" for t in timed)
         for name, (_, pcd) in scenes.items():
-            ours = doc["command"][f"detect/{name}"]["wall_s"]["median"]
             if anchor is None:
-                continue
+                break
+            ours = doc["command"][f"detect/{name}"]["wall_s"]["median"]
             walls = []
             for _ in range(cmd_runs):
-                whole = run_command([str(anchor), str(pcd), "--voxel", "--repeat", "1"])
-                one_run = json.loads(whole["last_output"][len("RESULT ") :])["median_ms"]
-                walls.append(whole["wall"] - one_run["total"] / 1e3)
+                start = time.perf_counter()
+                one_run = run_pcl(anchor, pcd)
+                walls.append(time.perf_counter() - start - one_run["total"] / 1e3)
             pcl = statistics.median(walls)
             out["detect_vs_pcl"][name] = {
                 "ours_s": ours,
