@@ -9,6 +9,7 @@ limit or a monkeypatch that makes a failure happen at a chosen moment.
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -30,3 +31,15 @@ def env(**extra: str) -> dict[str, str]:
     base = {k: v for k, v in os.environ.items() if k != "PYTHONWARNINGS"}
     path = os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])
     return {**base, "PYTHONPATH": path, "COLUMNS": "200", **extra}
+
+
+def run(setup: str, *args, timeout: float = 120, **extra_env: str) -> subprocess.CompletedProcess:
+    """`topgrasp ARGS` as a process of its own after `setup`, waited for `timeout` seconds at
+    most; its stdout and stderr as text."""
+    return subprocess.run(
+        [*argv(setup), *map(str, args)],
+        env=env(**extra_env),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )

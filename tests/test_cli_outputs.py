@@ -171,13 +171,7 @@ def test_the_file_size_limit_is_a_full_disk_in_a_real_process(tmp_path, plane):
     # disk does with ENOSPC, in a process of its own.
     before = previous_set(tmp_path)
     setup = "import resource\nresource.setrlimit(resource.RLIMIT_FSIZE, (1000, 1000))"
-    done = subprocess.run(
-        [*command.argv(setup), "detect", str(plane), "-o", str(tmp_path / "out.json"), "-q"],
-        env=command.env(),
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = command.run(setup, "detect", plane, "-o", tmp_path / "out.json", "-q")
     assert done.returncode == 1, done.stderr
     assert done.stderr.count("\n") == 1 and "File too large" in done.stderr
     assert "out.json" in done.stderr and "internal error" not in done.stderr
@@ -237,13 +231,7 @@ write.markdown = interrupted_import
 
 def test_a_stop_signal_wrapped_by_an_extension_import_is_still_a_stop(tmp_path, plane):
     before = previous_set(tmp_path)
-    done = subprocess.run(
-        [*command.argv(WRAPPED_STOP), "detect", str(plane), "-o", str(tmp_path / "out.json"), "-q"],
-        env=command.env(),
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    done = command.run(WRAPPED_STOP, "detect", plane, "-o", tmp_path / "out.json", "-q", timeout=60)
     assert done.returncode == 130, done.stderr
     assert done.stderr.splitlines() == ["topgrasp: interrupted (SIGINT)"]
     assert files_in(tmp_path) == before
@@ -316,18 +304,8 @@ def test_an_output_folder_that_cannot_be_made_is_found_before_the_heavy_imports(
         "('open3d', 'topgrasp.registry', 'numpy') if m in sys.modules)))"
     )
     (tmp_path / "f").write_text("")
-    done = subprocess.run(
-        [
-            *command.argv(setup),
-            "detect",
-            str(SEED_WORLD),
-            "-o",
-            str(tmp_path / "f" / "no" / "g.json"),
-        ],
-        env=command.env(),
-        capture_output=True,
-        text=True,
-        timeout=60,
+    done = command.run(
+        setup, "detect", SEED_WORLD, "-o", tmp_path / "f" / "no" / "g.json", timeout=60
     )
     assert done.returncode == 2 and "is a file, not a directory" in done.stderr
     assert done.stdout.strip() == "[]"  # none of them imported
@@ -451,20 +429,7 @@ OTHER_WARNING = table_stage_that(
 
 
 def test_a_numeric_warning_is_an_error_naming_the_scene(tmp_path, plane):
-    done = subprocess.run(
-        [
-            *command.argv(NUMERIC_WARNING),
-            "detect",
-            str(plane),
-            "-o",
-            str(tmp_path / "g.json"),
-            "-q",
-        ],
-        env=command.env(),
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = command.run(NUMERIC_WARNING, "detect", plane, "-o", tmp_path / "g.json", "-q")
     assert done.returncode == 1, done.stderr
     assert done.stderr.splitlines() == [
         (
@@ -476,19 +441,9 @@ def test_a_numeric_warning_is_an_error_naming_the_scene(tmp_path, plane):
 
 
 def test_other_warnings_never_reach_stderr(tmp_path, plane):
-    done = subprocess.run(
-        [*command.argv(OTHER_WARNING), "detect", str(plane), "-o", str(tmp_path / "g.json"), "-q"],
-        env=command.env(),
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    done = command.run(OTHER_WARNING, "detect", plane, "-o", tmp_path / "g.json", "-q")
     assert done.returncode == 3 and done.stderr == ""
-    shown = subprocess.run(
-        [*command.argv(OTHER_WARNING), "detect", str(plane), "-o", str(tmp_path / "g.json"), "-q"],
-        env=command.env(PYTHONWARNINGS="default"),
-        capture_output=True,
-        text=True,
-        timeout=120,
+    shown = command.run(
+        OTHER_WARNING, "detect", plane, "-o", tmp_path / "g.json", "-q", PYTHONWARNINGS="default"
     )
     assert "DeprecationWarning: old API" in shown.stderr  # a developer can still see them
