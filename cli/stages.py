@@ -99,21 +99,13 @@ def stages_show(
 
     report = Report(debug, quiet, verbose)
     with report.guard():
-        from topgrasp.config import describe
+        from topgrasp.config import SECTIONS, describe, section_summary
         from topgrasp.registry import STAGES
 
         options = describe(name)
     console = Console()
-    if name == "gripper":
-        console.print(
-            "[bold]gripper[/bold]: the parallel-jaw gripper (metres) and its friction, "
-            "shared by the grasp and quality stages"
-        )
-    elif name == "robot":
-        console.print(
-            "[bold]robot[/bold]: where the robot stands, for grasp poses in its frame "
-            "(write) and models trained with its base (orientation)"
-        )
+    if name in SECTIONS:
+        console.print(f"[bold]{name}[/bold]: {section_summary(name)}")
     else:
         info = STAGES[name]
         console.print(f"[bold]{name}[/bold]: {info.summary}")

@@ -16,6 +16,7 @@ and options, and bad values, are ConfigErrors naming the file, stage and key.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -275,6 +276,13 @@ def describe(section: str) -> list[tuple[str, str, Any, str]]:
         (name, allowed(base, opt, c), default, c.doc)
         for name, default, base, opt, c in fields_of(cls)
     ]
+
+
+def section_summary(section: str) -> str:
+    """The first sentence of a config section's class docstring ('gripper' or 'robot'): what
+    `topgrasp stages show` and docs/stages.md say of it."""
+    first = inspect.cleandoc(SECTIONS[section].__doc__ or "").split("\n\n")[0]
+    return " ".join(first.split()).rstrip(".")
 
 
 def to_yaml(cfg: PipelineConfig) -> str:

@@ -14,9 +14,10 @@ from topgrasp.options import option
 
 @dataclass(frozen=True)
 class Gripper:
-    """A parallel-jaw gripper (metres; the defaults are GPD's), and its friction.
+    """A parallel-jaw gripper (metres; the defaults are GPD's) and its friction, which the
+    grasp and quality stages share.
 
-    The config's `gripper` section: the grasp and quality stages share it.
+    The config's `gripper` section.
     """
 
     max_opening: float = option(0.085, "widest the fingers open", low=0.0, low_open=True)

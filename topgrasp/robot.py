@@ -13,6 +13,9 @@ from topgrasp.options import option
 
 @dataclass(frozen=True)
 class Robot:
+    """Where the robot stands: grasp poses in its frame (write), and the base a model trained
+    with it measures from (orientation)."""
+
     sensor_to_robot: list | None = option(
         None,
         "the sensor -> robot transform; when given, every grasp also gets its pose in "

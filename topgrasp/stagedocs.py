@@ -10,14 +10,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from topgrasp.config import describe
+from topgrasp.config import SECTIONS, describe, section_summary
 from topgrasp.options import yaml_value
 from topgrasp.registry import STAGES
-
-GRIPPER = (
-    "The parallel-jaw gripper (metres) and its friction, shared by the grasp and quality "
-    "stages: the `gripper:` section of a config file."
-)
 
 
 def markdown() -> str:
@@ -42,7 +37,13 @@ def markdown() -> str:
         ]
         lines += [info.doc, ""] if info.doc else []
         lines += _options(name)
-    lines += ["## gripper", "", GRIPPER, ""] + _options("gripper")
+    for section in SECTIONS:
+        lines += [
+            f"## {section}",
+            "",
+            f"{section_summary(section)}: the `{section}:` section of a config file.",
+            "",
+        ] + _options(section)
     return "\n".join(lines)
 
 
