@@ -152,6 +152,9 @@ def usage_line(error: click_errors.UsageError, command: list[str], args: list[st
 
 
 app = typer.Typer(
+    # Help in Click's plain layout, for every command: Typer's rich boxes import rich and
+    # markdown-it, 80 of the 90 ms a `--help` took (issue 13: within 4x a bare interpreter).
+    rich_markup_mode=None,
     add_completion=True,
     no_args_is_help=True,
     pretty_exceptions_enable=False,

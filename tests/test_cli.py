@@ -405,7 +405,7 @@ def test_help_imports_nothing_heavy():
     code = (
         "import sys; from typer.testing import CliRunner; from cli.main import app; "
         "r = CliRunner().invoke(app, ['--help']); assert r.exit_code == 0; "
-        "print(sorted(m for m in ('open3d', 'shapely', 'scipy', 'topgrasp.pipeline') "
+        "print(sorted(m for m in ('open3d', 'shapely', 'scipy', 'topgrasp.pipeline', 'rich') "
         "if m in sys.modules))"
     )
     proc = subprocess.run(

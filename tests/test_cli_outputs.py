@@ -402,7 +402,10 @@ def test_a_file_name_that_looks_like_an_option_gets_a_hint():
 def test_help_is_still_the_full_help():
     result = cli("detect", "--help")
     assert result.exit_code == 0 and "Usage:" in result.stdout and "--output" in result.stdout
-    assert "╭" in result.stdout  # Typer's boxes, as before
+    # Click's plain layout (Typer's rich boxes cost 80 ms of a 90 ms --help: issue 13)
+    assert "Arguments:" in result.stdout and "Options:" in result.stdout
+    for option in ("--config", "--preset", "--set", "--format", "--viz", "--quiet", "--debug"):
+        assert option in result.stdout
 
 
 # ----------------------------------------------------------------------------- warnings
