@@ -99,6 +99,17 @@ def detect(
         targets = [None] if to_stdout else output_paths(scenes, output)
         # Before the config, which imports every stage (a second): a wrong -o costs no wait.
         check_outputs([t for t in targets if t is not None], scenes)
+    # So does a scene that is not there: it fails now, and the others go on.
+    found, codes = [], []
+    for scene, target in zip(scenes, targets):
+        gone = missing(scene)
+        if gone is None:
+            found.append((scene, target))
+        else:
+            codes.append(report.fail(gone))
+    if not found:
+        raise typer.Exit(EXIT_FAILED)
+    with report.guard():
         extra = ["write.graspnet=true"] if format == "graspnet" else []
         if orientation_model is not None:
             extra.append(f"orientation.model={json.dumps(str(orientation_model))}")
@@ -113,12 +124,11 @@ def detect(
     from topgrasp.io.atomic import parent_folders
     from topgrasp.io.results import scene_document
 
-    codes = []
     with (
         tempfile.TemporaryDirectory(prefix="topgrasp-stdin-") as spool_dir,
         parent_folders(written),
     ):
-        for scene_path, target in zip(scenes, targets):
+        for scene_path, target in found:
             try:
                 if str(scene_path) == STDIN:
                     from topgrasp.io.stream import spool
@@ -159,6 +169,16 @@ def detect(
             got_grasp = any(obj["grasps"] for obj in doc["objects"])
             codes.append(EXIT_OK if got_grasp else EXIT_NO_GRASP)
     raise typer.Exit(EXIT_FAILED if EXIT_FAILED in codes else max(codes, default=EXIT_OK))
+
+
+def missing(scene: Path):
+    """The error of a scene file that is not there (as reading it would say), or None."""
+    from topgrasp.errors import InputError
+    from topgrasp.io.stream import STDIN
+
+    if str(scene) == STDIN or os.path.lexists(scene):
+        return None
+    return InputError(f"{scene}: no such file")
 
 
 def detect_one(path: Path, cfg, target: Path | None, shown: str | None):

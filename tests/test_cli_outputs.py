@@ -311,6 +311,23 @@ def test_an_output_folder_that_cannot_be_made_is_found_before_the_heavy_imports(
     assert done.stdout.strip() == "[]"  # none of them imported
 
 
+def test_a_missing_scene_fails_before_the_heavy_imports_and_the_others_go_on(tmp_path):
+    setup = (
+        "import atexit, sys\natexit.register(lambda: print(sorted(m for m in "
+        "('open3d', 'topgrasp.registry', 'numpy') if m in sys.modules)))"
+    )
+    alone = command.run(setup, "detect", tmp_path / "gone.ply", "-q", timeout=60)
+    assert (
+        alone.returncode == 1
+        and alone.stderr == f"topgrasp: {tmp_path / 'gone.ply'}: no such file\n"
+    )
+    assert alone.stdout.strip() == "[]"  # none of them imported
+    out = tmp_path / "out"
+    both = command.run(setup, "detect", tmp_path / "gone.ply", SEED_WORLD, "-o", f"{out}/", "-q")
+    assert both.returncode == 1 and "gone.ply: no such file" in both.stderr
+    assert (out / "seed_world.grasps.json").is_file()
+
+
 # ----------------------------------------------------------------------------- learn
 
 
