@@ -164,6 +164,7 @@ app = typer.Typer(
 stages_app = typer.Typer(no_args_is_help=True, cls=Group, help="The pipeline's stages.")
 config_app = typer.Typer(no_args_is_help=True, cls=Group, help="Pipeline configurations.")
 learn_app = typer.Typer(
+    rich_markup_mode=None,  # its commands are made late (LearnGroup), outside the app's
     no_args_is_help=True,
     cls=LearnGroup,
     help="Learn the closing direction from local geometry (the second seed document).",

@@ -423,6 +423,8 @@ def test_help_is_still_the_full_help():
     assert "Arguments:" in result.stdout and "Options:" in result.stdout
     for option in ("--config", "--preset", "--set", "--format", "--viz", "--quiet", "--debug"):
         assert option in result.stdout
+    learn = cli("learn", "generate", "--help")  # made late, outside the app (LearnGroup)
+    assert "Options:" in learn.stdout and "╭" not in learn.stdout
 
 
 # ----------------------------------------------------------------------------- warnings
