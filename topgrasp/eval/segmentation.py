@@ -155,8 +155,6 @@ def boundary_scores(gt_image, pred_image, matched, radius: int | None = None) ->
     default `boundary_radius`) of its GT object's boundary count towards precision, over the
     boundary pixels of every predicted object; the GT's within `radius` of the prediction's,
     towards recall, over every GT object's. Edge cases as `segmentation_scores`."""
-    from scipy.ndimage import binary_dilation
-
     gt_image, pred_image = np.asarray(gt_image), np.asarray(pred_image)
     if gt_image.ndim != 2 or gt_image.shape != pred_image.shape:
         raise ValueError(
@@ -177,20 +175,71 @@ def boundary_scores(gt_image, pred_image, matched, radius: int | None = None) ->
         return {"boundary_precision": p, "boundary_recall": r, "boundary_f_measure": f}
     y, x = np.mgrid[-radius : radius + 1, -radius : radius + 1]
     disk = x * x + y * y <= radius * radius
-    gt_edges = {i: boundary_map(gt_image == i) for i in gt_ids}
-    pred_edges = {j: boundary_map(pred_image == j) for j in pred_ids}
+    gt_edges = _edges_near(gt_image, gt_ids)
+    pred_edges = _edges_near(pred_image, pred_ids)
     precise = recalled = 0
     for gt_id, pred_id, _ in matched:
         g, q = gt_edges[gt_id], pred_edges[pred_id]
-        precise += np.count_nonzero(q & binary_dilation(g, disk))
-        recalled += np.count_nonzero(g & binary_dilation(q, disk))
-    p = precise / max(sum(np.count_nonzero(e) for e in pred_edges.values()), 1)
-    r = recalled / max(sum(np.count_nonzero(e) for e in gt_edges.values()), 1)
+        precise += _within(q, g, disk, gt_image.shape)
+        recalled += _within(g, q, disk, gt_image.shape)
+    p = precise / max(sum(np.count_nonzero(e[2]) for e in pred_edges.values()), 1)
+    r = recalled / max(sum(np.count_nonzero(e[2]) for e in gt_edges.values()), 1)
     return {
         "boundary_precision": float(p),
         "boundary_recall": float(r),
         "boundary_f_measure": float(2 * p * r / (p + r)) if p + r > 0 else 0.0,
     }
+
+
+# An object's boundary map, only where it can be non-zero: (first row, first column, map).
+# Whole-image maps and dilations cost 60 ms a 640x480 scan, most of eval's scoring time.
+Edges = tuple[int, int, np.ndarray]
+
+
+def _edges_near(image: np.ndarray, ids: np.ndarray) -> dict[int, Edges]:
+    """`boundary_map(image == i)` for each id, on its bounding box grown by one pixel up and
+    left (a pixel before the object's first row or column can be a boundary pixel) and down
+    and right (so that the crop's own last row and column, where boundary_map's rule changes,
+    hold no object pixel and are no boundary, as in the whole image)."""
+    from scipy.ndimage import find_objects
+
+    height, width = image.shape
+    boxes = find_objects(np.where(image > 0, image, 0), max_label=int(ids.max()))
+    edges = {}
+    for i in ids:
+        rows, cols = boxes[i - 1]
+        r0, c0 = max(rows.start - 1, 0), max(cols.start - 1, 0)
+        r1, c1 = min(rows.stop + 1, height), min(cols.stop + 1, width)
+        edges[i] = (r0, c0, boundary_map(image[r0:r1, c0:c1] == i))
+    return edges
+
+
+def _within(a: Edges, b: Edges, disk: np.ndarray, shape) -> int:
+    """How many boundary pixels of `a` lie within `disk` of one of `b`'s: the count of
+    `a & binary_dilation(b, disk)` on the whole image, computed on b's box grown by the
+    disk's radius (the dilation reaches no further; outside the image it is empty, as
+    binary_dilation's border is)."""
+    from scipy.ndimage import binary_dilation
+
+    radius = disk.shape[0] // 2
+    (ar, ac, am), (br, bc, bm) = a, b
+    r0, c0 = max(br - radius, 0), max(bc - radius, 0)
+    r1 = min(br + bm.shape[0] + radius, shape[0])
+    c1 = min(bc + bm.shape[1] + radius, shape[1])
+    window = np.zeros((r1 - r0, c1 - c0), dtype=bool)
+    window[br - r0 : br - r0 + bm.shape[0], bc - c0 : bc - c0 + bm.shape[1]] = bm
+    grown = binary_dilation(window, disk)
+    # a's map where it overlaps the window
+    top, left = max(ar, r0), max(ac, c0)
+    bottom, right = min(ar + am.shape[0], r1), min(ac + am.shape[1], c1)
+    if bottom <= top or right <= left:
+        return 0
+    return int(
+        np.count_nonzero(
+            am[top - ar : bottom - ar, left - ac : right - ac]
+            & grown[top - r0 : bottom - r0, left - c0 : right - c0]
+        )
+    )
 
 
 def table_iou(gt_table, pred_table) -> float:
