@@ -99,15 +99,13 @@ def detect(
         targets = [None] if to_stdout else output_paths(scenes, output)
         # Before the config, which imports every stage (a second): a wrong -o costs no wait.
         check_outputs([t for t in targets if t is not None], scenes)
-    # So does a scene that is not there: it fails now, and the others go on.
-    found, codes = [], []
-    for scene, target in zip(scenes, targets):
-        gone = missing(scene)
-        if gone is None:
-            found.append((scene, target))
-        else:
-            codes.append(report.fail(gone))
-    if not found:
+    # So do scenes that are not there, when there is no config to check first (a config
+    # error, exit 2, says that nothing ran: it comes first).
+    gone = [missing(s) for s in scenes]
+    defaults = not set_ and all(x is None for x in (config, preset, orientation_model, viz))
+    if defaults and all(gone):
+        for error in gone:
+            report.fail(error)
         raise typer.Exit(EXIT_FAILED)
     with report.guard():
         extra = ["write.graspnet=true"] if format == "graspnet" else []
@@ -124,11 +122,12 @@ def detect(
     from topgrasp.io.atomic import parent_folders
     from topgrasp.io.results import scene_document
 
+    codes = []
     with (
         tempfile.TemporaryDirectory(prefix="topgrasp-stdin-") as spool_dir,
         parent_folders(written),
     ):
-        for scene_path, target in found:
+        for scene_path, target in zip(scenes, targets):
             try:
                 if str(scene_path) == STDIN:
                     from topgrasp.io.stream import spool
