@@ -347,10 +347,33 @@ def test_ground_truth_and_bundled_sidecars_follow_the_shipped_schema(bundled):
 
 
 def test_the_bundled_samples_are_what_synth_writes_now(tmp_path):
-    """data/samples is `topgrasp synth -o data/samples` (`make samples`), byte for byte: a
-    change to the scenes or their ground truth must regenerate it."""
+    """data/samples is `topgrasp synth -o data/samples` (`make samples`): a change to the
+    scenes or their ground truth must regenerate it. The clouds byte for byte; the ground
+    truth's numbers to 1e-9 relative (its outlines come out of GEOS and numpy's BLAS, whose
+    last bits differ between CPUs)."""
     samples = Path(__file__).resolve().parents[2] / "data" / "samples"
     for path in write_samples(tmp_path, seed=0):
-        assert path.read_bytes() == (samples / path.name).read_bytes(), (
-            f"data/samples/{path.name} is out of date: run `make samples`"
-        )
+        stale = f"data/samples/{path.name} is out of date: run `make samples`"
+        bundled = samples / path.name
+        if path.suffix == ".json":
+            assert_same_numbers(
+                json.loads(path.read_text()), json.loads(bundled.read_text()), stale
+            )
+        else:
+            assert path.read_bytes() == bundled.read_bytes(), stale
+
+
+def assert_same_numbers(got, want, message: str) -> None:
+    """Equal JSON values, floats to 1e-9 relative (1e-12 absolute)."""
+    if isinstance(want, dict):
+        assert isinstance(got, dict) and got.keys() == want.keys(), message
+        for key in want:
+            assert_same_numbers(got[key], want[key], f"{message} ({key})")
+    elif isinstance(want, list):
+        assert isinstance(got, list) and len(got) == len(want), message
+        for a, b in zip(got, want):
+            assert_same_numbers(a, b, message)
+    elif isinstance(want, float):
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-12), message
+    else:
+        assert got == want, message
