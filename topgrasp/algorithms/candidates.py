@@ -141,23 +141,27 @@ def candidates(
     axis_angles = np.arctan2(axes[:, 1], axes[:, 0]) % np.pi
     far = 100.0 * (table.size + float(np.hypot(*(centre - table.origin))))
     sweep = np.pi * np.arange(int(directions)) / int(directions)
-    groups = [_line_pairs(table, axis_angles, centre, far, PRINCIPAL_AXIS)]
+    angles, spacings, kinds = [axis_angles], [np.full(len(axis_angles), far)], [PRINCIPAL_AXIS]
     if through is not None and len(through):
         extra = np.asarray(through, dtype=np.float64).reshape(-1, 2)
         extra = extra[np.isfinite(extra).all(axis=1) & (np.hypot(*extra.T) > 0)]
-        groups.append(
-            _line_pairs(table, np.arctan2(extra[:, 1], extra[:, 0]) % np.pi, centre, far, ANTIPODAL)
-        )
-    groups.append(_line_pairs(table, sweep, centre, float(spacing), ANTIPODAL))
-    # Crossing rows of the second group follow those of the first.
-    shift = np.cumsum([0] + [len(g.edge) for g in groups[:-1]])
-    first = np.concatenate([g.first + o for g, o in zip(groups, shift)])
-    second = np.concatenate([g.second + o for g, o in zip(groups, shift)])
-    kind = np.concatenate([g.kind for g in groups])
-    edge = np.concatenate([g.edge for g in groups])
-    into = np.concatenate([g.into for g in groups])
-    x = np.concatenate([g.x for g in groups])
-    y = np.concatenate([g.y for g in groups])
+        angles.append(np.arctan2(extra[:, 1], extra[:, 0]) % np.pi)
+        spacings.append(np.full(len(extra), far))
+        kinds.append(ANTIPODAL)
+    angles.append(sweep)
+    spacings.append(np.full(len(sweep), float(spacing)))
+    kinds.append(ANTIPODAL)
+    # All families in one call: per call, its fixed cost (some 40 numpy calls) is about as
+    # much as the sweep's arithmetic.
+    pairs = _line_pairs(
+        table,
+        np.concatenate(angles),
+        centre,
+        np.concatenate(spacings),
+        np.repeat(kinds, [len(a) for a in angles]),
+    )
+    first, second, kind = pairs.first, pairs.second, pairs.kind
+    edge, into, x, y = pairs.edge, pairs.into, pairs.x, pairs.y
 
     dx, dy = x[second] - x[first], y[second] - y[first]
     width = np.hypot(dx, dy)
@@ -215,17 +219,22 @@ class _Pairs:
 
 
 def _line_pairs(
-    table: RingTable, angles: np.ndarray, through: np.ndarray, spacing: float, kind: int
+    table: RingTable,
+    angles: np.ndarray,
+    through: np.ndarray,
+    spacings: np.ndarray,
+    kinds: np.ndarray,
 ) -> _Pairs:
     """Candidate pairs on families of parallel lines.
 
-    angles  : (D,) closing directions, radians; family d holds the lines along
-              u = (cos, sin) at offsets through . v + k spacing (v = u turned +90 deg), k any
-              integer, wherever they cross the outline
-    through : (2,) a point every family has a line through (input coordinates)
-    kind    : the kind of the outermost pairs, and of pieces unless they touch a hole
-              (ANTIPODAL becomes RIM there; PRINCIPAL_AXIS stays)
-    Pairs are listed line by line, each line's outermost pair before its pieces.
+    angles   : (D,) closing directions, radians; family d holds the lines along
+               u = (cos, sin) at offsets through . v + k spacings[d] (v = u turned +90 deg),
+               k any integer, wherever they cross the outline
+    through  : (2,) a point every family has a line through (input coordinates)
+    kinds    : (D,) per family, the kind of its outermost pairs, and of its pieces unless
+               they touch a hole (ANTIPODAL becomes RIM there; PRINCIPAL_AXIS stays)
+    Pairs are listed family by family, line by line, each line's outermost pair before its
+    pieces.
     """
     cos, sin = np.cos(angles), np.sin(angles)
     n_dir = len(angles)
@@ -236,7 +245,7 @@ def _line_pairs(
         np.multiply.outer(table.y, cos)
         - np.multiply.outer(table.x, sin)
         - (rel[1] * cos - rel[0] * sin)
-    ) / spacing  # (E, D)
+    ) / spacings  # (E, D)
     fb = np.take(f, table.end, axis=0)
     # Edge e crosses line k iff min(fa, fb) <= k < max(fa, fb): lines ceil(lo) .. ceil(hi)-1.
     k_lo = np.ceil(np.minimum(f, fb))
@@ -284,16 +293,16 @@ def _line_pairs(
     piece_second = piece_first + 1
     ring = table.ring[e]
     on_hole = (ring[piece_first] > 0) | (ring[piece_second] > 0)
-    piece_kind = (
-        np.where(on_hole, RIM, ANTIPODAL) if kind == ANTIPODAL else np.full(len(piece_first), kind)
-    )
+    family = np.take(kinds, d[order])  # per crossing, its family's kind
+    piece_kind = np.take(family, piece_first)
+    piece_kind = np.where(on_hole & (piece_kind == ANTIPODAL), RIM, piece_kind)
 
     first = np.concatenate([outer_first, piece_first])
     second = np.concatenate([outer_second, piece_second])
-    kinds = np.concatenate([np.full(len(outer_first), kind), piece_kind]).astype(np.int64)
+    pair_kind = np.concatenate([np.take(family, outer_first), piece_kind]).astype(np.int64)
     # Line by line (the outermost pair sorts first: its first row is the line's start).
     by_line = np.argsort(first, kind="stable")
-    return _Pairs(first[by_line], second[by_line], kinds[by_line], e, t * table.length[e], x, y)
+    return _Pairs(first[by_line], second[by_line], pair_kind[by_line], e, t * table.length[e], x, y)
 
 
 def _principal_axes(table: RingTable, points: np.ndarray | None):
