@@ -127,7 +127,11 @@ def candidates(
         pts = np.asarray(points2d, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise ValueError(f"points2d must be (N, 2), got shape {pts.shape}")
-        pts = pts[np.isfinite(pts).all(axis=1)]
+        # By columns, and no copy when all are finite: a row reduction over two values and
+        # the copy cost more than the rest of the principal axes.
+        finite = np.isfinite(pts[:, 0]) & np.isfinite(pts[:, 1])
+        if not finite.all():
+            pts = pts[finite]
 
     if check_outline(outline) is not None:
         return empty_candidates()
@@ -366,12 +370,12 @@ def _first_in_cells(key: list[np.ndarray]) -> np.ndarray:
         packed = ((key[0] * extent[1] + key[1]) * extent[2] + key[2]) * extent[3] + key[3]
         order = np.argsort(packed, kind="stable")  # stable: the earliest row first
         packed = packed[order]
-        first = np.r_[True, packed[1:] != packed[:-1]]
+        first = np.concatenate([[True], packed[1:] != packed[:-1]])
     else:
         stacked = np.column_stack(key)
         order = np.lexsort(stacked.T[::-1])
         stacked = stacked[order]
-        first = np.r_[True, np.any(stacked[1:] != stacked[:-1], axis=1)]
+        first = np.concatenate([[True], np.any(stacked[1:] != stacked[:-1], axis=1)])
     keep = np.zeros(len(key[0]), dtype=bool)
     keep[order[first]] = True
     return keep
