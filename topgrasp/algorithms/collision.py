@@ -36,6 +36,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from topgrasp.algorithms.columns import in_box
+from topgrasp.algorithms.grasp_metrics import cross
 
 # Points within this distance (m) of a finger's inner face, on the object's side, are the
 # object's own: the contacts sit exactly on those faces, and the rounding of a frame change
@@ -302,4 +303,4 @@ def _rotations(approaches: np.ndarray, closings: np.ndarray) -> np.ndarray:
             f"approach and closing must be unit and orthogonal "
             f"(grasps {np.flatnonzero(bad)[:5].tolist()}...)"
         )
-    return np.stack([approaches, closings, np.cross(approaches, closings)], axis=1)
+    return np.stack([approaches, closings, cross(approaches, closings)], axis=1)

@@ -165,7 +165,7 @@ def _soft_finger_matrix(
             continue
         rot = np.column_stack([n[i], t[i], b[i]])
         g[:3, 4 * i : 4 * i + 3] = rot
-        g[3:, 4 * i : 4 * i + 3] = lam * _cross(p[i] - c, rot.T).T  # S(r) R, column-wise
+        g[3:, 4 * i : 4 * i + 3] = lam * cross(p[i] - c, rot.T).T  # S(r) R, column-wise
         g[3:, 4 * i + 3] = n[i]
     return g
 
@@ -250,7 +250,7 @@ def _ferrari_canny(
     for i in range(2):
         f = n[i] + mu * (np.cos(a)[:, None] * t[i] + np.sin(a)[:, None] * b[i])
         f /= np.sqrt(1.0 + mu * mu)
-        torque = _cross(p[i] - c, f)
+        torque = cross(p[i] - c, f)
         torsion = gamma * (f @ n[i])[:, None] * n[i]
         wrenches.append(np.hstack([f, lam * (torque + torsion)]))
         wrenches.append(np.hstack([f, lam * (torque - torsion)]))
@@ -312,7 +312,8 @@ def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.einsum("...i,...i->...", u, v)
 
 
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """u x v over the last axis of (..., 3) arrays: the same numbers as np.cross."""
     # Components by hand: np.cross costs ~10 us a call, far more than the arithmetic.
     return np.stack(
         [
@@ -371,7 +372,7 @@ def _tangent_frames(p: np.ndarray, n: np.ndarray, c: np.ndarray):
                 break
         else:
             t[i] = _any_perpendicular(n[i])
-        b[i] = _cross(n[i], t[i])
+        b[i] = cross(n[i], t[i])
     return t, b
 
 
@@ -384,7 +385,7 @@ def _any_perpendicular(n: np.ndarray) -> np.ndarray:
     """A unit vector perpendicular to the unit vector n (crossed with its least-aligned axis)."""
     axis = np.zeros(3)
     axis[int(np.argmin(np.abs(n)))] = 1.0
-    q = _cross(n, axis)
+    q = cross(n, axis)
     return q / np.sqrt(_dot(q, q))
 
 

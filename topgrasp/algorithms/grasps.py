@@ -25,7 +25,7 @@ import numpy as np
 from topgrasp.algorithms.candidates import CANDIDATE_KINDS, candidates
 from topgrasp.algorithms.collision import collisions, reach_depth
 from topgrasp.algorithms.columns import column_max, column_mean, column_min, in_box
-from topgrasp.algorithms.grasp_metrics import closure_margin
+from topgrasp.algorithms.grasp_metrics import closure_margin, cross
 from topgrasp.algorithms.planes import from_plane, local_offsets
 from topgrasp.algorithms.seed_grasp import grasp_center, seed_grasp
 from topgrasp.algorithms.selection import (
@@ -410,7 +410,7 @@ def _grasp(
     pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = (
         approach,
         closing,
-        np.cross(approach, closing),
+        cross(approach, closing),
         center,
     )
     return Grasp(
