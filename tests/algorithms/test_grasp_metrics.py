@@ -5,7 +5,9 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy.spatial import ConvexHull, QhullError
 
+from topgrasp.algorithms import grasp_metrics as metrics
 from topgrasp.algorithms.grasp_metrics import (
     FRICTION_LEVELS,
     closure_angles,
@@ -208,6 +210,34 @@ def test_epsilon_positive_exactly_when_closing():
 def test_hard_contacts_give_a_flat_hull_and_epsilon_zero():
     p, n, c = pair()  # without torsion the 6-D hull is flat: QhullError is caught
     assert ferrari_canny_l1(p, n, c, 0.5, LAM, contact_radius=0.0) == 0.0
+
+
+def test_epsilon_of_the_unmerged_hull_is_the_merged_hulls(monkeypatch):
+    rng = np.random.default_rng(7)
+    p, n, c = random_grasps(rng, 40)
+    closing = np.flatnonzero(force_closure(p, n, 0.5))
+    fast = [ferrari_canny_l1(p[k], n[k], c[k], 0.5, LAM) for k in closing]
+    # every hull with Qhull's merging, scipy's default options
+    monkeypatch.setattr(
+        metrics, "ConvexHull", lambda points, qhull_options=None: ConvexHull(points)
+    )
+    merged = [ferrari_canny_l1(p[k], n[k], c[k], 0.5, LAM) for k in closing]
+    assert len(closing) > 10
+    assert fast == pytest.approx(merged, rel=1e-9)
+
+
+def test_a_hull_that_needs_merging_is_built_merged(monkeypatch):
+    p, n, c = pair(off_deg=10.0)
+    expected = ferrari_canny_l1(p, n, c, 0.5, LAM)
+
+    def no_unmerged(points, qhull_options=None):
+        if qhull_options == "Q0":  # as Qhull does on a precision error without merging
+            raise QhullError("QH6271 qhull topology error")
+        return ConvexHull(points, qhull_options=qhull_options)
+
+    monkeypatch.setattr(metrics, "ConvexHull", no_unmerged)
+    assert expected > 0
+    assert ferrari_canny_l1(p, n, c, 0.5, LAM) == pytest.approx(expected, rel=1e-9)
 
 
 # --- invariance and batch agreement --------------------------------------------------------
