@@ -20,7 +20,7 @@ of a million pairs.
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_array, csr_array
+from scipy.sparse import csr_array
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
@@ -315,7 +315,15 @@ def surface_normals(points: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     of = np.concatenate([pairs[:, 1], pairs[:, 0], np.arange(n)])
     x, y, z = centred.T
     moments = np.stack([np.ones(n), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z], axis=1)
-    sums = coo_array((np.ones(len(at)), (at, of)), shape=(n, n)).tocsr() @ moments
+    # The CSR built directly, each row's neighbours in order by one sort of row * n + column
+    # (COO's tocsr sorts them row by row: 4.1 -> 2.4 ms on clutter_s1's 63,000 pairs); the
+    # product sums them in that order, so the sums are the same.
+    cell = at * n + of
+    cell.sort()
+    indptr = np.zeros(n + 1, np.intp)
+    np.cumsum(np.bincount(at, minlength=n), out=indptr[1:])
+    graph = csr_array((np.ones(len(cell)), cell % n, indptr), shape=(n, n))
+    sums = graph @ moments
     e = sums / sums[:, :1]  # means over each neighbourhood
     mean = e[:, 1:4]
     second = e[:, [4, 5, 6, 5, 7, 8, 6, 8, 9]].reshape(n, 3, 3)
