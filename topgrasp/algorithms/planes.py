@@ -121,10 +121,13 @@ def least_squares(points: np.ndarray, like: np.ndarray) -> tuple[np.ndarray, flo
     centre = column_mean(points)
     # The normal is the eigenvector of the smallest eigenvalue of the scatter matrix.
     offsets = column_minus(points, centre)
-    # (the 3 x 3 scatter column by column: `offsets.T @ offsets` goes to BLAS's threads)
-    scatter = np.array(
-        [[np.einsum("i,i", offsets[:, a], offsets[:, b]) for b in range(3)] for a in range(3)]
-    )
+    # (the 3 x 3 scatter column by column: `offsets.T @ offsets` goes to BLAS's threads;
+    # its upper triangle only, as x . y and y . x are the same sums: 0.9 -> 0.55 ms on a
+    # table's 130,000 points)
+    scatter = np.zeros((3, 3))
+    for a in range(3):
+        for b in range(a, 3):
+            scatter[a, b] = scatter[b, a] = np.einsum("i,i", offsets[:, a], offsets[:, b])
     _, vectors = np.linalg.eigh(scatter)
     normal = vectors[:, 0] if vectors[:, 0] @ like >= 0 else -vectors[:, 0]
     return normal, float(-normal @ centre)
