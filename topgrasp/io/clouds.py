@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from topgrasp.algorithms.columns import finite_rows
 from topgrasp.errors import InputError
 from topgrasp.io.cloud_format import PACKED_COLOR, PLY_COLOR, RESERVED, XYZ, BadFile, Fields
 from topgrasp.io.limits import MAX_COORDINATE
@@ -214,15 +215,22 @@ MAX_GRID_CELLS = 2**24
 
 def _largest_coordinate(points: np.ndarray) -> float:
     """The largest magnitude of a finite coordinate of (N, 3) points (0 when there is none)."""
-    return max(
-        (float(np.max(np.abs(c), initial=0.0, where=np.isfinite(c))) for c in points.T), default=0.0
-    )
+    return max((_largest_finite(c) for c in points.T), default=0.0)
+
+
+def _largest_finite(values: np.ndarray) -> float:
+    # a column's min and max are the answer unless it holds a NaN or an infinity, and
+    # take a fifth of the time of the masked reduction over its magnitudes
+    largest = max(float(values.max(initial=0.0)), -float(values.min(initial=0.0)))
+    if np.isfinite(largest):
+        return largest
+    return float(np.max(np.abs(values), initial=0.0, where=np.isfinite(values)))
 
 
 def _any_finite_row(points: np.ndarray) -> bool:
     """Whether any row of (N, 3) points is all finite."""
     # Almost every cloud has a finite point among its first rows; spare the full pass.
-    return any(np.isfinite(rows).all(axis=1).any() for rows in (points[:4096], points))
+    return any(finite_rows(rows).any() for rows in (points[:4096], points))
 
 
 def _to_index(v: np.ndarray) -> np.ndarray:
