@@ -193,3 +193,28 @@ def test_the_table_seen_through_a_ring_stays_the_table_s():
         points, [wall], h, rows, in_frame(points[rows], frame), frame
     )
     assert np.array_equal(grown, wall)
+
+
+@pytest.mark.parametrize(
+    "xy",
+    [
+        [[1.0, 2.0]],
+        [[0.0, 0.0], [0.0, 0.0]],
+        [[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]],
+        [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.2, 0.2]],
+    ],
+)
+def test_convex_hull_is_the_hull_of_the_points(xy):
+    import shapely
+
+    xy = np.array(xy)
+    assert support.convex_hull(xy).equals_exact(shapely.MultiPoint(xy).convex_hull, 0.0)
+
+
+def test_convex_hull_of_many_points_holds_them_all_and_touches_the_extremes():
+    import shapely
+
+    xy = np.random.default_rng(3).normal(size=(500, 2))
+    hull = support.convex_hull(xy)
+    assert hull.equals_exact(shapely.MultiPoint(xy).convex_hull, 0.0)
+    assert shapely.covers_xy(hull, *xy.T).all()

@@ -26,7 +26,7 @@ from scipy.spatial import cKDTree
 
 from topgrasp.algorithms.columns import column_max, column_min, in_frame
 from topgrasp.algorithms.sorting import stable_argsort
-from topgrasp.algorithms.support import bounds, hull_cells, seen_beneath, table_cells
+from topgrasp.algorithms.support import bounds, convex_hull, hull_cells, seen_beneath, table_cells
 
 
 def euclidean_clusters(
@@ -284,7 +284,7 @@ def _one_object(
     top_a, top_b = _top(a), _top(b)
     if top_a > top_b + LEVEL:
         return False
-    footprint = shapely.MultiPoint(b[:, :2]).convex_hull  # a flat one contains nothing
+    footprint = convex_hull(b[:, :2])  # a flat one contains nothing
     if np.mean(shapely.contains_xy(footprint, *a[:, :2].T)) >= INSIDE_SHARE:
         return True
     if top_a < top_b - LEVEL:

@@ -247,7 +247,7 @@ def standing_objects(
                 if top <= np.percentile(table_heights[objects[k]], 98) + LEVEL
                 and np.mean(
                     shapely.contains_xy(
-                        shapely.MultiPoint(flat[k]).convex_hull.buffer(tolerance),
+                        convex_hull(flat[k]).buffer(tolerance),
                         xy[:, 0],
                         xy[:, 1],
                     )
@@ -366,6 +366,16 @@ def grow_down(
     return [np.sort(np.concatenate([o, band[near][gained == k]])) for k, o in enumerate(objects)]
 
 
+def convex_hull(xy: np.ndarray):
+    """The convex hull (a shapely geometry) of (P, 2) points. GEOS takes the hull of a
+    geometry's coordinates whatever its type, and a LineString through the points takes a
+    fifth of the time of a MultiPoint (one Point geometry per point): 0.26 ms, not 1.4, for
+    3,000 points; the same hull."""
+    import shapely
+
+    return shapely.convex_hull(shapely.linestrings(xy) if len(xy) > 1 else shapely.multipoints(xy))
+
+
 def hull_cells(mask: np.ndarray) -> np.ndarray:
     """A 2-D grid's cells (bool, `mask`'s shape) inside the convex hull of `mask`'s True
     cells (boundary excluded); none when they lie on a line (or are fewer than three)."""
@@ -376,7 +386,7 @@ def hull_cells(mask: np.ndarray) -> np.ndarray:
     last = mask.shape[1] - 1 - mask[rows, ::-1].argmax(axis=1)
     # the hull of each row's first and last cells is the hull of all (GEOS's: Qhull's
     # set-up alone takes longer on these grids)
-    hull = shapely.convex_hull(shapely.multipoints(np.r_[np.c_[rows, first], np.c_[rows, last]]))
+    hull = convex_hull(np.r_[np.c_[rows, first], np.c_[rows, last]])
     if shapely.get_type_id(hull) != shapely.GeometryType.POLYGON:  # a line, a point
         return np.zeros(mask.shape, bool)
     i, j = np.indices(mask.shape)
