@@ -211,10 +211,12 @@ def test_convex_hull_is_the_hull_of_the_points(xy):
     assert support.convex_hull(xy).equals_exact(shapely.MultiPoint(xy).convex_hull, 0.0)
 
 
-def test_convex_hull_of_many_points_holds_them_all_and_touches_the_extremes():
+def test_convex_hull_of_many_points_holds_them_all_its_corners_among_them():
     import shapely
 
     xy = np.random.default_rng(3).normal(size=(500, 2))
     hull = support.convex_hull(xy)
     assert hull.equals_exact(shapely.MultiPoint(xy).convex_hull, 0.0)
-    assert shapely.covers_xy(hull, *xy.T).all()
+    assert shapely.intersects_xy(hull, *xy.T).all()
+    corners = shapely.get_coordinates(hull)
+    assert (np.abs(corners[:, None] - xy[None]).sum(axis=2).min(axis=1) == 0).all()
