@@ -145,16 +145,16 @@ def crease_pieces(
     """
     n = len(points)
     i, j = pairs[:, 0], pairs[:, 1]
-    ni, nj = normals[i], normals[j]
+    ni, nj = np.take(normals, i, axis=0), np.take(normals, j, axis=0)
     sharp = np.flatnonzero(np.einsum("ij,ij->i", ni, nj) < np.cos(np.radians(max_angle)))
     si, sj = i[sharp], j[sharp]  # few: the fold test only for them
     folds_in = np.einsum("ij,ij->i", ni[sharp] - nj[sharp], points[si] - points[sj]) < 0
     crease = np.zeros(n, bool)
     crease[si[folds_in]] = True
     crease[sj[folds_in]] = True
-    piece = _components(n, pairs[~crease[i] & ~crease[j]])
+    piece = _components(n, np.compress(~crease[i] & ~crease[j], pairs, axis=0))
     piece[crease] = -1
-    run = _components(n, pairs[crease[i] & crease[j]])  # runs of crease points
+    run = _components(n, np.compress(crease[i] & crease[j], pairs, axis=0))  # crease runs
     edge = crease[i] != crease[j]  # a crease point next to a piece's point
     on = np.where(crease[i[edge]], i[edge], j[edge])
     off = np.where(crease[i[edge]], j[edge], i[edge])
@@ -190,21 +190,26 @@ def split_at_creases(
     from topgrasp.algorithms.voxels import voxel_representatives
 
     rows = np.concatenate(clusters) if clusters else np.zeros(0, np.int64)
-    grid = rows[voxel_representatives(points[rows], CREASE_SPACING)] if len(rows) else rows
+    # (np.take and np.compress: numpy's fancy and boolean indexing of (N, k) rows take 2 to
+    # 10 times as long; the same rows)
+    flat = np.take(points, rows, axis=0)
+    grid = rows[voxel_representatives(flat, CREASE_SPACING)] if len(rows) else rows
     if len(grid) < 4:
         return list(clusters)
     piece_of = np.full(len(points), -1, np.int64)
-    on = points[grid]
+    on = np.take(points, grid, axis=0)
     wide = cKDTree(on).query_pairs(max(radius, NORMAL_RADIUS), output_type="ndarray")
-    step = on[wide[:, 0]] - on[wide[:, 1]]
+    step = np.take(on, wide[:, 0], axis=0) - np.take(on, wide[:, 1], axis=0)
     length2 = np.einsum("ij,ij->i", step, step)
-    normals = surface_normals(on, wide[length2 <= NORMAL_RADIUS**2])
-    piece_of[grid], across = crease_pieces(on, normals, wide[length2 <= radius**2], max_angle)
+    normals = surface_normals(on, np.compress(length2 <= NORMAL_RADIUS**2, wide, axis=0))
+    piece_of[grid], across = crease_pieces(
+        on, normals, np.compress(length2 <= radius**2, wide, axis=0), max_angle
+    )
     cut = {tuple(pair) for pair in across.tolist()}
     on_grid = np.zeros(len(points), bool)
     on_grid[grid] = True
     local = np.zeros_like(points)  # x, y on the table, z up (for the clusters' rows only)
-    local[rows] = in_frame(points[rows], table_frame, 3)
+    local[rows] = in_frame(flat, table_frame, 3)
     cells = None  # where the table is seen, found once a piece might hang
 
     def hangs(piece: np.ndarray) -> bool:
@@ -227,7 +232,9 @@ def split_at_creases(
             out.append(cluster)
             continue
         core = grid_rows[np.isin(piece_of[grid_rows], large)]
-        owner = piece_of[core][cKDTree(local[core]).query(local[cluster])[1]]
+        owner = piece_of[core][
+            cKDTree(np.take(local, core, axis=0)).query(np.take(local, cluster, axis=0))[1]
+        ]
         out += _objects_of(
             {k: cluster[owner == k] for k in large}, local, hangs, cut, tolerance, radius
         )
@@ -329,7 +336,7 @@ def surface_normals(points: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     second = e[:, [4, 5, 6, 5, 7, 8, 6, 8, 9]].reshape(n, 3, 3)
     normals = _least_axis(second - mean[:, :, None] * mean[:, None, :])
     flip = np.einsum("ij,ij->i", normals, points) > 0  # pointing away from the origin
-    normals[flip] *= -1
+    np.negative(normals, out=normals, where=flip[:, None])
     return normals
 
 
@@ -355,7 +362,8 @@ def _least_axis(cov: np.ndarray) -> np.ndarray:
             (cross[:, 0] * cross[:, 0] + cross[:, 1] * cross[:, 1]) + cross[:, 2] * cross[:, 2]
         )
         longer = norm > length  # of equally long ones, the first
-        best[longer], length[longer] = cross[longer], norm[longer]
+        np.copyto(best, cross, where=longer[:, None])
+        np.copyto(length, norm, where=longer)
     # no plane (a point alone, or all neighbours on a line): no direction; say "up the view"
     return np.where(
         length[:, None] > 0,
