@@ -24,7 +24,7 @@ from scipy.sparse import csr_array
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from topgrasp.algorithms.columns import column_max, column_min, in_frame
+from topgrasp.algorithms.columns import column_max, column_min, finite_rows, in_frame
 from topgrasp.algorithms.sorting import stable_argsort
 from topgrasp.algorithms.support import bounds, convex_hull, hull_cells, seen_beneath, table_cells
 
@@ -44,7 +44,8 @@ def euclidean_clusters(
     keys = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]  # is 5x faster
     _, first, cell_of = np.unique(keys, return_index=True, return_inverse=True)
     part = _components(
-        len(first), cKDTree(points[first]).query_pairs(tolerance, output_type="ndarray")
+        len(first),
+        cKDTree(np.take(points, first, axis=0)).query_pairs(tolerance, output_type="ndarray"),
     )
     labels = _join_close_groups(points, part[cell_of], tolerance)
     kept = [g for g in _groups(labels) if min_points <= len(g) <= max_points]
@@ -258,20 +259,20 @@ def _joinable(objects, local, hangs, cut, tolerance, radius) -> tuple[int, int] 
     """(a, b): the first object that belongs to object b: one that hangs (a mug's handle
     cut off at its crease) to the nearest, then, lowest top first, by `_one_object`; None
     if none."""
-    pieces = [local[rows] for rows, _ in objects]
+    pieces = [np.take(local, rows, axis=0) for rows, _ in objects]
     for a, piece in enumerate(pieces if len(pieces) > 1 else ()):
         if hangs(piece):
             near = [cKDTree(p).query(piece)[0].min() for k, p in enumerate(pieces) if k != a]
             b = int(np.argmin(near))
             return a, b + (b >= a)
-    for a in sorted(range(len(objects)), key=lambda k: _top(local[objects[k][0]])):
+    for a in sorted(range(len(objects)), key=lambda k: _top(pieces[k])):
         for b in range(len(objects)):
             if b == a:
                 continue
             creased = any(
                 (min(x, y), max(x, y)) in cut for x in objects[a][1] for y in objects[b][1]
             )
-            if _one_object(local[objects[a][0]], local[objects[b][0]], creased, tolerance, radius):
+            if _one_object(pieces[a], pieces[b], creased, tolerance, radius):
                 return a, b
     return None
 
@@ -286,7 +287,7 @@ def _one_object(
     near them: a rim)."""
     import shapely
 
-    if not creased and cKDTree(b).query(a)[0].min() <= tolerance:
+    if not creased and _nearest(a, b, tolerance) <= tolerance:
         return True
     top_a, top_b = _top(a), _top(b)
     if top_a > top_b + LEVEL:
@@ -296,8 +297,16 @@ def _one_object(
         return True
     if top_a < top_b - LEVEL:
         return False
-    rim_a, rim_b = a[a[:, 2] > top_a - RIM], b[b[:, 2] > top_b - RIM]
-    return bool(cKDTree(rim_b).query(rim_a)[0].min() <= 2 * radius)
+    rim_a = np.compress(a[:, 2] > top_a - RIM, a, axis=0)
+    rim_b = np.compress(b[:, 2] > top_b - RIM, b, axis=0)
+    return bool(_nearest(rim_a, rim_b, 2 * radius) <= 2 * radius)
+
+
+def _nearest(a: np.ndarray, b: np.ndarray, within: float) -> float:
+    """The smallest distance from a point of `a` to one of `b` when it is at most `within`
+    (else one larger): the k-d tree gives up on a point's search once nothing that near
+    is left (twice `within`, so that a distance of `within` itself is never cut off)."""
+    return float(cKDTree(b).query(a, distance_upper_bound=2 * within)[0].min())
 
 
 def _top(points: np.ndarray) -> float:
@@ -405,7 +414,7 @@ def split_footprints(
 
     if not clusters:
         return []
-    xys = [in_frame(points[rows], table_frame) for rows in clusters]
+    xys = [in_frame(np.take(points, rows, axis=0), table_frame) for rows in clusters]
     size = _spacing(np.concatenate(xys))
     lo = np.min([column_min(xy) for xy in xys], axis=0) - size
     cells = [np.floor((xy - lo) / size).astype(np.int64) + 1 for xy in xys]
@@ -466,22 +475,30 @@ class _Sight:
     """What the sensor (at the origin) saw nearest in each direction of its view."""
 
     def __init__(self, points: np.ndarray):
-        points = points[np.isfinite(points).all(axis=1)]
-        distance = np.linalg.norm(points, axis=1)
+        points = np.compress(finite_rows(points), points, axis=0)
         keys = self._keys(points)
-        self.keys, inverse = np.unique(keys, return_inverse=True)
-        self.nearest = np.full(len(self.keys), np.inf)
-        np.minimum.at(self.nearest, inverse, distance)
+        # each bin's nearest distance from the points sorted by bin (np.unique's inverse and
+        # np.minimum.at took 4 times as long on a 640x480 scan)
+        order = np.argsort(keys)
+        keys = keys[order]
+        first = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
+        self.keys = keys[first]
+        self.nearest = (
+            np.minimum.reduceat(_norms(points)[order], first) if len(first) else np.zeros(0)
+        )
 
     @staticmethod
     def _keys(points: np.ndarray) -> np.ndarray:
         """Direction bins on a cube around the sensor (any sensor: a camera or a laser):
         the axis a direction is nearest, and the other two coordinates over that one."""
-        axis = np.argmax(np.abs(points), axis=1)
-        rows = np.arange(len(points))
-        major = points[rows, axis]
-        u = points[rows, (axis + 1) % 3] / np.where(major != 0, np.abs(major), 1.0)
-        v = points[rows, (axis + 2) % 3] / np.where(major != 0, np.abs(major), 1.0)
+        x, y, z = points[:, 0], points[:, 1], points[:, 2]
+        ax, ay, az = np.abs(x), np.abs(y), np.abs(z)
+        # np.argmax(|points|, axis=1), the first of equal ones, column by column (5x faster)
+        axis = np.where((ax >= ay) & (ax >= az), 0, np.where(ay >= az, 1, 2))
+        major = np.where(axis == 0, x, np.where(axis == 1, y, z))
+        scale = np.where(major != 0, np.abs(major), 1.0)
+        u = np.where(axis == 0, y, np.where(axis == 1, z, x)) / scale  # the next axis
+        v = np.where(axis == 0, z, np.where(axis == 1, x, y)) / scale  # and the one after
         face = 2 * axis + (major < 0)
         return (face * 4096 + np.floor(u / SIGHT_BIN).astype(np.int64)) * 4096 + np.floor(
             v / SIGHT_BIN
@@ -492,11 +509,18 @@ class _Sight:
         in its direction (a hole in the scan: the point may be anywhere)."""
         if len(self.keys) == 0:
             return np.ones(len(points), bool)
-        distance = np.linalg.norm(points, axis=1)
+        distance = _norms(points)
         keys = self._keys(points)
         k = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
         seen = self.keys[k] == keys
         return ~seen | (self.nearest[k] < distance - SIGHT_MARGIN)
+
+
+def _norms(points: np.ndarray) -> np.ndarray:
+    """(N,) lengths of (N, 3) vectors: np.linalg.norm(points, axis=1)'s sums, in its order,
+    column by column (3x faster)."""
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    return np.sqrt(x * x + y * y + z * z)
 
 
 def _footprint_parts(cell: np.ndarray, covered: np.ndarray, size: float) -> np.ndarray:

@@ -52,7 +52,11 @@ def split_by_colour(
         todo, done = [rows], []
         while todo and len(todo) + len(done) < MAX_PIECES:
             piece = todo.pop()
-            side = _cut(in_frame(points[piece], table_frame, 3), colors[piece], smallest)
+            side = _cut(
+                in_frame(np.take(points, piece, axis=0), table_frame, 3),
+                np.take(colors, piece, axis=0),
+                smallest,
+            )
             if side is None:
                 done.append(piece)
             else:

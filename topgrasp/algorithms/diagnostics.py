@@ -89,7 +89,9 @@ def small_table(
     table = extent(points, table_rows, frame).hull.area
     # A footprint's bounding box holds its hull: when the boxes fit, so do the hulls, and the
     # usual scene (a table much larger than its objects) costs no hull at all.
-    boxes = sum(float(np.prod(np.ptp(in_frame(points[g], frame), axis=0))) for g in objects)
+    boxes = sum(
+        float(np.prod(np.ptp(in_frame(np.take(points, g, axis=0), frame), axis=0))) for g in objects
+    )
     if boxes <= table:
         return None
     stood = sum(extent(points, g, frame).hull.area for g in objects)
