@@ -232,9 +232,12 @@ def split_at_creases(
         if len(large) < 2:
             out.append(cluster)
             continue
-        core = grid_rows[np.isin(piece_of[grid_rows], large)]
-        owner = piece_of[core][
-            cKDTree(np.take(local, core, axis=0)).query(np.take(local, cluster, axis=0))[1]
+        owner = piece_of[cluster]
+        in_core = np.isin(owner, large)  # (the other grid points, and the rest, are -1)
+        core, rest = cluster[in_core], cluster[~in_core]
+        # a core point's nearest core point is itself: only the rest are looked up
+        owner[~in_core] = owner[in_core][
+            cKDTree(np.take(local, core, axis=0)).query(np.take(local, rest, axis=0))[1]
         ]
         out += _objects_of(
             {k: cluster[owner == k] for k in large}, local, hangs, cut, tolerance, radius
