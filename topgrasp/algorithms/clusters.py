@@ -25,7 +25,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from topgrasp.algorithms.columns import column_max, column_min, finite_rows, in_frame
-from topgrasp.algorithms.sorting import stable_argsort
+from topgrasp.algorithms.sorting import key_runs, stable_argsort
 from topgrasp.algorithms.support import bounds, convex_hull, hull_cells, seen_beneath, table_cells
 
 
@@ -42,12 +42,15 @@ def euclidean_clusters(
     cells = np.floor((points - column_min(points)) * (np.sqrt(3.0) / tolerance)).astype(np.int64)
     span = column_max(cells) + 1  # one key per cell, ordered as the cells' rows: 1-D unique
     keys = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]  # is 5x faster
-    _, first, cell_of = np.unique(keys, return_index=True, return_inverse=True)
+    order, starts = key_runs(keys)
+    first = order[starts]
     part = _components(
         len(first),
         cKDTree(np.take(points, first, axis=0)).query_pairs(tolerance, output_type="ndarray"),
     )
-    labels = _join_close_groups(points, part[cell_of], tolerance)
+    labels = np.empty(len(points), np.int64)
+    labels[order] = np.repeat(part, np.diff(np.r_[starts, len(points)]))  # each cell's part
+    labels = _join_close_groups(points, labels, tolerance)
     kept = [g for g in _groups(labels) if min_points <= len(g) <= max_points]
     kept.sort(key=lambda g: (-len(g), g[0]))
     return kept
@@ -66,8 +69,7 @@ def _components(n: int, pairs: np.ndarray) -> np.ndarray:
 
 def _groups(labels: np.ndarray) -> list[np.ndarray]:
     """Sorted rows of each label."""
-    order = np.argsort(labels, kind="stable")
-    starts = np.flatnonzero(np.diff(labels[order], prepend=-1))
+    order, starts = key_runs(labels)
     return np.split(order, starts[1:])
 
 
@@ -480,12 +482,9 @@ class _Sight:
     def __init__(self, points: np.ndarray):
         points = np.compress(finite_rows(points), points, axis=0)
         keys = self._keys(points)
-        # each bin's nearest distance from the points sorted by bin (np.unique's inverse and
-        # np.minimum.at took 4 times as long on a 640x480 scan)
-        order = np.argsort(keys)
-        keys = keys[order]
-        first = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
-        self.keys = keys[first]
+        # each bin's nearest distance from the points sorted by bin
+        order, first = key_runs(keys)
+        self.keys = keys[order[first]]
         self.nearest = (
             np.minimum.reduceat(_norms(points)[order], first) if len(first) else np.zeros(0)
         )

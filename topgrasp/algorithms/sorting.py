@@ -54,3 +54,15 @@ def first_rows(keys: np.ndarray) -> np.ndarray:
     order = order[first]
     order &= (1 << bits) - 1
     return order
+
+
+def key_runs(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(order, starts): the stable order of (N,) integer keys, and where each distinct key's
+    run of rows starts in it, in key order (`order[starts]` is np.unique's return_index);
+    per-key reductions over `order` (np.minimum.reduceat, ...) then take no np.unique
+    inverse and no ufunc.at, 3-4 times slower."""
+    order = stable_argsort(keys)
+    ordered = keys[order]
+    first = np.ones(len(keys), bool)
+    np.not_equal(ordered[1:], ordered[:-1], out=first[1:])
+    return order, np.flatnonzero(first)

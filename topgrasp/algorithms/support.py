@@ -31,7 +31,7 @@ import numpy as np
 
 from topgrasp.algorithms.columns import column_max, column_min, in_frame
 from topgrasp.algorithms.planes import PlaneFit, least_squares
-from topgrasp.algorithms.sorting import stable_argsort
+from topgrasp.algorithms.sorting import key_runs, stable_argsort
 
 LEVEL_DEG = 10.0  # planes this close to parallel are level with each other
 BEHIND = 5.0  # "just behind" a plane: from its inlier distance to this many times it
@@ -313,14 +313,11 @@ def seen_beneath(xy: np.ndarray, h: np.ndarray, cells: TableCells) -> float:
     (`cells`, from `table_cells`) although the cluster's lowest point there is more than
     FLOAT_GAP above the table: xy (P, 2), h (P,) its points in the table's frame."""
     cell = np.floor(xy / FLOAT_CELL).astype(np.int64) - cells.origin
-    keys, one, first = np.unique(
-        cell[:, 0] * 1_000_003 + cell[:, 1], return_index=True, return_inverse=True
-    )
-    lowest = np.full(len(keys), np.inf)
-    np.minimum.at(lowest, first, h)
-    at = cell[one]
+    order, starts = key_runs(cell[:, 0] * 1_000_003 + cell[:, 1])
+    lowest = np.minimum.reduceat(np.take(h, order), starts)
+    at = np.take(cell, order[starts], axis=0)
     grid = ((at >= 0) & (at < cells.seen.shape)).all(axis=1)
-    seen = np.zeros(len(keys), bool)
+    seen = np.zeros(len(starts), bool)
     seen[grid] = cells.seen[at[grid, 0], at[grid, 1]]
     return float(np.mean(seen & (lowest > FLOAT_GAP)))
 
