@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from topgrasp.algorithms.columns import in_frame
+from topgrasp.algorithms.support import convex_hull
 
 DARK = 60  # r + g + b below this: too dark for its chromaticity to mean much
 CHROMA_BIN = 0.025  # chromaticities this close are one colour (a sensor's colour noise)
@@ -83,7 +84,8 @@ def _cut(local: np.ndarray, colors: np.ndarray, smallest: int) -> np.ndarray | N
     best, side = MAX_SHARED, None
     for normal in _directions(local):
         t = local @ normal
-        cuts = np.quantile(t, np.linspace(MIN_SHARE, 1 - MIN_SHARE, CUTS))
+        ordered = np.sort(t)  # the quantiles of sorted values take a third of the time
+        cuts = np.quantile(ordered, np.linspace(MIN_SHARE, 1 - MIN_SHARE, CUTS))
         # each colour's points at or below each cut (row j: t <= cuts[j]), and above it
         below = np.cumsum(
             np.bincount(
@@ -93,7 +95,7 @@ def _cut(local: np.ndarray, colors: np.ndarray, smallest: int) -> np.ndarray | N
             axis=0,
         )[:-1]
         above = np.bincount(colour, minlength=n_colours) - below
-        n_below = np.searchsorted(np.sort(t), cuts, side="right")
+        n_below = np.searchsorted(ordered, cuts, side="right")
         ok = (
             (n_below >= smallest)
             & (len(t) - n_below >= smallest)
@@ -118,14 +120,14 @@ def _directions(local: np.ndarray) -> list[np.ndarray]:
     """The unit normals of the planes tried: level, and upright along each side of the
     minimum-area rectangle around the footprint."""
     import shapely
-    from scipy.spatial import ConvexHull, QhullError
 
     out = [np.array([0.0, 0.0, 1.0])]
-    try:  # the rectangle from the hull's corners: the same, and far fewer points
-        corners = local[ConvexHull(local[:, :2]).vertices, :2]
-    except (QhullError, ValueError):  # all on a line
+    # the rectangle from the hull: the same, and far fewer points (GEOS's hull: Qhull's
+    # set-up alone took longer)
+    hull = convex_hull(local[:, :2])
+    if shapely.get_type_id(hull) != shapely.GeometryType.POLYGON:  # all on a line
         return out
-    rect = shapely.minimum_rotated_rectangle(shapely.MultiPoint(corners))
+    rect = shapely.minimum_rotated_rectangle(hull)
     for edge in np.diff(np.asarray(rect.exterior.coords)[:3], axis=0):
         length = np.linalg.norm(edge)
         if length > 0:
