@@ -6,7 +6,7 @@ from scipy.sparse import coo_array
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from topgrasp.algorithms.clusters import euclidean_clusters
+from topgrasp.algorithms.clusters import euclidean_clusters, pairs_within
 
 
 def all_pairs_components(points, tolerance):
@@ -221,3 +221,12 @@ ONE_OBJECT = {
 @pytest.mark.parametrize("name", ONE_OBJECT)
 def test_one_object_s_footprint_is_never_cut(name):
     assert len(footprint_split(ONE_OBJECT[name]())) == 1
+
+
+def test_pairs_within_are_every_pair_that_close_once():
+    points = np.random.default_rng(4).uniform(0, 0.1, (600, 3))
+    pairs = pairs_within(points, 0.01)
+    gaps = np.linalg.norm(points[:, None] - points[None], axis=2)
+    i, j = np.nonzero(np.triu(gaps <= 0.01, k=1))
+    assert (pairs[:, 0] < pairs[:, 1]).all()
+    assert sorted(map(tuple, pairs.tolist())) == sorted(zip(i.tolist(), j.tolist()))
