@@ -439,14 +439,14 @@ def split_footprints(
     sight = None
     out = []
     for rows, cell in zip(clusters, cells):
-        first, last = cell.min(axis=0) - 1, cell.max(axis=0) + 2
+        first, last = column_min(cell) - 1, column_max(cell) + 2
         window = covered[first[0] : last[0], first[1] : last[1]]
         part = _footprint_parts(cell - first, window, size)
         if part.max() > 0 and _rim(cell - first, window.shape, size):
             part[:] = 0
         if part.max() > 0:  # pinched where the clusters leave off: and where it is seen?
             sight = sight or _Sight(points)
-            top = np.percentile(in_frame(points[rows], table_frame, 3)[:, 2], 90)
+            top = np.percentile(in_frame(np.take(points, rows, axis=0), table_frame, 3)[:, 2], 90)
             ij = np.indices(window.shape).reshape(2, -1).T + first - 0.5
             xy = lo + ij * size
             at = table_frame[:3, 3] + xy @ table_frame[:3, :2].T + top * table_frame[:3, 2]
