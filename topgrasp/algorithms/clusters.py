@@ -20,13 +20,13 @@ of a million pairs.
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_array, csr_array
+from scipy.sparse import csr_array
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from topgrasp.algorithms.columns import column_max, column_min, in_frame
-from topgrasp.algorithms.sorting import stable_argsort
-from topgrasp.algorithms.support import bounds, hull_cells, seen_beneath, table_cells
+from topgrasp.algorithms.columns import column_max, column_min, finite_rows, in_frame
+from topgrasp.algorithms.sorting import key_runs, stable_argsort
+from topgrasp.algorithms.support import bounds, convex_hull, hull_cells, seen_beneath, table_cells
 
 
 def euclidean_clusters(
@@ -42,14 +42,27 @@ def euclidean_clusters(
     cells = np.floor((points - column_min(points)) * (np.sqrt(3.0) / tolerance)).astype(np.int64)
     span = column_max(cells) + 1  # one key per cell, ordered as the cells' rows: 1-D unique
     keys = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]  # is 5x faster
-    _, first, cell_of = np.unique(keys, return_index=True, return_inverse=True)
+    order, starts = key_runs(keys)
+    first = order[starts]
     part = _components(
-        len(first), cKDTree(points[first]).query_pairs(tolerance, output_type="ndarray")
+        len(first),
+        pairs_within(np.take(points, first, axis=0), tolerance),
     )
-    labels = _join_close_groups(points, part[cell_of], tolerance)
+    labels = np.empty(len(points), np.int64)
+    labels[order] = np.repeat(part, np.diff(np.r_[starts, len(points)]))  # each cell's part
+    labels = _join_close_groups(points, labels, tolerance)
     kept = [g for g in _groups(labels) if min_points <= len(g) <= max_points]
     kept.sort(key=lambda g: (-len(g), g[0]))
     return kept
+
+
+def pairs_within(points: np.ndarray, distance: float) -> np.ndarray:
+    """(M, 2) rows i < j of (N, 3) points at most `distance` apart, in no particular order
+    (what uses them does not depend on it). The k-d tree built by sliding midpoints, not
+    medians, and not compacted: half the build time (8,700 points: 1.7 -> 0.9 ms), the same
+    pairs."""
+    tree = cKDTree(points, balanced_tree=False, compact_nodes=False)
+    return tree.query_pairs(distance, output_type="ndarray")
 
 
 def _components(n: int, pairs: np.ndarray) -> np.ndarray:
@@ -65,8 +78,7 @@ def _components(n: int, pairs: np.ndarray) -> np.ndarray:
 
 def _groups(labels: np.ndarray) -> list[np.ndarray]:
     """Sorted rows of each label."""
-    order = np.argsort(labels, kind="stable")
-    starts = np.flatnonzero(np.diff(labels[order], prepend=-1))
+    order, starts = key_runs(labels)
     return np.split(order, starts[1:])
 
 
@@ -145,16 +157,16 @@ def crease_pieces(
     """
     n = len(points)
     i, j = pairs[:, 0], pairs[:, 1]
-    ni, nj = normals[i], normals[j]
+    ni, nj = np.take(normals, i, axis=0), np.take(normals, j, axis=0)
     sharp = np.flatnonzero(np.einsum("ij,ij->i", ni, nj) < np.cos(np.radians(max_angle)))
     si, sj = i[sharp], j[sharp]  # few: the fold test only for them
     folds_in = np.einsum("ij,ij->i", ni[sharp] - nj[sharp], points[si] - points[sj]) < 0
     crease = np.zeros(n, bool)
     crease[si[folds_in]] = True
     crease[sj[folds_in]] = True
-    piece = _components(n, pairs[~crease[i] & ~crease[j]])
+    piece = _components(n, np.compress(~crease[i] & ~crease[j], pairs, axis=0))
     piece[crease] = -1
-    run = _components(n, pairs[crease[i] & crease[j]])  # runs of crease points
+    run = _components(n, np.compress(crease[i] & crease[j], pairs, axis=0))  # crease runs
     edge = crease[i] != crease[j]  # a crease point next to a piece's point
     on = np.where(crease[i[edge]], i[edge], j[edge])
     off = np.where(crease[i[edge]], j[edge], i[edge])
@@ -190,21 +202,26 @@ def split_at_creases(
     from topgrasp.algorithms.voxels import voxel_representatives
 
     rows = np.concatenate(clusters) if clusters else np.zeros(0, np.int64)
-    grid = rows[voxel_representatives(points[rows], CREASE_SPACING)] if len(rows) else rows
+    # (np.take and np.compress: numpy's fancy and boolean indexing of (N, k) rows take 2 to
+    # 10 times as long; the same rows)
+    flat = np.take(points, rows, axis=0)
+    grid = rows[voxel_representatives(flat, CREASE_SPACING)] if len(rows) else rows
     if len(grid) < 4:
         return list(clusters)
     piece_of = np.full(len(points), -1, np.int64)
-    on = points[grid]
-    wide = cKDTree(on).query_pairs(max(radius, NORMAL_RADIUS), output_type="ndarray")
-    step = on[wide[:, 0]] - on[wide[:, 1]]
+    on = np.take(points, grid, axis=0)
+    wide = pairs_within(on, max(radius, NORMAL_RADIUS))
+    step = np.take(on, wide[:, 0], axis=0) - np.take(on, wide[:, 1], axis=0)
     length2 = np.einsum("ij,ij->i", step, step)
-    normals = surface_normals(on, wide[length2 <= NORMAL_RADIUS**2])
-    piece_of[grid], across = crease_pieces(on, normals, wide[length2 <= radius**2], max_angle)
+    normals = surface_normals(on, np.compress(length2 <= NORMAL_RADIUS**2, wide, axis=0))
+    piece_of[grid], across = crease_pieces(
+        on, normals, np.compress(length2 <= radius**2, wide, axis=0), max_angle
+    )
     cut = {tuple(pair) for pair in across.tolist()}
     on_grid = np.zeros(len(points), bool)
     on_grid[grid] = True
     local = np.zeros_like(points)  # x, y on the table, z up (for the clusters' rows only)
-    local[rows] = in_frame(points[rows], table_frame, 3)
+    local[rows] = in_frame(flat, table_frame, 3)
     cells = None  # where the table is seen, found once a piece might hang
 
     def hangs(piece: np.ndarray) -> bool:
@@ -226,8 +243,13 @@ def split_at_creases(
         if len(large) < 2:
             out.append(cluster)
             continue
-        core = grid_rows[np.isin(piece_of[grid_rows], large)]
-        owner = piece_of[core][cKDTree(local[core]).query(local[cluster])[1]]
+        owner = piece_of[cluster]
+        in_core = np.isin(owner, large)  # (the other grid points, and the rest, are -1)
+        core, rest = cluster[in_core], cluster[~in_core]
+        # a core point's nearest core point is itself: only the rest are looked up
+        owner[~in_core] = owner[in_core][
+            cKDTree(np.take(local, core, axis=0)).query(np.take(local, rest, axis=0))[1]
+        ]
         out += _objects_of(
             {k: cluster[owner == k] for k in large}, local, hangs, cut, tolerance, radius
         )
@@ -251,20 +273,20 @@ def _joinable(objects, local, hangs, cut, tolerance, radius) -> tuple[int, int] 
     """(a, b): the first object that belongs to object b: one that hangs (a mug's handle
     cut off at its crease) to the nearest, then, lowest top first, by `_one_object`; None
     if none."""
-    pieces = [local[rows] for rows, _ in objects]
+    pieces = [np.take(local, rows, axis=0) for rows, _ in objects]
     for a, piece in enumerate(pieces if len(pieces) > 1 else ()):
         if hangs(piece):
             near = [cKDTree(p).query(piece)[0].min() for k, p in enumerate(pieces) if k != a]
             b = int(np.argmin(near))
             return a, b + (b >= a)
-    for a in sorted(range(len(objects)), key=lambda k: _top(local[objects[k][0]])):
+    for a in sorted(range(len(objects)), key=lambda k: _top(pieces[k])):
         for b in range(len(objects)):
             if b == a:
                 continue
             creased = any(
                 (min(x, y), max(x, y)) in cut for x in objects[a][1] for y in objects[b][1]
             )
-            if _one_object(local[objects[a][0]], local[objects[b][0]], creased, tolerance, radius):
+            if _one_object(pieces[a], pieces[b], creased, tolerance, radius):
                 return a, b
     return None
 
@@ -279,18 +301,26 @@ def _one_object(
     near them: a rim)."""
     import shapely
 
-    if not creased and cKDTree(b).query(a)[0].min() <= tolerance:
+    if not creased and _nearest(a, b, tolerance) <= tolerance:
         return True
     top_a, top_b = _top(a), _top(b)
     if top_a > top_b + LEVEL:
         return False
-    footprint = shapely.MultiPoint(b[:, :2]).convex_hull  # a flat one contains nothing
+    footprint = convex_hull(b[:, :2])  # a flat one contains nothing
     if np.mean(shapely.contains_xy(footprint, *a[:, :2].T)) >= INSIDE_SHARE:
         return True
     if top_a < top_b - LEVEL:
         return False
-    rim_a, rim_b = a[a[:, 2] > top_a - RIM], b[b[:, 2] > top_b - RIM]
-    return bool(cKDTree(rim_b).query(rim_a)[0].min() <= 2 * radius)
+    rim_a = np.compress(a[:, 2] > top_a - RIM, a, axis=0)
+    rim_b = np.compress(b[:, 2] > top_b - RIM, b, axis=0)
+    return bool(_nearest(rim_a, rim_b, 2 * radius) <= 2 * radius)
+
+
+def _nearest(a: np.ndarray, b: np.ndarray, within: float) -> float:
+    """The smallest distance from a point of `a` to one of `b` when it is at most `within`
+    (else one larger): the k-d tree gives up on a point's search once nothing that near
+    is left (twice `within`, so that a distance of `within` itself is never cut off)."""
+    return float(cKDTree(b).query(a, distance_upper_bound=2 * within)[0].min())
 
 
 def _top(points: np.ndarray) -> float:
@@ -315,13 +345,21 @@ def surface_normals(points: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     of = np.concatenate([pairs[:, 1], pairs[:, 0], np.arange(n)])
     x, y, z = centred.T
     moments = np.stack([np.ones(n), x, y, z, x * x, x * y, x * z, y * y, y * z, z * z], axis=1)
-    sums = coo_array((np.ones(len(at)), (at, of)), shape=(n, n)).tocsr() @ moments
+    # The CSR built directly, each row's neighbours in order by one sort of row * n + column
+    # (COO's tocsr sorts them row by row: 4.1 -> 2.4 ms on clutter_s1's 63,000 pairs); the
+    # product sums them in that order, so the sums are the same.
+    cell = at * n + of
+    cell.sort()
+    indptr = np.zeros(n + 1, np.intp)
+    np.cumsum(np.bincount(at, minlength=n), out=indptr[1:])
+    graph = csr_array((np.ones(len(cell)), cell % n, indptr), shape=(n, n))
+    sums = graph @ moments
     e = sums / sums[:, :1]  # means over each neighbourhood
     mean = e[:, 1:4]
     second = e[:, [4, 5, 6, 5, 7, 8, 6, 8, 9]].reshape(n, 3, 3)
     normals = _least_axis(second - mean[:, :, None] * mean[:, None, :])
     flip = np.einsum("ij,ij->i", normals, points) > 0  # pointing away from the origin
-    normals[flip] *= -1
+    np.negative(normals, out=normals, where=flip[:, None])
     return normals
 
 
@@ -347,7 +385,8 @@ def _least_axis(cov: np.ndarray) -> np.ndarray:
             (cross[:, 0] * cross[:, 0] + cross[:, 1] * cross[:, 1]) + cross[:, 2] * cross[:, 2]
         )
         longer = norm > length  # of equally long ones, the first
-        best[longer], length[longer] = cross[longer], norm[longer]
+        np.copyto(best, cross, where=longer[:, None])
+        np.copyto(length, norm, where=longer)
     # no plane (a point alone, or all neighbours on a line): no direction; say "up the view"
     return np.where(
         length[:, None] > 0,
@@ -389,7 +428,7 @@ def split_footprints(
 
     if not clusters:
         return []
-    xys = [in_frame(points[rows], table_frame) for rows in clusters]
+    xys = [in_frame(np.take(points, rows, axis=0), table_frame) for rows in clusters]
     size = _spacing(np.concatenate(xys))
     lo = np.min([column_min(xy) for xy in xys], axis=0) - size
     cells = [np.floor((xy - lo) / size).astype(np.int64) + 1 for xy in xys]
@@ -400,14 +439,14 @@ def split_footprints(
     sight = None
     out = []
     for rows, cell in zip(clusters, cells):
-        first, last = cell.min(axis=0) - 1, cell.max(axis=0) + 2
+        first, last = column_min(cell) - 1, column_max(cell) + 2
         window = covered[first[0] : last[0], first[1] : last[1]]
         part = _footprint_parts(cell - first, window, size)
         if part.max() > 0 and _rim(cell - first, window.shape, size):
             part[:] = 0
         if part.max() > 0:  # pinched where the clusters leave off: and where it is seen?
             sight = sight or _Sight(points)
-            top = np.percentile(in_frame(points[rows], table_frame, 3)[:, 2], 90)
+            top = np.percentile(in_frame(np.take(points, rows, axis=0), table_frame, 3)[:, 2], 90)
             ij = np.indices(window.shape).reshape(2, -1).T + first - 0.5
             xy = lo + ij * size
             at = table_frame[:3, 3] + xy @ table_frame[:3, :2].T + top * table_frame[:3, 2]
@@ -450,22 +489,27 @@ class _Sight:
     """What the sensor (at the origin) saw nearest in each direction of its view."""
 
     def __init__(self, points: np.ndarray):
-        points = points[np.isfinite(points).all(axis=1)]
-        distance = np.linalg.norm(points, axis=1)
+        points = np.compress(finite_rows(points), points, axis=0)
         keys = self._keys(points)
-        self.keys, inverse = np.unique(keys, return_inverse=True)
-        self.nearest = np.full(len(self.keys), np.inf)
-        np.minimum.at(self.nearest, inverse, distance)
+        # each bin's nearest distance from the points sorted by bin
+        order, first = key_runs(keys)
+        self.keys = keys[order[first]]
+        self.nearest = (
+            np.minimum.reduceat(_norms(points)[order], first) if len(first) else np.zeros(0)
+        )
 
     @staticmethod
     def _keys(points: np.ndarray) -> np.ndarray:
         """Direction bins on a cube around the sensor (any sensor: a camera or a laser):
         the axis a direction is nearest, and the other two coordinates over that one."""
-        axis = np.argmax(np.abs(points), axis=1)
-        rows = np.arange(len(points))
-        major = points[rows, axis]
-        u = points[rows, (axis + 1) % 3] / np.where(major != 0, np.abs(major), 1.0)
-        v = points[rows, (axis + 2) % 3] / np.where(major != 0, np.abs(major), 1.0)
+        x, y, z = points[:, 0], points[:, 1], points[:, 2]
+        ax, ay, az = np.abs(x), np.abs(y), np.abs(z)
+        # np.argmax(|points|, axis=1), the first of equal ones, column by column (5x faster)
+        axis = np.where((ax >= ay) & (ax >= az), 0, np.where(ay >= az, 1, 2))
+        major = np.where(axis == 0, x, np.where(axis == 1, y, z))
+        scale = np.where(major != 0, np.abs(major), 1.0)
+        u = np.where(axis == 0, y, np.where(axis == 1, z, x)) / scale  # the next axis
+        v = np.where(axis == 0, z, np.where(axis == 1, x, y)) / scale  # and the one after
         face = 2 * axis + (major < 0)
         return (face * 4096 + np.floor(u / SIGHT_BIN).astype(np.int64)) * 4096 + np.floor(
             v / SIGHT_BIN
@@ -476,11 +520,18 @@ class _Sight:
         in its direction (a hole in the scan: the point may be anywhere)."""
         if len(self.keys) == 0:
             return np.ones(len(points), bool)
-        distance = np.linalg.norm(points, axis=1)
+        distance = _norms(points)
         keys = self._keys(points)
         k = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
         seen = self.keys[k] == keys
         return ~seen | (self.nearest[k] < distance - SIGHT_MARGIN)
+
+
+def _norms(points: np.ndarray) -> np.ndarray:
+    """(N,) lengths of (N, 3) vectors: np.linalg.norm(points, axis=1)'s sums, in its order,
+    column by column (3x faster)."""
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    return np.sqrt(x * x + y * y + z * z)
 
 
 def _footprint_parts(cell: np.ndarray, covered: np.ndarray, size: float) -> np.ndarray:
