@@ -3,7 +3,14 @@
 import numpy as np
 import pytest
 
-from topgrasp.algorithms.planes import fit_plane, from_plane, plane_frame, to_plane
+from topgrasp.algorithms import planes
+from topgrasp.algorithms.planes import (
+    fit_plane,
+    from_plane,
+    hypotheses_needed,
+    plane_frame,
+    to_plane,
+)
 from topgrasp.algorithms.top_surface import find_top_plane
 
 
@@ -33,6 +40,30 @@ def test_plane_is_deterministic_under_seed():
     pts = np.r_[noisy_plane(rng), rng.uniform(-0.5, 0.5, (3000, 3))]
     a, b = fit_plane(pts, 0.005, 200, 5), fit_plane(pts, 0.005, 200, 5)
     assert np.array_equal(a.normal, b.normal) and np.array_equal(a.inliers, b.inliers)
+
+
+def test_hypotheses_needed_is_ransacs_stopping_count():
+    assert hypotheses_needed(0.5, 0.999) == pytest.approx(51.7, abs=0.1)
+    assert hypotheses_needed(0.2, 0.999) == pytest.approx(860, abs=2)
+    assert hypotheses_needed(1.0, 0.999) == 1.0
+    assert hypotheses_needed(0.0, 0.999) == float("inf")
+
+
+@pytest.mark.parametrize("share", [0.8, 0.15])
+def test_ransac_stops_early_on_a_dominant_plane_only(share, monkeypatch):
+    """A plane of 80% of the points is found from the first chunk of hypotheses; one of 15%
+    makes RANSAC score them all, and it is still found."""
+    rng = np.random.default_rng(4)
+    n_plane = 4000
+    n_noise = int(n_plane * (1 - share) / share)
+    pts = np.r_[noisy_plane(rng, n_plane, 0.001), rng.uniform(-0.5, 0.5, (n_noise, 3))]
+    scored = []
+    count = planes._count_within
+    monkeypatch.setattr(planes, "_count_within", lambda *a: scored.append(len(a[1])) or count(*a))
+    fit = fit_plane(pts, 0.004, 1000, seed=2)
+    assert abs(fit.normal[2]) > np.cos(np.radians(1.0))
+    assert len(fit.inliers) >= 0.85 * n_plane
+    assert sum(scored) == (planes.SCORE_CHUNK if share == 0.8 else 1000)
 
 
 def test_plane_fails_cleanly_on_too_few_points():

@@ -2,11 +2,12 @@
 
 RANSAC is our own, in numpy: Open3D's `segment_plane` runs its iterations on several
 threads and, despite its global seed, returns different planes from run to run, while
-topgrasp promises the same output for the same input and seed. All hypotheses are drawn
-and scored at once (scored first on a fixed random subset, the best few then on every
-point), which is as fast as Open3D's here. The winning model is refined by least squares
-on its inliers, as PCL's `setOptimizeCoefficients(true)` does, so the plane does not depend
-on which three points happened to be drawn.
+topgrasp promises the same output for the same input and seed. The hypotheses are drawn
+at once and scored in chunks on a fixed random subset (the best few then on every point),
+until enough have been scored for the best plane's share of the points (adaptive, as
+PCL's). The winning model is refined by least squares on its inliers, as PCL's
+`setOptimizeCoefficients(true)` does, so the plane does not depend on which three points
+happened to be drawn.
 """
 
 from __future__ import annotations
@@ -67,6 +68,11 @@ def fit_plane(
 SCORE_SAMPLE = 4096  # points every hypothesis is scored on first
 FINALISTS = 8  # hypotheses then scored on every point
 SCORE_CHUNK = 128  # hypotheses scored at once: keeps the distance matrix in cache
+# Adaptive, as PCL's RANSAC (its probability, 0.99 by default): hypotheses are scored chunk
+# by chunk until, given the best plane's share of the points so far, another one drawn from
+# three of its inliers is this likely to have been among them; `iterations` bounds them.
+# A table holding half the points needs 52; scoring all 1000 took most of the table stage.
+CONFIDENCE = 0.999
 
 
 def _ransac(points, threshold, iterations, rng, axis, min_cos) -> tuple[np.ndarray, float] | None:
@@ -85,18 +91,32 @@ def _ransac(points, threshold, iterations, rng, axis, min_cos) -> tuple[np.ndarr
         if len(points) <= SCORE_SAMPLE
         else np.take(points, rng.choice(len(points), SCORE_SAMPLE, replace=False), axis=0)
     )
-    scores = np.concatenate(
-        [
+    chunks: list[np.ndarray] = []
+    for k in range(0, len(normals), SCORE_CHUNK):
+        chunks.append(
             _count_within(
                 sample, normals[k : k + SCORE_CHUNK], offsets[k : k + SCORE_CHUNK], threshold
             )
-            for k in range(0, len(normals), SCORE_CHUNK)
-        ]
-    )
+        )
+        best_share = max(int(c.max()) for c in chunks) / len(sample)
+        if k + SCORE_CHUNK >= hypotheses_needed(best_share, CONFIDENCE):
+            break
+    scores = np.concatenate(chunks)
     finalists = np.argsort(-scores, kind="stable")[:FINALISTS]
     full = [(np.abs(points @ normals[k] + offsets[k]) <= threshold).sum() for k in finalists]
     best = finalists[int(np.argmax(full))]
     return normals[best], float(offsets[best])
+
+
+def hypotheses_needed(share: float, confidence: float) -> float:
+    """How many hypotheses make it `confidence` likely that one was drawn from three inliers
+    when `share` of the points lie on the plane: log(1 - confidence) / log(1 - share^3)."""
+    if share >= 1.0:
+        return 1.0
+    hit = share**3
+    if hit <= 0.0:
+        return float("inf")
+    return float(np.log1p(-confidence) / np.log1p(-hit))
 
 
 def _count_within(points, normals, offsets, threshold) -> np.ndarray:

@@ -23,7 +23,9 @@ class Config:
     distance_threshold: float = option(
         0.01, "RANSAC inlier distance, metres (the report: 0.01)", low=0.0, low_open=True
     )
-    iterations: int = option(1000, "RANSAC iterations", low=1)
+    iterations: int = option(
+        1000, "RANSAC hypotheses at most (it stops early on a dominant plane)", low=1
+    )
     min_fraction: float = option(
         0.05, "smallest share of the cropped points the table must hold", low=0.0, high=1.0
     )

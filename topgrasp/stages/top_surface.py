@@ -34,7 +34,9 @@ class Config:
     max_tilt_deg: float = option(
         30.0, "largest angle between the top plane and the table, degrees", low=0.0, high=90.0
     )
-    iterations: int = option(200, "RANSAC iterations", low=1)
+    iterations: int = option(
+        200, "RANSAC hypotheses at most (it stops early on a dominant plane)", low=1
+    )
     min_points: int = option(20, "fewest points a top surface may have", low=3)
 
 
