@@ -39,7 +39,7 @@ from topgrasp.model import Failed, Grasp
 
 TABLE_CLEARANCE = 0.005  # fingertips stay this far above the table, metres
 MIN_DEPTH = 0.003  # the fingertips reach at least this far below the contacts, metres
-COLLISION_BATCH = 32  # candidates checked for collisions at a time, best first
+COLLISION_BATCH = 32  # candidates first checked for collisions at once, best first
 # Two contacts of a pair whose heights differ by up to this much are put at one height
 # (`_lift`), metres: the top plane's inliers spread +-2 mm (top_surface.threshold).
 LEVEL_TOLERANCE = 0.003
@@ -206,12 +206,16 @@ def antipodal_grasps(
     # Lifting to 3-D and collisions are the costly steps, so candidates go through them
     # best first, a batch at a time, until non-maximum suppression has top_k of those that
     # pass: suppression is greedy in score order, so later (worse) candidates could not
-    # change that choice.
+    # change that choice. Each batch is twice the last: where most candidates collide (an
+    # object beside a taller one), a call per 32 paid the collision check's set-up 8 times.
     free, contacts, closings, depths = [], [], [], []
     closing_3d = reaching = 0
     highest = -np.inf  # the highest grasp centre above the table, of those in force closure
-    for start in range(0, len(ranked), COLLISION_BATCH):
-        batch = ranked[start : start + COLLISION_BATCH]
+    start, size = 0, COLLISION_BATCH
+    while start < len(ranked):
+        batch = ranked[start : start + size]
+        start += size
+        size *= 2
         lifted = _lift(points, top, found.contacts[batch], level=True)
         inward = -(found.normals[batch] @ top.plane.frame[:3, :2].T)
         margins = closure_margin(lifted, inward, gripper.friction)
@@ -250,8 +254,7 @@ def antipodal_grasps(
             scores[rows], centres, np.concatenate(closings), nms_distance, nms_angle_deg, top_k
         )
         # the candidates not checked yet score at most their score in the plane
-        rest = start + COLLISION_BATCH
-        bound = scores[ranked[rest]] if rest < len(ranked) else -np.inf
+        bound = scores[ranked[start]] if start < len(ranked) else -np.inf
         if len(best) == top_k and scores[rows[best]].min() >= bound:
             break
     if closing_3d == 0:
