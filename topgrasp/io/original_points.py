@@ -50,16 +50,139 @@ def _source_rows(points_original, scene, voxel: float | None) -> np.ndarray:
         raise ValueError("filling voxel-dropped points needs points_original as an (n, 3) array")
     if not voxel > 0:
         raise ConfigError(f"voxel must be > 0; got {voxel!r}")
-    dropped = np.asarray(np.isfinite(points).all(axis=1))
+    dropped = _finite_rows(points)
     dropped[index] = False
     query = np.flatnonzero(dropped)
     if len(query) == 0:
         return source
-    tree = cKDTree(points[index])
-    dist, nearest = tree.query(points[query], k=1, distance_upper_bound=voxel * (1 + 1e-9))
-    near = dist <= voxel
+    width, height = getattr(cloud, "width", 0), getattr(cloud, "height", 1)
+    grid = (width, height) if height > 1 and width * height == n else None
+    nearest = _nearest_kept(points, index, query, voxel, grid)
+    near = nearest >= 0
     source[query[near]] = nearest[near]
     return source
+
+
+def _finite_rows(points: np.ndarray) -> np.ndarray:
+    """(n,) bool: the rows of (n, 3) `points` with three finite coordinates (column by
+    column: `np.isfinite(points).all(axis=1)` is some fifteen times slower)."""
+    finite = np.isfinite(points[:, 0])
+    finite &= np.isfinite(points[:, 1])
+    finite &= np.isfinite(points[:, 2])
+    return finite
+
+
+def _nearest_kept(points, index, query, voxel: float, grid: tuple[int, int] | None):
+    """Per row of `query`: the row of `index` whose point is nearest to `points[query]`
+    within `voxel`, -1 for none; exactly what cKDTree(points[index]).query(points[query],
+    distance_upper_bound=voxel) gives, its choice between equidistant points included.
+
+    The tree is the costly part: on an organized cloud (`grid` = (width, height)) most
+    points are answered from their image neighbours instead (`_window_nearest`), and only
+    the rest (ties among them) go to the tree. The tree's answer for one point does not
+    depend on the others queried, so it stays the same."""
+    nearest = np.full(len(query), -1, dtype=np.int64)
+    todo = np.ones(len(query), dtype=bool)
+    if grid is not None:
+        found, proved = _window_nearest(points, index, query, voxel, *grid)
+        nearest[proved] = found[proved]
+        todo = ~proved
+    if todo.any():
+        rest = np.flatnonzero(todo)
+        tree = cKDTree(np.take(points, index, axis=0))
+        dist, rows = tree.query(
+            np.take(points, query[rest], axis=0), k=1, distance_upper_bound=voxel * (1 + 1e-9)
+        )
+        near = dist <= voxel
+        nearest[rest[near]] = rows[near]
+    return nearest
+
+
+# Relative slack on the proof's comparisons: far above the rounding of the few operations
+# each side takes, far below any gap the proof relies on.
+SLACK = 1e-6
+
+
+def _window_nearest(points, index, query, voxel: float, width: int, height: int):
+    """(found, proved) per row of `query` on an organized cloud (original row r is pixel
+    (r % width, r // width); `points` has width x height rows): where `proved`, `found` is
+    the row of `index` a cKDTree over the kept points would answer (-1: none within voxel).
+
+    The candidates are the kept points among the 8 image neighbours, their squared distances
+    summed as cKDTree sums them ((dx² + dy²) + dz²), so that equal ones stay equal. The
+    proof that no kept point outside this 3 x 3 window is as near: a point q lies on the
+    plane through the y axis x = s_q z (s = x / z), whose distance from a query point p with
+    z_p > 0 is z_p |s_q - s_p| / sqrt(1 + s_q²). Every kept point two columns or more right
+    of p has s_q >= the least slope of those columns, and p's slope is at most the largest
+    of its own column, so their gap bounds the distance from below; the same holds to the
+    left, and with t = y / z above and below. For a camera's cloud (rays through the
+    origin) the gap is about two pixels' angle, so the bound clears the nearest neighbour.
+    Not proved (left to the tree): several candidates (near-)equally near, which the tree
+    breaks in its own order, and points whose bound does not clear the best candidate."""
+    n_pixels = width * height
+    kept = np.zeros(n_pixels, dtype=bool)
+    kept[index] = True
+    finite = _finite_rows(points)
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    # infinite or NaN slopes (z == 0) give NaN or non-positive bounds: nothing is proved there
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (x / z).reshape(height, width)
+        t = (y / z).reshape(height, width)
+        finite_image = finite.reshape(height, width)
+        kept_image = kept.reshape(height, width)
+        column_gap = _beyond_gap(s, finite_image, kept_image, axis=0)
+        row_gap = _beyond_gap(t, finite_image, kept_image, axis=1)
+
+    # kept points by pixel, one image row of padding before and after so that every
+    # neighbour of a pixel is an entry (a neighbour across the left/right border is another
+    # row's pixel: outside the window, so the proof already bounds it)
+    pad = width + 1
+    kept_points = np.full((n_pixels + 2 * pad, 3), np.inf)
+    kept_points[pad + index] = np.take(points, index, axis=0)
+    kept_row = np.full(n_pixels + 2 * pad, -1, dtype=np.int64)
+    kept_row[pad + index] = np.arange(len(index))
+    offsets = np.array(
+        [dv * width + du for dv in (-1, 0, 1) for du in (-1, 0, 1) if du or dv], dtype=np.int64
+    )
+    at = pad + query
+    p = np.take(points, query, axis=0)
+    d2 = np.empty((len(offsets), len(query)))
+    for k, offset in enumerate(offsets):
+        diff = np.take(kept_points, at + offset, axis=0) - p
+        diff *= diff
+        d2[k] = diff[:, 0] + diff[:, 1] + diff[:, 2]
+    best = d2.min(axis=0)
+    is_best = d2 <= best * (1 + 1e-12)  # exact ties, and any the tree might order otherwise
+    unique = is_best.sum(axis=0) == 1
+    which = np.where(unique, (is_best * np.arange(len(offsets))[:, None]).sum(axis=0), 0)
+    dist = np.sqrt(best)
+    within = dist <= voxel
+    found = np.where(within, kept_row[at + offsets[which]], -1)
+    with np.errstate(invalid="ignore"):
+        bound = p[:, 2] * np.minimum(column_gap[query % width], row_gap[query // width])
+    proved = (unique | ~within) & (bound > np.minimum(dist, voxel) * (1 + SLACK))
+    return found, proved
+
+
+def _beyond_gap(slope, finite, kept, axis: int) -> np.ndarray:
+    """Per image column (axis 0) or row (axis 1): a lower bound, per metre of the query
+    point's z, on the distance from a finite point in it to any kept point two or more
+    columns (rows) away; <= 0 (or NaN) where there is none. See `_window_nearest`."""
+    if axis == 1:
+        slope, finite, kept = slope.T, finite.T, kept.T
+    own_max = np.where(finite, slope, -np.inf).max(axis=0)
+    own_min = np.where(finite, slope, np.inf).min(axis=0)
+    kept_min = np.where(kept, slope, np.inf).min(axis=0)
+    kept_max = np.where(kept, slope, -np.inf).max(axis=0)
+    after = np.minimum.accumulate(kept_min[::-1])[::-1]  # least slope from here on
+    before = np.maximum.accumulate(kept_max)  # largest slope up to here
+    none = np.full(2, np.inf)
+    right = np.concatenate([after[2:], none]) - own_max
+    left = own_min - np.concatenate([-none, before[:-2]])
+    # over the kept slopes only (not the +-inf of lines without any); NaN spreads
+    has = kept.any(axis=0)
+    steepest = np.abs(np.concatenate([kept_min[has], kept_max[has]])).max(initial=0.0)
+    return np.minimum(right, left) / np.sqrt(1 + steepest * steepest)
 
 
 def _object_rows(scene) -> np.ndarray | None:
