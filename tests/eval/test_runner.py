@@ -258,3 +258,17 @@ def test_workers_with_another_topgrasp_are_refused():
     assert str(e.value.named({"scheduler": "--scheduler"})).startswith("--scheduler tcp://s:1:")
     assert f"not run topgrasp {topgrasp.__version__}" in message
     assert "tcp://b:1 has 0.0.9" in message and "tcp://c:1 has no topgrasp" in message
+
+
+def test_near_any_measures_as_the_tree_and_includes_the_radius():
+    import numpy as np
+
+    from topgrasp.eval.runner import _near_any
+
+    # binary fractions: every distance is exact
+    points = np.array([[0.5, 0.0, 0.0], [3.0, 4.0, 0.0], [np.nan, 0.0, 0.0]])
+    centre = np.zeros(3)
+    assert _near_any(points, centre, 0.5)  # exactly at the radius counts
+    assert not _near_any(points, centre, 0.25)
+    assert _near_any(points[1:], centre, 5.0) and not _near_any(points[1:], centre, 4.75)
+    assert not _near_any(points[:0], centre, 1.0)

@@ -192,14 +192,12 @@ def _grasp_scores(
     object's too, should it get one) with both contacts on that GT object, an opening within
     the gripper's, fingers and hand free of every other point of the scan (table, other
     objects), in force closure at mu = 0.5 (recomputed on the GT object's points' centre)."""
-    from scipy.spatial import cKDTree
-
-    from topgrasp.algorithms.collision import collisions
+    from topgrasp.algorithms.collision import collisions, gripper_boxes
+    from topgrasp.algorithms.columns import in_box
     from topgrasp.algorithms.grasp_metrics import force_closure
 
     gripper = config.gripper
     objects = {obj.id: obj for obj in scene.objects or ()}
-    finite = np.isfinite(original.points).all(axis=1)
     present = set(np.unique(gt[gt > 0]).tolist())
     left_out = present & set(ungraspable)
     n_gt = len(present - left_out)
@@ -211,9 +209,19 @@ def _grasp_scores(
         covered += gt_id not in left_out
         grasped += 1
         g = obj.grasps[0]
-        own = original.points[finite & (gt == gt_id)]
-        others = original.points[finite & (gt != gt_id) & (original.labels > 0)]
-        on_object = (cKDTree(own).query(g.contacts)[0] <= CONTACT_RADIUS).all()
+        # Only the points this near the centre can decide: the gripper's boxes and the balls
+        # of CONTACT_RADIUS about the contacts lie within `reach` of it. (x 1.001: the
+        # grasp's axes are unit and orthogonal only to 1e-6, see collision.py.) NaN rows
+        # are in no box.
+        boxes = np.linalg.norm(np.abs(gripper_boxes(gripper, g.width, g.depth)).max(axis=(0, 1)))
+        contacts = np.abs(g.contacts - g.center).max() + CONTACT_RADIUS
+        reach = 1.001 * max(boxes, contacts)
+        near = np.flatnonzero(in_box(original.points, g.center - reach, g.center + reach))
+        near = near[original.labels[near] > 0]  # the table and the objects
+        points = np.take(original.points, near, axis=0)
+        mine = gt[near] == gt_id
+        own, others = points[mine], points[~mine]
+        on_object = all(_near_any(own, contact, CONTACT_RADIUS) for contact in g.contacts)
         fits = gripper.min_opening <= g.width <= gripper.max_opening
         free = (
             collisions(
@@ -235,6 +243,17 @@ def _grasp_scores(
         "grasp_validity": valid / grasped if grasped else (1.0 if not n_gt else 0.0),
         "n_ungraspable": len(left_out),
     }
+
+
+def _near_any(points: np.ndarray, center: np.ndarray, radius: float) -> bool:
+    """Whether one of (N, 3) `points` lies within `radius` of `center` (distances as a
+    cKDTree's: the root of (dx² + dy²) + dz²), testing only those in the cube about it."""
+    from topgrasp.algorithms.columns import in_box
+
+    d = points[in_box(points, center - radius, center + radius)] - center
+    return bool(
+        (np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]) <= radius).any()
+    )
 
 
 EXECUTORS = ("process", "dask")

@@ -50,7 +50,7 @@ def _source_rows(points_original, scene, voxel: float | None) -> np.ndarray:
         raise ValueError("filling voxel-dropped points needs points_original as an (n, 3) array")
     if not voxel > 0:
         raise ConfigError(f"voxel must be > 0; got {voxel!r}")
-    dropped = _finite_rows(points)
+    dropped = finite_rows(points)
     dropped[index] = False
     query = np.flatnonzero(dropped)
     if len(query) == 0:
@@ -63,7 +63,7 @@ def _source_rows(points_original, scene, voxel: float | None) -> np.ndarray:
     return source
 
 
-def _finite_rows(points: np.ndarray) -> np.ndarray:
+def finite_rows(points: np.ndarray) -> np.ndarray:
     """(n,) bool: the rows of (n, 3) `points` with three finite coordinates (column by
     column: `np.isfinite(points).all(axis=1)` is some fifteen times slower)."""
     finite = np.isfinite(points[:, 0])
@@ -122,7 +122,7 @@ def _window_nearest(points, index, query, voxel: float, width: int, height: int)
     n_pixels = width * height
     kept = np.zeros(n_pixels, dtype=bool)
     kept[index] = True
-    finite = _finite_rows(points)
+    finite = finite_rows(points)
     x, y, z = points[:, 0], points[:, 1], points[:, 2]
     # infinite or NaN slopes (z == 0) give NaN or non-positive bounds: nothing is proved there
     with np.errstate(divide="ignore", invalid="ignore"):
