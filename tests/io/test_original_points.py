@@ -44,7 +44,7 @@ def test_window_and_tree_agree_on_a_camera_cloud_with_ties_nans_and_a_crop():
         tree = _nearest_kept(points, index, query, VOXEL, None)
         both = _nearest_kept(points, index, query, VOXEL, (WIDTH, HEIGHT))
         assert np.array_equal(both, tree)
-        _, proved = _window_nearest(points, index, query, VOXEL, WIDTH, HEIGHT)
+        _, proved = _window_nearest(points, index, points[index], query, VOXEL, WIDTH, HEIGHT)
         assert 0.5 < proved.mean() < 1  # most answered from the window, the ties by the tree
         # cropped points beyond a voxel of every kept point stay without a source
         assert (tree == -1).any() == (crop_z is not None)
@@ -58,7 +58,7 @@ def test_a_point_exactly_one_voxel_away_is_filled_and_ties_go_to_the_tree():
     query = np.array([1, 3])
     tree = _nearest_kept(points, index, query, voxel, None)
     assert tree[1] == -1 and tree[0] in (0, 1)  # point 1 ties kept 0 and kept 2 at 0.25
-    found, proved = _window_nearest(points, index, query, voxel, 2, 2)
+    found, proved = _window_nearest(points, index, points[index], query, voxel, 2, 2)
     assert not proved[0]  # the tie is the tree's to break
     assert np.array_equal(_nearest_kept(points, index, query, voxel, (2, 2)), tree)
     exactly = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.25], [9.0, 0.0, 1.0], [9.0, 0.0, 1.0]])
@@ -66,15 +66,17 @@ def test_a_point_exactly_one_voxel_away_is_filled_and_ties_go_to_the_tree():
     assert got.tolist() == [0]  # at exactly `voxel`: filled
 
 
-def test_a_kept_point_on_the_camera_plane_proves_nothing():
+def test_points_on_the_camera_plane_go_to_the_tree():
     points = camera_cloud()
     points[5] = [0.01, 0.0, 0.0]  # z == 0: its ray's slope is infinite
     index, query = kept_and_queries(points)
-    index, query = np.union1d(index, [5]), query[query != 5]
-    _, proved = _window_nearest(points, index, query, VOXEL, WIDTH, HEIGHT)
-    assert not proved.any()
-    tree = _nearest_kept(points, index, query, VOXEL, None)
-    assert np.array_equal(_nearest_kept(points, index, query, VOXEL, (WIDTH, HEIGHT)), tree)
+    kept, dropped = np.union1d(index, [5]), query[query != 5]
+    tree = _nearest_kept(points, kept, dropped, VOXEL, None)
+    assert np.array_equal(_nearest_kept(points, kept, dropped, VOXEL, (WIDTH, HEIGHT)), tree)
+    # as a query point it proves nothing
+    kept, dropped = index[index != 5], np.union1d(query, [5])
+    _, proved = _window_nearest(points, kept, points[kept], dropped, VOXEL, WIDTH, HEIGHT)
+    assert not proved[np.searchsorted(dropped, 5)] and proved.any()
 
 
 def test_on_original_points_unorganized_and_organized_give_the_same_labels():

@@ -83,13 +83,15 @@ def _nearest_kept(points, index, query, voxel: float, grid: tuple[int, int] | No
     depend on the others queried, so it stays the same."""
     nearest = np.full(len(query), -1, dtype=np.int64)
     todo = np.ones(len(query), dtype=bool)
-    if grid is not None:
-        found, proved = _window_nearest(points, index, query, voxel, *grid)
+    kept = np.take(points, index, axis=0)
+    # the image's proof needs every kept point in front of the camera (finite ray slopes)
+    if grid is not None and np.isfinite(kept).all() and (kept[:, 2] > 0).all():
+        found, proved = _window_nearest(points, index, kept, query, voxel, *grid)
         nearest[proved] = found[proved]
         todo = ~proved
     if todo.any():
         rest = np.flatnonzero(todo)
-        tree = cKDTree(np.take(points, index, axis=0))
+        tree = cKDTree(kept)
         dist, rows = tree.query(
             np.take(points, query[rest], axis=0), k=1, distance_upper_bound=voxel * (1 + 1e-9)
         )
@@ -103,10 +105,11 @@ def _nearest_kept(points, index, query, voxel: float, grid: tuple[int, int] | No
 SLACK = 1e-6
 
 
-def _window_nearest(points, index, query, voxel: float, width: int, height: int):
+def _window_nearest(points, index, kept_points, query, voxel: float, width: int, height: int):
     """(found, proved) per row of `query` on an organized cloud (original row r is pixel
-    (r % width, r // width); `points` has width x height rows): where `proved`, `found` is
-    the row of `index` a cKDTree over the kept points would answer (-1: none within voxel).
+    (r % width, r // width); `points` has width x height rows; `kept_points` are
+    `points[index]`, finite, z > 0): where `proved`, `found` is the row of `index` a cKDTree
+    over the kept points would answer (-1: none within voxel).
 
     The candidates are the kept points among the 8 image neighbours, their squared distances
     summed as cKDTree sums them ((dx² + dy²) + dz²), so that equal ones stay equal. The
@@ -122,23 +125,22 @@ def _window_nearest(points, index, query, voxel: float, width: int, height: int)
     n_pixels = width * height
     kept = np.zeros(n_pixels, dtype=bool)
     kept[index] = True
-    finite = finite_rows(points)
     x, y, z = points[:, 0], points[:, 1], points[:, 2]
-    # infinite or NaN slopes (z == 0) give NaN or non-positive bounds: nothing is proved there
+    # NaN slopes (non-finite rows) are skipped by fmin/fmax; a query point with z <= 0 gets
+    # a bound <= 0: nothing is proved there
     with np.errstate(divide="ignore", invalid="ignore"):
         s = (x / z).reshape(height, width)
         t = (y / z).reshape(height, width)
-        finite_image = finite.reshape(height, width)
-        kept_image = kept.reshape(height, width)
-        column_gap = _beyond_gap(s, finite_image, kept_image, axis=0)
-        row_gap = _beyond_gap(t, finite_image, kept_image, axis=1)
+    kept_image = kept.reshape(height, width)
+    column_gap = _beyond_gap(s, kept_image)
+    row_gap = _beyond_gap(t.T, kept_image.T)
 
     # kept points by pixel, one image row of padding before and after so that every
     # neighbour of a pixel is an entry (a neighbour across the left/right border is another
     # row's pixel: outside the window, so the proof already bounds it)
     pad = width + 1
-    kept_points = np.full((n_pixels + 2 * pad, 3), np.inf)
-    kept_points[pad + index] = np.take(points, index, axis=0)
+    by_pixel = np.full((n_pixels + 2 * pad, 3), np.inf)
+    by_pixel[pad + index] = kept_points
     kept_row = np.full(n_pixels + 2 * pad, -1, dtype=np.int64)
     kept_row[pad + index] = np.arange(len(index))
     offsets = np.array(
@@ -148,7 +150,7 @@ def _window_nearest(points, index, query, voxel: float, width: int, height: int)
     p = np.take(points, query, axis=0)
     d2 = np.empty((len(offsets), len(query)))
     for k, offset in enumerate(offsets):
-        diff = np.take(kept_points, at + offset, axis=0) - p
+        diff = np.take(by_pixel, at + offset, axis=0) - p
         diff *= diff
         d2[k] = diff[:, 0] + diff[:, 1] + diff[:, 2]
     best = d2.min(axis=0)
@@ -164,25 +166,26 @@ def _window_nearest(points, index, query, voxel: float, width: int, height: int)
     return found, proved
 
 
-def _beyond_gap(slope, finite, kept, axis: int) -> np.ndarray:
-    """Per image column (axis 0) or row (axis 1): a lower bound, per metre of the query
-    point's z, on the distance from a finite point in it to any kept point two or more
-    columns (rows) away; <= 0 (or NaN) where there is none. See `_window_nearest`."""
-    if axis == 1:
-        slope, finite, kept = slope.T, finite.T, kept.T
-    own_max = np.where(finite, slope, -np.inf).max(axis=0)
-    own_min = np.where(finite, slope, np.inf).min(axis=0)
+def _beyond_gap(slope, kept) -> np.ndarray:
+    """Per image column of (H, W) ray slopes (pass the transposes for rows): a lower bound,
+    per metre of the query point's z, on the distance from any point in the column to a kept
+    point two or more columns away (inf where there is none; <= 0 where there is no bound).
+    The kept points' slopes must be finite. See `_window_nearest`."""
+    own_max = np.fmax.reduce(slope, axis=0)  # every point's, a superset of the queries'
+    own_min = np.fmin.reduce(slope, axis=0)
     kept_min = np.where(kept, slope, np.inf).min(axis=0)
     kept_max = np.where(kept, slope, -np.inf).max(axis=0)
     after = np.minimum.accumulate(kept_min[::-1])[::-1]  # least slope from here on
     before = np.maximum.accumulate(kept_max)  # largest slope up to here
     none = np.full(2, np.inf)
-    right = np.concatenate([after[2:], none]) - own_max
-    left = own_min - np.concatenate([-none, before[:-2]])
-    # over the kept slopes only (not the +-inf of lines without any); NaN spreads
-    has = kept.any(axis=0)
-    steepest = np.abs(np.concatenate([kept_min[has], kept_max[has]])).max(initial=0.0)
-    return np.minimum(right, left) / np.sqrt(1 + steepest * steepest)
+    with np.errstate(invalid="ignore"):  # inf - inf: no point on either side
+        gap = np.minimum(
+            np.concatenate([after[2:], none]) - own_max,
+            own_min - np.concatenate([-none, before[:-2]]),
+        )
+    lines = np.isfinite(kept_min)  # the columns with kept points, not their +-inf
+    steepest = np.abs(np.concatenate([kept_min[lines], kept_max[lines]])).max(initial=0.0)
+    return gap / np.sqrt(1 + steepest * steepest)
 
 
 def _object_rows(scene) -> np.ndarray | None:
