@@ -63,7 +63,9 @@ def test_a_point_exactly_one_voxel_away_is_filled_and_ties_go_to_the_tree():
     assert np.array_equal(_nearest_kept(points, index, query, voxel, (2, 2)), tree)
     exactly = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.25], [9.0, 0.0, 1.0], [9.0, 0.0, 1.0]])
     got = _nearest_kept(exactly, np.array([0]), np.array([1]), voxel, (2, 2))
-    assert got.tolist() == [0]  # at exactly `voxel`: filled
+    assert got.tolist() == [0]  # at exactly `voxel`: filled (by the tree, as on the border)
+    _, proved = _window_nearest(exactly, np.array([0]), exactly[:1], np.array([1]), voxel, 2, 2)
+    assert not proved.any()
 
 
 def test_points_on_the_camera_plane_go_to_the_tree():

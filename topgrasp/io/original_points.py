@@ -121,7 +121,8 @@ def _window_nearest(points, index, kept_points, query, voxel: float, width: int,
     left, and with t = y / z above and below. For a camera's cloud (rays through the
     origin) the gap is about two pixels' angle, so the bound clears the nearest neighbour.
     Not proved (left to the tree): several candidates (near-)equally near, which the tree
-    breaks in its own order, and points whose bound does not clear the best candidate."""
+    breaks in its own order, a best candidate at (nearly) exactly `voxel`, and points whose
+    bound does not clear the best candidate."""
     n_pixels = width * height
     kept = np.zeros(n_pixels, dtype=bool)
     kept[index] = True
@@ -153,16 +154,19 @@ def _window_nearest(points, index, kept_points, query, voxel: float, width: int,
         diff = np.take(by_pixel, at + offset, axis=0) - p
         diff *= diff
         d2[k] = diff[:, 0] + diff[:, 1] + diff[:, 2]
+    # Exact ties, and what is within 1e-12 of a tie or of `voxel`, go to the tree: so no
+    # answer hangs on the last bits of a sum.
     best = d2.min(axis=0)
-    is_best = d2 <= best * (1 + 1e-12)  # exact ties, and any the tree might order otherwise
+    is_best = d2 <= best * (1 + 1e-12)
     unique = is_best.sum(axis=0) == 1
     which = np.where(unique, (is_best * np.arange(len(offsets))[:, None]).sum(axis=0), 0)
     dist = np.sqrt(best)
     within = dist <= voxel
+    clear = np.abs(dist - voxel) > voxel * 1e-12
     found = np.where(within, kept_row[at + offsets[which]], -1)
     with np.errstate(invalid="ignore"):
         bound = p[:, 2] * np.minimum(column_gap[query % width], row_gap[query // width])
-    proved = (unique | ~within) & (bound > np.minimum(dist, voxel) * (1 + SLACK))
+    proved = (unique | ~within) & clear & (bound > np.minimum(dist, voxel) * (1 + SLACK))
     return found, proved
 
 
