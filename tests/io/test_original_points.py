@@ -94,3 +94,17 @@ def test_on_original_points_unorganized_and_organized_give_the_same_labels():
     unorganized = on_original_points(points, scene(len(points), 1), VOXEL)[0]
     assert np.array_equal(organized, unorganized)
     assert organized.any()
+
+
+def test_ties_within_one_class_need_no_tree_and_keep_the_values():
+    points = camera_cloud(4)
+    index, query = kept_and_queries(points)
+    classes = (points[index, 2] < 0.6).astype(np.int64)  # the box and the plane
+    tree = _nearest_kept(points, index, query, VOXEL, None)
+    with_classes = _nearest_kept(points, index, query, VOXEL, (WIDTH, HEIGHT), classes)
+    assert np.array_equal(with_classes >= 0, tree >= 0)
+    assert np.array_equal(classes[with_classes[tree >= 0]], classes[tree[tree >= 0]])
+    kept = points[index]
+    _, alone = _window_nearest(points, index, kept, query, VOXEL, WIDTH, HEIGHT)
+    _, grouped = _window_nearest(points, index, kept, query, VOXEL, WIDTH, HEIGHT, classes)
+    assert grouped.sum() > alone.sum() and (grouped | ~alone).all()

@@ -22,9 +22,11 @@ from scipy.spatial import cKDTree
 from topgrasp.errors import ConfigError, InputError
 
 
-def _source_rows(points_original, scene, voxel: float | None) -> np.ndarray:
+def _source_rows(points_original, scene, voxel: float | None, classes=None) -> np.ndarray:
     """(n,) int64: the row of `scene.cloud` whose value each original point takes, -1 for
-    none; see the module docstring."""
+    none; see the module docstring. `classes` (per row of the cloud, optional): rows of one
+    class give the same values, so between equidistant kept points of one class any may be
+    the source (the tree is asked only when their classes differ)."""
     if isinstance(points_original, Integral):
         n = int(points_original)
         points = None
@@ -57,7 +59,7 @@ def _source_rows(points_original, scene, voxel: float | None) -> np.ndarray:
         return source
     width, height = getattr(cloud, "width", 0), getattr(cloud, "height", 1)
     grid = (width, height) if height > 1 and width * height == n else None
-    nearest = _nearest_kept(points, index, query, voxel, grid)
+    nearest = _nearest_kept(points, index, query, voxel, grid, classes)
     near = nearest >= 0
     source[query[near]] = nearest[near]
     return source
@@ -72,7 +74,7 @@ def finite_rows(points: np.ndarray) -> np.ndarray:
     return finite
 
 
-def _nearest_kept(points, index, query, voxel: float, grid: tuple[int, int] | None):
+def _nearest_kept(points, index, query, voxel: float, grid: tuple[int, int] | None, classes=None):
     """Per row of `query`: the row of `index` whose point is nearest to `points[query]`
     within `voxel`, -1 for none; exactly what cKDTree(points[index]).query(points[query],
     distance_upper_bound=voxel) gives, its choice between equidistant points included.
@@ -80,13 +82,14 @@ def _nearest_kept(points, index, query, voxel: float, grid: tuple[int, int] | No
     The tree is the costly part: on an organized cloud (`grid` = (width, height)) most
     points are answered from their image neighbours instead (`_window_nearest`), and only
     the rest (ties among them) go to the tree. The tree's answer for one point does not
-    depend on the others queried, so it stays the same."""
+    depend on the others queried, so it stays the same. With `classes` (per row of `index`)
+    a point equidistant from kept points of one class may get any of them."""
     nearest = np.full(len(query), -1, dtype=np.int64)
     todo = np.ones(len(query), dtype=bool)
     kept = np.take(points, index, axis=0)
     # the image's proof needs every kept point in front of the camera (finite ray slopes)
     if grid is not None and np.isfinite(kept).all() and (kept[:, 2] > 0).all():
-        found, proved = _window_nearest(points, index, kept, query, voxel, *grid)
+        found, proved = _window_nearest(points, index, kept, query, voxel, *grid, classes)
         nearest[proved] = found[proved]
         todo = ~proved
     if todo.any():
@@ -105,7 +108,9 @@ def _nearest_kept(points, index, query, voxel: float, grid: tuple[int, int] | No
 SLACK = 1e-6
 
 
-def _window_nearest(points, index, kept_points, query, voxel: float, width: int, height: int):
+def _window_nearest(
+    points, index, kept_points, query, voxel: float, width: int, height: int, classes=None
+):
     """(found, proved) per row of `query` on an organized cloud (original row r is pixel
     (r % width, r // width); `points` has width x height rows; `kept_points` are
     `points[index]`, finite, z > 0): where `proved`, `found` is the row of `index` a cKDTree
@@ -121,8 +126,9 @@ def _window_nearest(points, index, kept_points, query, voxel: float, width: int,
     left, and with t = y / z above and below. For a camera's cloud (rays through the
     origin) the gap is about two pixels' angle, so the bound clears the nearest neighbour.
     Not proved (left to the tree): several candidates (near-)equally near, which the tree
-    breaks in its own order, a best candidate at (nearly) exactly `voxel`, and points whose
-    bound does not clear the best candidate."""
+    breaks in its own order (unless all are of one of `classes`: then the first is taken),
+    a best candidate at (nearly) exactly `voxel`, and points whose bound does not clear the
+    best candidate."""
     n_pixels = width * height
     kept = np.zeros(n_pixels, dtype=bool)
     kept[index] = True
@@ -159,9 +165,19 @@ def _window_nearest(points, index, kept_points, query, voxel: float, width: int,
     best = d2.min(axis=0)
     is_best = d2 <= best * (1 + 1e-12)
     unique = is_best.sum(axis=0) == 1
-    which = np.where(unique, (is_best * np.arange(len(offsets))[:, None]).sum(axis=0), 0)
     dist = np.sqrt(best)
     within = dist <= voxel
+    if classes is not None:
+        # equidistant candidates of one class: whichever the tree took, the values are the same
+        tied = np.flatnonzero(~unique & within)
+        among = is_best[:, tied]
+        of = classes[kept_row[pad + query[tied] + offsets[:, None]]]  # -1 rows: masked out
+        lowest = np.where(among, of, np.iinfo(np.int64).max).min(axis=0)
+        highest = np.where(among, of, np.iinfo(np.int64).min).max(axis=0)
+        one_class = tied[lowest == highest]
+        is_best[:, one_class] &= np.cumsum(is_best[:, one_class], axis=0) == 1  # the first
+        unique[one_class] = True
+    which = np.where(unique, (is_best * np.arange(len(offsets))[:, None]).sum(axis=0), 0)
     clear = np.abs(dist - voxel) > voxel * 1e-12
     found = np.where(within, kept_row[at + offsets[which]], -1)
     with np.errstate(invalid="ignore"):
@@ -239,5 +255,7 @@ def on_original_points(
     from other points), ConfigError for a `voxel` <= 0; arrays of the wrong shape, or a count
     where the fill needs points, are a caller's bug (ValueError).
     """
-    source = _source_rows(points_original, scene, voxel)
-    return (_take(_object_rows(scene), source, np.int64), _take(_table_rows(scene), source, bool))
+    objects, table = _object_rows(scene), _table_rows(scene)
+    classes = None if objects is None or table is None else objects * 2 + table
+    source = _source_rows(points_original, scene, voxel, classes)
+    return _take(objects, source, np.int64), _take(table, source, bool)
