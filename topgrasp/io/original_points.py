@@ -19,6 +19,7 @@ from numbers import Integral
 import numpy as np
 from scipy.spatial import cKDTree
 
+from topgrasp.algorithms.columns import finite_rows
 from topgrasp.errors import ConfigError, InputError
 
 
@@ -63,15 +64,6 @@ def _source_rows(points_original, scene, voxel: float | None, classes=None) -> n
     near = nearest >= 0
     source[query[near]] = nearest[near]
     return source
-
-
-def finite_rows(points: np.ndarray) -> np.ndarray:
-    """(n,) bool: the rows of (n, 3) `points` with three finite coordinates (column by
-    column: `np.isfinite(points).all(axis=1)` is some fifteen times slower)."""
-    finite = np.isfinite(points[:, 0])
-    finite &= np.isfinite(points[:, 1])
-    finite &= np.isfinite(points[:, 2])
-    return finite
 
 
 def _nearest_kept(points, index, query, voxel: float, grid: tuple[int, int] | None, classes=None):
