@@ -1,10 +1,11 @@
 """Per-object work on every core, where it pays.
 
-The quality and hull stages' time is almost all Qhull (the Ferrari-Canny wrench hulls, the
-Delaunay triangulations of the top surfaces), which releases the GIL, so a thread pool
-spreads their objects over the cores (on clutter_s1 with two: quality 38 -> 27 ms; the
-hull stage, called repeatedly on one scene, 47 -> 33 ms). The other per-object stages are
-mostly Python and numpy on small arrays: threads made them slower, so they stay serial.
+The hull stage's time is almost all Qhull (the Delaunay triangulations of the top
+surfaces), which releases the GIL, so a thread pool spreads its objects over the cores (on
+clutter_s1 with two: 38 -> 29 ms, median of 21). The other per-object stages are mostly
+Python and numpy on small arrays: threads made them slower, so they stay serial (quality
+too, since its wrench hulls are built without Qhull's pre-merging: 27 ms serial, 29 on two
+threads).
 `map` keeps the objects' order, so results are identical to a serial loop.
 
 Processes running scans side by side (`topgrasp eval --workers N`) each get their share of the

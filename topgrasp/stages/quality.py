@@ -17,7 +17,6 @@ import numpy as np
 from topgrasp.algorithms.grasp_metrics import characteristic_length, grasp_metrics
 from topgrasp.algorithms.seed_metrics import seed_metrics
 from topgrasp.options import option
-from topgrasp.parallel import map_objects
 
 
 @dataclass(frozen=True)
@@ -68,4 +67,4 @@ def run(scene, cfg: Config, ctx):
             ),
         )
 
-    return replace(scene, objects=tuple(map_objects(one, scene.objects)))
+    return replace(scene, objects=tuple(map(one, scene.objects)))
