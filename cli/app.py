@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import get_args
 
 import typer
-from typer.core import TyperArgument, TyperCommand, TyperGroup
+from typer.core import TyperGroup
 
 from topgrasp.presets import names as preset_names  # light: for --preset's help
 
@@ -47,33 +47,7 @@ EXIT_CODES = {
 PROG = "topgrasp"
 
 
-class FlagsWithoutMetavar:
-    """Help without a `<bool>` after each flag (--quiet takes no value; Typer's help shows
-    one anyway): the metavar of every flag, --help's included, is blanked. An argument
-    taking several paths shows `<path>`, not Python's `<list[Path]>` (the `...` after its
-    name says "several")."""
-
-    def get_params(self, ctx):
-        params = super().get_params(ctx)
-        for param in params:
-            if getattr(param, "is_flag", False) and not param.metavar:
-                param.metavar = ""
-            elif isinstance(param, TyperArgument) and param.type_descriptor.is_list:
-                (element,) = get_args(param.type_descriptor.annotation)
-                shown = "<path>" if element is Path else f"<{element.__name__}>"
-                param.display_type_rich = lambda ctx, shown=shown: shown
-        return params
-
-
-class Command(FlagsWithoutMetavar, TyperCommand):
-    """Every topgrasp command (see FlagsWithoutMetavar)."""
-
-
-class Group(FlagsWithoutMetavar, TyperGroup):
-    """The command groups (stages, config, learn)."""
-
-
-class LearnGroup(Group):
+class LearnGroup(TyperGroup):
     """`topgrasp learn`, whose commands are made only when one of them, or the group's help,
     is asked for: their flags come from topgrasp.learn.settings, which no other command
     needs to start."""
@@ -93,7 +67,7 @@ class LearnGroup(Group):
             self.commands.update(typer.main.get_command(learn_app).commands)
 
 
-class OneLineErrors(FlagsWithoutMetavar, TyperGroup):
+class OneLineErrors(TyperGroup):
     """The `topgrasp` group, whose usage errors are one line on stderr (Typer draws a box of
     five lines, the usage and a hint around the message); --help is left as it is."""
 
@@ -161,8 +135,8 @@ app = typer.Typer(
     cls=OneLineErrors,
     help="Two-finger grasps on the top surfaces of objects standing on a table.",
 )
-stages_app = typer.Typer(no_args_is_help=True, cls=Group, help="The pipeline's stages.")
-config_app = typer.Typer(no_args_is_help=True, cls=Group, help="Pipeline configurations.")
+stages_app = typer.Typer(no_args_is_help=True, help="The pipeline's stages.")
+config_app = typer.Typer(no_args_is_help=True, help="Pipeline configurations.")
 learn_app = typer.Typer(
     rich_markup_mode=None,  # its commands are made late (LearnGroup), outside the app's
     no_args_is_help=True,

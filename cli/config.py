@@ -7,7 +7,6 @@ from pathlib import Path
 import typer
 
 from cli.app import (
-    Command,
     ConfigOpt,
     DebugOpt,
     PresetOpt,
@@ -20,7 +19,7 @@ from cli.app import (
 )
 
 
-@config_app.command("validate", cls=Command)
+@config_app.command("validate")
 def config_validate(
     file: Path = typer.Argument(..., help="A YAML config."),
     quiet: bool = QuietOpt,
@@ -37,7 +36,7 @@ def config_validate(
     report.note(f"{file}: valid")
 
 
-@config_app.command("show", cls=Command)
+@config_app.command("show")
 def config_show(
     config: Path | None = ConfigOpt,
     preset: str | None = PresetOpt,
@@ -55,7 +54,7 @@ def config_show(
     typer.echo(text, nl=False)
 
 
-@config_app.command("presets", cls=Command)
+@config_app.command("presets")
 def config_presets(quiet: bool = QuietOpt, verbose: bool = VerboseOpt, debug: bool = DebugOpt):
     """The configs shipped with topgrasp (for --preset NAME), one per line with what it is."""
     from topgrasp.presets import presets

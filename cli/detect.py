@@ -13,7 +13,6 @@ from cli.app import (
     EXIT_FAILED,
     EXIT_NO_GRASP,
     EXIT_OK,
-    Command,
     ConfigOpt,
     DebugOpt,
     PresetOpt,
@@ -31,7 +30,7 @@ from cli.app import (
 Formats = Literal["json", "graspnet"]
 
 
-@app.command(cls=Command)
+@app.command()
 def detect(
     scenes: list[Path] = typer.Argument(
         ..., help="PLY or PCD files; '-' reads one from stdin (PLY or PCD, by its header)."

@@ -11,7 +11,6 @@ from cli.app import (
     EXIT_BELOW_BAR,
     EXIT_FAILED,
     EXIT_OK,
-    Command,
     ConfigOpt,
     DebugOpt,
     PresetOpt,
@@ -40,7 +39,7 @@ FLAGS = {
 }
 
 
-@app.command("eval", cls=Command)
+@app.command("eval")
 def eval_(
     dataset: Path | None = typer.Argument(
         None, help="A folder of PLY/PCD scans (searched recursively); not with --compare."

@@ -9,7 +9,6 @@ from typing import Literal
 import typer
 
 from cli.app import (
-    Command,
     DebugOpt,
     QuietOpt,
     Report,
@@ -56,7 +55,7 @@ def flag(setting: str, defaults: LearnSettings = LearnSettings()):
 DatasetArg = typer.Argument(..., help="A labelled-grasp folder (labels.json + clouds).")
 
 
-@learn_app.command("cv", cls=Command)
+@learn_app.command("cv")
 def learn_cv(
     dataset: Path = DatasetArg,
     features: Features = flag("features"),
@@ -89,7 +88,7 @@ def learn_cv(
     )
 
 
-@learn_app.command("table", cls=Command)
+@learn_app.command("table")
 def learn_table(
     dataset: Path = DatasetArg,
     output: Path | None = typer.Option(
@@ -131,7 +130,7 @@ def learn_table(
         typer.echo(text, nl=False)
 
 
-@learn_app.command("train", cls=Command)
+@learn_app.command("train")
 def learn_train(
     dataset: Path = DatasetArg,
     output: Path = typer.Option(..., "--output", "-o", help="The model file (JSON) to write."),
@@ -165,7 +164,7 @@ def learn_train(
     )
 
 
-@learn_app.command("generate", cls=Command)
+@learn_app.command("generate")
 def learn_generate(
     output: Path = typer.Argument(..., help="Folder to write (labels.json + scene clouds)."),
     grasps: int = typer.Option(80, "--grasps", help="How many labelled grasps."),

@@ -9,7 +9,6 @@ import typer
 from cli.app import (
     EXIT_NO_GRASP,
     EXIT_OK,
-    Command,
     ConfigOpt,
     DebugOpt,
     PresetOpt,
@@ -24,7 +23,7 @@ from cli.app import (
 )
 
 
-@app.command(cls=Command)
+@app.command()
 def stage(
     name: str = typer.Argument(..., help="The stage (see `topgrasp stages list`)."),
     input: Path = typer.Argument(..., help="A PLY/PCD scan, or what an earlier stage wrote."),
@@ -74,7 +73,7 @@ def stage(
     raise typer.Exit(EXIT_NO_GRASP if name == "write" and not got_grasp else EXIT_OK)
 
 
-@stages_app.command("list", cls=Command)
+@stages_app.command("list")
 def stages_list(quiet: bool = QuietOpt, verbose: bool = VerboseOpt, debug: bool = DebugOpt):
     """The stages in pipeline order, one per line."""
     from topgrasp.registry import STAGES
@@ -85,7 +84,7 @@ def stages_list(quiet: bool = QuietOpt, verbose: bool = VerboseOpt, debug: bool 
         typer.echo(name)
 
 
-@stages_app.command("show", cls=Command)
+@stages_app.command("show")
 def stages_show(
     name: str = typer.Argument(..., help="A stage name, 'gripper' or 'robot'."),
     quiet: bool = QuietOpt,

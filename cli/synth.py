@@ -7,12 +7,12 @@ from typing import Literal
 
 import typer
 
-from cli.app import Command, DebugOpt, QuietOpt, Report, VerboseOpt, app, check_folder, choices
+from cli.app import DebugOpt, QuietOpt, Report, VerboseOpt, app, check_folder, choices
 
 Suites = Literal["samples", "failure-modes"]
 
 
-@app.command(cls=Command)
+@app.command()
 def synth(
     output: Path = typer.Option(
         Path("data/samples"),

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import typer
 
-from cli.app import Command, DebugOpt, QuietOpt, Report, VerboseOpt, app, check_outputs
+from cli.app import DebugOpt, QuietOpt, Report, VerboseOpt, app, check_outputs
 
 
-@app.command(cls=Command)
+@app.command()
 def view(
     result: Path = typer.Argument(..., help="A grasps JSON that 'topgrasp detect' wrote."),
     output: Path | None = typer.Option(
