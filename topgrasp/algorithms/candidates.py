@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from topgrasp.algorithms.columns import finite_rows
 from topgrasp.algorithms.rings import SMOOTHING, TINY, RingTable, smoothed_normals
 from topgrasp.algorithms.seed_grasp import check_outline
 
@@ -127,9 +128,8 @@ def candidates(
         pts = np.asarray(points2d, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise ValueError(f"points2d must be (N, 2), got shape {pts.shape}")
-        # By columns, and no copy when all are finite: a row reduction over two values and
-        # the copy cost more than the rest of the principal axes.
-        finite = np.isfinite(pts[:, 0]) & np.isfinite(pts[:, 1])
+        # no copy when all are finite: it cost more than the rest of the principal axes
+        finite = finite_rows(pts)
         if not finite.all():
             pts = pts[finite]
 

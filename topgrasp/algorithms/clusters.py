@@ -24,7 +24,7 @@ from scipy.sparse import csr_array
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from topgrasp.algorithms.columns import column_max, column_min, finite_rows, in_frame
+from topgrasp.algorithms.columns import column_max, column_min, finite_rows, in_frame, row_norms
 from topgrasp.algorithms.sorting import key_runs, stable_argsort
 from topgrasp.algorithms.support import bounds, convex_hull, hull_cells, seen_beneath, table_cells
 
@@ -495,7 +495,7 @@ class _Sight:
         order, first = key_runs(keys)
         self.keys = keys[order[first]]
         self.nearest = (
-            np.minimum.reduceat(_norms(points)[order], first) if len(first) else np.zeros(0)
+            np.minimum.reduceat(row_norms(points)[order], first) if len(first) else np.zeros(0)
         )
 
     @staticmethod
@@ -520,18 +520,11 @@ class _Sight:
         in its direction (a hole in the scan: the point may be anywhere)."""
         if len(self.keys) == 0:
             return np.ones(len(points), bool)
-        distance = _norms(points)
+        distance = row_norms(points)
         keys = self._keys(points)
         k = np.clip(np.searchsorted(self.keys, keys), 0, len(self.keys) - 1)
         seen = self.keys[k] == keys
         return ~seen | (self.nearest[k] < distance - SIGHT_MARGIN)
-
-
-def _norms(points: np.ndarray) -> np.ndarray:
-    """(N,) lengths of (N, 3) vectors: np.linalg.norm(points, axis=1)'s sums, in its order,
-    column by column (3x faster)."""
-    x, y, z = points[:, 0], points[:, 1], points[:, 2]
-    return np.sqrt(x * x + y * y + z * z)
 
 
 def _footprint_parts(cell: np.ndarray, covered: np.ndarray, size: float) -> np.ndarray:

@@ -51,6 +51,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from topgrasp.algorithms.columns import finite_rows
+
 WEIGHTS = {"closure": 0.5, "centring": 0.4, "narrowness": 0.1}
 PREFERENCE = {"heading": 0.8, "side": 0.2}
 PREFERENCE_SHARE = (0.05, 0.2)  # p on an elongated and on a symmetric top
@@ -64,7 +66,7 @@ def symmetry(points2d: np.ndarray) -> float:
     """How round or square a top is, 0 (elongated) to 1, from its (K, 2) points: see the
     module docstring."""
     points2d = np.asarray(points2d, float)
-    finite = np.isfinite(points2d[:, 0]) & np.isfinite(points2d[:, 1])  # (by columns: faster)
+    finite = finite_rows(points2d)
     if not finite.all():
         points2d = points2d[finite]
     if len(points2d) < 3:

@@ -246,14 +246,12 @@ def _grasp_scores(
 
 
 def _near_any(points: np.ndarray, center: np.ndarray, radius: float) -> bool:
-    """Whether one of (N, 3) `points` lies within `radius` of `center` (distances as a
-    cKDTree's: the root of (dx² + dy²) + dz²), testing only those in the cube about it."""
-    from topgrasp.algorithms.columns import in_box
+    """Whether one of (N, 3) `points` lies within `radius` of `center` (distances summed as
+    a cKDTree sums them: `row_norms`), testing only those in the cube about it."""
+    from topgrasp.algorithms.columns import in_box, row_norms
 
     d = points[in_box(points, center - radius, center + radius)] - center
-    return bool(
-        (np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]) <= radius).any()
-    )
+    return bool((row_norms(d) <= radius).any())
 
 
 EXECUTORS = ("process", "dask")
