@@ -115,11 +115,7 @@ def flat_support(seed: int = 0) -> tuple[Cloud, dict]:
     made = [
         S.book(u(0.2, 0.26), u(0.15, 0.19), u(0.02, 0.04)),
         S.tray(u(0.26, 0.3), u(0.18, 0.22)),
-        replace(
-            S.box(u(0.34, 0.4), u(0.22, 0.26), u(0.012, 0.02), name="board", color=(170, 140, 100)),
-            type="board",
-            graspable=False,
-        ),
+        S.board(u(0.34, 0.4), u(0.22, 0.26), u(0.012, 0.02)),
     ]
     supports = [
         m.at(x + u(-0.02, 0.02), y + u(-0.02, 0.02), u(-0.3, 0.3)) for m, (x, y) in zip(made, zones)

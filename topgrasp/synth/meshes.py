@@ -100,15 +100,7 @@ def tube(
     plane_normal : (3,) unit normal of the path's plane (one axis of every cross-section)
     """
     path = np.asarray(path, float)
-    radii = np.asarray(radii, float)
-    tangent = np.gradient(path, axis=0)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-    u = np.broadcast_to(np.asarray(plane_normal, float), path.shape)
-    v = np.cross(tangent, u)
-    phi = 2.0 * np.pi * np.arange(segments) / segments
-    rings = path[:, None, :] + radii[:, None, None] * (
-        np.cos(phi)[None, :, None] * u[:, None, :] + np.sin(phi)[None, :, None] * v[:, None, :]
-    )  # (P, S, 3)
+    rings = _tube_rings(path, radii, plane_normal, segments)
     p = len(path)
     verts = np.vstack([rings.reshape(-1, 3), path[0], path[-1]])
     ids = np.arange(p * segments).reshape(p, segments)
@@ -122,6 +114,21 @@ def tube(
     tris.append(np.column_stack([np.full(segments, first), ids[0, j1], ids[0, j]]))
     tris.append(np.column_stack([np.full(segments, last), ids[-1, j], ids[-1, j1]]))
     return outward(verts, np.concatenate(tris))
+
+
+def _tube_rings(path, radii, plane_normal, segments: int) -> np.ndarray:
+    """(P, S, 3) the tube's cross-section circles: at each path point, perpendicular to
+    the path's tangent, S vertices from the plane normal's direction round."""
+    path = np.asarray(path, float)
+    radii = np.asarray(radii, float)
+    tangent = np.gradient(path, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    u = np.broadcast_to(np.asarray(plane_normal, float), path.shape)
+    v = np.cross(tangent, u)
+    phi = 2.0 * np.pi * np.arange(segments) / segments
+    return path[:, None, :] + radii[:, None, None] * (
+        np.cos(phi)[None, :, None] * u[:, None, :] + np.sin(phi)[None, :, None] * v[:, None, :]
+    )
 
 
 def circle(radius: float, n: int = 64) -> np.ndarray:
@@ -141,3 +148,268 @@ def block(x0: float, y0: float, x1: float, y1: float, z0: float, z1: float):
     """An axis-aligned box from (x0, y0, z0) to (x1, y1, z1)."""
     rect = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
     return prism(rect, z1 - z0, z0=z0)
+
+
+# ---------------------------------------------------------------- convex pieces
+# A physics engine collides each mesh geom as its convex hull, so a solid is handed over as
+# pieces: (k, 3) point sets, the hull of each one convex piece, the union of the hulls the
+# solid. The builders below mirror the mesh builders above (same frames, metres) and take
+# their points from the same rings and outlines, so a piece's hull passes through the
+# mesh's own vertices wherever the solid is convex there.
+
+PARTS_TOL = 0.45e-3  # metres: how far a piece may miss the mesh's vertices (leave or fall short)
+
+
+def _ring(r: float, z: float, j: np.ndarray, segments: int) -> np.ndarray:
+    """(len(j), 3) the lathe's ring vertices of radius r at height z, angle indices j."""
+    theta = 2.0 * np.pi * np.asarray(j) / segments
+    if r == 0.0:
+        return np.array([[0.0, 0.0, z]])
+    return np.column_stack([r * np.cos(theta), r * np.sin(theta), np.full(len(theta), z)])
+
+
+def _swept(profile: np.ndarray, j: np.ndarray, segments: int) -> np.ndarray:
+    """(k, 3) the rings of every (r, z) profile point at angle indices j."""
+    return np.vstack([_ring(float(r), float(z), j, segments) for r, z in profile])
+
+
+def _convex_2d(poly: np.ndarray, eps: float = 1e-12) -> bool:
+    """Whether a closed (P, 2) polygon (either orientation) turns one way only."""
+    d = np.roll(poly, -1, axis=0) - poly
+    cross = d[:, 0] * np.roll(d[:, 1], -1) - d[:, 1] * np.roll(d[:, 0], -1)
+    return bool(np.all(cross >= -eps) or np.all(cross <= eps))
+
+
+def _mirror_convex(profile: np.ndarray) -> bool:
+    """Whether the solid of revolution of a closed (r, z) profile (ends on the axis) is
+    convex: the profile with its mirror image across the axis is a convex polygon."""
+    mirror = profile[::-1] * [-1.0, 1.0]
+    return _convex_2d(np.vstack([profile, mirror[1:-1]]))
+
+
+def lathe_parts(
+    profile: ArrayLike, segments: int = SEGMENTS, tol: float = PARTS_TOL
+) -> list[np.ndarray]:
+    """Convex pieces of the solid `lathe(profile, segments)` encloses, object frame, metres.
+
+    A profile whose solid is convex (a cylinder) is one piece: the lathe's vertices. One
+    that rises all the way from the axis at the bottom to the axis at the top is cut across
+    at its concave corners into convex slabs (a can: body and shoulder, neck), one piece
+    each. Otherwise it must be a cup: from the axis at the bottom, out and up the outside to a
+    flat rim at the highest z, back down the inside to a flat inner floor, ending on the
+    axis there (a bowl, a mug). Its pieces are the floor (one convex disc below the inner
+    floor) and the wall in bands of the profile and sectors of angle, whose numbers are
+    the fewest that keep each piece within `tol` (metres) of the wall's surface.
+
+    A wall piece takes the mesh's own outer ring vertices (the outside is convex round the
+    axis, and convex along the profile for a cup: the hull passes through them). Its
+    inside is one flat face, which cuts the concave inner surface's chords: it is moved
+    out from them to cut as much solid as it adds (same volume as the mesh; it misses the
+    inner surface by at most `tol`, where a chord alone would add up to several per cent
+    of a 4 mm wall's volume).
+    """
+    profile = np.asarray(profile, float)
+    slabs = _slabs(profile)
+    if slabs is not None:
+        return [_swept(slab, np.arange(segments), segments) for slab in slabs]
+    z = profile[:, 1]
+    rim = np.flatnonzero(z == z.max())
+    outer, inner = profile[1 : rim[0] + 1], profile[rim[-1] :][::-1]  # both bottom -> top
+    z_floor = inner[0, 1]
+    if (
+        profile[0, 0] != 0.0
+        or inner[0, 0] != 0.0
+        or len(inner) < 3
+        or inner[1, 1] != z_floor
+        or not z_floor > profile[0, 1]
+        or np.any(np.diff(outer[:, 1]) < 0)
+        or np.any(np.diff(inner[1:, 1]) <= 0)
+    ):
+        raise ValueError("lathe_parts: the profile is neither convex nor a cup")
+    ring = np.arange(segments)
+
+    def outer_between(z0: float, z1: float) -> np.ndarray:
+        """The outer profile from height z0 to z1, cut there (points on the mesh)."""
+        inside = outer[(outer[:, 1] > z0) & (outer[:, 1] < z1)]
+        ends = [[np.interp(h, outer[:, 1], outer[:, 0]), h] for h in (z0, z1)]
+        return np.vstack([ends[0], inside, ends[1]])
+
+    # the outside up to the inner floor (its first point: where it leaves the axis)
+    below = np.vstack([outer[outer[:, 1] < z_floor], outer_between(z_floor, z_floor)[:1]])
+    floor = np.vstack([profile[:1], below, [[0.0, z_floor]]])
+    if not _mirror_convex(floor):
+        raise ValueError("lathe_parts: the cup's floor is not convex")
+    pieces = [_swept(floor, ring, segments)]
+
+    wall = inner[1:]  # the inner profile bottom -> top, from the inner floor to the rim
+    delta = 2.0 * np.pi / segments
+
+    def chord(i: int, j: int) -> tuple[float, float, float]:
+        """Inner profile points i..j replaced by one chord, moved out by `shift` (metres,
+        along r) to keep the area: (shift, how far the chord is from the points along r,
+        the cosine of the chord's slope: a distance along r times it is one normal to the
+        chord, so a shallow stretch of the wall takes longer bands)."""
+        p = wall[i : j + 1]
+        rise, run = p[-1, 1] - p[0, 1], p[-1, 0] - p[0, 0]
+        t = (p[:, 1] - p[0, 1]) / rise
+        dev = p[:, 0] - (p[0, 0] + t * run)  # > 0: the surface is farther out than the chord
+        dz = np.diff(p[:, 1])
+        shift = float(np.sum((dev[1:] + dev[:-1]) / 2.0 * dz) / rise)
+        return shift, float(np.max(np.abs(dev - shift))), float(rise / np.hypot(rise, run))
+
+    def sector_error(r: float, m: int) -> float:
+        """How far a chord over m mesh segments at radius r, moved out by the factor
+        _widen(m) to keep the area, misses the inner ring's vertices (metres)."""
+        k = _widen(m, delta)
+        return r * max(k - 1.0, 1.0 - k * np.cos(m * delta / 2.0))
+
+    def band_cost(i: int, j: int) -> tuple[int, float, int]:
+        """(sectors, shift, segments per sector) of band i..j; sectors 0: over `tol`."""
+        shift, err, slope = chord(i, j)
+        r = float(wall[i : j + 1, 0].max()) + shift
+        m = segments // 4  # a sector wider than a quarter turn is not a thin slab
+        # Both misses are along r at a vertex (the chord's and the sector's): they add.
+        while m > 0 and (err + sector_error(r, m)) * slope > tol:
+            m -= 1
+        return (-(-segments // m) if m else 0), shift, m
+
+    # The fewest pieces: bands ending at inner profile points, chosen by dynamic programming.
+    n = len(wall)
+    best: list[tuple[float, int]] = [(0.0, -1)] + [(np.inf, -1)] * (n - 1)
+    for j in range(1, n):
+        for i in range(j):
+            count = band_cost(i, j)[0]
+            if count and best[i][0] + count < best[j][0]:
+                best[j] = (best[i][0] + count, i)
+    if not np.isfinite(best[-1][0]):
+        raise ValueError(f"lathe_parts: no band keeps the wall within {tol} m")
+    bands = []
+    j = n - 1
+    while j > 0:
+        bands.append((best[j][1], j))
+        j = best[j][1]
+    for i, j in bands[::-1]:
+        sectors, shift, _ = band_cost(i, j)
+        edges = np.round(np.linspace(0, segments, sectors + 1)).astype(np.int64)
+        side = outer_between(wall[i, 1], wall[j, 1])
+        for a, b in zip(edges[:-1], edges[1:]):
+            k = _widen(int(b - a), delta)
+            ends = np.array([a, b])
+            inside = [_ring((wall[q, 0] + shift) * k, wall[q, 1], ends, segments) for q in (i, j)]
+            pieces.append(np.vstack([_swept(side, np.arange(a, b + 1), segments), *inside]))
+    return pieces
+
+
+def _slabs(profile: np.ndarray) -> list[np.ndarray] | None:
+    """A closed (r, z) profile that rises monotonically from the axis to the axis, cut by
+    horizontal lines at its concave corners: (Q, 2) profiles whose solids of revolution
+    are convex; None when the profile does not rise so or a slab is not convex."""
+    z = profile[:, 1]
+    if profile[0, 0] != 0.0 or profile[-1, 0] != 0.0 or np.any(np.diff(z) < 0):
+        return None
+    d = np.diff(profile, axis=0)
+    turn = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]  # < 0: a concave corner (CCW profile)
+    cuts = [0, *(np.flatnonzero(turn < -1e-12) + 1), len(profile) - 1]
+    slabs = []
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        slab = profile[a : b + 1]
+        if slab[0, 0] != 0.0:
+            slab = np.vstack([[0.0, slab[0, 1]], slab])
+        if slab[-1, 0] != 0.0:
+            slab = np.vstack([slab, [0.0, slab[-1, 1]]])
+        if not _mirror_convex(slab):
+            return None
+        slabs.append(slab)
+    return slabs
+
+
+def _widen(m: int, delta: float) -> float:
+    """Radial factor for the two end points of a chord over m polygon segments of angle
+    delta so that the triangle it closes with the axis has the m segments' area."""
+    return float(np.sqrt(m * np.sin(delta) / np.sin(m * delta)))
+
+
+def convex_polygons(outline: np.ndarray) -> list[np.ndarray]:
+    """A simple polygon ((P, 2), either orientation) as few convex polygons as a greedy
+    merge finds: its constrained Delaunay triangles, neighbours joined while their union
+    stays convex (the largest unions first). Each (Q, 2) counter-clockwise."""
+    from shapely import MultiPoint, Polygon, constrained_delaunay_triangles
+
+    poly = np.asarray(outline, float)
+    if _convex_2d(poly):
+        return [poly if Polygon(poly).exterior.is_ccw else poly[::-1]]
+    pieces = [
+        np.asarray(t.exterior.coords)[:-1]
+        for t in constrained_delaunay_triangles(Polygon(poly)).geoms
+    ]
+
+    def joined(a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+        """The union of two neighbours (sharing an edge) when it is convex, else None."""
+        shared = {tuple(p) for p in a} & {tuple(p) for p in b}
+        if len(shared) < 2:
+            return None
+        hull = MultiPoint(np.vstack([a, b])).convex_hull
+        area = Polygon(a).area + Polygon(b).area
+        if hull.area > area * (1.0 + 1e-9):
+            return None
+        return np.asarray(hull.exterior.coords)[:-1]
+
+    while True:
+        unions = [
+            (u, i, j)
+            for i in range(len(pieces))
+            for j in range(i + 1, len(pieces))
+            if (u := joined(pieces[i], pieces[j])) is not None
+        ]
+        if not unions:
+            break
+        u, i, j = max(unions, key=lambda c: Polygon(c[0]).area)
+        pieces = [p for k, p in enumerate(pieces) if k not in (i, j)] + [u]
+    return [p if Polygon(p).exterior.is_ccw else p[::-1] for p in pieces]
+
+
+def prism_parts(outline: np.ndarray, height: float, z0: float = 0.0) -> list[np.ndarray]:
+    """Convex pieces of `prism(outline, height, z0)`: each convex polygon of the outline
+    (convex_polygons) extruded, its (2Q, 3) corners; one piece for a convex outline."""
+    return [
+        np.vstack([np.column_stack([q, np.full(len(q), z)]) for z in (z0, z0 + height)])
+        for q in convex_polygons(outline)
+    ]
+
+
+def block_parts(x0: float, y0: float, x1: float, y1: float, z0: float, z1: float) -> np.ndarray:
+    """The one convex piece of `block(...)`: its (8, 3) corners."""
+    rect = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    return prism_parts(rect, z1 - z0, z0=z0)[0]
+
+
+def tube_parts(
+    path: np.ndarray, radii: np.ndarray, plane_normal, segments: int = 32, tol: float = PARTS_TOL
+) -> list[np.ndarray]:
+    """Convex pieces of `tube(path, radii, plane_normal, segments)`: the hulls of runs of
+    consecutive rings (frustums), each run as long as the centre line stays within `tol`
+    metres of its chord and the radius above the straight taper (where either fails the
+    hull would bridge a concave stretch: the inside of a bend, a waist). (R*S, 3) each."""
+    rings = _tube_rings(path, radii, plane_normal, segments)
+    path = np.asarray(path, float)
+    radii = np.asarray(radii, float)
+
+    def bridged(i: int, j: int) -> float:
+        """How far the hull of rings i..j may stand off the tube (metres)."""
+        a, b = path[i], path[j]
+        axis = (b - a) / np.linalg.norm(b - a)
+        rel = path[i : j + 1] - a
+        off = np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1)
+        t = np.linspace(0.0, 1.0, j - i + 1)
+        waist = np.maximum(radii[i] + t * (radii[j] - radii[i]) - radii[i : j + 1], 0.0)
+        return float(np.max(off + waist))
+
+    pieces = []
+    i = 0
+    while i < len(path) - 1:
+        j = i + 1
+        while j + 1 < len(path) and bridged(i, j + 1) <= tol:
+            j += 1
+        pieces.append(rings[i : j + 1].reshape(-1, 3))
+        i = j
+    return pieces

@@ -16,7 +16,7 @@ in render.py.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -25,12 +25,16 @@ import numpy as np
 from topgrasp.synth.meshes import (
     SEGMENTS,
     block,
+    block_parts,
     circle,
     lathe,
+    lathe_parts,
     merged,
     prism,
+    prism_parts,
     projected_union,
     tube,
+    tube_parts,
 )
 
 # Plausible RGB colours per kind of thing (uint8 values).
@@ -65,6 +69,11 @@ class Shape:
     params    : the constructor's arguments (JSON-able)
     footprint_local : (P, 2) object-frame outline of the vertical projection when the
                 constructor knows it (round shapes); else computed from the mesh
+    parts     : the solid as convex pieces for a physics engine (which collides a mesh as
+                its convex hull): each (k, 3) float64 object-frame points, metres, whose
+                hull is one piece; the hulls' union is the solid to within
+                meshes.PARTS_TOL (built by meshes.py's *_parts beside the mesh; () for
+                the floor, a single quad)
     """
 
     type: str
@@ -86,6 +95,7 @@ class Shape:
     graspable: bool = True  # False: no two-finger top grasp can take it (a book, a tray)
     print: str | None = None  # a pattern printed on it in `print_color` (PRINTS)
     print_color: tuple[int, int, int] = (255, 255, 255)
+    parts: tuple[np.ndarray, ...] = ()
 
     def at(self, x: float, y: float, yaw: float = 0.0) -> Shape:
         """The same shape standing at world (x, y) with `yaw` (radians)."""
@@ -222,7 +232,8 @@ def cylinder(
     radius: float = 0.03, height: float = 0.1, *, name: str = "cylinder", color=COLORS["cylinder"]
 ) -> Shape:
     """A closed upright cylinder; top = disc of `radius` at `height`."""
-    v, t = lathe([(0.0, 0.0), (radius, 0.0), (radius, height), (0.0, height)])
+    profile = [(0.0, 0.0), (radius, 0.0), (radius, height), (0.0, height)]
+    v, t = lathe(profile)
     return Shape(
         "cylinder",
         name,
@@ -234,6 +245,7 @@ def cylinder(
         (circle(radius), ()),
         (float(radius), 0.0),
         footprint_local=circle(radius, SEGMENTS),
+        parts=tuple(lathe_parts(profile)),
     )
 
 
@@ -251,16 +263,15 @@ def can(
     vertical neck `neck` tall, and a flat lid of `lid_radius` at `height` (the top surface).
     Defaults: a 330 ml coke can (diameter 68 mm, height 123 mm, lid radius 26.5 mm)."""
     body = height - neck - shoulder
-    v, t = lathe(
-        [
-            (0.0, 0.0),
-            (radius, 0.0),
-            (radius, body),
-            (lid_radius, body + shoulder),
-            (lid_radius, height),
-            (0.0, height),
-        ]
-    )
+    profile = [
+        (0.0, 0.0),
+        (radius, 0.0),
+        (radius, body),
+        (lid_radius, body + shoulder),
+        (lid_radius, height),
+        (0.0, height),
+    ]
+    v, t = lathe(profile)
     params = {
         "radius": radius,
         "height": height,
@@ -279,6 +290,7 @@ def can(
         (circle(lid_radius), ()),
         (float(lid_radius), 0.0),
         footprint_local=circle(radius, SEGMENTS),
+        parts=tuple(lathe_parts(profile)),
     )
 
 
@@ -290,7 +302,15 @@ def box(
     rect = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
     v, t = prism(rect, sz)
     return Shape(
-        "box", name, {"sx": sx, "sy": sy, "sz": sz}, v, t, tuple(color), float(sz), (rect, ())
+        "box",
+        name,
+        {"sx": sx, "sy": sy, "sz": sz},
+        v,
+        t,
+        tuple(color),
+        float(sz),
+        (rect, ()),
+        parts=tuple(prism_parts(rect, sz)),
     )
 
 
@@ -331,6 +351,7 @@ def bowl(
         (circle(radius), (circle(radius - wall)[::-1],)),
         (float(radius), float(radius - wall)),
         footprint_local=circle(radius, SEGMENTS),
+        parts=tuple(lathe_parts(profile)),
     )
 
 
@@ -346,16 +367,16 @@ def mug(
     """An open cylindrical cup (wall and bottom `wall` thick) with a C-shaped handle
     reaching `handle` metres out from the wall along the object's +x (0: no handle).
     The handle stays below the rim, so the top is the rim annulus at `height`."""
-    v, t = lathe(
-        [
-            (0.0, 0.0),
-            (radius, 0.0),
-            (radius, height),
-            (radius - wall, height),
-            (radius - wall, wall),
-            (0.0, wall),
-        ]
-    )
+    profile = [
+        (0.0, 0.0),
+        (radius, 0.0),
+        (radius, height),
+        (radius - wall, height),
+        (radius - wall, wall),
+        (0.0, wall),
+    ]
+    v, t = lathe(profile)
+    parts = lathe_parts(profile)
     if handle > 0:
         from shapely import Polygon
 
@@ -368,6 +389,8 @@ def mug(
             [x0 + (handle + wall / 2.0 - tube_r) * np.cos(a), np.zeros_like(a), zc + hz * np.sin(a)]
         )
         hv, ht = tube(path, np.full(len(a), tube_r), (0.0, 1.0, 0.0), segments=16)
+        # its ends overlap the wall (the mesh's do too): the pieces' union is still the mug
+        parts += tube_parts(path, np.full(len(a), tube_r), (0.0, 1.0, 0.0), segments=16)
         footprint = projected_union(hv, ht).union(Polygon(circle(radius, SEGMENTS)))
         footprint = np.asarray(footprint.exterior.coords)[:-1]
         t = np.vstack([t, ht + len(v)])
@@ -386,14 +409,16 @@ def mug(
         (circle(radius), (circle(radius - wall)[::-1],)),
         (float(radius), float(radius - wall)),
         footprint_local=footprint,
+        parts=tuple(parts),
     )
 
 
 def _banana_mesh(
     chord: float, bulge_y: float, bulge_z: float, radius: float, tip_radius: float, n: int = 49
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
     """A tapered tube along a circular arc: chord along x, the tips bulging by
-    (bulge_y, bulge_z) relative to the middle (the arc's plane is tilted about the chord)."""
+    (bulge_y, bulge_z) relative to the middle (the arc's plane is tilted about the chord):
+    vertices, triangles and convex pieces (meshes.tube_parts), object frame, metres."""
     sag = float(np.hypot(bulge_y, bulge_z))
     w = np.array([0.0, bulge_y, bulge_z]) / sag  # from the middle towards the tips' side
     rc = (chord**2 / 4.0 + sag**2) / (2.0 * sag)  # arc radius
@@ -406,8 +431,9 @@ def _banana_mesh(
     v, t = tube(path, radii, plane_normal, segments=32)
     lo, hi = v.min(axis=0), v.max(axis=0)
     # Stand it on the table, centred on its bounding box in x, y.
-    v = v - [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, lo[2]]
-    return v, t
+    offset = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, lo[2]]
+    parts = [p - offset for p in tube_parts(path, radii, plane_normal, segments=32)]
+    return v - offset, t, parts
 
 
 def banana(
@@ -428,7 +454,7 @@ def banana(
     """
     chord, by, bz = length - 2 * tip_radius, width - radius - tip_radius, height - 2 * radius
     for _ in range(8):  # fixed-point fit of the bounding box (it converges in a few steps)
-        v, t = _banana_mesh(chord, by, max(bz, 1e-4), radius, tip_radius)
+        v, t, parts = _banana_mesh(chord, by, max(bz, 1e-4), radius, tip_radius)
         ext = v.max(axis=0) - v.min(axis=0)
         chord += length - ext[0]
         by += width - ext[1]
@@ -442,7 +468,15 @@ def banana(
     }
     footprint = np.asarray(projected_union(v, t).exterior.coords)[:-1]
     return Shape(
-        "banana", name, params, v, t, tuple(color), float(v[:, 2].max()), footprint_local=footprint
+        "banana",
+        name,
+        params,
+        v,
+        t,
+        tuple(color),
+        float(v[:, 2].max()),
+        footprint_local=footprint,
+        parts=tuple(parts),
     )
 
 
@@ -465,7 +499,17 @@ def lshape(
     )
     v, t = prism(outline, height)
     params = {"sx": sx, "sy": sy, "arm": arm, "height": height}
-    return Shape("lshape", name, params, v, t, tuple(color), float(height), (outline, ()))
+    return Shape(
+        "lshape",
+        name,
+        params,
+        v,
+        t,
+        tuple(color),
+        float(height),
+        (outline, ()),
+        parts=tuple(prism_parts(outline, height)),
+    )
 
 
 def book(
@@ -474,6 +518,19 @@ def book(
     """A book lying flat: a box wider than a gripper opens, so other objects can stand on
     it and no top grasp takes it (graspable False)."""
     return replace(box(sx, sy, sz, name=name, color=color), type="book", graspable=False)
+
+
+def board(
+    sx: float = 0.37,
+    sy: float = 0.24,
+    sz: float = 0.016,
+    *,
+    name: str = "board",
+    color=(170, 140, 100),
+) -> Shape:
+    """A board lying flat (a chopping board, a shelf): a thin box wider than a gripper
+    opens, for objects to stand on (graspable False)."""
+    return replace(box(sx, sy, sz, name=name, color=color), type="board", graspable=False)
 
 
 def tray(
@@ -489,15 +546,14 @@ def tray(
     """An open tray: a flat bottom `floor` thick with a rim `height` tall and `wall` thick;
     objects stand on its bottom. Wider than a gripper opens: graspable False."""
     hx, hy = sx / 2.0, sy / 2.0
-    v, t = merged(
-        [
-            block(-hx, -hy, hx, hy, 0.0, floor),
-            block(-hx, -hy, hx, -hy + wall, floor, height),
-            block(-hx, hy - wall, hx, hy, floor, height),
-            block(-hx, -hy + wall, -hx + wall, hy - wall, floor, height),
-            block(hx - wall, -hy + wall, hx, hy - wall, floor, height),
-        ]
-    )
+    blocks = [
+        (-hx, -hy, hx, hy, 0.0, floor),
+        (-hx, -hy, hx, -hy + wall, floor, height),
+        (-hx, hy - wall, hx, hy, floor, height),
+        (-hx, -hy + wall, -hx + wall, hy - wall, floor, height),
+        (hx - wall, -hy + wall, hx, hy - wall, floor, height),
+    ]
+    v, t = merged([block(*b) for b in blocks])
     rect = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
     inner = np.array(
         [
@@ -519,6 +575,7 @@ def tray(
         (rect, (inner,)),
         footprint_local=rect,
         graspable=False,
+        parts=tuple(block_parts(*b) for b in blocks),
     )
 
 
@@ -536,7 +593,9 @@ def marker(
         [np.linspace(-length / 2, length / 2, 9), np.zeros(9), np.full(9, radius)]
     )
     v, t = tube(path, np.full(9, radius), (0.0, 0.0, 1.0), segments=24)
-    v[:, 2] -= v[:, 2].min()
+    lowest = v[:, 2].min()
+    v[:, 2] -= lowest
+    parts = tube_parts(path, np.full(9, radius), (0.0, 0.0, 1.0), segments=24)
     return Shape(
         "marker",
         name,
@@ -545,6 +604,7 @@ def marker(
         t,
         tuple(color),
         float(v[:, 2].max()),
+        parts=tuple(p - [0.0, 0.0, lowest] for p in parts),
     )
 
 
@@ -559,17 +619,19 @@ def scissors(
 ) -> Shape:
     """Closed scissors lying flat: two blades `length` long crossing at `angle_deg`, each
     `thickness` thick (the second on the first), handles at -x. Flat top: no outline."""
-    parts = []
+    meshes, pieces = [], []
     for k, turn in enumerate((np.radians(angle_deg) / 2, -np.radians(angle_deg) / 2)):
-        v, t = block(
-            -length / 2, -blade / 2, length / 2, blade / 2, k * thickness, (k + 1) * thickness
-        )
+        box_ = (-length / 2, -blade / 2, length / 2, blade / 2, k * thickness, (k + 1) * thickness)
+        v, t = block(*box_)
         c, s_ = np.cos(turn), np.sin(turn)
-        v = v @ np.array([[c, s_, 0.0], [-s_, c, 0.0], [0.0, 0.0, 1.0]])
-        parts.append((v, t))
-    v, t = merged(parts)
+        turned = np.array([[c, s_, 0.0], [-s_, c, 0.0], [0.0, 0.0, 1.0]])
+        meshes.append((v @ turned, t))
+        pieces.append(block_parts(*box_) @ turned)
+    v, t = merged(meshes)
     params = {"length": length, "blade": blade, "thickness": thickness, "angle_deg": angle_deg}
-    return Shape("scissors", name, params, v, t, tuple(color), float(2 * thickness))
+    return Shape(
+        "scissors", name, params, v, t, tuple(color), float(2 * thickness), parts=tuple(pieces)
+    )
 
 
 def clamp(
@@ -595,16 +657,24 @@ def robot_gripper(reach: float = 0.45, *, name: str = "robot_arm", color=(170, 1
     """A robot's forearm, wrist and open parallel gripper, fingertips at the object origin
     pointing down (-z), the forearm reaching `reach` metres along -x at 0.12 m above the
     fingertips. Place it with `base` > 0 (it hangs over the table) near the image border."""
-    fingers = [block(-0.01, y - 0.005, 0.01, y + 0.005, 0.0, 0.05) for y in (-0.045, 0.035)]
-    v, t = merged(
-        fingers
-        + [
-            block(-0.02, -0.055, 0.02, 0.055, 0.05, 0.08),  # palm
-            block(-0.04, -0.04, 0.04, 0.04, 0.08, 0.16),  # wrist
-            block(-reach, -0.045, 0.0, 0.045, 0.12, 0.21),  # forearm
-        ]
+    fingers = [(-0.01, y - 0.005, 0.01, y + 0.005, 0.0, 0.05) for y in (-0.045, 0.035)]
+    blocks = fingers + [
+        (-0.02, -0.055, 0.02, 0.055, 0.05, 0.08),  # palm
+        (-0.04, -0.04, 0.04, 0.04, 0.08, 0.16),  # wrist
+        (-reach, -0.045, 0.0, 0.045, 0.12, 0.21),  # forearm
+    ]
+    v, t = merged([block(*b) for b in blocks])
+    return Shape(
+        "robot_arm",
+        name,
+        {"reach": reach},
+        v,
+        t,
+        tuple(color),
+        0.21,
+        graspable=False,
+        parts=tuple(block_parts(*b) for b in blocks),
     )
-    return Shape("robot_arm", name, {"reach": reach}, v, t, tuple(color), 0.21, graspable=False)
 
 
 def cabinet(
@@ -631,15 +701,15 @@ def rig(
     """A metal rig: four vertical bars on the corners of sx x sy, tied by two rings of
     horizontal bars, `sz` tall (a sensor mount, a shelf frame)."""
     hx, hy, b = sx / 2.0, sy / 2.0, bar / 2.0
-    bars = [block(x - b, y - b, x + b, y + b, 0.0, sz) for x in (-hx, hx) for y in (-hy, hy)]
+    bars = [(x - b, y - b, x + b, y + b, 0.0, sz) for x in (-hx, hx) for y in (-hy, hy)]
     for z in (0.4 * sz, 0.95 * sz):
         bars += [
-            block(-hx, -hy - b, hx, -hy + b, z, z + bar),
-            block(-hx, hy - b, hx, hy + b, z, z + bar),
-            block(-hx - b, -hy, -hx + b, hy, z, z + bar),
-            block(hx - b, -hy, hx + b, hy, z, z + bar),
+            (-hx, -hy - b, hx, -hy + b, z, z + bar),
+            (-hx, hy - b, hx, hy + b, z, z + bar),
+            (-hx - b, -hy, -hx + b, hy, z, z + bar),
+            (hx - b, -hy, hx + b, hy, z, z + bar),
         ]
-    v, t = merged(bars)
+    v, t = merged([block(*c) for c in bars])
     return Shape(
         "rig",
         name,
@@ -649,6 +719,7 @@ def rig(
         tuple(color),
         float(sz),
         graspable=False,
+        parts=tuple(block_parts(*c) for c in bars),
     )
 
 
@@ -671,6 +742,7 @@ def table(
         tuple(color),
         0.0,
         (rect, ()),
+        parts=tuple(prism_parts(rect, thickness, z0=-thickness)),
     )
 
 
@@ -682,3 +754,55 @@ def floor(depth: float = 0.515, size: float = 10.0, *, color=COLORS["floor"]) ->
     return Shape(
         "floor", "floor", {"depth": depth, "size": size}, v, t, tuple(color), -float(depth)
     )
+
+
+# ---------------------------------------------------------------- from ground truth
+
+#: The constructor of each `type` a ground-truth sidecar names (render.ground_truth).
+CONSTRUCTORS: dict[str, Callable[..., Shape]] = {
+    "cylinder": cylinder,
+    "can": can,
+    "box": box,
+    "bowl": bowl,
+    "mug": mug,
+    "banana": banana,
+    "lshape": lshape,
+    "book": book,
+    "board": board,
+    "tray": tray,
+    "marker": marker,
+    "scissors": scissors,
+    "clamp": clamp,
+    "robot_arm": robot_gripper,
+    "cabinet": cabinet,
+    "rig": rig,
+}
+
+
+def from_ground_truth(entry: dict) -> Shape:
+    """The Shape one element of a ground-truth sidecar's `objects` or `distractors` list
+    describes: its `type`'s constructor called with its `params`, `name` and `color` (a
+    distractor's, which the sidecar leaves out, is the constructor's), standing where its
+    `pose` says (x, y, yaw, base, roll, pitch; world frame, metres, radians), with its
+    `graspable` and `print` when given. Its `pose` property is then the sidecar's
+    `pose.matrix` (object -> world) to rounding. ValueError for a type with no constructor.
+    """
+    kind = entry["type"]
+    if kind not in CONSTRUCTORS:
+        raise ValueError(
+            f"from_ground_truth: no constructor for type {kind!r}; one of {sorted(CONSTRUCTORS)}"
+        )
+    extra: dict[str, Any] = {"name": entry["name"]}
+    if entry.get("color") is not None:
+        extra["color"] = tuple(int(c) for c in entry["color"])
+    shape = CONSTRUCTORS[kind](**entry["params"], **extra)
+    pose = entry["pose"]
+    shape = replace(
+        shape,
+        **{k: float(pose[k]) for k in ("x", "y", "yaw", "base", "roll", "pitch")},
+    )
+    if "graspable" in entry:
+        shape = replace(shape, graspable=bool(entry["graspable"]))
+    if entry.get("print") is not None:
+        shape = shape.printed(entry["print"]["pattern"], entry["print"]["color"])
+    return shape
