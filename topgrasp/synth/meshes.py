@@ -160,17 +160,21 @@ def block(x0: float, y0: float, x1: float, y1: float, z0: float, z1: float):
 PARTS_TOL = 0.45e-3  # metres: how far a piece may miss the mesh's vertices (leave or fall short)
 
 
-def _ring(r: float, z: float, j: np.ndarray, segments: int) -> np.ndarray:
-    """(len(j), 3) the lathe's ring vertices of radius r at height z, angle indices j."""
-    theta = 2.0 * np.pi * np.asarray(j) / segments
-    if r == 0.0:
-        return np.array([[0.0, 0.0, z]])
-    return np.column_stack([r * np.cos(theta), r * np.sin(theta), np.full(len(theta), z)])
-
-
 def _swept(profile: np.ndarray, j: np.ndarray, segments: int) -> np.ndarray:
-    """(k, 3) the rings of every (r, z) profile point at angle indices j."""
-    return np.vstack([_ring(float(r), float(z), j, segments) for r, z in profile])
+    """(k, 3) the lathe's ring vertices of every (r, z) profile point at angle indices j
+    (of `segments` round), one point for a profile point on the axis."""
+    profile = np.asarray(profile, float)
+    theta = 2.0 * np.pi * np.asarray(j) / segments
+    off = profile[profile[:, 0] != 0.0]
+    ring = np.column_stack(
+        [
+            np.outer(off[:, 0], np.cos(theta)).ravel(),
+            np.outer(off[:, 0], np.sin(theta)).ravel(),
+            np.repeat(off[:, 1], len(theta)),
+        ]
+    )
+    axis = profile[profile[:, 0] == 0.0]
+    return np.vstack([ring, np.column_stack([np.zeros((len(axis), 2)), axis[:, 1]])])
 
 
 def _convex_2d(poly: np.ndarray, eps: float = 1e-12) -> bool:
@@ -257,29 +261,30 @@ def lathe_parts(
         shift = float(np.sum((dev[1:] + dev[:-1]) / 2.0 * dz) / rise)
         return shift, float(np.max(np.abs(dev - shift))), float(rise / np.hypot(rise, run))
 
-    def sector_error(r: float, m: int) -> float:
-        """How far a chord over m mesh segments at radius r, moved out by the factor
-        _widen(m) to keep the area, misses the inner ring's vertices (metres)."""
-        k = _widen(m, delta)
-        return r * max(k - 1.0, 1.0 - k * np.cos(m * delta / 2.0))
+    # How far a chord over m mesh segments of the inner ring, its ends moved out by the
+    # factor _widen(m) to keep the area, misses the ring's vertices: per metre of radius.
+    # A sector wider than a quarter turn is no thin slab: m up to segments // 4.
+    m_all = np.arange(1, segments // 4 + 1)
+    k_all = _widen(m_all, delta)
+    miss = np.maximum(k_all - 1.0, 1.0 - k_all * np.cos(m_all * delta / 2.0))
 
-    def band_cost(i: int, j: int) -> tuple[int, float, int]:
-        """(sectors, shift, segments per sector) of band i..j; sectors 0: over `tol`."""
+    def band_cost(i: int, j: int) -> tuple[int, float]:
+        """(sectors, shift) of band i..j; sectors 0: no sector keeps it within `tol`."""
         shift, err, slope = chord(i, j)
         r = float(wall[i : j + 1, 0].max()) + shift
-        m = segments // 4  # a sector wider than a quarter turn is not a thin slab
         # Both misses are along r at a vertex (the chord's and the sector's): they add.
-        while m > 0 and (err + sector_error(r, m)) * slope > tol:
-            m -= 1
-        return (-(-segments // m) if m else 0), shift, m
+        fits = m_all[(err + r * miss) * slope <= tol]
+        return (-(-segments // int(fits.max())) if len(fits) else 0), shift
 
     # The fewest pieces: bands ending at inner profile points, chosen by dynamic programming.
     n = len(wall)
     best: list[tuple[float, int]] = [(0.0, -1)] + [(np.inf, -1)] * (n - 1)
-    for j in range(1, n):
-        for i in range(j):
+    for i in range(n - 1):
+        for j in range(i + 1, n):
             count = band_cost(i, j)[0]
-            if count and best[i][0] + count < best[j][0]:
+            if not count:  # a longer band from i only bends more
+                break
+            if best[i][0] + count < best[j][0]:
                 best[j] = (best[i][0] + count, i)
     if not np.isfinite(best[-1][0]):
         raise ValueError(f"lathe_parts: no band keeps the wall within {tol} m")
@@ -289,14 +294,18 @@ def lathe_parts(
         bands.append((best[j][1], j))
         j = best[j][1]
     for i, j in bands[::-1]:
-        sectors, shift, _ = band_cost(i, j)
+        sectors, shift = band_cost(i, j)
         edges = np.round(np.linspace(0, segments, sectors + 1)).astype(np.int64)
         side = outer_between(wall[i, 1], wall[j, 1])
         for a, b in zip(edges[:-1], edges[1:]):
             k = _widen(int(b - a), delta)
             ends = np.array([a, b])
-            inside = [_ring((wall[q, 0] + shift) * k, wall[q, 1], ends, segments) for q in (i, j)]
-            pieces.append(np.vstack([_swept(side, np.arange(a, b + 1), segments), *inside]))
+            inside = np.column_stack([(wall[[i, j], 0] + shift) * k, wall[[i, j], 1]])
+            pieces.append(
+                np.vstack(
+                    [_swept(side, np.arange(a, b + 1), segments), _swept(inside, ends, segments)]
+                )
+            )
     return pieces
 
 
@@ -323,10 +332,11 @@ def _slabs(profile: np.ndarray) -> list[np.ndarray] | None:
     return slabs
 
 
-def _widen(m: int, delta: float) -> float:
-    """Radial factor for the two end points of a chord over m polygon segments of angle
-    delta so that the triangle it closes with the axis has the m segments' area."""
-    return float(np.sqrt(m * np.sin(delta) / np.sin(m * delta)))
+def _widen(m, delta: float):
+    """Radial factor for the two end points of a chord over m (int or array) polygon
+    segments of angle delta so that the triangle it closes with the axis has the m
+    segments' area."""
+    return np.sqrt(m * np.sin(delta) / np.sin(m * delta))
 
 
 def convex_polygons(outline: np.ndarray) -> list[np.ndarray]:

@@ -415,10 +415,11 @@ def mug(
 
 def _banana_mesh(
     chord: float, bulge_y: float, bulge_z: float, radius: float, tip_radius: float, n: int = 49
-) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+) -> tuple[np.ndarray, np.ndarray, Callable[[], list[np.ndarray]]]:
     """A tapered tube along a circular arc: chord along x, the tips bulging by
     (bulge_y, bulge_z) relative to the middle (the arc's plane is tilted about the chord):
-    vertices, triangles and convex pieces (meshes.tube_parts), object frame, metres."""
+    vertices, triangles and a function giving its convex pieces (meshes.tube_parts; only
+    the last of banana's fits needs them), object frame, metres."""
     sag = float(np.hypot(bulge_y, bulge_z))
     w = np.array([0.0, bulge_y, bulge_z]) / sag  # from the middle towards the tips' side
     rc = (chord**2 / 4.0 + sag**2) / (2.0 * sag)  # arc radius
@@ -432,7 +433,10 @@ def _banana_mesh(
     lo, hi = v.min(axis=0), v.max(axis=0)
     # Stand it on the table, centred on its bounding box in x, y.
     offset = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, lo[2]]
-    parts = [p - offset for p in tube_parts(path, radii, plane_normal, segments=32)]
+
+    def parts() -> list[np.ndarray]:
+        return [p - offset for p in tube_parts(path, radii, plane_normal, segments=32)]
+
     return v - offset, t, parts
 
 
@@ -476,7 +480,7 @@ def banana(
         tuple(color),
         float(v[:, 2].max()),
         footprint_local=footprint,
-        parts=tuple(parts),
+        parts=tuple(parts()),
     )
 
 
@@ -797,10 +801,10 @@ def from_ground_truth(entry: dict) -> Shape:
         extra["color"] = tuple(int(c) for c in entry["color"])
     shape = CONSTRUCTORS[kind](**entry["params"], **extra)
     pose = entry["pose"]
-    shape = replace(
-        shape,
-        **{k: float(pose[k]) for k in ("x", "y", "yaw", "base", "roll", "pitch")},
+    x, y, yaw, base, roll, pitch = (
+        float(pose[k]) for k in ("x", "y", "yaw", "base", "roll", "pitch")
     )
+    shape = replace(shape, x=x, y=y, yaw=yaw, base=base, roll=roll, pitch=pitch)
     if "graspable" in entry:
         shape = replace(shape, graspable=bool(entry["graspable"]))
     if entry.get("print") is not None:
