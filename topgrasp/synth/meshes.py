@@ -207,10 +207,11 @@ def lathe_parts(
 
     A wall piece takes the mesh's own outer ring vertices (the outside is convex round the
     axis, and convex along the profile for a cup: the hull passes through them). Its
-    inside is one flat face, which cuts the concave inner surface's chords: it is moved
-    out from them to cut as much solid as it adds (same volume as the mesh; it misses the
-    inner surface by at most `tol`, where a chord alone would add up to several per cent
-    of a 4 mm wall's volume).
+    inside, where the surface is concave, is one flat face: the chord across the band and
+    the sector, moved out from the inner vertices until it cuts off as much solid as it
+    adds (a chord through them would bulge into the hollow and add several per cent to
+    a 4 mm wall's volume; this one keeps the mesh's volume and misses its inner vertices
+    by about `tol` at most, along the surface's normal).
     """
     profile = np.asarray(profile, float)
     slabs = _slabs(profile)
