@@ -12,7 +12,7 @@ PIP     = -m pip install --quiet --disable-pip-version-check
 $(STAMP): pyproject.toml constraints.txt
 	@bash scripts/system-deps.sh
 	$(PYTHON) -m venv $(VENV)
-	$(PY) $(PIP) -c constraints.txt -e '.[test,lint]'
+	$(PY) $(PIP) -c constraints.txt -e '.[test,lint,sim]'
 	@touch $(STAMP)
 
 demo: $(STAMP)
@@ -43,7 +43,7 @@ docs: $(STAMP)
 test-latest:
 	@bash scripts/system-deps.sh
 	$(PYTHON) -m venv .venv-latest
-	.venv-latest/bin/python $(PIP) --upgrade -e '.[test,lint]'
+	.venv-latest/bin/python $(PIP) --upgrade -e '.[test,lint,sim]'
 	.venv-latest/bin/python -m pytest -q
 
 # Pin what test-latest installed (run it first).

@@ -36,6 +36,7 @@ FLAGS = {
     "noise_seeds": "--noise-seeds",
     "noise_sigma": "--noise-sigma",
     "bars": "--fail-under",
+    "simulate": "--simulate",
 }
 
 
@@ -93,6 +94,13 @@ def eval_(
         metavar="METRES",
         help="The noise of --noise-seeds: Gaussian, along each point's ray from the sensor.",
     ),
+    simulate: bool = typer.Option(
+        False,
+        "--simulate",
+        help="Also try every grasp in the MuJoCo simulator on the scan's ground-truth "
+        "sidecar (close, lift, shake; the config's sim section): success per object kind. "
+        "Needs pip install 'topgrasp[sim]'.",
+    ),
     quiet: bool = QuietOpt,
     verbose: bool = VerboseOpt,
     debug: bool = DebugOpt,
@@ -101,6 +109,7 @@ def eval_(
 
     Scans with a per-point `label` field are scored (segmentation, grasps); others are timed.
     With --noise-seeds K, each scan also runs on K noisy copies: how far its top grasps move.
+    With --simulate, every grasp is tried in a physics simulator: does it hold?
     """
     import json
 
@@ -118,11 +127,12 @@ def eval_(
             check_bars,
             check_executor,
             check_noise,
+            check_simulate,
             markdown,
             parse_bars,
             run_eval,
         )
-        from topgrasp.eval.tables import stability_lines, summary_table
+        from topgrasp.eval.tables import sim_table, stability_lines, summary_table
         from topgrasp.io.atomic import atomic_output, new_folder, output_set
         from topgrasp.pipeline import check_config
 
@@ -132,6 +142,7 @@ def eval_(
         check_config(cfg)
         check_executor(workers, executor, scheduler)
         check_noise(noise_seeds, noise_sigma)
+        check_simulate(simulate)
         bars = parse_bars(fail_under or [])
         # on stderr, and only on a terminal: stdout holds only the results, and a script's
         # log gets no bar (nor the blank line a stopped bar leaves)
@@ -155,6 +166,7 @@ def eval_(
                 scheduler=scheduler,
                 noise_seeds=noise_seeds,
                 noise_sigma=noise_sigma,
+                simulate=simulate,
             )
         missed = check_bars(doc, bars)
         # made only now, so a failed run leaves nothing; the reports and figures of one
@@ -171,7 +183,7 @@ def eval_(
     if not quiet:
         console = report.console()
         console.print(summary_table(doc))
-        for renderable in stability_lines(doc):
+        for renderable in stability_lines(doc) + sim_table(doc):
             console.print(renderable)
     for failure in doc["failures"]:
         typer.echo(f"failed: {failure['path']}: {failure['error']}", err=True)

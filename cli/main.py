@@ -1,7 +1,7 @@
 """The `topgrasp` command (the console script `cli.main:run`): the app of cli/app.py with
 every command registered, and how a process runs it (warnings, stop signals).
 
-One module per command group: detect, eval, stages (stage, stages), view, synth, config,
+One module per command group: detect, eval, sim, stages (stage, stages), view, synth, config,
 learn; cli/app.py holds what they share.
 """
 
@@ -20,6 +20,7 @@ import cli.config  # noqa: F401
 # cli.app.LearnGroup)
 import cli.detect  # noqa: F401
 import cli.eval  # noqa: F401
+import cli.sim  # noqa: F401
 import cli.stages  # noqa: F401
 import cli.synth  # noqa: F401
 import cli.view  # noqa: F401

@@ -147,7 +147,7 @@ BAD_USAGE = {
     ),
     "unknown_stage_in_config": (
         lambda d: ["-c", _yaml(d, "tabel: {distance_threshold: 1}\n")],
-        ["bad.yaml", "unknown stage 'tabel'", "valid: seed, gripper, robot, load"],
+        ["bad.yaml", "unknown stage 'tabel'", "valid: seed, gripper, robot, sim, load"],
     ),
     "out_of_range_set": (
         lambda d: ["--set", "table.distance_threshold=-0.01"],
@@ -375,7 +375,7 @@ def test_config_show_with_set():
     assert result.exit_code == 0
     shown = yaml.safe_load(result.stdout)
     assert shown["table"]["distance_threshold"] == 0.02
-    assert list(shown) == ["seed", "gripper", "robot", *STAGES]
+    assert list(shown) == ["seed", "gripper", "robot", "sim", *STAGES]
 
 
 def test_config_show_bad_set():

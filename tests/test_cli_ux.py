@@ -244,6 +244,7 @@ REQUIRED = {
     ("detect",): ["x.ply"],
     ("stage",): ["load", "x.ply", "-o", "y.ply"],
     ("view",): ["x.json"],
+    ("sim",): ["x.json"],
     ("stages", "show"): ["hull"],
     ("config", "validate"): ["x"],
     ("learn", "cv"): ["x"],

@@ -45,7 +45,7 @@ def test_round_trip_through_show():
 @pytest.mark.parametrize(
     "raw, words",
     [
-        ({"tabel": {}}, ["unknown stage 'tabel'", "valid: seed, gripper, robot, load"]),
+        ({"tabel": {}}, ["unknown stage 'tabel'", "valid: seed, gripper, robot, sim, load"]),
         ({"table": {"dist": 1}}, ["stage 'table'", "unknown option 'dist'", "distance_threshold"]),
         (
             {"table": {"distance_threshold": -0.01}},

@@ -1,12 +1,13 @@
 """The pipeline configuration: YAML -> validated, typed, per-stage Config objects.
 
 A config file maps stage names to their options, plus the pipeline's `seed`, the
-`gripper` the grasp and quality stages share and the `robot` the write and orientation
-stages place grasps for:
+`gripper` the grasp and quality stages share, the `robot` the write and orientation
+stages place grasps for, and how `sim` (topgrasp sim, eval --simulate) tries grasps:
 
     seed: 0
     gripper: {max_opening: 0.085, friction: 0.5}
     robot: {sensor_to_robot: null}
+    sim: {grip_force: 20.0}
     table: {distance_threshold: 0.01}
     hull: {backend: pcl, radius: 0.1}
 
@@ -29,13 +30,14 @@ from topgrasp.io.limits import MAX_DEPTH, MAX_YAML_VALUES, quote
 from topgrasp.options import Constraint, allowed, as_dict, build, check_value, fields_of
 from topgrasp.registry import STAGES
 from topgrasp.robot import Robot
+from topgrasp.simulation import Simulation
 
 #: The largest config file read: configs/default.yaml, every option, is 1.2 KB, and PyYAML
 #: (pure Python) parses about a megabyte a second.
 MAX_CONFIG_BYTES = 2**20
 
 #: The sections that are not a stage's, besides `seed`.
-SECTIONS: dict[str, type] = {"gripper": Gripper, "robot": Robot}
+SECTIONS: dict[str, type] = {"gripper": Gripper, "robot": Robot, "sim": Simulation}
 
 SEED = Constraint("the seed of every random choice: same input + config = same output", low=0)
 
@@ -45,6 +47,7 @@ class PipelineConfig:
     seed: int = 0
     gripper: Gripper = Gripper()
     robot: Robot = Robot()
+    sim: Simulation = Simulation()
     stages: dict[str, Any] = field(default_factory=dict)
 
     def __getitem__(self, stage: str) -> Any:
@@ -55,6 +58,7 @@ class PipelineConfig:
             "seed": self.seed,
             "gripper": as_dict(self.gripper),
             "robot": as_dict(self.robot),
+            "sim": as_dict(self.sim),
             **{name: as_dict(cfg) for name, cfg in self.stages.items()},
         }
 
@@ -226,17 +230,17 @@ def from_mapping(raw: dict[str, Any], where: str | None = None) -> PipelineConfi
             f"its own: robot: {{sensor_to_robot: ...}}"
         )
     seed = check_value(f"{lead}config", "seed", raw.get("seed", 0), int, False, SEED)
-    gripper, robot = (
-        build(cls, f"{lead}{name}", _section(raw, name, f"{lead}{name}"))
+    sections = {
+        name: build(cls, f"{lead}{name}", _section(raw, name, f"{lead}{name}"))
         for name, cls in SECTIONS.items()
-    )
+    }
     stages = {
         name: build(
             info.Config, f"{lead}stage {name!r}", _section(raw, name, f"{lead}stage {name!r}")
         )
         for name, info in STAGES.items()
     }
-    return PipelineConfig(seed=seed, gripper=gripper, robot=robot, stages=stages)
+    return PipelineConfig(seed=seed, stages=stages, **sections)
 
 
 def _section(raw: dict[str, Any], name: str, where: str) -> dict[str, Any]:

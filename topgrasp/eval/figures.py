@@ -25,22 +25,24 @@ METRICS = (
     ("grasp_validity", "grasp validity"),
 )
 DPI = 120
-FIGURES = ("scores.png", "categories.png", "stages.png", "stability.png")
+FIGURES = ("scores.png", "categories.png", "stages.png", "stability.png", "sim.png")
 SIZE = (10, 5.2)  # inches: 1200 x 624 pixels at DPI
 
 
 def write_figures(report: dict[str, Any], outdir: str | Path) -> list[Path]:
     """Write scores.png and categories.png (when some scan was scored), stages.png (when
-    some scan was processed) and stability.png (when the noise-stability check followed
-    some top grasp) into `outdir`; returns the paths written, in that order. A figure of an
-    earlier run that this one does not draw is removed: it would belie the report beside
-    it."""
+    some scan was processed), stability.png (when the noise-stability check followed
+    some top grasp) and sim.png (when some grasp was simulated) into `outdir`; returns the
+    paths written, in that order. A figure of an earlier run that this one does not draw is
+    removed: it would belie the report beside it."""
     scored = [r for r in report["scans"] if "scores" in r]
     drawers = [("scores.png", _scores), ("categories.png", _categories)] if scored else []
     if stage_seconds(report):
         drawers.append(("stages.png", _stages))
     if (report.get("stability") or {}).get("n_pairs"):
         drawers.append(("stability.png", _stability))
+    if (report.get("sim") or {}).get("summary", {}).get("all", {}).get("n"):
+        drawers.append(("sim.png", _sim))
     for name in sorted(set(FIGURES) - {name for name, _ in drawers}):
         remove_output(Path(outdir) / name)
     written = []
@@ -250,4 +252,30 @@ def _stability(report):
         ax.set_ylabel("top grasps")
         ax.yaxis.get_major_locator().set_params(integer=True)
         ax.legend(frameon=False)
+    return figure
+
+
+def _sim(report):
+    """The physics check: per object kind, the share of top-1 grasps and of all grasps held
+    (left), and how many failed for each reason (right)."""
+    summary = report["sim"]["summary"]
+    kinds = list(summary["kinds"])
+    figure, (left, right) = _figure(
+        f"Grasps tried in the simulator: top-1 {summary['top1']['held']} of "
+        f"{summary['top1']['n']} held, all {summary['all']['held']} of {summary['all']['n']}",
+        ncols=2,
+    )
+    x = np.arange(len(kinds))
+    for offset, key, label in ((-0.2, "top1", "top-1"), (0.2, "all", "all grasps")):
+        shares = [summary["kinds"][k][key]["success"] for k in kinds]
+        left.bar(x + offset, [np.nan if v is None else v for v in shares], 0.4, label=label)
+    left.set_xticks(x, kinds, rotation=30, ha="right")
+    left.set_ylim(0, 1)
+    left.set_ylabel("share held")
+    left.legend(frameon=False)
+    reasons = summary["reasons"]
+    right.bar(list(reasons), list(reasons.values()), color="tab:red")
+    right.set_ylabel("failed grasps")
+    right.set_title("why they failed", fontsize=11)
+    right.yaxis.get_major_locator().set_params(integer=True)
     return figure

@@ -55,11 +55,17 @@ def category_of(path: Path, root: Path) -> str:
 
 
 def evaluate_scan(
-    path: Path, root: Path, config, noise_seeds: int = 0, noise_sigma: float = NOISE_SIGMA
+    path: Path,
+    root: Path,
+    config,
+    noise_seeds: int = 0,
+    noise_sigma: float = NOISE_SIGMA,
+    simulate: bool = False,
 ) -> dict[str, Any]:
-    """One row of the report: timings, the scores where the scan has ground truth, and with
+    """One row of the report: timings, the scores where the scan has ground truth, with
     `noise_seeds` > 0 how far each object's top grasp moves under `noise_sigma` metres of
-    depth noise (eval/stability.py)."""
+    depth noise (eval/stability.py), and with `simulate` every grasp tried in the physics
+    simulator on the scan's ground-truth sidecar, where it has one (sim/)."""
     from topgrasp.io.scene_file import raw_scene
     from topgrasp.pipeline import Context, run_stages, stages_after
 
@@ -80,6 +86,9 @@ def evaluate_scan(
         )
         if original.labels is not None:
             row["scores"] = _scores(scene, original, config)
+        sidecar = _ground_truth(path) if simulate else None
+        if sidecar is not None and sidecar.get("objects"):
+            row["sim"] = _simulated(scene, sidecar, config, path)
         if noise_seeds > 0:
             from topgrasp.eval.stability import noise_stability
 
@@ -149,6 +158,30 @@ def _scores(scene, original, config) -> dict[str, Any]:
         )
     )
     return scores
+
+
+def _simulated(scene, sidecar: dict, config, path: Path) -> dict[str, Any]:
+    """Every grasp of the scene tried in the simulator on its ground truth."""
+    from topgrasp.sim.results import attempts_of, summary, tried
+    from topgrasp.sim.scene import Truth
+
+    attempts = attempts_of(
+        [(o.id, o.grasps) for o in scene.objects or ()], config["grasp"].clearance
+    )
+    where = str(path.with_name(path.stem + ".gt.json"))
+    rows = tried(Truth(sidecar, where), attempts, config.gripper, config.sim)
+    return {"grasps": rows, "summary": summary(rows)}
+
+
+def check_simulate(simulate: bool) -> None:
+    """ConfigError, before any scan runs, when --simulate has no simulator to run."""
+    if simulate:
+        from topgrasp.sim.trial import require_mujoco
+
+        try:
+            require_mujoco()
+        except InputError as e:
+            raise ConfigError(naming=lambda n, e=e: f"{n('simulate')}: {e}") from None
 
 
 def _ground_truth(path: Path) -> dict | None:
@@ -292,6 +325,7 @@ def run_eval(
     scheduler: str | None = None,
     noise_seeds: int = 0,
     noise_sigma: float = NOISE_SIGMA,
+    simulate: bool = False,
 ) -> dict[str, Any]:
     """The report of `config` over every scan under `folder` (rows in path order).
 
@@ -299,25 +333,28 @@ def run_eval(
     to the dask.distributed cluster at `scheduler`. Every scan is scored on its own, so the
     report is the same whichever runs it (the timings aside). With `noise_seeds` > 0 each
     scan also runs on that many noisy copies (`noise_sigma` metres along the rays) and its row
-    gets `stability`, the report the pooled `stability` (eval/stability.py).
+    gets `stability`, the report the pooled `stability` (eval/stability.py). With `simulate`
+    every scan with a ground-truth sidecar gets `sim`, every grasp tried in the physics
+    simulator, and the report the pooled `sim` (sim/results.py's summary).
     """
     from topgrasp.eval import stability
     from topgrasp.eval.segmentation import dataset_scores
 
     check_executor(workers, executor, scheduler)
     check_noise(noise_seeds, noise_sigma)
-    noise = {"noise_seeds": noise_seeds, "noise_sigma": noise_sigma}
+    check_simulate(simulate)
+    extra = {"noise_seeds": noise_seeds, "noise_sigma": noise_sigma, "simulate": simulate}
     root = Path(folder)
     scans = find_scans(root)
     if not scans:
         raise InputError(f"{folder}: no .ply or .pcd scan below it")
     progress = progress or (lambda done, total: None)
     if executor == "dask":
-        rows = _on_dask(scans, root, config, scheduler, progress, noise)
+        rows = _on_dask(scans, root, config, scheduler, progress, extra)
     elif workers <= 1:
         rows = []
         for path in scans:
-            rows.append(evaluate_scan(path, root, config, **noise))
+            rows.append(evaluate_scan(path, root, config, **extra))
             progress(len(rows), len(scans))
     else:
         # spawn, not fork: a forked child inherits the locks of the parent's threads (the
@@ -328,7 +365,7 @@ def run_eval(
             initializer=share_cores,
             initargs=(workers,),
         ) as pool:
-            futures = [pool.submit(evaluate_scan, p, root, config, **noise) for p in scans]
+            futures = [pool.submit(evaluate_scan, p, root, config, **extra) for p in scans]
             try:
                 for k, _ in enumerate(as_completed(futures)):
                     progress(k + 1, len(scans))
@@ -357,10 +394,24 @@ def run_eval(
     }
     if noise_seeds > 0:
         report["stability"] = stability.summary(rows, noise_sigma, noise_seeds)
+    if simulate:
+        report["sim"] = _pooled_sim(rows)
     return report
 
 
-def _on_dask(scans, root, config, scheduler, progress, noise) -> list[dict]:
+def _pooled_sim(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Every scan's simulated grasps pooled, overall and per category."""
+    from topgrasp.sim.results import summary
+
+    simulated = [(r["category"], g) for r in rows if "sim" in r for g in r["sim"]["grasps"]]
+    categories = sorted({c for c, _ in simulated})
+    return {
+        "summary": summary(g for _, g in simulated),
+        "per_category": {c: summary(g for k, g in simulated if k == c) for c in categories},
+    }
+
+
+def _on_dask(scans, root, config, scheduler, progress, extra) -> list[dict]:
     """Rows computed on a running dask.distributed cluster (its workers need topgrasp and
     must see the scans at the same paths, e.g. on a shared file system)."""
     try:
@@ -380,7 +431,7 @@ def _on_dask(scans, root, config, scheduler, progress, noise) -> list[dict]:
     with client:
         check_worker_versions(client, scheduler)
         # pure=False: two scans with the same path and config still run (never deduplicated)
-        futures = client.map(evaluate_scan, scans, root=root, config=config, pure=False, **noise)
+        futures = client.map(evaluate_scan, scans, root=root, config=config, pure=False, **extra)
         for k, _ in enumerate(completed(futures)):
             progress(k + 1, len(scans))
         return client.gather(futures)
@@ -538,6 +589,7 @@ def markdown(report: dict[str, Any], figures: list[str] = ()) -> str:
             "",
         ]
     lines += _stability_markdown(report)
+    lines += _sim_markdown(report)
     scored = sorted(
         (r for r in report["scans"] if "scores" in r), key=lambda r: r["scores"]["f_measure"]
     )
@@ -559,6 +611,45 @@ def markdown(report: dict[str, Any], figures: list[str] = ()) -> str:
             f"- {r['path']}: {r['error']}" for r in report["failures"]
         ]
     return "\n".join(lines) + "\n"
+
+
+def _sim_markdown(report: dict[str, Any]) -> list[str]:
+    """The physics-check section (nothing without --simulate): success per object kind and
+    per category, and the failure reasons."""
+    sim = report.get("sim")
+    if not sim:
+        return []
+
+    def rate(part):
+        return f"{part['held']}/{part['n']} | {_fmt(part['success'])}"
+
+    summary = sim["summary"]
+    lines = [
+        "## Physics check",
+        "",
+        "Every grasp tried in MuJoCo on the scan's ground truth: close, lift, shake along and "
+        "about each axis (the config's `sim` section); held when the object stays in the "
+        "hand.",
+        "",
+        "| kind | top-1 held | top-1 share | all held | all share |",
+        "|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {k} | {rate(v['top1'])} | {rate(v['all'])} |" for k, v in summary["kinds"].items()
+    ]
+    lines += [f"| **all** | {rate(summary['top1'])} | {rate(summary['all'])} |", ""]
+    if len(sim["per_category"]) > 1:
+        lines += [
+            "| category | top-1 held | top-1 share | all held | all share |",
+            "|---|---|---|---|---|",
+        ]
+        lines += [
+            f"| {c or '(top)'} | {rate(v['top1'])} | {rate(v['all'])} |"
+            for c, v in sim["per_category"].items()
+        ]
+        lines.append("")
+    reasons = ", ".join(f"{k}: {n}" for k, n in summary["reasons"].items())
+    return lines + [f"Failed grasps by reason: {reasons}.", ""]
 
 
 def _stability_markdown(report: dict[str, Any]) -> list[str]:

@@ -119,6 +119,30 @@ def stability_lines(report: dict[str, Any]) -> list:
     return out + [table]
 
 
+def sim_table(report: dict[str, Any]) -> list:
+    """With --simulate: the simulated success of the top-1 grasps and of all, per object
+    kind, and why the others failed; nothing without it."""
+    sim = report.get("sim")
+    if not sim:
+        return []
+    summary = sim["summary"]
+    table = Table(title="grasps tried in the simulator (close, lift, shake)", box=box.SIMPLE_HEAD)
+    table.add_column("kind")
+    for header in ("top-1\nheld", "top-1\nshare", "all\nheld", "all\nshare"):
+        table.add_column(header, justify="right", no_wrap=True)
+    for name, part in [*summary["kinds"].items(), ("all", summary)]:
+        top1, every = part["top1"], part["all"]
+        table.add_row(
+            name,
+            f"{top1['held']}/{top1['n']}",
+            _number(top1["success"]),
+            f"{every['held']}/{every['n']}",
+            _number(every["success"]),
+        )
+    reasons = ", ".join(f"{k} {n}" for k, n in summary["reasons"].items() if n)
+    return [table, Text(f"failed: {reasons or 'none'}")]
+
+
 def _tally(part: dict) -> str:
     """ "36 of 39 top grasps stable (0.923), median 1.8 mm and 1.2 degrees, 0 lost"."""
     if not part.get("n_pairs"):

@@ -181,6 +181,29 @@ def _grasp(g: Grasp, robot: np.ndarray | None) -> dict[str, Any]:
     }
 
 
+def input_path(doc: dict[str, Any], doc_path: str | Path, given: str | Path | None = None) -> Path:
+    """Where the cloud a grasps document was made from is: `given`, or the document's
+    input.path as written, or, when that is a relative path where no file is, relative to
+    the document's folder (a result moved together with its scan).
+
+    Raises InputError when neither is there, naming the flag of `cloud_path`.
+    """
+    if given is not None:
+        return Path(given)
+    path = Path(doc["input"]["path"])
+    if path.is_absolute() or path.exists():
+        return path
+    beside = Path(doc_path).parent / path
+    if not beside.exists():
+        raise InputError(
+            naming=lambda n: (
+                f"{doc_path}: its cloud {path} is neither there nor in "
+                f"{Path(doc_path).parent}; give it with {n('cloud_path')}"
+            )
+        )
+    return beside
+
+
 def read_document(path: str | Path, name: str = "grasps") -> dict[str, Any]:
     """The document in a file, checked against the shipped schema `name` ("grasps", or
     "eval_report" for `topgrasp eval`'s report.json).

@@ -12,6 +12,22 @@ gripper:
   friction: 0.5
 robot:
   sensor_to_robot: null
+sim:
+  grip_force: 20.0
+  approach: 0.05
+  lift: 0.1
+  shake_acceleration: 10.0
+  shake_angular_acceleration: 40.0
+  shake_frequency: 3.0
+  held_motion: 0.02
+  held_rotation_deg: 20.0
+  pushed: 0.01
+  pushed_deg: 10.0
+  density: 400.0
+  object_friction: 0.5
+  timestep: 0.001
+  finger_damping: 100.0
+  noslip_iterations: 5
 load:
   scale: 1.0
 crop:

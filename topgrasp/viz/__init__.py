@@ -44,19 +44,9 @@ def scene_cloud(
     Raises InputError when there is no such cloud, or its sha256 differs from the document's.
     """
     from topgrasp.io.clouds import read_cloud
+    from topgrasp.io.results import input_path
 
-    path = Path(doc["input"]["path"] if cloud_path is None else cloud_path)
-    if cloud_path is None and not path.is_absolute() and not path.exists():
-        beside = Path(doc_path).parent / path
-        if not beside.exists():
-            raise InputError(
-                naming=lambda n: (
-                    f"{doc_path}: its cloud {path} is neither there "
-                    f"nor in {Path(doc_path).parent}; give it with "
-                    f"{n('cloud_path')}"
-                )
-            )
-        path = beside
+    path = input_path(doc, doc_path, cloud_path)
     loaded = read_cloud(path)
     if loaded.source.sha256 != doc["input"]["sha256"]:
         raise InputError(
