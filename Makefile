@@ -6,7 +6,7 @@ STAMP   = $(VENV)/.installed
 
 PIP     = -m pip install --quiet --disable-pip-version-check
 
-.PHONY: demo test test-fast lint docs test-latest lock bench samples clean fuzz
+.PHONY: demo test test-fast lint docs test-latest lock bench samples clean fuzz sim-study
 
 # The tested versions (constraints.txt), so a fresh machine runs what the tests ran with.
 $(STAMP): pyproject.toml constraints.txt
@@ -53,6 +53,13 @@ lock:
 
 bench: $(STAMP)
 	$(PY) bench/run.py
+
+# The physics study of the README (issue 14): 23 layouts of every failure-mode kind, each
+# kept grasp and the best rejects of each geometric check tried in MuJoCo (~20 min).
+SIM_STUDY ?= out/sim-study
+sim-study: $(STAMP)
+	$(VENV)/bin/topgrasp synth --suite failure-modes --seeds 23 -o $(SIM_STUDY)/scenes -q
+	$(PY) scripts/sim_study.py $(SIM_STUDY)/scenes -o $(SIM_STUDY)/study.json
 
 samples: $(STAMP)
 	$(VENV)/bin/topgrasp synth -o data/samples

@@ -554,6 +554,9 @@ def main(argv=None) -> int:
     print("bench: learn, 20-fold cross-validation of LWR ...", flush=True)
     doc["learn"] = bench_learn(runs=3)
 
+    print("bench: sim, every grasp of a 14-object scene tried in MuJoCo ...", flush=True)
+    doc["sim"] = bench_sim(default, runs=3)
+
     if MOSD_LEARN.is_dir():
         print(
             f"bench: topgrasp eval {MOSD_LEARN.relative_to(ROOT.parent)}, 1 and 2 workers ...",
@@ -757,6 +760,44 @@ def bench_learn(runs: int) -> dict:
     return out
 
 
+SIM_TARGET_S = 10.0  # issue 14: a simulated scene of 14 objects on these 2 cores
+
+
+def bench_sim(config, runs: int) -> dict:
+    """`topgrasp sim`'s work on a scene of 14 objects (the clutter sample's 13 and a cube):
+    the MuJoCo model built and every kept grasp tried (close, lift, shake), in this one
+    process; median seconds of `runs`."""
+    from topgrasp.io.scene_file import raw_scene
+    from topgrasp.pipeline import Context, run_stages, stages_after
+    from topgrasp.sim.results import attempts_of
+    from topgrasp.sim.scene import Truth, simulate
+    from topgrasp.synth import shapes as S
+    from topgrasp.synth.render import BENCH_NOISE, Camera, render_scene
+    from topgrasp.synth.scenes import clutter_objects, write_scene
+
+    shapes = clutter_objects() + [S.box(0.05, 0.05, 0.08, name="cube").at(0.32, 0.19)]
+    cloud, truth = render_scene(shapes, Camera.oblique(0.8, 40.0), BENCH_NOISE, 0, name="sim14")
+    with tempfile.TemporaryDirectory() as tmp:
+        ply = next(
+            p for p in write_scene(Path(tmp), "sim14", cloud, truth, 0) if p.suffix == ".ply"
+        )
+        scene = run_stages(raw_scene(ply), ["load", *stages_after("load")], Context(config))
+    objects = [(o.id, o.grasps) for o in scene.objects or ()]
+    attempts = [a for *_, a in attempts_of(objects, config["grasp"].clearance)]
+    times, held = [], 0
+    for _ in range(runs):
+        start = time.perf_counter()
+        outcomes = simulate(Truth(truth), attempts, config.gripper, config.sim)
+        times.append(time.perf_counter() - start)
+        held = sum(o.held for _, o in outcomes)
+    return {
+        "n_objects": len(truth["objects"]),
+        "n_grasps": len(attempts),
+        "n_held": held,
+        "seconds": summary(times),
+    }
+
+
 def side_by_side(ours: list[dict], pcl: list[dict]) -> list[dict]:
     """PAIRS rows: the median over runs of each side's summed stages (ms), then the total."""
 
@@ -860,6 +901,19 @@ def targets(doc: dict) -> list[dict]:
                 "value": round(value, 3),
                 "limit": limit,
                 "met": value < limit,
+            }
+        )
+    sim = doc.get("sim")
+    if sim:
+        value = sim["seconds"]["median"]
+        out.append(
+            {
+                "name": f"sim: every grasp of a {sim['n_objects']}-object scene tried in MuJoCo "
+                f"({sim['n_grasps']} grasps, {sim['n_held']} held)",
+                "unit": "s",
+                "value": round(value, 3),
+                "limit": SIM_TARGET_S,
+                "met": value <= SIM_TARGET_S,
             }
         )
     return out

@@ -49,6 +49,9 @@ def sim(
     """
     report = Report(debug, quiet, verbose, flags={"truth": "--truth"})
     with report.guard():
+        from topgrasp.sim.trial import require_mujoco
+
+        require_mujoco()  # before any file is read: without the extra nothing can run
         cfg = resolve_config(config, preset, overrides)
         target = result.with_suffix(".sim.json") if output is None else output
         check_outputs([target], [result] + ([] if truth is None else [truth]))

@@ -157,6 +157,8 @@ class Grasp:
     contacts, normals     : (2, 3) in the input frame
     center  : (3,) midpoint of the contacts, input frame
     width   : metres between the contacts
+    opening : metres the fingers open before closing: `width`, or wider where the object
+              widens below its contacts (algorithms/collision.py's opening_past_itself)
     approach: (3,) unit, the direction the hand moves in (down the table normal)
     closing : (3,) unit, from contact 0 to contact 1
     pose    : (4, 4) gripper -> input; columns approach, closing, approach x closing, center
@@ -177,6 +179,7 @@ class Grasp:
     closing: np.ndarray
     pose: np.ndarray
     depth: float = 0.0
+    opening: float = 0.0
     score: float = 0.0
     metrics: dict[str, float | None] = field(default_factory=dict)
     learned: dict[str, Any] | None = None

@@ -14,6 +14,7 @@ from topgrasp.algorithms.collision import (
     collisions,
     gripper_boxes,
     opening_ok,
+    past_itself,
     reach_depth,
     to_grasp_frame,
 )
@@ -383,3 +384,65 @@ def test_gripper_refuses_impossible_sizes():
         Gripper(finger_width=0.0)
     with pytest.raises(ConfigError):
         Gripper(min_opening=0.1, max_opening=0.085)
+
+
+# --- the object in its own way ------------------------------------------------------------
+
+
+def passing(own_local, width=WIDTH, depth=DEPTH, margin=0.003):
+    """(opening, depth) of the standard grasp past an object's own grasp-frame points."""
+    openings, depths = past_itself(
+        world(own_local),
+        CENTER[None],
+        APPROACH[None],
+        CLOSING[None],
+        [width],
+        [depth],
+        G,
+        clearance=0.002,
+        margin=margin,
+    )
+    return float(openings[0]), float(depths[0])
+
+
+def ring(radius, x, n=64):
+    """Grasp-frame points of a horizontal circle of `radius` at depth x below the contacts
+    (a can's body seen all round), centred on the grasp."""
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.column_stack([np.full(n, x), radius * np.cos(a), radius * np.sin(a)])
+
+
+def test_the_fingers_open_past_a_body_wider_than_the_contacts():
+    # contacts 40 mm apart on a lid; 10 mm below it the body is 56 mm across
+    own = np.vstack([ring(0.020, 0.0), ring(0.028, 0.010)])
+    assert passing(own) == pytest.approx((0.056, DEPTH), abs=1e-4)
+
+
+def test_points_within_the_margin_of_the_contacts_are_their_own_face():
+    # the sides of a box, 2 mm out by the noise: neither wider nor shallower
+    own = np.vstack([ring(0.020, 0.0), ring(0.022, 0.010)])
+    assert passing(own) == (WIDTH, DEPTH)
+
+
+def test_a_bulge_below_the_fingertips_or_beside_the_fingers_is_not_in_the_way():
+    below = ring(0.028, DEPTH + 0.01)
+    beside = np.array([[0.01, 0.028, T / 2 + 0.01], [0.01, -0.028, -(T / 2 + 0.01)]])
+    assert passing(np.vstack([below, beside])) == (WIDTH, DEPTH)
+
+
+def test_past_an_object_wider_than_the_gripper_the_fingers_stop_above_it():
+    # a flare from 40 to 120 mm across, 5 to 15 mm below the contacts: no opening passes it
+    radii, heights = np.linspace(0.02, 0.06, 17), np.linspace(0.005, 0.015, 17)
+    flare = [ring(r, x) for r, x in zip(radii, heights)]
+    width, depth = passing(np.vstack([ring(0.020, 0.0), *flare]))
+    first = heights[np.argmax(radii > WIDTH / 2 + 0.003)]  # the first ring beyond the margin
+    assert width == WIDTH
+    assert depth == pytest.approx(first - 0.002, abs=1e-9)
+
+
+def test_a_finger_inside_a_bowl_stops_above_its_curving_inside():
+    # a rim pinch: the inner finger (at -y) over the bowl's inside, which curves in under
+    # it 8 mm below the rim; opening wider would only take it further in
+    inside = np.column_stack([np.full(50, 0.008), -np.linspace(0.006, 0.08, 50), np.zeros(50)])
+    width, depth = passing(inside, width=0.004)
+    assert width == 0.004 and depth == pytest.approx(0.006, abs=1e-9)

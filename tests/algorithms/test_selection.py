@@ -116,6 +116,15 @@ def test_the_score_is_the_one_the_shown_closure_margin_gives():
             again = scorer(obj.top, cfg.gripper, reference)(
                 g.contacts2d[None], g.normals2d[None], margins=np.array([margin])
             )[0]
+            # times how well the object's best grasp holds (its opening, its depth)
+            best = obj.grasps[0]
+            again *= S.hold(
+                np.array([best.width]),
+                np.array([best.opening]),
+                np.array([best.depth]),
+                cfg["grasp"].depth,
+                cfg.gripper.max_opening,
+            )[0]
             assert again == pytest.approx(g.score, abs=1e-6), (obj.id, g.method)
             checked += 1
     assert checked >= 20

@@ -138,17 +138,31 @@ def test_eval_simulate_adds_the_physics_check(tmp_path):
     assert "grasps tried in the simulator" in run.output
 
 
-def test_eval_simulate_without_mujoco_is_refused_before_running(tmp_path, monkeypatch):
+@pytest.fixture
+def no_mujoco(monkeypatch):
     import builtins
 
     real = builtins.__import__
 
-    def no_mujoco(name, *args, **kwargs):
+    def refuse(name, *args, **kwargs):
         if name == "mujoco":
             raise ImportError(name)
         return real(name, *args, **kwargs)
 
-    monkeypatch.setattr(builtins, "__import__", no_mujoco)
+    monkeypatch.setattr(builtins, "__import__", refuse)
+
+
+def test_sim_without_mujoco_is_a_usage_error(clutter, tmp_path, no_mujoco):
+    _, result = clutter
+    run = invoke("sim", result, "-o", tmp_path / "s.json")
+    assert run.exit_code == 2
+    assert run.output.strip() == (
+        "topgrasp: the physics check needs MuJoCo: pip install 'topgrasp[sim]'"
+    )
+    assert not (tmp_path / "s.json").exists()
+
+
+def test_eval_simulate_without_mujoco_is_refused_before_running(tmp_path, no_mujoco):
     run = invoke("eval", SAMPLES, "--simulate", "-o", tmp_path / "out")
     assert run.exit_code == 2
     assert "--simulate: the physics check needs MuJoCo: pip install 'topgrasp[sim]'" in run.output

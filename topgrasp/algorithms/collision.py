@@ -253,6 +253,81 @@ def collisions(
     return counts
 
 
+def past_itself(
+    own: np.ndarray,
+    centers: np.ndarray,
+    approaches: np.ndarray,
+    closings: np.ndarray,
+    widths: np.ndarray,
+    depths: np.ndarray,
+    gripper: GripperSizes,
+    clearance: float = 0.002,
+    margin: float = 0.003,
+) -> tuple[np.ndarray, np.ndarray]:
+    """How the fingers pass the grasped object's own points on their way down, where it
+    widens below its contacts (a can's shoulder under its lid, a banana's flanks under its
+    top band, a box's body under a tilted top) or curves in under a finger (a bowl's inside
+    under a rim pinch).
+
+    own      : (N, 3) the object's own points, input frame
+    centers, approaches, closings, widths, depths : as `collisions` takes them
+    margin   : (m) own points closer than this to a contact's line along the closing axis
+               are the contact's own face (the sensor's noise), never in the way
+    Returns (K,) openings and (K,) depths. Where a finger at the contacts (`margin` out)
+    would sweep into own points, the fingers open past the farthest of them, when the
+    gripper opens that far and nothing of the object is then in their way: closing from
+    there, they meet the object where it is widest, as a real hand does. Otherwise they
+    stop `clearance` above the highest of them, and the hand's body above whatever of the
+    object it would meet (a depth below the grasp stage's least holds nothing).
+    """
+    openings = np.asarray(widths, float).copy()
+    depths = np.asarray(depths, float).copy()
+    hits = collisions(
+        own,
+        centers,
+        approaches,
+        closings,
+        openings + 2 * margin,
+        depths,
+        gripper,
+        clearance=clearance,
+    )
+    half_t = gripper.finger_thickness / 2 + clearance
+    reach = gripper.finger_width + clearance
+    for k in np.flatnonzero(hits):
+        local = to_grasp_frame(own, centers[k], approaches[k], closings[k])
+        across = np.abs(local[:, 1])
+        column = (
+            (np.abs(local[:, 2]) <= half_t)
+            & (local[:, 0] >= depths[k] - gripper.finger_length)
+            & (local[:, 0] <= depths[k] + clearance)
+        )
+
+        swept = column & (across > openings[k] / 2 + margin)
+        swept &= across <= gripper.max_opening / 2 + margin
+        wide = 2.0 * float(across[swept].max()) if swept.any() else openings[k]
+        side = across - wide / 2 - margin
+        if wide <= gripper.max_opening and not (column & (side > 0) & (side <= reach)).any():
+            openings[k] = wide
+            continue
+        side = across - openings[k] / 2 - margin
+        met = column & (side > 0) & (side <= reach)
+        if met.any():
+            depths[k] = min(depths[k], float(local[met, 0].min()) - clearance)
+        else:  # the hand's body, above the fingers, meets it: the palm stops above it
+            palm = depths[k] - gripper.finger_length
+            hand = (
+                (np.abs(local[:, 2]) <= half_t)
+                & (across <= gripper.max_opening / 2 + reach)
+                & (local[:, 0] <= palm + clearance)
+                & (local[:, 0] >= palm - gripper.hand_depth - clearance)
+            )
+            if hand.any():
+                top = float(local[hand, 0].min())
+                depths[k] = min(depths[k], top + gripper.finger_length - clearance)
+    return openings, depths
+
+
 def opening_ok(widths: np.ndarray, gripper: GripperSizes) -> np.ndarray:
     """(K,) bool: min_opening <= width <= max_opening for each of the (K,) widths (m).
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from topgrasp.algorithms.candidates import CANDIDATE_KINDS, candidates
-from topgrasp.algorithms.collision import collisions, reach_depth
+from topgrasp.algorithms.collision import collisions, past_itself, reach_depth
 from topgrasp.algorithms.columns import column_max, column_mean, column_min, in_box
 from topgrasp.algorithms.grasp_metrics import closure_margin, cross
 from topgrasp.algorithms.planes import from_plane, local_offsets
@@ -31,6 +31,7 @@ from topgrasp.algorithms.seed_grasp import grasp_center, seed_grasp
 from topgrasp.algorithms.selection import (
     REFERENCE_MIN,
     grasp_scores,
+    hold,
     non_maximum_suppression,
     symmetry,
 )
@@ -203,13 +204,14 @@ def antipodal_grasps(
         )
     approach = -table.normal
     obstacles = _obstacles(obj.id, reachable, top, gripper)
+    own = _own_points(obj.id, reachable)
     # Lifting to 3-D and collisions are the costly steps, so candidates go through them
     # best first, a batch at a time, until non-maximum suppression has top_k of those that
     # pass: suppression is greedy in score order, so later (worse) candidates could not
     # change that choice. Each batch is twice the last: where most candidates collide (an
     # object beside a taller one), a call per 32 paid the collision check's set-up 8 times.
-    free, contacts, closings, depths = [], [], [], []
-    closing_3d = reaching = 0
+    free, contacts, closings, depths, openings = [], [], [], [], []
+    closing_3d = reaching = clearing = 0
     highest = -np.inf  # the highest grasp centre above the table, of those in force closure
     start, size = 0, COLLISION_BATCH
     while start < len(ranked):
@@ -234,12 +236,27 @@ def antipodal_grasps(
         if len(batch) == 0:
             continue
         axes = _closing_axes(lifted, approach)
+        frame = (lifted.mean(axis=1), np.broadcast_to(approach, axes.shape), axes)
+        opened, deep = past_itself(
+            own, *frame, found.widths[batch], deep, gripper, clearance=clearance
+        )
+        clear = deep >= MIN_DEPTH
+        batch, lifted, deep, axes, opened = (
+            batch[clear],
+            lifted[clear],
+            deep[clear],
+            axes[clear],
+            opened[clear],
+        )
+        clearing += len(batch)
+        if len(batch) == 0:
+            continue
         hits = collisions(
             obstacles,
             lifted.mean(axis=1),
             np.broadcast_to(approach, axes.shape),
             axes,
-            found.widths[batch],
+            opened,
             deep,
             gripper,
             clearance=clearance,
@@ -248,6 +265,7 @@ def antipodal_grasps(
         contacts.append(lifted[hits == 0])
         closings.append(axes[hits == 0])
         depths.append(deep[hits == 0])
+        openings.append(opened[hits == 0])
         rows = np.concatenate(free)
         centres = np.concatenate(contacts).mean(axis=1)
         best = non_maximum_suppression(
@@ -267,11 +285,30 @@ def antipodal_grasps(
             f"and fingertips kept {TABLE_CLEARANCE:g} m above it cannot reach "
             f"{MIN_DEPTH:g} m below them"
         )
+    if clearing == 0:
+        return Failed(
+            f"the object is in its own way: the fingers of all {reaching} force-closure "
+            f"candidates would meet it less than {MIN_DEPTH:g} m below the contacts, and "
+            f"cannot open past it"
+        )
     if not free or len(best) == 0:
         return Failed(
             f"all {reaching} force-closure candidates collide with the table or other objects"
         )
-    lifted, depths = np.concatenate(contacts), np.concatenate(depths)
+    lifted, depths, opened = map(np.concatenate, (contacts, depths, openings))
+    # The object's grasps are chosen by the score in the plane, which the sensor's noise
+    # hardly moves; how well the best of them holds (selection.hold: the fingers opening
+    # past the object, stopping short) then scales them all, ranking this object's grasps
+    # against other objects' by how well they hold, without changing the choice.
+    first = best[0]
+    width = float(np.linalg.norm(lifted[first, 1] - lifted[first, 0]))
+    factor = hold(
+        np.array([width]),
+        np.array([max(width, float(opened[first]))]),
+        depths[first : first + 1],
+        depth,
+        gripper.max_opening,
+    )[0]
     return tuple(
         _grasp(
             CANDIDATE_KINDS[found.kind[rows[k]]],
@@ -281,10 +318,104 @@ def antipodal_grasps(
             table,
             top,
             float(depths[k]),
-            float(scores[rows[k]]),
+            float(scores[rows[k]] * factor),
+            float(opened[k]),
         )
         for k in best
     )
+
+
+#: The geometric checks a candidate meets in antipodal_grasps, in order, and what passing
+#: them all but losing to a better neighbour is called.
+CHECKS = ("closure_plane", "closure_3d", "reach", "itself", "collision", "suppressed")
+
+
+def rejected_candidates(
+    points: np.ndarray, table, obj, reachable, middle, gripper, *, per_check: int, **options
+) -> dict[str, tuple[Grasp, ...]]:
+    """For a study of the checks (sim/study.py): the best `per_check` candidates of `obj`
+    that each check of CHECKS rejected first, as Grasps, found as antipodal_grasps finds
+    its own (same arguments, `options` its keyword ones) but every candidate taken through
+    every check at once. A rejected grasp's score is its score in the plane, negative for
+    the plane's closure; `suppressed` are those that passed every check and lost to a
+    better neighbour (non-maximum suppression) or to the `top_k` limit."""
+    top = obj.top
+    found = candidates(
+        top.outline,
+        directions=options["directions"],
+        spacing=options["spacing"],
+        smoothing=options["smoothing"],
+        min_width=max(gripper.min_opening, options["min_width"]),
+        max_width=gripper.max_opening,
+        points2d=top.points2d,
+        through=reference_direction(table.normal, top, middle)[None],
+    )
+    out: dict[str, tuple[Grasp, ...]] = {check: () for check in CHECKS}
+    if len(found) == 0:
+        return out
+    scores = scorer(top, gripper, reference_direction(table.normal, top, middle))(
+        found.contacts, found.normals
+    )
+    order = np.argsort(-scores, kind="stable")
+    lifted = _lift(points, top, found.contacts[order], level=True)
+    inward = -(found.normals[order] @ top.plane.frame[:3, :2].T)
+    deep, held, _ = _fingertip_depths(table, lifted, gripper, options["depth"])
+    approach = -table.normal
+    frame = (
+        lifted.mean(axis=1),
+        np.broadcast_to(approach, (len(order), 3)),
+        _closing_axes(lifted, approach),
+        found.widths[order],
+    )
+    opened, deep = past_itself(
+        _own_points(obj.id, reachable),
+        *frame,
+        np.maximum(deep, 0.0),
+        gripper,
+        clearance=options["clearance"],
+    )
+    hits = collisions(
+        _obstacles(obj.id, reachable, top, gripper),
+        *frame[:3],
+        opened,
+        np.maximum(deep, 0.0),
+        gripper,
+        clearance=options["clearance"],
+    )
+    failed = np.select(
+        [
+            scores[order] < 0,
+            closure_margin(lifted, inward, gripper.friction) < 0,
+            ~held,
+            deep < MIN_DEPTH,
+            hits > 0,
+        ],
+        [0, 1, 2, 3, 4],
+        default=5,
+    )
+    kept = antipodal_grasps(points, table, obj, reachable, middle, gripper, **options)
+    kept_centres = [] if isinstance(kept, Failed) else [g.center for g in kept]
+    for k, check in enumerate(CHECKS):
+        rows = np.flatnonzero(failed == k)
+        if check == "suppressed":  # not the grasps that were kept
+            centres = lifted[rows].mean(axis=1)
+            rows = rows[[not any(np.allclose(c, g) for g in kept_centres) for c in centres]]
+        rows = rows[:per_check]
+        out[check] = tuple(
+            _grasp(
+                CANDIDATE_KINDS[found.kind[order[r]]],
+                found.contacts[order[r]],
+                found.normals[order[r]],
+                lifted[r],
+                table,
+                top,
+                float(max(deep[r], 0.0)),
+                float(scores[order[r]]),
+                float(opened[r]),
+            )
+            for r in rows
+        )
+    return out
 
 
 def _fingertip_depths(table, lifted: np.ndarray, gripper, desired: float):
@@ -402,10 +533,25 @@ def _obstacles(obj_id: int, reachable, top, gripper) -> np.ndarray:
     return np.take(points, np.flatnonzero(near), axis=0)
 
 
+def _own_points(obj_id: int, reachable) -> np.ndarray:
+    """The object's own points of the `reachable` ones."""
+    points, owner = reachable
+    return np.take(points, np.flatnonzero(owner == obj_id), axis=0)
+
+
 def _grasp(
-    method: str, contacts2d, normals2d, contacts, table, top, depth: float, score: float
+    method: str,
+    contacts2d,
+    normals2d,
+    contacts,
+    table,
+    top,
+    depth: float,
+    score: float,
+    opening: float = 0.0,
 ) -> Grasp:
-    """A Grasp from its contacts: (2, 2) in the top surface's frame and (2, 3) lifted."""
+    """A Grasp from its contacts: (2, 2) in the top surface's frame and (2, 3) lifted; the
+    fingers open to `opening`, or to the contacts' distance where that is wider."""
     approach = -table.normal
     closing = _closing_axes(contacts[None], approach)[0]
     center = contacts.mean(axis=0)
@@ -416,6 +562,7 @@ def _grasp(
         cross(approach, closing),
         center,
     )
+    width = float(np.linalg.norm(contacts[1] - contacts[0]))
     return Grasp(
         method=method,
         contacts2d=np.asarray(contacts2d, float),
@@ -423,7 +570,8 @@ def _grasp(
         contacts=contacts,
         normals=normals2d @ top.plane.frame[:3, :2].T,
         center=center,
-        width=float(np.linalg.norm(contacts[1] - contacts[0])),
+        width=width,
+        opening=max(width, opening),
         approach=approach,
         closing=closing,
         pose=pose,

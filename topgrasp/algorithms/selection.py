@@ -45,6 +45,20 @@ round and square ones, where the quality of the candidates differs by noise alon
 symmetry = clip((r - 0.7) / 0.2, 0, 1), r = the square root of the ratio of the top points'
 principal variances (minor over major spread): 0 up to 0.7 (a 10 x 7 cm box), 1 from 0.9
 on, continuous so that no threshold flips a choice.
+
+Once an object's grasps are chosen by that score, they are all multiplied by how well the
+best of them will hold what its contacts promise (`hold`, algorithms/grasps.py), which the
+physics study (sim/study.py, README) found the plain score blind to; the choice, which the
+sensor's noise must not move, stays the plain score's, and the product ranks one object's
+grasps against another's:
+
+hold = (1 - (opening - width) / max_opening) (1 - 0.5 (1 - depth / desired depth)):
+
+- where the object is in its own way below its contacts (a can's shoulder, a banana's
+  flanks), the fingers open past it and close on whatever is widest: the contacts scored are
+  not the ones that will hold, and the more the opening exceeds them the less they say;
+- fingertips that stop short of the depth asked for (above the table, above a part of the
+  object in their way) hold on less of the object.
 """
 
 from __future__ import annotations
@@ -129,6 +143,20 @@ def grasp_scores(
     preference = PREFERENCE["heading"] * heading + PREFERENCE["side"] * side
     p = _between(PREFERENCE_SHARE, s)
     return (1.0 - p) * quality + p * preference
+
+
+def hold(
+    widths: np.ndarray,
+    openings: np.ndarray,
+    depths: np.ndarray,
+    desired_depth: float,
+    max_opening: float,
+) -> np.ndarray:
+    """(K,) the `hold` factor of the module docstring, in [0, 1]: widths, openings (m) and
+    fingertip depths (m) of K placed grasps."""
+    extra = np.clip((np.asarray(openings) - np.asarray(widths)) / max_opening, 0.0, 1.0)
+    short = np.clip(1.0 - np.asarray(depths) / max(desired_depth, 1e-9), 0.0, 1.0)
+    return (1.0 - extra) * (1.0 - 0.5 * short)
 
 
 def non_maximum_suppression(

@@ -180,7 +180,7 @@ def check_simulate(simulate: bool) -> None:
 
         try:
             require_mujoco()
-        except InputError as e:
+        except ConfigError as e:
             raise ConfigError(naming=lambda n, e=e: f"{n('simulate')}: {e}") from None
 
 

@@ -45,19 +45,26 @@ def sidecar_path(doc: dict[str, Any], doc_path: str | Path) -> Path:
     )
 
 
+def _field(grasp, key: str, default: Any = None) -> Any:
+    """A Grasp's attribute, or a grasps document's grasp's key."""
+    if isinstance(grasp, dict):
+        return grasp.get(key, default)
+    return getattr(grasp, key)
+
+
 def attempts_of(objects, clearance: float) -> list[tuple[int, int, float, Attempt]]:
     """(object id, rank, score, Attempt) of every grasp of `objects`: (id, grasps) pairs
-    whose grasps, best first, are Grasps or a grasps document's dicts; the fingers open by
-    the grasp stage's `clearance` on each side, as the collision check saw them."""
+    whose grasps, best first, are Grasps or a grasps document's dicts; the fingers open to
+    the grasp's opening (its width in documents before it) and the grasp stage's
+    `clearance` on each side, as the collision check saw them."""
     out = []
     for obj_id, grasps in objects:
         for rank, g in enumerate(grasps):
-            pose, width, depth, score = (
-                g[k] if isinstance(g, dict) else getattr(g, k)
-                for k in ("pose", "width", "depth", "score")
-            )
-            attempt = Attempt(np.asarray(pose, float), width + 2.0 * clearance, depth)
-            out.append((int(obj_id), rank, float(score), attempt))
+            width = float(_field(g, "width"))
+            opening = max(width, float(_field(g, "opening", width)))
+            pose = np.asarray(_field(g, "pose"), float)
+            attempt = Attempt(pose, opening + 2.0 * clearance, float(_field(g, "depth")))
+            out.append((int(obj_id), rank, float(_field(g, "score")), attempt))
     return out
 
 
@@ -73,6 +80,7 @@ def tried(truth: Truth, attempts, gripper, settings: Simulation) -> list[dict[st
             "truth": truth.names[target],
             "kind": truth.kinds[target],
             **outcome.as_dict(),
+            "hit": [truth.body_name(name, target) for name in outcome.hit],
         }
         for (obj_id, rank, score, _), (target, outcome) in zip(attempts, outcomes)
     ]
@@ -99,14 +107,29 @@ def simulate_document(
     }
 
 
+def roc_auc(scores, positive) -> float | None:
+    """The probability that a random positive scores above a random negative (ties half):
+    the area under the ROC curve, by the rank-sum (Mann-Whitney) formula. None without
+    both classes."""
+    from scipy.stats import rankdata
+
+    scores, positive = np.asarray(scores, float), np.asarray(positive, bool)
+    n_pos, n_neg = int(positive.sum()), int((~positive).sum())
+    if n_pos == 0 or n_neg == 0:
+        return None
+    ranks = rankdata(scores)
+    return float((ranks[positive].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
+
+
 def _rate(rows: list[dict[str, Any]]) -> dict[str, Any]:
     held = sum(bool(r["held"]) for r in rows)
     return {"n": len(rows), "held": held, "success": held / len(rows) if rows else None}
 
 
 def summary(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
-    """Success of the top-1 grasps (rank 0) and of all, overall and per object kind, and
-    how many failed for each reason."""
+    """Success of the top-1 grasps (rank 0) and of all, overall and per object kind, how
+    many failed for each reason, and how well the score ranks them (ROC AUC of the score
+    against held)."""
     rows = list(rows)
     kinds = defaultdict(list)
     for r in rows:
@@ -115,6 +138,7 @@ def summary(rows: Iterable[dict[str, Any]]) -> dict[str, Any]:
         "top1": _rate([r for r in rows if r["rank"] == 0]),
         "all": _rate(rows),
         "reasons": {k: sum(r["reason"] == k for r in rows) for k in REASONS},
+        "auc": roc_auc([r["score"] for r in rows], [r["held"] for r in rows]),
         "kinds": {
             kind: {"top1": _rate([r for r in group if r["rank"] == 0]), "all": _rate(group)}
             for kind, group in sorted(kinds.items())

@@ -58,6 +58,16 @@ class Truth:
         ]
         return free + fixed
 
+    def body_name(self, body: str, target: int) -> str:
+        """What the model's body `body` is, in the truth's words: "table", "itself" (object
+        `target`), or an object's or a fixed thing's name."""
+        if body == "world":
+            return "table"
+        if body.startswith("object"):
+            k = int(body.removeprefix("object"))
+            return "itself" if k == target else self.names[k]
+        return self.fixed[int(body.removeprefix("fixed"))].name
+
     def to_world(self, pose: np.ndarray) -> np.ndarray:
         return self.camera @ np.asarray(pose, float)
 

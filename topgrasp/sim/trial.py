@@ -38,6 +38,9 @@ BLOCKED = 0.004
 #: How long (s) each still phase lasts: the objects' settling on the table, the hand's
 #: after the approach, the fingers' stop, the hold after lifting and shaking.
 REST, SETTLE, CLOSE_MIN, CLOSE_MAX, HOLD = 0.3, 0.05, 0.15, 1.0, 0.1
+#: The objects settle (with the hand away) in steps of REST until every speed is below
+#: AT_REST (m/s, rad/s), for REST_MAX seconds at most: a leaning box finds its support.
+REST_MAX, AT_REST = 3.0, 1e-3
 #: Where (m, world z) the hand waits while the objects settle.
 PARK = 2.0
 #: The hand's speed (m/s) on the way in and up.
@@ -55,6 +58,8 @@ class Outcome:
                  the end (or to where it left the hand)
     pushed_mm, pushed_deg : how far the approach and the closing moved and turned the
                  object on the table
+    hit        : what the hand touched on its way in (the model's body names: "world" is
+                 the table), sorted
     """
 
     held: bool
@@ -64,6 +69,7 @@ class Outcome:
     turned_deg: float
     pushed_mm: float
     pushed_deg: float
+    hit: tuple[str, ...] = ()
 
     def as_dict(self) -> dict:
         return {
@@ -74,17 +80,19 @@ class Outcome:
             "turned_deg": round(self.turned_deg, 3),
             "pushed_mm": round(self.pushed_mm, 3),
             "pushed_deg": round(self.pushed_deg, 3),
+            "hit": list(self.hit),
         }
 
 
 def require_mujoco():
-    """The mujoco module; InputError when the `sim` extra is not installed."""
-    from topgrasp.errors import InputError
+    """The mujoco module; a ConfigError (exit 2: nothing can run) when the `sim` extra is
+    not installed."""
+    from topgrasp.errors import ConfigError
 
     try:
         import mujoco
     except ImportError:
-        raise InputError("the physics check needs MuJoCo: pip install 'topgrasp[sim]'") from None
+        raise ConfigError("the physics check needs MuJoCo: pip install 'topgrasp[sim]'") from None
     return mujoco
 
 
@@ -125,6 +133,7 @@ class Trials:
         self.bodies = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) for n in targets]
         self.fingers = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in FINGERS]
         self.finger_bodies = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) for n in FINGERS]
+        self.gripper_bodies = np.array([self.hand, *self.finger_bodies])
         hand_joint = m.body_jntadr[self.hand]
         self.hand_qpos = m.jnt_qposadr[hand_joint]
         self.finger_qpos = [m.jnt_qposadr[j] for j in self.fingers]
@@ -138,7 +147,14 @@ class Trials:
         park[2, 3] = PARK
         self._set_hand(park)
         mujoco.mj_forward(m, self.data)
-        self._hold(REST)
+        hand_dofs = [m.jnt_dofadr[hand_joint] + i for i in range(6)] + self.finger_dof
+        objects = np.setdiff1d(np.arange(m.nv), hand_dofs)
+        settled = 0.0
+        while settled < REST_MAX:
+            self._hold(REST)
+            settled += REST
+            if objects.size == 0 or np.abs(self.data.qvel[objects]).max() < AT_REST:
+                break
         self.rest = self.data.qpos.copy()
 
     # -- the hand's path
@@ -162,12 +178,18 @@ class Trials:
     def _steps(self, seconds: float) -> int:
         return max(1, int(round(seconds / self.settings.timestep)))
 
-    def _move(self, path) -> None:
-        """Step while the mocap follows path(s) for s in [0, 1]."""
+    def _move(self, path, hits: set[int] | None = None) -> None:
+        """Step while the mocap follows path(s) for s in [0, 1]; with `hits`, add to it every
+        body the hand touches on the way."""
         n = path.steps
+        d, gripper = self.data, self.gripper_bodies
         for i in range(1, n + 1):
             self._place(path(i / n))
-            self._mj.mj_step(self.model, self.data)
+            self._mj.mj_step(self.model, d)
+            if hits is not None and d.ncon:
+                pairs = self.model.geom_bodyid[d.contact.geom[: d.ncon]]
+                touching = np.isin(pairs, gripper)
+                hits.update(pairs[touching[:, ::-1] & ~touching].tolist())
 
     def _lag(self) -> float:
         """How far (m) the hand is from where the mocap leads it."""
@@ -238,11 +260,16 @@ class Trials:
             turned = _turn_deg(placed[:3, :3].T @ now[:3, :3])
             return float(np.linalg.norm(now[:3, 3] - placed[:3, 3])), turned
 
-        self._move(_Line(start, grasp_hand, self._steps(s.approach / SPEED)))
+        hits: set[int] = set()
+        self._move(_Line(start, grasp_hand, self._steps(s.approach / SPEED)), hits)
         self._hold(SETTLE)
+        hit = tuple(sorted(self._mj.mj_id2name(m, self._mj.mjtObj.mjOBJ_BODY, b) for b in hits))
         pushed, turned = displaced()
-        if self._lag() > BLOCKED or pushed > s.pushed or turned > s.pushed_deg:
-            return Outcome(False, "collided", "approach", 0.0, 0.0, 1e3 * pushed, turned)
+        shifted = pushed > s.pushed or turned > s.pushed_deg
+        if self._lag() > BLOCKED or (shifted and hits):
+            return Outcome(False, "collided", "approach", 0.0, 0.0, 1e3 * pushed, turned, hit)
+        if shifted:  # it moved by itself (still sliding off a support): from where it is now
+            placed = _pose(d, body)
 
         d.ctrl[:] = s.grip_force
         self._hold(CLOSE_MIN)
@@ -252,9 +279,9 @@ class Trials:
             waited += 0.02
         pushed, turned = displaced()
         if len(self._touching(body)) < 2:
-            return Outcome(False, "missed", "close", 0.0, 0.0, 1e3 * pushed, turned)
+            return Outcome(False, "missed", "close", 0.0, 0.0, 1e3 * pushed, turned, hit)
         if pushed > s.pushed or turned > s.pushed_deg:
-            return Outcome(False, "pushed", "close", 0.0, 0.0, 1e3 * pushed, turned)
+            return Outcome(False, "pushed", "close", 0.0, 0.0, 1e3 * pushed, turned, hit)
         in_hand = np.linalg.inv(_pose(d, self.hand)) @ _pose(d, body)
 
         def moved() -> tuple[float, float]:
@@ -271,7 +298,7 @@ class Trials:
                 or deg > s.held_rotation_deg
                 or len(self._touching(body)) < 2
             ):
-                return Outcome(False, "slipped", phase, mm, deg, 1e3 * pushed, turned)
+                return Outcome(False, "slipped", phase, mm, deg, 1e3 * pushed, turned, hit)
             return None
 
         lifted = grasp_hand.copy()
@@ -296,7 +323,7 @@ class Trials:
         if (out := failed("shake")) is not None:
             return out
         mm, deg = moved()
-        return Outcome(True, None, None, mm, deg, 1e3 * pushed, turned)
+        return Outcome(True, None, None, mm, deg, 1e3 * pushed, turned, hit)
 
 
 class _Line:
