@@ -72,6 +72,8 @@ def users_folder(root: Path, inside: bool) -> None:
         shutil.copytree(ROOT / "configs", root / "configs", symlinks=False)
     scene = ROOT / "data" / "samples" / "seed_world.ply"
     shutil.copy(scene, root / "scene.ply")
+    # its ground truth, which topgrasp synth writes beside every scene: what `sim` tries on
+    shutil.copy(scene.with_name("seed_world.gt.json"), root / "scene.gt.json")
     cloud = read_cloud(scene).cloud
     finite = np.isfinite(cloud.points).all(axis=1)
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cloud.points[finite]))
