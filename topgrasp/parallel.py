@@ -92,3 +92,19 @@ def map_objects(fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
     if _POOL is None:
         _POOL = ThreadPoolExecutor(max_workers=_THREADS, thread_name_prefix="topgrasp")
     return list(_POOL.map(fn, items))
+
+
+def scan_processes(workers: int):
+    """A pool of `workers` processes for scans side by side, each with its share of the
+    cores (`share_cores`). Spawned, not forked: a forked child inherits the locks of the
+    parent's threads (the hull stage's pool) in whatever state they were, and can hang on
+    them."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=share_cores,
+        initargs=(workers,),
+    )

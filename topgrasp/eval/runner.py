@@ -8,9 +8,8 @@ read or processed is recorded with its error, and the run goes on.
 
 from __future__ import annotations
 
-import multiprocessing
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +17,7 @@ import numpy as np
 
 from topgrasp import __version__
 from topgrasp.errors import ConfigError, InputError, TopgraspError
-from topgrasp.parallel import share_cores
+from topgrasp.parallel import scan_processes
 
 SCHEMA = "topgrasp.eval_report"
 VERSION = 1
@@ -357,14 +356,7 @@ def run_eval(
             rows.append(evaluate_scan(path, root, config, **extra))
             progress(len(rows), len(scans))
     else:
-        # spawn, not fork: a forked child inherits the locks of the parent's threads (the
-        # quality stage's pool) in whatever state they were, and can hang on them
-        with ProcessPoolExecutor(
-            max_workers=workers,
-            mp_context=multiprocessing.get_context("spawn"),
-            initializer=share_cores,
-            initargs=(workers,),
-        ) as pool:
+        with scan_processes(workers) as pool:
             futures = [pool.submit(evaluate_scan, p, root, config, **extra) for p in scans]
             try:
                 for k, _ in enumerate(as_completed(futures)):

@@ -12,7 +12,6 @@ grasps (ROC AUC), and which check lets through the failures it is there to stop.
 from __future__ import annotations
 
 from collections import defaultdict
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -160,20 +159,13 @@ def _one(args):
 
 def run(folder: Path, config, workers: int = 2, per_check: int = 2) -> list[dict[str, Any]]:
     """The rows of every scan with a sidecar under `folder`, `workers` processes at once."""
-    import multiprocessing
-
-    from topgrasp.parallel import share_cores
+    from topgrasp.parallel import scan_processes
 
     scans = sorted(
         p
         for p in Path(folder).rglob("*")
         if p.suffix in (".ply", ".pcd") and p.with_name(p.stem + ".gt.json").is_file()
     )
-    with ProcessPoolExecutor(
-        max_workers=workers,
-        mp_context=multiprocessing.get_context("spawn"),
-        initializer=share_cores,
-        initargs=(workers,),
-    ) as pool:
+    with scan_processes(workers) as pool:
         done = pool.map(_one, [(p, config, per_check) for p in scans])
         return [row for rows in done for row in rows]
