@@ -20,6 +20,8 @@ crashed (no opposite crossing, a centre outside the outline) the result is a Fai
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from topgrasp.algorithms.candidates import CANDIDATE_KINDS, candidates
@@ -166,27 +168,15 @@ def antipodal_grasps(
     `clearance`); `middle`: `table_middle`'s. The options are the grasp stage's (its
     Config documents them)."""
     top = obj.top
-    narrowest = max(gripper.min_opening, min_width)
-    # besides the sweep's lines, one through the centre along the object's reference
-    # direction: on a round top the grasp preferred (algorithms/selection.py) is exactly
-    # there, not wherever the sweep's 5-degree grid happens to fall with the noise
-    reference = reference_direction(table.normal, top, middle)
-    found = candidates(
-        top.outline,
-        directions=directions,
-        spacing=spacing,
-        smoothing=smoothing,
-        min_width=narrowest,
-        max_width=gripper.max_opening,
-        points2d=top.points2d,
-        through=reference[None],
+    found, score_of = _candidates(
+        top, table, middle, gripper, directions, spacing, smoothing, min_width
     )
     if len(found) == 0:
         return _why_none(
             top,
             gripper,
             f"no contact pair within the gripper's opening "
-            f"({narrowest:g} to {gripper.max_opening:g} m)",
+            f"({max(gripper.min_opening, min_width):g} to {gripper.max_opening:g} m)",
         )
     # Lifting the contacts to the surface can only tilt the closing line against the (level)
     # contact normals, so the closure margin in 3-D is never more than in the plane (and the
@@ -194,7 +184,6 @@ def antipodal_grasps(
     # in 3-D too, they go first, and the others are ranked by their score in the plane, a
     # bound of their score with the 3-D margin (the one the quality metrics show), which
     # replaces it once they are lifted.
-    score_of = scorer(top, gripper, reference)
     scores = score_of(found.contacts, found.normals)
     ranked = np.argsort(-scores, kind="stable")
     ranked = ranked[scores[ranked] >= 0]
@@ -296,20 +285,7 @@ def antipodal_grasps(
             f"all {reaching} force-closure candidates collide with the table or other objects"
         )
     lifted, depths, opened = map(np.concatenate, (contacts, depths, openings))
-    # The object's grasps are chosen by the score in the plane, which the sensor's noise
-    # hardly moves; how well the best of them holds (selection.hold: the fingers opening
-    # past the object, stopping short) then scales them all, ranking this object's grasps
-    # against other objects' by how well they hold, without changing the choice.
-    first = best[0]
-    width = float(np.linalg.norm(lifted[first, 1] - lifted[first, 0]))
-    factor = hold(
-        np.array([width]),
-        np.array([max(width, float(opened[first]))]),
-        depths[first : first + 1],
-        depth,
-        gripper.max_opening,
-    )[0]
-    return tuple(
+    chosen = [
         _grasp(
             CANDIDATE_KINDS[found.kind[rows[k]]],
             found.contacts[rows[k]],
@@ -318,11 +294,24 @@ def antipodal_grasps(
             table,
             top,
             float(depths[k]),
-            float(scores[rows[k]] * factor),
+            float(scores[rows[k]]),
             float(opened[k]),
         )
         for k in best
-    )
+    ]
+    # The object's grasps are chosen by the score in the plane, which the sensor's noise
+    # hardly moves; how well the best of them holds (selection.hold: the fingers opening
+    # past the object, stopping short) then scales them all, ranking this object's grasps
+    # against other objects' by how well they hold, without changing the choice.
+    best_one = chosen[0]
+    factor = hold(
+        np.array([best_one.width]),
+        np.array([best_one.opening]),
+        np.array([best_one.depth]),
+        depth,
+        gripper.max_opening,
+    )[0]
+    return tuple(replace(g, score=g.score * factor) for g in chosen)
 
 
 #: The geometric checks a candidate meets in antipodal_grasps, in order, and what passing
@@ -331,31 +320,39 @@ CHECKS = ("closure_plane", "closure_3d", "reach", "itself", "collision", "suppre
 
 
 def rejected_candidates(
-    points: np.ndarray, table, obj, reachable, middle, gripper, *, per_check: int, **options
+    points: np.ndarray,
+    table,
+    obj,
+    reachable,
+    middle,
+    gripper,
+    *,
+    per_check: int,
+    kept: tuple[Grasp, ...] = (),
+    **options,
 ) -> dict[str, tuple[Grasp, ...]]:
     """For a study of the checks (sim/study.py): the best `per_check` candidates of `obj`
     that each check of CHECKS rejected first, as Grasps, found as antipodal_grasps finds
     its own (same arguments, `options` its keyword ones) but every candidate taken through
     every check at once. A rejected grasp's score is its score in the plane, negative for
     the plane's closure; `suppressed` are those that passed every check and lost to a
-    better neighbour (non-maximum suppression) or to the `top_k` limit."""
+    better neighbour (non-maximum suppression) or to the `top_k` limit: not the grasps
+    `kept`, antipodal_grasps' own for this object."""
     top = obj.top
-    found = candidates(
-        top.outline,
-        directions=options["directions"],
-        spacing=options["spacing"],
-        smoothing=options["smoothing"],
-        min_width=max(gripper.min_opening, options["min_width"]),
-        max_width=gripper.max_opening,
-        points2d=top.points2d,
-        through=reference_direction(table.normal, top, middle)[None],
+    found, score_of = _candidates(
+        top,
+        table,
+        middle,
+        gripper,
+        options["directions"],
+        options["spacing"],
+        options["smoothing"],
+        options["min_width"],
     )
     out: dict[str, tuple[Grasp, ...]] = {check: () for check in CHECKS}
     if len(found) == 0:
         return out
-    scores = scorer(top, gripper, reference_direction(table.normal, top, middle))(
-        found.contacts, found.normals
-    )
+    scores = score_of(found.contacts, found.normals)
     order = np.argsort(-scores, kind="stable")
     lifted = _lift(points, top, found.contacts[order], level=True)
     inward = -(found.normals[order] @ top.plane.frame[:3, :2].T)
@@ -393,8 +390,7 @@ def rejected_candidates(
         [0, 1, 2, 3, 4],
         default=5,
     )
-    kept = antipodal_grasps(points, table, obj, reachable, middle, gripper, **options)
-    kept_centres = [] if isinstance(kept, Failed) else [g.center for g in kept]
+    kept_centres = [g.center for g in kept]
     for k, check in enumerate(CHECKS):
         rows = np.flatnonzero(failed == k)
         if check == "suppressed":  # not the grasps that were kept
@@ -416,6 +412,26 @@ def rejected_candidates(
             for r in rows
         )
     return out
+
+
+def _candidates(top, table, middle, gripper, directions, spacing, smoothing, min_width):
+    """The contact pairs on `top`'s outline within the gripper's opening
+    (algorithms/candidates.py), and the function that scores them (`scorer`)."""
+    # besides the sweep's lines, one through the centre along the object's reference
+    # direction: on a round top the grasp preferred (algorithms/selection.py) is exactly
+    # there, not wherever the sweep's 5-degree grid happens to fall with the noise
+    reference = reference_direction(table.normal, top, middle)
+    found = candidates(
+        top.outline,
+        directions=directions,
+        spacing=spacing,
+        smoothing=smoothing,
+        min_width=max(gripper.min_opening, min_width),
+        max_width=gripper.max_opening,
+        points2d=top.points2d,
+        through=reference[None],
+    )
+    return found, scorer(top, gripper, reference)
 
 
 def _fingertip_depths(table, lifted: np.ndarray, gripper, desired: float):

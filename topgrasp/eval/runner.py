@@ -83,10 +83,11 @@ def evaluate_scan(
             seconds=sum(r.seconds for r in scene.history),
             stages={r.name: r.seconds for r in scene.history},
         )
+        # read once, and only where it is used: an unreadable one fails those scans alone
+        sidecar = _ground_truth(path) if original.labels is not None or simulate else None
         if original.labels is not None:
-            row["scores"] = _scores(scene, original, config)
-        sidecar = _ground_truth(path) if simulate else None
-        if sidecar is not None and sidecar.get("objects"):
+            row["scores"] = _scores(scene, original, config, sidecar)
+        if simulate and sidecar is not None and sidecar.get("objects"):
             row["sim"] = _simulated(scene, sidecar, config, path)
         if noise_seeds > 0:
             from topgrasp.eval.stability import noise_stability
@@ -109,8 +110,8 @@ def evaluate_scan(
     return {"path": row["path"], "category": row["category"], "error": " ".join(error.split())}
 
 
-def _scores(scene, original, config) -> dict[str, Any]:
-    """The scan's scores against its labels (and its ground-truth sidecar, if any)."""
+def _scores(scene, original, config, sidecar: dict | None) -> dict[str, Any]:
+    """The scan's scores against its labels (and its ground-truth `sidecar`, if any)."""
     from topgrasp.eval.segmentation import (
         boundary_scores,
         gt_objects,
@@ -153,7 +154,7 @@ def _scores(scene, original, config) -> dict[str, Any]:
             objects,
             segmentation_scores(objects, pred)["matched"],
             config,
-            ungraspable=_ungraspable(_ground_truth(Path(scene.source.path))),
+            ungraspable=_ungraspable(sidecar),
         )
     )
     return scores
@@ -167,7 +168,9 @@ def _simulated(scene, sidecar: dict, config, path: Path) -> dict[str, Any]:
     attempts = attempts_of(
         [(o.id, o.grasps) for o in scene.objects or ()], config["grasp"].clearance
     )
-    where = str(path.with_name(path.stem + ".gt.json"))
+    from topgrasp.io.results import sidecar_of
+
+    where = str(sidecar_of(path))
     rows = tried(Truth(sidecar, where), attempts, config.gripper, config.sim)
     return {"grasps": rows, "summary": summary(rows)}
 
@@ -188,8 +191,9 @@ def _ground_truth(path: Path) -> dict | None:
     when there is none. One that cannot be read is an InputError: scoring without it would
     silently change the grasp scores."""
     from topgrasp.io.jsonfile import read_json
+    from topgrasp.io.results import sidecar_of
 
-    sidecar = path.with_name(path.stem + ".gt.json")
+    sidecar = sidecar_of(path)
     if not sidecar.is_file():
         return None
     doc = read_json(sidecar)

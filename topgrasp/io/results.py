@@ -182,6 +182,13 @@ def _grasp(g: Grasp, robot: np.ndarray | None) -> dict[str, Any]:
     }
 
 
+def sidecar_of(scan: str | Path) -> Path:
+    """Where a scan's ground-truth sidecar is: `<stem>.gt.json` beside it (topgrasp synth
+    writes one for every scene)."""
+    scan = Path(scan)
+    return scan.with_name(scan.stem + ".gt.json")
+
+
 def input_path(doc: dict[str, Any], doc_path: str | Path, given: str | Path | None = None) -> Path:
     """Where the cloud a grasps document was made from is: `given`, or the document's
     input.path as written, or, when that is a relative path where no file is, relative to

@@ -18,6 +18,7 @@ import numpy as np
 from topgrasp import __version__
 from topgrasp.errors import InputError
 from topgrasp.gripper import Gripper
+from topgrasp.io.results import grasp_from, sidecar_of
 from topgrasp.sim.scene import Attempt, Truth, simulate
 from topgrasp.sim.trial import REASONS
 from topgrasp.simulation import Simulation
@@ -32,40 +33,32 @@ def sidecar_path(doc: dict[str, Any], doc_path: str | Path) -> Path:
 
     Raises InputError when neither is there, naming the flag of `truth`.
     """
-    scan = Path(doc["input"]["path"])
-    name = scan.stem + ".gt.json"
-    for candidate in (scan.with_name(name), Path(doc_path).parent / name):
+    beside = sidecar_of(doc["input"]["path"])
+    for candidate in (beside, Path(doc_path).parent / beside.name):
         if candidate.is_file():
             return candidate
     raise InputError(
         naming=lambda n: (
-            f"{doc_path}: no ground truth {scan.with_name(name)} beside its scan, nor in "
+            f"{doc_path}: no ground truth {beside} beside its scan, nor in "
             f"{Path(doc_path).parent}; give it with {n('truth')}"
         )
     )
 
 
-def _field(grasp, key: str, default: Any = None) -> Any:
-    """A Grasp's attribute, or a grasps document's grasp's key."""
-    if isinstance(grasp, dict):
-        return grasp.get(key, default)
-    return getattr(grasp, key)
-
-
 def attempts_of(objects, clearance: float) -> list[tuple[int, int, float, Attempt]]:
-    """(object id, rank, score, Attempt) of every grasp of `objects`: (id, grasps) pairs
-    whose grasps, best first, are Grasps or a grasps document's dicts; the fingers open to
-    the grasp's opening (its width in documents before it) and the grasp stage's
-    `clearance` on each side, as the collision check saw them."""
-    out = []
-    for obj_id, grasps in objects:
-        for rank, g in enumerate(grasps):
-            width = float(_field(g, "width"))
-            opening = max(width, float(_field(g, "opening", width)))
-            pose = np.asarray(_field(g, "pose"), float)
-            attempt = Attempt(pose, opening + 2.0 * clearance, float(_field(g, "depth")))
-            out.append((int(obj_id), rank, float(_field(g, "score")), attempt))
-    return out
+    """(object id, rank, score, Attempt) of every grasp of `objects`: (id, Grasps best
+    first) pairs; the fingers open to the grasp's opening and the grasp stage's `clearance`
+    on each side, as the collision check saw them."""
+    return [
+        (
+            int(obj_id),
+            rank,
+            float(g.score),
+            Attempt(np.asarray(g.pose, float), max(g.width, g.opening) + 2.0 * clearance, g.depth),
+        )
+        for obj_id, grasps in objects
+        for rank, g in enumerate(grasps)
+    ]
 
 
 def tried(truth: Truth, attempts, gripper, settings: Simulation) -> list[dict[str, Any]]:
@@ -92,7 +85,8 @@ def simulate_document(
     """The sim document of grasps document `doc` tried on the ground truth `sidecar`
     (`where` names it in errors)."""
     clearance = float(doc["config"].get("grasp", {}).get("clearance", 0.0))
-    attempts = attempts_of([(o["id"], o["grasps"]) for o in doc["objects"]], clearance)
+    objects = [(o["id"], [grasp_from(g) for g in o["grasps"]]) for o in doc["objects"]]
+    attempts = attempts_of(objects, clearance)
     rows = tried(Truth(sidecar, where), attempts, Gripper(**doc["config"]["gripper"]), settings)
     return {
         "schema": SCHEMA,

@@ -15,6 +15,7 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
+from topgrasp.io.results import sidecar_of
 from topgrasp.sim.results import attempts_of, roc_auc, tried
 from topgrasp.sim.scene import Truth
 
@@ -38,7 +39,7 @@ def study_scene(path: Path, config, per_check: int = 2) -> list[dict[str, Any]]:
     from topgrasp.pipeline import Context, run_stages, stages_after
     from topgrasp.stages.grasp import antipodal_options
 
-    sidecar_path = path.with_name(path.stem + ".gt.json")
+    sidecar_path = sidecar_of(path)
     truth = Truth(read_json(sidecar_path), str(sidecar_path))
     ctx = Context(config)
     scene = run_stages(raw_scene(path), ["load", *stages_after("load")], ctx)
@@ -58,6 +59,7 @@ def study_scene(path: Path, config, per_check: int = 2) -> list[dict[str, Any]]:
                 middle,
                 config.gripper,
                 per_check=per_check,
+                kept=obj.grasps,
                 **options,
             )
             for check, candidates in found.items():
@@ -164,7 +166,7 @@ def run(folder: Path, config, workers: int = 2, per_check: int = 2) -> list[dict
     scans = sorted(
         p
         for p in Path(folder).rglob("*")
-        if p.suffix in (".ply", ".pcd") and p.with_name(p.stem + ".gt.json").is_file()
+        if p.suffix in (".ply", ".pcd") and sidecar_of(p).is_file()
     )
     with scan_processes(workers) as pool:
         done = pool.map(_one, [(p, config, per_check) for p in scans])
