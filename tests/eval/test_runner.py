@@ -215,10 +215,10 @@ def test_a_grid_listing_only_its_valid_points_is_scored_by_file_row(tmp_path):
 def test_a_bug_on_one_scan_is_recorded_and_the_others_are_scored(mixed, monkeypatch):
     import topgrasp.eval.runner as runner
 
-    def broken(scene, original, config):
+    def broken(scene, original, config, sidecar):
         if "banana" in scene.source.path:
             raise ZeroDivisionError("division by zero")
-        return real(scene, original, config)
+        return real(scene, original, config, sidecar)
 
     real = runner._scores
     monkeypatch.setattr(runner, "_scores", broken)
